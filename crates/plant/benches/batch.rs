@@ -1,5 +1,6 @@
 //! Criterion bench: paper simulations (DP5, 2.5 ms, Coulomb friction, SFC+ff) per candidate,
-//! scalar `SimPlan::metrics` vs the lockstep `BatchPlan` with K = 2 and K = 4 lanes.
+//! scalar `SimPlan::metrics` vs the lockstep `BatchPlan` with K = 2, 4 and 8 lanes (AVX2 where
+//! the processor has it: one or two groups of four lanes) and the portable K = 4 loop.
 //! Each iteration simulates 8 candidates; divide the time by 8 for one simulation.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -31,6 +32,13 @@ fn batch(c: &mut Criterion) {
     });
     c.bench_function("batch/k4_x8", |b| {
         b.iter(|| black_box(bp.metrics_lanes::<4, _>(black_box(&cs))))
+    });
+    c.bench_function("batch/k8_x8", |b| {
+        b.iter(|| black_box(bp.metrics_lanes::<8, _>(black_box(&cs))))
+    });
+    let portable = BatchPlan::new(&plan).portable();
+    c.bench_function("batch/k4_x8_portable", |b| {
+        b.iter(|| black_box(portable.metrics_lanes::<4, _>(black_box(&cs))))
     });
     c.bench_function("batch/batch_plan_new", |b| {
         b.iter(|| black_box(BatchPlan::new(black_box(&plan)).is_lockstep()))

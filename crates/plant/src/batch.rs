@@ -11,7 +11,7 @@
 //! A [`BatchPlan`] borrows the plan's precomputed stage references (no rebuild), so it is
 //! cheap to create; it is `Send + Sync` and can be shared between threads.
 
-use crate::fastmath::{sin_cos2, sin_cos2_near};
+use crate::fastmath::{sin_cos2, sin_cos2_near_lanes, SinCosLanes};
 use crate::integrator::{OdeState, State};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::model::{RobotModel, TwoLinkArm};
@@ -19,7 +19,10 @@ use crate::sim::{
     clip, ControllerMode, Dp5Weights, IntegratorKind, Reference, SimError, SimPlan,
     SATURATION_TOLERANCE,
 };
-use crate::{Controller, SfcFf, Vector};
+use crate::{Controller, PdFf, SfcFf, Vector};
+
+#[cfg(target_arch = "x86_64")]
+mod x4;
 
 /// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`].
 pub const LANES: usize = 4;
@@ -35,6 +38,8 @@ pub struct BatchPlan<'a, P: RobotModel<2>> {
     /// does not apply.
     refs: &'a [Ref],
     k_ss: u64,
+    /// Whether 4-lane chunks may take the AVX2 loop (see [`BatchPlan::portable`]).
+    simd: bool,
 }
 
 impl<P: RobotModel<2>> std::fmt::Debug for BatchPlan<'_, P> {
@@ -63,7 +68,25 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         } else {
             &[]
         };
-        BatchPlan { plan, refs, k_ss }
+        BatchPlan {
+            plan,
+            refs,
+            k_ss,
+            simd: true,
+        }
+    }
+
+    /// This plan without the AVX2 loop: every chunk runs the portable lockstep loop (the
+    /// same bits; for tests and comparisons).
+    pub fn portable(mut self) -> Self {
+        self.simd = false;
+        self
+    }
+
+    /// Whether 4-lane chunks of [`SfcFf`] and [`PdFf`] laws run in AVX2 registers here
+    /// (x86-64 with AVX2, not [`BatchPlan::portable`], lockstep applicable).
+    pub fn uses_avx2(&self) -> bool {
+        self.simd && self.is_lockstep() && simd4::avx2_detected()
     }
 
     /// The plan this batch plan reads.
@@ -79,7 +102,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
 
     /// `cs[i]`'s metrics at index i, equal to `plan.metrics(cs[i])`: chunks of [`LANES`]
     /// controllers in lockstep, the remainder one by one.
-    pub fn metrics_batch<C: Controller<2> + ?Sized>(
+    pub fn metrics_batch<C: BatchController + ?Sized>(
         &self,
         cs: &[&C],
     ) -> Vec<Result<Metrics<2>, SimError>> {
@@ -87,7 +110,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     }
 
     /// [`BatchPlan::metrics_batch`] with an explicit lane count `K` (1..=8), for benchmarks.
-    pub fn metrics_lanes<const K: usize, C: Controller<2> + ?Sized>(
+    pub fn metrics_lanes<const K: usize, C: BatchController + ?Sized>(
         &self,
         cs: &[&C],
     ) -> Vec<Result<Metrics<2>, SimError>> {
@@ -98,20 +121,58 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         };
         let mut out = Vec::with_capacity(cs.len());
         let mut chunks = cs.chunks_exact(K);
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = simd4::Avx2::new().filter(|_| (K == 4 || K == 8) && self.simd);
         for chunk in &mut chunks {
+            #[cfg(target_arch = "x86_64")]
+            if let Some(v) = avx2 {
+                if let Some(r) = self.try_x4(v, arm, chunk) {
+                    out.extend(r);
+                    continue;
+                }
+            }
             let lanes: [&C; K] = std::array::from_fn(|l| chunk[l]);
-            out.extend(self.lockstep::<K, C>(arm, &lanes));
+            out.extend(self.lockstep(arm, &C::lanes(&lanes)));
         }
         out.extend(chunks.remainder().iter().map(|c| self.plan.metrics(*c)));
         out
     }
 
+    /// The AVX2 loop for a chunk of 4 or 8 laws that have a 4-lane form (8: two groups of
+    /// four interleaved), or `None`.
+    #[cfg(target_arch = "x86_64")]
+    fn try_x4<C: BatchController + ?Sized>(
+        &self,
+        v: simd4::Avx2,
+        arm: &TwoLinkArm,
+        chunk: &[&C],
+    ) -> Option<Vec<Result<Metrics<2>, SimError>>> {
+        let group = |g: usize| -> Option<LawX4<'_>> {
+            let four: [&C; 4] = std::array::from_fn(|l| chunk[4 * g + l]);
+            C::lanes_x4(&four).map(|law| law.0)
+        };
+        // SAFETY (both calls): the token proves that the processor has AVX2.
+        let out: Vec<_> = match chunk.len() {
+            4 => {
+                let laws = [group(0)?];
+                unsafe { self.lockstep_x4(v, arm, &laws) }.concat()
+            }
+            8 => {
+                let laws = [group(0)?, group(1)?];
+                unsafe { self.lockstep_x4(v, arm, &laws) }.concat()
+            }
+            _ => return None,
+        };
+        Some(out)
+    }
+
     /// The lockstep loop of `K` controllers: the scalar specialised DP5 loop, lane by lane
     /// in the same operation order.
-    fn lockstep<const K: usize, C: Controller<2> + ?Sized>(
+    #[inline(always)]
+    fn lockstep<const K: usize, F: LaneFeedback<K>>(
         &self,
         arm: &TwoLinkArm,
-        cs: &[&C; K],
+        cs: &F,
     ) -> [Result<Metrics<2>, SimError>; K] {
         let cfg = self.plan.config();
         let h = cfg.step;
@@ -126,32 +187,14 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         for k in 0..=n {
             if k == n {
                 let r0 = &self.refs[k * 5];
-                let sc: [_; K] = std::array::from_fn(|l| sin_cos2([y[0][l], y[1][l]]));
-                let (_, tau, u) = stage(arm, cs, lim, r0, &y, &sc);
+                let (_, tau, u) = stage(arm, cs, lim, r0, &y, &sin_cos_lanes(&y));
                 observe(&mut acc, &err, r0, &y, &tau, &u, lim);
                 break;
             }
             let (yn, tau, u) = self.step(arm, cs, &w, lim, k, &y);
             observe(&mut acc, &err, &self.refs[k * 5], &y, &tau, &u, lim);
             y = yn;
-            for l in 0..K {
-                if !(y[0][l] + y[1][l] + y[2][l] + y[3][l]).is_finite() {
-                    let s = state(&y, l);
-                    if let Some(joint) = s.first_non_finite() {
-                        if err[l].is_none() {
-                            err[l] = Some(SimError::Diverged {
-                                t: (k + 1) as f64 * h,
-                                joint,
-                            });
-                            live -= 1;
-                        }
-                        // Masked out: a finite dummy state keeps the lane off slow paths.
-                        for (yi, v) in y.iter_mut().zip(y0) {
-                            yi[l] = v;
-                        }
-                    }
-                }
-            }
+            mask_diverged(&mut y, y0, &mut err, &mut live, (k + 1) as f64 * h);
             if live == 0 {
                 break;
             }
@@ -164,22 +207,21 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
 
     /// One DP5 step of all lanes from `y` at t_k (as the scalar `dp5_two_link_step`).
     #[inline(always)]
-    fn step<const K: usize, C: Controller<2> + ?Sized>(
+    fn step<const K: usize, F: LaneFeedback<K>>(
         &self,
         arm: &TwoLinkArm,
-        cs: &[&C; K],
+        cs: &F,
         w: &Dp5Weights,
         lim: [f64; 2],
         k: usize,
         y: &Lanes<K>,
     ) -> (Lanes<K>, [[f64; K]; 2], [[f64; K]; 2]) {
         let r = &self.refs[k * 5..k * 5 + 6];
-        let q0: [[f64; 2]; K] = std::array::from_fn(|l| [y[0][l], y[1][l]]);
-        let sc0: [_; K] = std::array::from_fn(|l| sin_cos2(q0[l]));
+        let q0 = [y[0], y[1]];
+        let sc0 = sin_cos_lanes(y);
         let (k1, tau, u) = stage(arm, cs, lim, &r[0], y, &sc0);
         let st = |r: &Ref, yi: &Lanes<K>| {
-            let sc: [_; K] =
-                std::array::from_fn(|l| sin_cos2_near([yi[0][l], yi[1][l]], q0[l], sc0[l]));
+            let sc = sin_cos2_near_lanes(&[yi[0], yi[1]], &q0, &sc0);
             stage(arm, cs, lim, r, yi, &sc).0
         };
         let a = &w.a;
@@ -223,7 +265,7 @@ impl<P: RobotModel<2>> SimPlan<P, 2> {
     /// `cs[i]`'s metrics at index i, equal to [`SimPlan::metrics`]`(cs[i])` (bitwise for
     /// the lockstep path, tested); any slice length. Builds a [`BatchPlan`] per call (cheap: it borrows the
     /// plan's references).
-    pub fn metrics_batch<C: Controller<2> + ?Sized>(
+    pub fn metrics_batch<C: BatchController + ?Sized>(
         &self,
         cs: &[&C],
     ) -> Vec<Result<Metrics<2>, SimError>> {
@@ -245,34 +287,50 @@ type Lanes<const K: usize> = [[f64; K]; 4];
 
 /// One stage of all lanes: slopes, applied torques and commands (as the scalar `stage2`).
 #[inline(always)]
-fn stage<const K: usize, C: Controller<2> + ?Sized>(
+fn stage<const K: usize, F: LaneFeedback<K>>(
     arm: &TwoLinkArm,
-    cs: &[&C; K],
+    cs: &F,
     lim: [f64; 2],
     r: &Ref,
     y: &Lanes<K>,
-    sc: &[([f64; 2], [f64; 2]); K],
+    sc: &SinCosLanes<K>,
 ) -> (Lanes<K>, [[f64; K]; 2], [[f64; K]; 2]) {
+    // Plain loops throughout: `array::map` / `from_fn` closures may stay out of line, and
+    // then outside the AVX2 version of the loop.
+    let mut e = [[0.0; K]; 2];
+    let mut ed = [[0.0; K]; 2];
+    for i in 0..2 {
+        for l in 0..K {
+            e[i][l] = r.q[i] - y[i][l];
+            ed[i][l] = r.v[i] - y[2 + i][l];
+        }
+    }
+    let fb = cs.feedback_lanes(&e, &ed);
     let mut u = [[0.0; K]; 2];
-    for l in 0..K {
-        let e = Vector::<2>::new(r.q[0] - y[0][l], r.q[1] - y[1][l]);
-        let ed = Vector::<2>::new(r.v[0] - y[2][l], r.v[1] - y[3][l]);
-        let fb = cs[l].feedback(&e, &ed);
-        u[0][l] = fb[0] + r.ff[0];
-        u[1][l] = fb[1] + r.ff[1];
-    }
     let mut tau = [[0.0; K]; 2];
-    let mut s = [[0.0; K]; 4];
-    for l in 0..K {
-        tau[0][l] = clip(u[0][l], lim[0]);
-        tau[1][l] = clip(u[1][l], lim[1]);
-        let acc = arm.accel_sc(sc[l], [y[2][l], y[3][l]], [tau[0][l], tau[1][l]]);
-        s[0][l] = y[2][l];
-        s[1][l] = y[3][l];
-        s[2][l] = acc[0];
-        s[3][l] = acc[1];
+    for i in 0..2 {
+        for l in 0..K {
+            u[i][l] = fb[i][l] + r.ff[i];
+            tau[i][l] = clip(u[i][l], lim[i]);
+        }
     }
-    (s, tau, u)
+    let acc = arm.accel_sc_lanes(sc, &[y[2], y[3]], &tau);
+    ([y[2], y[3], acc[0], acc[1]], tau, u)
+}
+
+/// `sin_cos2` of each lane's joint angles `[y[0][l], y[1][l]]`, `[angle][lane]`.
+#[inline(always)]
+fn sin_cos_lanes<const K: usize>(y: &Lanes<K>) -> SinCosLanes<K> {
+    let mut s = [[0.0; K]; 2];
+    let mut c = [[0.0; K]; 2];
+    for l in 0..K {
+        let (sl, cl) = sin_cos2([y[0][l], y[1][l]]);
+        for i in 0..2 {
+            s[i][l] = sl[i];
+            c[i][l] = cl[i];
+        }
+    }
+    (s, c)
 }
 
 /// Pushes sample k of every live lane into its accumulator.
@@ -301,6 +359,32 @@ fn observe<const K: usize>(
     }
 }
 
+/// Records [`SimError::Diverged`] (at time `t`, s) for every live lane of `y` whose state
+/// is not finite, and resets such lanes to `y0` (a finite dummy state keeps a masked-out
+/// lane off slow paths).
+#[inline(always)]
+fn mask_diverged<const K: usize>(
+    y: &mut Lanes<K>,
+    y0: [f64; 4],
+    err: &mut [Option<SimError>; K],
+    live: &mut usize,
+    t: f64,
+) {
+    for l in 0..K {
+        if !(y[0][l] + y[1][l] + y[2][l] + y[3][l]).is_finite() {
+            if let Some(joint) = state(y, l).first_non_finite() {
+                if err[l].is_none() {
+                    err[l] = Some(SimError::Diverged { t, joint });
+                    *live -= 1;
+                }
+                for (yi, v) in y.iter_mut().zip(y0) {
+                    yi[l] = v;
+                }
+            }
+        }
+    }
+}
+
 /// Lane `l` as a [`State`].
 fn state<const K: usize>(y: &Lanes<K>, l: usize) -> State<2> {
     State {
@@ -312,5 +396,125 @@ fn state<const K: usize>(y: &Lanes<K>, l: usize) -> State<2> {
 /// `y + k a` componentwise for every lane.
 #[inline(always)]
 fn axpy<const K: usize>(y: &Lanes<K>, k: &Lanes<K>, a: f64) -> Lanes<K> {
-    std::array::from_fn(|i| std::array::from_fn(|l| y[i][l] + k[i][l] * a))
+    let mut out = [[0.0; K]; 4];
+    for i in 0..4 {
+        for l in 0..K {
+            out[i][l] = y[i][l] + k[i][l] * a;
+        }
+    }
+    out
+}
+
+/// Feedback of K controllers at once, lane l = controller l: what the lockstep loop calls at
+/// every stage. Errors `[joint][lane]` in rad and rad/s (`e = qd - q`), feedback in N m;
+/// lane l must equal `Controller::feedback` of controller l bitwise.
+pub trait LaneFeedback<const K: usize> {
+    /// Feedback torques `[joint][lane]`, N m.
+    fn feedback_lanes(&self, e: &[[f64; K]; 2], ed: &[[f64; K]; 2]) -> [[f64; K]; 2];
+}
+
+/// A 2-DOF control law the lockstep loop can batch: how K of them become one
+/// [`LaneFeedback`] (built once per chunk of K simulations). Implemented for [`SfcFf`]
+/// (4-lane AVX2 phi, [`sfc::SfcLanes`]), [`PdFf`] and `dyn Controller<2>` (lane by lane; use
+/// it for any other law).
+pub trait BatchController: Controller<2> {
+    /// The lane view of `cs` (lane l = `cs[l]`).
+    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a;
+
+    /// The 4-lane AVX2 form of `cs`, if this law has one (default: none, and the portable
+    /// lockstep loop runs).
+    fn lanes_x4<'a>(cs: &[&'a Self; 4]) -> Option<LanesX4<'a>> {
+        let _ = cs;
+        None
+    }
+}
+
+/// Four laws in the form the AVX2 lockstep loop evaluates (see
+/// [`BatchController::lanes_x4`]); opaque.
+pub struct LanesX4<'a>(LawX4<'a>);
+
+/// The laws the AVX2 loop knows.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+#[allow(clippy::large_enum_variant)] // built once per chunk, on the stack
+enum LawX4<'a> {
+    /// One 4-lane SFC per joint.
+    Sfc([sfc::SfcLanes<'a, 4>; 2]),
+    /// Gains `[joint][lane]`.
+    Pd(PdFfLanes<4>),
+}
+
+/// Any controllers, lane by lane through [`Controller::feedback`].
+struct PerLane<'a, C: ?Sized, const K: usize>([&'a C; K]);
+
+impl<C: Controller<2> + ?Sized, const K: usize> LaneFeedback<K> for PerLane<'_, C, K> {
+    #[inline(always)]
+    fn feedback_lanes(&self, e: &[[f64; K]; 2], ed: &[[f64; K]; 2]) -> [[f64; K]; 2] {
+        let mut out = [[0.0; K]; 2];
+        for (l, c) in self.0.iter().enumerate() {
+            let f = c.feedback(
+                &Vector::<2>::new(e[0][l], e[1][l]),
+                &Vector::<2>::new(ed[0][l], ed[1][l]),
+            );
+            out[0][l] = f[0];
+            out[1][l] = f[1];
+        }
+        out
+    }
+}
+
+impl<'d> BatchController for dyn Controller<2> + 'd {
+    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a {
+        PerLane(*cs)
+    }
+}
+
+impl BatchController for SfcFf<2> {
+    /// Lane by lane: [`sfc::Sfc::phi`]'s indexed location beats the portable
+    /// [`sfc::SfcLanes::phi`] when the lanes do not share SIMD registers.
+    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a {
+        PerLane(*cs)
+    }
+
+    fn lanes_x4<'a>(cs: &[&'a Self; 4]) -> Option<LanesX4<'a>> {
+        let joint = |i: usize| sfc::SfcLanes::new(cs.map(|c| &c.sfcs()[i]));
+        Some(LanesX4(LawX4::Sfc([joint(0), joint(1)])))
+    }
+}
+
+/// K PD+ff laws: gains `[joint][lane]`.
+struct PdFfLanes<const K: usize> {
+    kp: [[f64; K]; 2],
+    kv: [[f64; K]; 2],
+}
+
+impl<const K: usize> LaneFeedback<K> for PdFfLanes<K> {
+    #[inline(always)]
+    fn feedback_lanes(&self, e: &[[f64; K]; 2], ed: &[[f64; K]; 2]) -> [[f64; K]; 2] {
+        // `PdFf::feedback`: Kp e + Kv ed, componentwise.
+        let mut out = [[0.0; K]; 2];
+        for i in 0..2 {
+            for l in 0..K {
+                out[i][l] = self.kp[i][l] * e[i][l] + self.kv[i][l] * ed[i][l];
+            }
+        }
+        out
+    }
+}
+
+impl BatchController for PdFf<2> {
+    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a {
+        pd_lanes(cs)
+    }
+
+    fn lanes_x4<'a>(cs: &[&'a Self; 4]) -> Option<LanesX4<'a>> {
+        Some(LanesX4(LawX4::Pd(pd_lanes(cs))))
+    }
+}
+
+/// The gains of `cs`, `[joint][lane]`.
+fn pd_lanes<const K: usize>(cs: &[&PdFf<2>; K]) -> PdFfLanes<K> {
+    PdFfLanes {
+        kp: [0, 1].map(|i| cs.map(|c| c.kp[i])),
+        kv: [0, 1].map(|i| cs.map(|c| c.kv[i])),
+    }
 }

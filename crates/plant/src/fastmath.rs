@@ -154,21 +154,127 @@ pub fn sin_cos2_near(
     x0: [f64; 2],
     (s0, c0): ([f64; 2], [f64; 2]),
 ) -> ([f64; 2], [f64; 2]) {
-    let d = [x[0] - x0[0], x[1] - x0[1]];
-    // Written so that a NaN difference fails the test too.
-    if !(d[0].abs() <= NEAR_LIMIT && d[1].abs() <= NEAR_LIMIT) {
-        return sin_cos2(x);
-    }
-    let mut s = [0.0; 2];
-    let mut c = [0.0; 2];
+    let lane = |v: [f64; 2]| [[v[0]], [v[1]]];
+    let (s, c) = sin_cos2_near_lanes(&lane(x), &lane(x0), &(lane(s0), lane(c0)));
+    ([s[0][0], s[1][0]], [c[0][0], c[1][0]])
+}
+
+/// `(sin, cos)` of two angles in each of K lanes, `[angle][lane]`.
+pub type SinCosLanes<const K: usize> = ([[f64; K]; 2], [[f64; K]; 2]);
+
+/// [`sin_cos2_near`] in each of K lanes (`x[i][l]`: angle i of lane l, rad), bitwise equal
+/// lane by lane: the rotation is computed for every lane at once (SIMD-friendly), and a lane
+/// where either angle moved beyond [`NEAR_LIMIT`] (or is NaN) is then recomputed with
+/// [`sin_cos2`], as the scalar function does.
+#[inline(always)]
+pub fn sin_cos2_near_lanes<const K: usize>(
+    x: &[[f64; K]; 2],
+    x0: &[[f64; K]; 2],
+    (s0, c0): &SinCosLanes<K>,
+) -> SinCosLanes<K> {
+    let mut s = [[0.0; K]; 2];
+    let mut c = [[0.0; K]; 2];
+    let mut far = false;
     for i in 0..2 {
-        let z = d[i] * d[i];
-        let sd = d[i] + d[i] * z * (T_S1 + z * (T_S2 + z * T_S3));
-        let cd = 1.0 + z * (T_C1 + z * (T_C2 + z * (T_C3 + z * T_C4)));
-        s[i] = s0[i] * cd + c0[i] * sd;
-        c[i] = c0[i] * cd - s0[i] * sd;
+        for l in 0..K {
+            let d = x[i][l] - x0[i][l];
+            // A NaN difference is far too.
+            far |= d.abs() > NEAR_LIMIT || d.is_nan();
+            let z = d * d;
+            let sd = d + d * z * (T_S1 + z * (T_S2 + z * T_S3));
+            let cd = 1.0 + z * (T_C1 + z * (T_C2 + z * (T_C3 + z * T_C4)));
+            s[i][l] = s0[i][l] * cd + c0[i][l] * sd;
+            c[i][l] = c0[i][l] * cd - s0[i][l] * sd;
+        }
+    }
+    if far {
+        for l in 0..K {
+            let d = [x[0][l] - x0[0][l], x[1][l] - x0[1][l]];
+            if !(d[0].abs() <= NEAR_LIMIT && d[1].abs() <= NEAR_LIMIT) {
+                let (sl, cl) = sin_cos2([x[0][l], x[1][l]]);
+                for i in 0..2 {
+                    s[i][l] = sl[i];
+                    c[i][l] = cl[i];
+                }
+            }
+        }
     }
     (s, c)
+}
+
+/// [`sin_cos2_near_lanes`] for four lanes in AVX2 registers (`x[i]`: angle i of the four
+/// lanes, rad), bitwise equal; lanes beyond [`NEAR_LIMIT`] fall back to [`sin_cos2`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn sin_cos2_near_x4(
+    v: simd4::Avx2,
+    x: [simd4::F64x4; 2],
+    x0: [simd4::F64x4; 2],
+    (s0, c0): ([simd4::F64x4; 2], [simd4::F64x4; 2]),
+) -> ([simd4::F64x4; 2], [simd4::F64x4; 2]) {
+    let lim = v.splat(NEAR_LIMIT);
+    let mut near = 0b1111;
+    let mut s = [v.splat(0.0); 2];
+    let mut c = [v.splat(0.0); 2];
+    for i in 0..2 {
+        let d = x[i].sub(x0[i]);
+        // |d| <= NEAR_LIMIT as NEAR_LIMIT >= |d|: false for NaN, as in the scalar test.
+        near &= lim.ge(d.abs()).bits();
+        let z = d.mul(d);
+        let ps = v
+            .splat(T_S1)
+            .add(z.mul(v.splat(T_S2).add(z.mul(v.splat(T_S3)))));
+        let sd = d.add(d.mul(z).mul(ps));
+        let pc = v.splat(T_C1).add(
+            z.mul(
+                v.splat(T_C2)
+                    .add(z.mul(v.splat(T_C3).add(z.mul(v.splat(T_C4))))),
+            ),
+        );
+        let cd = v.splat(1.0).add(z.mul(pc));
+        s[i] = s0[i].mul(cd).add(c0[i].mul(sd));
+        c[i] = c0[i].mul(cd).sub(s0[i].mul(sd));
+    }
+    if near != 0b1111 {
+        let xa = [x[0].to_array(), x[1].to_array()];
+        let mut sa = [s[0].to_array(), s[1].to_array()];
+        let mut ca = [c[0].to_array(), c[1].to_array()];
+        for l in 0..4 {
+            if near & (1 << l) == 0 {
+                let (sl, cl) = sin_cos2([xa[0][l], xa[1][l]]);
+                for i in 0..2 {
+                    sa[i][l] = sl[i];
+                    ca[i][l] = cl[i];
+                }
+            }
+        }
+        s = [v.load(&sa[0]), v.load(&sa[1])];
+        c = [v.load(&ca[0]), v.load(&ca[1])];
+    }
+    (s, c)
+}
+
+/// [`sin_cos2`] of each of four lanes' two angles (`q[i]`: angle i, rad), lane by lane.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(crate) fn sin_cos2_x4(
+    v: simd4::Avx2,
+    q: [simd4::F64x4; 2],
+) -> ([simd4::F64x4; 2], [simd4::F64x4; 2]) {
+    let (a, b) = (q[0].to_array(), q[1].to_array());
+    let mut s = [[0.0; 4]; 2];
+    let mut c = [[0.0; 4]; 2];
+    for l in 0..4 {
+        let (sl, cl) = sin_cos2([a[l], b[l]]);
+        for i in 0..2 {
+            s[i][l] = sl[i];
+            c[i][l] = cl[i];
+        }
+    }
+    (
+        [v.load(&s[0]), v.load(&s[1])],
+        [v.load(&c[0]), v.load(&c[1])],
+    )
 }
 
 #[cfg(test)]

@@ -283,28 +283,95 @@ impl TwoLinkArm {
         qd: [f64; 2],
         tau: [f64; 2],
     ) -> [f64; 2] {
-        let s12 = s1 * c2 + c1 * s2;
-        let h = self.b * s2;
-        let gb12 = self.gb * s12;
-        let r1 = tau[0] + h * qd[1] * (2.0 * qd[0] + qd[1])
-            - self.ga * s1
-            - gb12
-            - self.fv[0] * qd[0]
-            - coulomb_term(self.fc[0], qd[0]);
+        let a = self.accel_sc_lanes::<1>(
+            &([[s1], [s2]], [[c1], [c2]]),
+            &[[qd[0]], [qd[1]]],
+            &[[tau[0]], [tau[1]]],
+        );
+        [a[0][0], a[1][0]]
+    }
+
+    /// [`TwoLinkArm::accel_sc`] in each of K lanes, `[joint][lane]`, bitwise equal lane by
+    /// lane (the same operations, laid out so that the lanes fill SIMD registers).
+    #[inline(always)]
+    pub fn accel_sc_lanes<const K: usize>(
+        &self,
+        (s, c): &([[f64; K]; 2], [[f64; K]; 2]),
+        qd: &[[f64; K]; 2],
+        tau: &[[f64; K]; 2],
+    ) -> [[f64; K]; 2] {
+        let mut out = [[0.0; K]; 2];
+        for l in 0..K {
+            let (s1, s2, c2) = (s[0][l], s[1][l], c[1][l]);
+            let (v1, v2) = (qd[0][l], qd[1][l]);
+            let s12 = s1 * c2 + c[0][l] * s2;
+            let h = self.b * s2;
+            let gb12 = self.gb * s12;
+            let r1 = tau[0][l] + h * v2 * (2.0 * v1 + v2)
+                - self.ga * s1
+                - gb12
+                - self.fv[0] * v1
+                - coulomb_term(self.fc[0], v1);
+            let r2 =
+                tau[1][l] - h * v1 * v1 - gb12 - self.fv[1] * v2 - coulomb_term(self.fc[1], v2);
+            let m11 = self.a + 2.0 * self.b * c2;
+            let m12 = self.d + self.b * c2;
+            let m22 = self.d;
+            let inv_det = 1.0 / (m11 * m22 - m12 * m12);
+            out[0][l] = (m22 * r1 - m12 * r2) * inv_det;
+            out[1][l] = (m11 * r2 - m12 * r1) * inv_det;
+        }
+        out
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl TwoLinkArm {
+    /// [`TwoLinkArm::accel_sc_lanes`] for four lanes in AVX2 registers, bitwise equal (the
+    /// same operations in the same order): sines `s`, cosines `c`, velocities `qd` (rad/s)
+    /// and torques `tau` (N m) per joint; returns q'' (rad/s^2) per joint.
+    #[inline(always)]
+    pub(crate) fn accel_x4(
+        &self,
+        v: simd4::Avx2,
+        (s, c): ([simd4::F64x4; 2], [simd4::F64x4; 2]),
+        qd: [simd4::F64x4; 2],
+        tau: [simd4::F64x4; 2],
+    ) -> [simd4::F64x4; 2] {
+        let (s1, s2, c2) = (s[0], s[1], c[1]);
+        let (v1, v2) = (qd[0], qd[1]);
+        let s12 = s1.mul(c2).add(c[0].mul(s2));
+        let h = v.splat(self.b).mul(s2);
+        let gb12 = v.splat(self.gb).mul(s12);
+        let r1 = tau[0]
+            .add(h.mul(v2).mul(v.splat(2.0).mul(v1).add(v2)))
+            .sub(v.splat(self.ga).mul(s1))
+            .sub(gb12)
+            .sub(v.splat(self.fv[0]).mul(v1))
+            .sub(coulomb_x4(v, self.fc[0], v1));
         let r2 = tau[1]
-            - h * qd[0] * qd[0]
-            - gb12
-            - self.fv[1] * qd[1]
-            - coulomb_term(self.fc[1], qd[1]);
-        let m11 = self.a + 2.0 * self.b * c2;
-        let m12 = self.d + self.b * c2;
-        let m22 = self.d;
-        let inv_det = 1.0 / (m11 * m22 - m12 * m12);
+            .sub(h.mul(v1).mul(v1))
+            .sub(gb12)
+            .sub(v.splat(self.fv[1]).mul(v2))
+            .sub(coulomb_x4(v, self.fc[1], v2));
+        // `2.0 * self.b * c2` is `(2 b) c2`: the scalar product 2 b is exact.
+        let m11 = v.splat(self.a).add(v.splat(2.0 * self.b).mul(c2));
+        let m12 = v.splat(self.d).add(v.splat(self.b).mul(c2));
+        let m22 = v.splat(self.d);
+        let inv_det = v.splat(1.0).div(m11.mul(m22).sub(m12.mul(m12)));
         [
-            (m22 * r1 - m12 * r2) * inv_det,
-            (m11 * r2 - m12 * r1) * inv_det,
+            m22.mul(r1).sub(m12.mul(r2)).mul(inv_det),
+            m11.mul(r2).sub(m12.mul(r1)).mul(inv_det),
         ]
     }
+}
+
+/// [`coulomb_term`] in four lanes.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn coulomb_x4(v: simd4::Avx2, fc: f64, vel: simd4::F64x4) -> simd4::F64x4 {
+    let zero = v.splat(0.0);
+    simd4::F64x4::select(vel.eq(zero), zero, v.splat(fc).copysign(vel))
 }
 
 /// `fc * sgn(v)` without branches: fc with the sign of v, 0 for v = +-0. (A NaN v gives

@@ -76,7 +76,13 @@ fn sfc_batches_equal_scalar_metrics_for_every_length() {
         same(&plan.metrics_batch_sfc(&refs), &scalar[..len]);
         same(&bp.metrics_lanes::<2, _>(&refs), &scalar[..len]);
         same(&bp.metrics_lanes::<4, _>(&refs), &scalar[..len]);
+        same(&bp.metrics_lanes::<8, _>(&refs), &scalar[..len]);
+        let portable = BatchPlan::new(&plan).portable();
+        assert!(!portable.uses_avx2());
+        same(&portable.metrics_lanes::<4, _>(&refs), &scalar[..len]);
     }
+    // The AVX2 loop runs here whenever the processor has it.
+    assert_eq!(bp.uses_avx2(), simd4::avx2_detected());
     // Deterministic: a second run is identical.
     let refs: Vec<&SfcFf<2>> = cands.iter().collect();
     same(&bp.metrics_batch(&refs), &bp.metrics_batch(&refs));
@@ -138,6 +144,41 @@ fn diverging_lanes_are_masked_and_the_others_continue() {
     same(&bp.metrics_lanes::<4, _>(&cs), &scalar);
     // Every lane of a chunk diverging ends the chunk early.
     let all: Vec<&dyn Controller<2>> = vec![&nan, &big, &nan, &big];
+    let scalar: Vec<_> = all.iter().map(|c| plan.metrics(*c)).collect();
+    same(&bp.metrics_lanes::<4, _>(&all), &scalar);
+}
+
+#[test]
+fn pd_batches_and_diverging_lanes_in_every_loop() {
+    // A NaN gain gives NaN commands, so those lanes diverge at once; the
+    // others must go on unchanged, in the AVX2 loop (4 and 8 lanes) and the portable one.
+    let plan = plan_with(true, SimConfig::paper());
+    let good = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
+    let stiff = PdFf::new(Vector::<2>::new(700.0, 90.0), Vector::<2>::new(60.0, 10.0));
+    let nan = PdFf::new(Vector::<2>::new(f64::NAN, 9.5), Vector::<2>::new(16.0, 4.0));
+    let cs = [
+        &good, &nan, &stiff, &good, &stiff, &good, &nan, &good, &stiff,
+    ];
+    let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
+    assert!(
+        matches!(scalar[1], Err(SimError::Diverged { .. })),
+        "{:?}",
+        scalar[1]
+    );
+    assert!(scalar[0].is_ok() && scalar[2].is_ok());
+    let bp = BatchPlan::new(&plan);
+    same(&bp.metrics_lanes::<4, _>(&cs), &scalar);
+    same(&bp.metrics_lanes::<8, _>(&cs), &scalar);
+    same(&bp.metrics_batch(&cs), &scalar);
+    same(
+        &BatchPlan::new(&plan).portable().metrics_lanes::<4, _>(&cs),
+        &scalar,
+    );
+    // A chunk whose lanes all diverge ends early.
+    let all = [&nan; 4];
     let scalar: Vec<_> = all.iter().map(|c| plan.metrics(*c)).collect();
     same(&bp.metrics_lanes::<4, _>(&all), &scalar);
 }

@@ -8,7 +8,7 @@
 //!
 //! Entry points: [`SfcSpec`] (plain data) -> [`Sfc::new`] (validates every sectorial
 //! condition, or returns an [`SfcError`] naming condition, field, input and values; use
-//! [`check_spec`] for the full list) -> [`Sfc::phi`]. [`analysis::analyse`] bundles the
+//! [`check_spec`] for the full list) -> [`Sfc::phi`] (or [`SfcLanes::phi`] for K maps at once). [`analysis::analyse`] bundles the
 //! property checks, constants, inert parameters and local gains of one SFC; its parts
 //! ([`analysis::check_properties`], [`analysis::constants`], ...) also accept a
 //! [`analysis::Probe`] built from an unvalidated spec or any closure.
@@ -17,9 +17,11 @@
 
 pub mod analysis;
 mod error;
+mod lanes;
 mod map;
 mod spec;
 
 pub use error::SfcError;
+pub use lanes::SfcLanes;
 pub use map::Sfc;
 pub use spec::{check_spec, paper_rule_table, Family, Inference, Input, SfcSpec};

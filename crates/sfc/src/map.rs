@@ -17,11 +17,11 @@ struct Cell {
 
 /// Precomputed evaluation data of one input.
 #[derive(Clone, Debug, PartialEq)]
-struct Axis {
+pub(crate) struct Axis {
     /// m of M = 2m+1 sets.
     m: usize,
     /// Positive breakpoints b_1 < ... < b_n of |x| (the supports), deg or deg/s.
-    breaks: Vec<f64>,
+    pub(crate) breaks: Vec<f64>,
     /// n + 1 cells; cell j starts at b_j (b_0 = 0), the last one extends to infinity.
     cells: Vec<Cell>,
     /// b_n: beyond it the outermost set alone is full.
@@ -29,23 +29,23 @@ struct Axis {
     /// Set that is full (membership 1) at breakpoint b_j, j = 0..n.
     full_at: Vec<usize>,
     /// The fixed-size copy [`Sfc::phi`] uses (valid when n <= [`FAST`]).
-    fast: FastAxis,
+    pub(crate) fast: FastAxis,
 }
 
 /// Most breakpoints per input handled by the fixed-size location of [`Sfc::phi`]
 /// (trapezoidal m <= 4, triangular m <= 8); larger inputs take the general path.
-const FAST: usize = 8;
+pub(crate) const FAST: usize = 8;
 
 /// Fixed-size evaluation data of one input, so that locating a cell needs neither a loop
 /// over a `Vec` nor bounds checks: breakpoints padded with NaN (a comparison with the
 /// padding is false for every |x|, +inf included), and the cells as parallel arrays.
 #[derive(Clone, Copy, Debug)]
-struct FastAxis {
-    breaks: [f64; FAST],
-    start: [f64; FAST + 1],
-    c: [f64; FAST + 1],
-    k: [f64; FAST + 1],
-    top: f64,
+pub(crate) struct FastAxis {
+    pub(crate) breaks: [f64; FAST],
+    pub(crate) start: [f64; FAST + 1],
+    pub(crate) c: [f64; FAST + 1],
+    pub(crate) k: [f64; FAST + 1],
+    pub(crate) top: f64,
 }
 
 /// Bitwise: the NaN padding must compare equal to itself (the data is derived from the
@@ -223,8 +223,8 @@ impl Axis {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sfc {
     spec: SfcSpec,
-    x1: Axis,
-    x2: Axis,
+    pub(crate) x1: Axis,
+    pub(crate) x2: Axis,
     /// Consequent values ybar^{l1,l2} in N m at (l2 + m2) * M1 + (l1 + m1).
     ybar: Vec<f64>,
     cols: usize,
@@ -234,12 +234,12 @@ pub struct Sfc {
     /// so phi needs one contiguous load after locating both inputs.
     /// The x2 slot is the minor index: in a closed loop q~' is the input that depends on
     /// the latest stage slope, so its slot is added last.
-    quads: Vec<[f64; 4]>,
-    slots2: usize,
+    pub(crate) quads: Vec<[f64; 4]>,
+    pub(crate) slots2: usize,
     /// Breakpoints counted by the fixed-size location of product inference: 4 or [`FAST`]
     /// lanes; 0 = the general path (an input with more than [`FAST`] breakpoints, or
     /// minimum inference), so that the fast path needs a single dispatch.
-    lanes: usize,
+    pub(crate) lanes: usize,
     inference: Inference,
     delta: f64,
 }

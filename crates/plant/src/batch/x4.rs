@@ -1,0 +1,285 @@
+//! The lockstep loop of four SFC+ff or PD+ff laws in AVX2 registers (x86-64): the portable
+//! loop of `batch.rs` with every per-lane quantity held as one [`F64x4`], operation for
+//! operation, so the bits are the same (tested against the scalar simulator).
+//!
+//! Everything below the `#[target_feature]` entry is `#[inline(always)]` and free of
+//! closures, so the whole step compiles with AVX2 and each vector method becomes one
+//! instruction.
+
+use super::{mask_diverged, observe, BatchPlan, LawX4, Ref};
+use crate::fastmath::{sin_cos2_near_x4, sin_cos2_x4};
+use crate::metrics::{Metrics, MetricsAcc};
+use crate::model::{RobotModel, TwoLinkArm};
+use crate::sim::{Dp5Weights, SimError};
+use simd4::{Avx2, F64x4};
+
+/// `[q1, q2, q1', q2']` of the four lanes.
+type Y4 = [F64x4; 4];
+
+/// Sines and cosines of both joint angles of the four lanes.
+type Sc4 = ([F64x4; 2], [F64x4; 2]);
+
+impl<P: RobotModel<2>> BatchPlan<'_, P> {
+    /// The metrics of `G` groups of four lanes (lane l of group g = law l of `laws[g]`),
+    /// equal to the portable `lockstep::<4>` of each group (and so to
+    /// [`crate::SimPlan::metrics`] per law). The groups are independent chains of
+    /// dependent operations; interleaving them stage by stage lets the processor overlap
+    /// their latencies.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lockstep_x4<const G: usize>(
+        &self,
+        v: Avx2,
+        arm: &TwoLinkArm,
+        laws: &[LawX4<'_>; G],
+    ) -> [[Result<Metrics<2>, SimError>; 4]; G] {
+        let cfg = self.plan.config();
+        let h = cfg.step;
+        let n = self.plan.n_steps();
+        let w = Dp5Weights::new(h);
+        let lim = [cfg.torque_limits[0], cfg.torque_limits[1]];
+        let y0 = [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]];
+        let start: Y4 = [
+            v.splat(y0[0]),
+            v.splat(y0[1]),
+            v.splat(y0[2]),
+            v.splat(y0[3]),
+        ];
+        let mut y = [start; G];
+        let mut acc = [[MetricsAcc::<2>::new(h, self.k_ss); 4]; G];
+        let mut err: [[Option<SimError>; 4]; G] = std::array::from_fn(|_| [None, None, None, None]);
+        let mut live = 4 * G;
+        let zero = v.splat(0.0);
+        for k in 0..=n {
+            if k == n {
+                let r0 = &self.refs[k * 5];
+                for g in 0..G {
+                    let sc = sin_cos2_x4(v, [y[g][0], y[g][1]]);
+                    let (_, tau, u) = stage(v, arm, &laws[g], lim, r0, &y[g], &sc);
+                    let (ya, ta, ua) = (arrays(&y[g]), arrays(&tau), arrays(&u));
+                    observe(&mut acc[g], &err[g], r0, &ya, &ta, &ua, lim);
+                }
+                break;
+            }
+            let (yn, tau, u) = self.step_x4(v, arm, laws, &w, lim, k, &y);
+            for g in 0..G {
+                let (ya, ta, ua) = (arrays(&y[g]), arrays(&tau[g]), arrays(&u[g]));
+                observe(&mut acc[g], &err[g], &self.refs[k * 5], &ya, &ta, &ua, lim);
+            }
+            y = yn;
+            for g in 0..G {
+                // Every lane finite iff sum - sum == 0 (inf - inf and NaN are NaN).
+                let yg = &mut y[g];
+                let sum = yg[0].add(yg[1]).add(yg[2]).add(yg[3]);
+                if sum.sub(sum).eq(zero).bits() != 0b1111 {
+                    let mut ya = arrays(yg);
+                    mask_diverged(&mut ya, y0, &mut err[g], &mut live, (k + 1) as f64 * h);
+                    for (yi, a) in yg.iter_mut().zip(&ya) {
+                        *yi = v.load(a);
+                    }
+                }
+            }
+            if live == 0 {
+                break;
+            }
+        }
+        std::array::from_fn(|g| {
+            std::array::from_fn(|l| match err[g][l].take() {
+                Some(e) => Err(e),
+                None => Ok(acc[g][l].finish()),
+            })
+        })
+    }
+
+    /// One DP5 step of every group from `y` at t_k (the portable `step`, group after group
+    /// at each stage).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the portable step's arguments plus the token
+    fn step_x4<const G: usize>(
+        &self,
+        v: Avx2,
+        arm: &TwoLinkArm,
+        laws: &[LawX4<'_>; G],
+        w: &Dp5Weights,
+        lim: [f64; 2],
+        k: usize,
+        y: &[Y4; G],
+    ) -> ([Y4; G], [[F64x4; 2]; G], [[F64x4; 2]; G]) {
+        let r = &self.refs[k * 5..k * 5 + 6];
+        let z = v.splat(0.0);
+        let mut sc0 = [([z; 2], [z; 2]); G];
+        let mut tau = [[z; 2]; G];
+        let mut u = [[z; 2]; G];
+        let mut k1 = [[z; 4]; G];
+        for g in 0..G {
+            sc0[g] = sin_cos2_x4(v, [y[g][0], y[g][1]]);
+            (k1[g], tau[g], u[g]) = stage(v, arm, &laws[g], lim, &r[0], &y[g], &sc0[g]);
+        }
+        let a = &w.a;
+        let mut k2 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = axpy(v, &y[g], &k1[g], a[0]);
+            k2[g] = stage_near(v, arm, &laws[g], lim, &r[1], &yi, &y[g], &sc0[g]);
+        }
+        let mut k3 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = axpy(v, &axpy(v, &y[g], &k1[g], a[1]), &k2[g], a[2]);
+            k3[g] = stage_near(v, arm, &laws[g], lim, &r[2], &yi, &y[g], &sc0[g]);
+        }
+        let mut k4 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = axpy(
+                v,
+                &axpy(v, &axpy(v, &y[g], &k1[g], a[3]), &k2[g], a[4]),
+                &k3[g],
+                a[5],
+            );
+            k4[g] = stage_near(v, arm, &laws[g], lim, &r[3], &yi, &y[g], &sc0[g]);
+        }
+        let mut k5 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = axpy(
+                v,
+                &axpy(
+                    v,
+                    &axpy(v, &axpy(v, &y[g], &k1[g], a[6]), &k2[g], a[7]),
+                    &k3[g],
+                    a[8],
+                ),
+                &k4[g],
+                a[9],
+            );
+            k5[g] = stage_near(v, arm, &laws[g], lim, &r[4], &yi, &y[g], &sc0[g]);
+        }
+        let mut k6 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = axpy(
+                v,
+                &axpy(
+                    v,
+                    &axpy(
+                        v,
+                        &axpy(v, &axpy(v, &y[g], &k1[g], a[10]), &k2[g], a[11]),
+                        &k3[g],
+                        a[12],
+                    ),
+                    &k4[g],
+                    a[13],
+                ),
+                &k5[g],
+                a[14],
+            );
+            k6[g] = stage_near(v, arm, &laws[g], lim, &r[5], &yi, &y[g], &sc0[g]);
+        }
+        let b = &w.b;
+        let mut yn = [[z; 4]; G];
+        for g in 0..G {
+            yn[g] = axpy(
+                v,
+                &axpy(
+                    v,
+                    &axpy(
+                        v,
+                        &axpy(v, &axpy(v, &y[g], &k1[g], b[0]), &k3[g], b[1]),
+                        &k4[g],
+                        b[2],
+                    ),
+                    &k5[g],
+                    b[3],
+                ),
+                &k6[g],
+                b[4],
+            );
+        }
+        (yn, tau, u)
+    }
+}
+
+/// A stage whose angles are near those of the step's start `y0` (sines and cosines by
+/// rotation from `sc0`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // `stage`'s arguments plus the step's start
+fn stage_near(
+    v: Avx2,
+    arm: &TwoLinkArm,
+    law: &LawX4<'_>,
+    lim: [f64; 2],
+    r: &Ref,
+    y: &Y4,
+    y0: &Y4,
+    sc0: &Sc4,
+) -> Y4 {
+    let sc = sin_cos2_near_x4(v, [y[0], y[1]], [y0[0], y0[1]], *sc0);
+    stage(v, arm, law, lim, r, y, &sc).0
+}
+
+/// One stage of the four lanes: slopes, applied torques and commands (the portable `stage`).
+#[inline(always)]
+fn stage(
+    v: Avx2,
+    arm: &TwoLinkArm,
+    law: &LawX4<'_>,
+    lim: [f64; 2],
+    r: &Ref,
+    y: &Y4,
+    sc: &Sc4,
+) -> (Y4, [F64x4; 2], [F64x4; 2]) {
+    let e = [v.splat(r.q[0]).sub(y[0]), v.splat(r.q[1]).sub(y[1])];
+    let ed = [v.splat(r.v[0]).sub(y[2]), v.splat(r.v[1]).sub(y[3])];
+    let fb = feedback(v, law, e, ed);
+    let u = [fb[0].add(v.splat(r.ff[0])), fb[1].add(v.splat(r.ff[1]))];
+    let tau = [clip(v, u[0], lim[0]), clip(v, u[1], lim[1])];
+    let acc = arm.accel_x4(v, *sc, [y[2], y[3]], tau);
+    ([y[2], y[3], acc[0], acc[1]], tau, u)
+}
+
+/// The laws' feedback (N m) for errors `e` (rad) and `ed` (rad/s), per joint.
+#[inline(always)]
+fn feedback(v: Avx2, law: &LawX4<'_>, e: [F64x4; 2], ed: [F64x4; 2]) -> [F64x4; 2] {
+    match law {
+        LawX4::Sfc(maps) => {
+            // `f64::to_degrees` is `x * (180 / pi)`; 1.0.to_degrees() is that constant.
+            let deg = v.splat(1.0f64.to_degrees());
+            [
+                maps[0].phi_x4(v, e[0].mul(deg), ed[0].mul(deg)),
+                maps[1].phi_x4(v, e[1].mul(deg), ed[1].mul(deg)),
+            ]
+        }
+        LawX4::Pd(g) => [
+            v.load(&g.kp[0]).mul(e[0]).add(v.load(&g.kv[0]).mul(ed[0])),
+            v.load(&g.kp[1]).mul(e[1]).add(v.load(&g.kv[1]).mul(ed[1])),
+        ],
+    }
+}
+
+/// `sim::clip` lane-wise: `u` limited to `[-lim, lim]` (NaN passes through).
+#[inline(always)]
+fn clip(v: Avx2, u: F64x4, lim: f64) -> F64x4 {
+    let (lo, hi) = (v.splat(-lim), v.splat(lim));
+    let t = F64x4::select(u.lt(lo), lo, u);
+    F64x4::select(t.gt(hi), hi, t)
+}
+
+/// `y + k a` componentwise.
+#[inline(always)]
+fn axpy(v: Avx2, y: &Y4, k: &Y4, a: f64) -> Y4 {
+    let a = v.splat(a);
+    [
+        y[0].add(k[0].mul(a)),
+        y[1].add(k[1].mul(a)),
+        y[2].add(k[2].mul(a)),
+        y[3].add(k[3].mul(a)),
+    ]
+}
+
+/// The lanes of `x` as `[component][lane]` arrays.
+#[inline(always)]
+fn arrays<const M: usize>(x: &[F64x4; M]) -> [[f64; 4]; M] {
+    let mut out = [[0.0; 4]; M];
+    for (o, xi) in out.iter_mut().zip(x) {
+        *o = xi.to_array();
+    }
+    out
+}

@@ -1,0 +1,370 @@
+//! K-lane evaluation of K different SFC maps at once (lane l = map l), for simulating several
+//! GA candidates in lockstep: the same arithmetic as [`Sfc::phi`], laid out structure of
+//! arrays so that the compiler can run the lanes in SIMD registers.
+//!
+//! [`SfcLanes::phi`] is bitwise equal to `maps[l].phi(x1[l], x2[l])` in every lane (tested
+//! here and through the lockstep simulator): the same operations in the same order on the
+//! same precomputed data. Only the control flow differs: the cell data of each input is
+//! selected with a chain of compare-and-blend over the breakpoints instead of an indexed
+//! load, and the division by the denominator (19)/(23) is computed in every lane and
+//! discarded where the denominator is exactly 1, instead of skipped.
+
+use crate::map::{FastAxis, Sfc, FAST};
+#[cfg(target_arch = "x86_64")]
+use simd4::{Avx2, F64x4};
+
+/// The cell data of one input of K maps, transposed to `[entry][lane]` (see `FastAxis`:
+/// breakpoints padded with NaN, which compares false for every |x|).
+#[derive(Clone, Copy, Debug)]
+struct AxisLanes<const K: usize> {
+    breaks: [[f64; K]; FAST],
+    start: [[f64; K]; FAST + 1],
+    c: [[f64; K]; FAST + 1],
+    k: [[f64; K]; FAST + 1],
+    top: [f64; K],
+}
+
+impl<const K: usize> AxisLanes<K> {
+    fn new(axes: [&FastAxis; K]) -> Self {
+        AxisLanes {
+            breaks: std::array::from_fn(|b| std::array::from_fn(|l| axes[l].breaks[b])),
+            start: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].start[j])),
+            c: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].c[j])),
+            k: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].k[j])),
+            top: std::array::from_fn(|l| axes[l].top),
+        }
+    }
+
+    /// Per lane: the slot 2j + (x < 0) and the membership `t` of the slot's outer set, the
+    /// arithmetic of `FastAxis::slot::<L>` (count of breakpoints at or below |x|, |x|
+    /// clamped to `top`, `c + (|x| - start) k`, capped at 1).
+    #[inline(always)]
+    fn slots<const L: usize>(&self, x: &[f64; K]) -> ([usize; K], [f64; K]) {
+        // Plain loops, no `array::map` / `from_fn` closures: those may stay out of line
+        // (and then outside a caller's SIMD target features).
+        let mut ax = [0.0; K];
+        for l in 0..K {
+            ax[l] = x[l].abs();
+        }
+        let mut j = [0_usize; K];
+        let mut start = self.start[0];
+        let mut c = self.c[0];
+        let mut k = self.k[0];
+        // Breakpoints increase, so the masks are a prefix: the last one set selects cell j.
+        for b in 0..L {
+            for l in 0..K {
+                let m = ax[l] >= self.breaks[b][l];
+                j[l] += usize::from(m);
+                start[l] = if m { self.start[b + 1][l] } else { start[l] };
+                c[l] = if m { self.c[b + 1][l] } else { c[l] };
+                k[l] = if m { self.k[b + 1][l] } else { k[l] };
+            }
+        }
+        let mut t = [0.0; K];
+        let mut slot = [0_usize; K];
+        for l in 0..K {
+            let axc = if ax[l] > self.top[l] {
+                self.top[l]
+            } else {
+                ax[l]
+            };
+            let tl = c[l] + (axc - start[l]) * k[l];
+            t[l] = if tl > 1.0 { 1.0 } else { tl };
+            slot[l] = 2 * j[l] + usize::from(x[l] < 0.0);
+        }
+        (slot, t)
+    }
+}
+
+/// K validated SFC maps evaluated together; build one per lockstep chunk (it copies the
+/// maps' breakpoint data, about 0.6 KB per lane, and borrows their consequent tables).
+#[derive(Clone, Debug)]
+pub struct SfcLanes<'a, const K: usize> {
+    maps: [&'a Sfc; K],
+    /// Breakpoints counted per input: 3, 4 or [`FAST`], the first that covers every lane's
+    /// inputs (a shorter input's NaN padding counts nothing; 3 is the paper's trapezoidal
+    /// five-set input), or 0 when some lane takes the
+    /// general path (minimum inference, or more than [`FAST`] breakpoints): then every lane
+    /// calls [`Sfc::phi`].
+    width: usize,
+    x1: AxisLanes<K>,
+    x2: AxisLanes<K>,
+    quads: [&'a [[f64; 4]]; K],
+    slots2: [usize; K],
+    /// `slots2` as f64 (exact), for the slot arithmetic of [`SfcLanes::phi_x4`].
+    slots2_f: [f64; K],
+}
+
+impl<'a, const K: usize> SfcLanes<'a, K> {
+    /// The maps of lanes 0..K.
+    pub fn new(maps: [&'a Sfc; K]) -> Self {
+        let n = maps
+            .iter()
+            .map(|m| m.x1.breaks.len().max(m.x2.breaks.len()))
+            .max()
+            .unwrap_or(0);
+        let width = match n {
+            _ if maps.iter().any(|m| m.lanes == 0) => 0,
+            0..=3 => 3,
+            4 => 4,
+            _ => FAST,
+        };
+        SfcLanes {
+            maps,
+            width,
+            x1: AxisLanes::new(maps.map(|m| &m.x1.fast)),
+            x2: AxisLanes::new(maps.map(|m| &m.x2.fast)),
+            quads: maps.map(|m| m.quads.as_slice()),
+            slots2: maps.map(|m| m.slots2),
+            slots2_f: maps.map(|m| m.slots2 as f64),
+        }
+    }
+
+    /// The maps of lanes 0..K.
+    pub fn maps(&self) -> &[&'a Sfc; K] {
+        &self.maps
+    }
+
+    /// `[maps[l].phi(x1[l], x2[l]) for l in 0..K]` in N m, bitwise (x1 = q~ in deg, x2 = q~'
+    /// in deg/s; SPEC 4 (19)/(23), (37)).
+    #[inline(always)]
+    pub fn phi(&self, x1_deg: &[f64; K], x2_deg_s: &[f64; K]) -> [f64; K] {
+        match self.width {
+            3 => self.phi_fast::<3>(x1_deg, x2_deg_s),
+            4 => self.phi_fast::<4>(x1_deg, x2_deg_s),
+            FAST => self.phi_fast::<FAST>(x1_deg, x2_deg_s),
+            _ => std::array::from_fn(|l| self.maps[l].phi(x1_deg[l], x2_deg_s[l])),
+        }
+    }
+
+    #[inline(always)]
+    fn phi_fast<const L: usize>(&self, x1: &[f64; K], x2: &[f64; K]) -> [f64; K] {
+        let (k1, t1) = self.x1.slots::<L>(x1);
+        let (k2, t2) = self.x2.slots::<L>(x2);
+        let mut q = [[0.0; K]; 4];
+        for l in 0..K {
+            let quad = self.quads[l][k1[l] * self.slots2[l] + k2[l]];
+            for (qi, v) in q.iter_mut().zip(quad) {
+                qi[l] = v;
+            }
+        }
+        let [yaa, yba, yab, ybb] = q;
+        let mut out = [0.0; K];
+        for l in 0..K {
+            // `Sfc::combine_product`, operation for operation.
+            let (s1, s2) = (1.0 - t1[l], 1.0 - t2[l]);
+            let a = s1 * yaa[l] + t1[l] * yab[l];
+            let b = s1 * yba[l] + t1[l] * ybb[l];
+            let num = s2 * a + t2[l] * b;
+            let den = (s1 + t1[l]) * (s2 + t2[l]);
+            let r = num / den;
+            out[l] = if den == 1.0 { num } else { r };
+        }
+        out
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl AxisLanes<4> {
+    /// [`AxisLanes::slots`] in AVX2 registers; the slot comes as an exact f64.
+    #[inline(always)]
+    fn slots_x4<const L: usize>(&self, v: Avx2, x: F64x4) -> (F64x4, F64x4) {
+        let ax = x.abs();
+        let mut j = v.splat(0.0);
+        let mut start = v.load(&self.start[0]);
+        let mut c = v.load(&self.c[0]);
+        let mut k = v.load(&self.k[0]);
+        for b in 0..L {
+            let m = ax.ge(v.load(&self.breaks[b]));
+            j = j.add(m.ones());
+            start = F64x4::select(m, v.load(&self.start[b + 1]), start);
+            c = F64x4::select(m, v.load(&self.c[b + 1]), c);
+            k = F64x4::select(m, v.load(&self.k[b + 1]), k);
+        }
+        let top = v.load(&self.top);
+        let axc = F64x4::select(ax.gt(top), top, ax);
+        let tl = c.add(axc.sub(start).mul(k));
+        let one = v.splat(1.0);
+        let t = F64x4::select(tl.gt(one), one, tl);
+        let slot = j.add(j).add(x.lt(v.splat(0.0)).ones());
+        (slot, t)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl SfcLanes<'_, 4> {
+    /// [`SfcLanes::phi`] in AVX2 registers, bitwise equal lane by lane (x1 = q~ in deg,
+    /// x2 = q~' in deg/s, N m). `#[inline(always)]`: call it from AVX2-compiled code (see
+    /// [`simd4`]).
+    #[inline(always)]
+    pub fn phi_x4(&self, v: Avx2, x1_deg: F64x4, x2_deg_s: F64x4) -> F64x4 {
+        match self.width {
+            3 => self.phi_fast_x4::<3>(v, x1_deg, x2_deg_s),
+            4 => self.phi_fast_x4::<4>(v, x1_deg, x2_deg_s),
+            FAST => self.phi_fast_x4::<FAST>(v, x1_deg, x2_deg_s),
+            _ => v.load(&self.phi(&x1_deg.to_array(), &x2_deg_s.to_array())),
+        }
+    }
+
+    #[inline(always)]
+    fn phi_fast_x4<const L: usize>(&self, v: Avx2, x1: F64x4, x2: F64x4) -> F64x4 {
+        let (k1, t1) = self.x1.slots_x4::<L>(v, x1);
+        let (k2, t2) = self.x2.slots_x4::<L>(v, x2);
+        // Small exact integers: slot1 * slots2 + slot2 is exact in f64.
+        let idx = k1.mul(v.load(&self.slots2_f)).add(k2).to_i32();
+        // No closures here: they could stay out of line, compiled without AVX2.
+        let rows = [
+            v.load(&self.quads[0][idx[0] as usize]),
+            v.load(&self.quads[1][idx[1] as usize]),
+            v.load(&self.quads[2][idx[2] as usize]),
+            v.load(&self.quads[3][idx[3] as usize]),
+        ];
+        let [yaa, yba, yab, ybb] = simd4::transpose(rows);
+        // `Sfc::combine_product`, operation for operation.
+        let one = v.splat(1.0);
+        let (s1, s2) = (one.sub(t1), one.sub(t2));
+        let a = s1.mul(yaa).add(t1.mul(yab));
+        let b = s1.mul(yba).add(t1.mul(ybb));
+        let num = s2.mul(a).add(t2.mul(b));
+        let den = s1.add(t1).mul(s2.add(t2));
+        F64x4::select(den.eq(one), num, num.div(den))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{paper_rule_table, Family, Inference, Input, SfcSpec};
+
+    fn map(s: f64, family: Family, inference: Inference, m1: usize) -> Sfc {
+        let sup = |n: usize, w: f64| (1..=n).map(|i| w * s * (i * i) as f64).collect::<Vec<_>>();
+        let n1 = match family {
+            Family::Trapezoidal => 2 * m1 - 1,
+            Family::Triangular => m1,
+        };
+        let n2 = match family {
+            Family::Trapezoidal => 3,
+            Family::Triangular => 2,
+        };
+        let (m1i, m2i) = (m1 as i32, 2);
+        let rules = if m1 == 2 {
+            paper_rule_table()
+        } else {
+            (-m2i..=m2i)
+                .map(|l2| (-m1i..=m1i).map(|l1| l1 + l2).collect())
+                .collect()
+        };
+        Sfc::new(SfcSpec {
+            family,
+            inference,
+            x1_supports: sup(n1, 2.0),
+            x2_supports: sup(n2, 30.0),
+            singletons: (1..=m1 + 2).map(|i| s * (10.0 * i as f64 + 3.0)).collect(),
+            rules,
+        })
+        .unwrap()
+    }
+
+    fn check<const K: usize>(maps: [&Sfc; K]) {
+        let lanes = SfcLanes::new(maps);
+        let mut seed = 11_u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut pts: Vec<([f64; K], [f64; K])> = (0..2000)
+            .map(|_| {
+                (
+                    std::array::from_fn(|_| next() * 120.0),
+                    std::array::from_fn(|_| next() * 2500.0),
+                )
+            })
+            .collect();
+        // Breakpoints themselves, the origin, infinities and NaN in single lanes.
+        for m in maps {
+            for (&b1, &b2) in m
+                .breakpoints(Input::X1)
+                .iter()
+                .zip(m.breakpoints(Input::X2).iter().cycle())
+            {
+                pts.push(([b1; K], [-b2; K]));
+                pts.push(([-b1; K], [b2; K]));
+            }
+        }
+        pts.push(([0.0; K], [0.0; K]));
+        pts.push(([f64::INFINITY; K], [f64::NEG_INFINITY; K]));
+        pts.push((
+            std::array::from_fn(|l| if l == 0 { f64::NAN } else { 1.0 }),
+            [2.0; K],
+        ));
+        pts.push((
+            [3.0; K],
+            std::array::from_fn(|l| if l + 1 == K { f64::NAN } else { -7.0 }),
+        ));
+        for (x1, x2) in pts {
+            let got = lanes.phi(&x1, &x2);
+            #[cfg(target_arch = "x86_64")]
+            if let (4, Some(t)) = (K, Avx2::new()) {
+                let four = |a: &[f64; K]| -> [f64; 4] { std::array::from_fn(|l| a[l]) };
+                let l4 = SfcLanes::new(std::array::from_fn::<_, 4, _>(|l| maps[l]));
+                let v = l4
+                    .phi_x4(t, t.load(&four(&x1)), t.load(&four(&x2)))
+                    .to_array();
+                for l in 0..4 {
+                    assert!(
+                        v[l].to_bits() == got[l].to_bits() || (v[l].is_nan() && got[l].is_nan()),
+                        "AVX2 lane {l}: {} vs {}",
+                        v[l],
+                        got[l]
+                    );
+                }
+            }
+            for l in 0..K {
+                let want = maps[l].phi(x1[l], x2[l]);
+                assert!(
+                    got[l].to_bits() == want.to_bits() || (got[l].is_nan() && want.is_nan()),
+                    "lane {l}: phi({}, {}) = {} (lanes) vs {want}",
+                    x1[l],
+                    x2[l],
+                    got[l]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_are_bitwise_equal_to_scalar_phi() {
+        let t = Family::Trapezoidal;
+        let p = Inference::Product;
+        let a = map(1.0, t, p, 2);
+        let b = map(0.7, t, p, 2);
+        let c = map(1.3, t, p, 2);
+        let d = map(2.1, t, p, 2);
+        assert_eq!(SfcLanes::new([&a, &b, &c, &d]).width, 3);
+        check([&a, &b, &c, &d]);
+        check([&a, &b]);
+        check([&d]);
+        // Width 8 (m1 = 3: five breakpoints) next to width-4 lanes.
+        let w = map(1.1, t, p, 3);
+        let lanes = SfcLanes::new([&a, &w, &b, &c]);
+        assert_eq!(lanes.width, FAST);
+        check([&a, &w, &b, &c]);
+        // Triangular inputs (two and four breakpoints: widths 3 and 4).
+        let tri = map(0.9, Family::Triangular, p, 2);
+        check([&tri, &a, &tri, &b]);
+        let tri4 = map(0.8, Family::Triangular, p, 4);
+        assert_eq!(SfcLanes::new([&tri4, &a, &tri, &b]).width, 4);
+        check([&tri4, &a, &tri, &b]);
+        // Minimum inference: the general path for the whole chunk.
+        let min = map(1.0, t, Inference::Minimum, 2);
+        assert_eq!(SfcLanes::new([&a, &min]).width, 0);
+        check([&a, &min, &b, &c]);
+        // More than FAST breakpoints (m1 = 5: nine).
+        let big = map(0.5, t, p, 5);
+        assert_eq!(SfcLanes::new([&big, &a]).width, 0);
+        check([&big, &a, &b, &big]);
+        assert_eq!(SfcLanes::new([&a, &b]).maps()[1], &b);
+    }
+}
