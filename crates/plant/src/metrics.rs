@@ -74,7 +74,12 @@ impl JointAcc {
             self.sum_e2_ss += e2;
             self.sum_t2_ss += t2;
         }
-        self.max_t = self.max_t.max(tau.abs());
+        // Explicit comparisons rather than `f64::max` / `min`, whose choice between +0 and -0
+        // is unspecified: the 4-lane accumulator makes the same choice.
+        let at = tau.abs();
+        if at > self.max_t {
+            self.max_t = at;
+        }
         self.n_sat += u64::from(saturated);
         if first {
             self.e0 = e;
@@ -90,7 +95,9 @@ impl JointAcc {
         }
         let sgn0 = self.e0.signum();
         let es = e * sgn0;
-        self.min_signed = self.min_signed.min(es);
+        if es < self.min_signed {
+            self.min_signed = es;
+        }
         if self.rise.is_none() && es <= 0.0 {
             let pe = self.prev_e * sgn0;
             // pe > 0 here (otherwise the rise would have been found at the previous sample).
@@ -141,6 +148,11 @@ impl JointAcc {
         }
     }
 }
+
+#[cfg(target_arch = "x86_64")]
+mod acc4;
+#[cfg(target_arch = "x86_64")]
+pub(crate) use acc4::MetricsAcc4;
 
 /// Streaming accumulator of all joints; samples must be pushed for k = 0, 1, 2, ... in order.
 #[derive(Clone, Copy, Debug)]

@@ -169,6 +169,20 @@ impl M64x4 {
         // SAFETY: AVX2 is present (a mask exists only through a vector).
         M64x4(unsafe { _mm256_and_pd(self.0, o.0) })
     }
+
+    /// Lane-wise or.
+    #[inline(always)]
+    pub fn or(self, o: M64x4) -> M64x4 {
+        // SAFETY: AVX2 is present (a mask exists only through a vector).
+        M64x4(unsafe { _mm256_or_pd(self.0, o.0) })
+    }
+
+    /// Lane-wise `self and not o`.
+    #[inline(always)]
+    pub fn and_not(self, o: M64x4) -> M64x4 {
+        // SAFETY: AVX2 is present (a mask exists only through a vector).
+        M64x4(unsafe { _mm256_andnot_pd(o.0, self.0) })
+    }
 }
 
 /// Rows `r[i]` -> columns: `out[j]` lane i is `r[i]` lane j (a 4x4 transpose).
@@ -230,6 +244,8 @@ mod tests {
             same(x.eq(y).ones().to_array(), [0.0, 1.0, 0.0, 0.0]);
             assert_eq!(x.ge(y).and(x.eq(y)).bits(), 0b0010);
             assert_eq!(x.ge(y).bits(), 0b0011);
+            assert_eq!(x.ge(y).or(x.lt(y)).bits(), 0b1011);
+            assert_eq!(x.ge(y).and_not(x.eq(y)).bits(), 0b0001);
             same(t.splat(2.5).to_array(), [2.5; 4]);
             let ints = [3.0, -7.9, 1e10, 65.0];
             assert_eq!(t.load(&ints).to_i32(), [3, -7, i32::MIN, 65]);

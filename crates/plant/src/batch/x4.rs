@@ -6,11 +6,11 @@
 //! closures, so the whole step compiles with AVX2 and each vector method becomes one
 //! instruction.
 
-use super::{mask_diverged, observe, BatchPlan, LawX4, Ref};
+use super::{mask_diverged, BatchPlan, LawX4, Ref};
 use crate::fastmath::{sin_cos2_near_x4, sin_cos2_x4};
-use crate::metrics::{Metrics, MetricsAcc};
+use crate::metrics::{Metrics, MetricsAcc4};
 use crate::model::{RobotModel, TwoLinkArm};
-use crate::sim::{Dp5Weights, SimError};
+use crate::sim::{Dp5Weights, SimError, SATURATION_TOLERANCE};
 use simd4::{Avx2, F64x4};
 
 /// `[q1, q2, q1', q2']` of the four lanes.
@@ -48,7 +48,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             v.splat(y0[3]),
         ];
         let mut y = [start; G];
-        let mut acc = [[MetricsAcc::<2>::new(h, self.k_ss); 4]; G];
+        let mut acc = [MetricsAcc4::new(v, h, self.k_ss); G];
         let mut err: [[Option<SimError>; 4]; G] = std::array::from_fn(|_| [None, None, None, None]);
         let mut live = 4 * G;
         let zero = v.splat(0.0);
@@ -58,15 +58,13 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                 for g in 0..G {
                     let sc = sin_cos2_x4(v, [y[g][0], y[g][1]]);
                     let (_, tau, u) = stage(v, arm, &laws[g], lim, r0, &y[g], &sc);
-                    let (ya, ta, ua) = (arrays(&y[g]), arrays(&tau), arrays(&u));
-                    observe(&mut acc[g], &err[g], r0, &ya, &ta, &ua, lim);
+                    observe(v, &mut acc[g], r0, &y[g], tau, u, lim);
                 }
                 break;
             }
             let (yn, tau, u) = self.step_x4(v, arm, laws, &w, lim, k, &y);
             for g in 0..G {
-                let (ya, ta, ua) = (arrays(&y[g]), arrays(&tau[g]), arrays(&u[g]));
-                observe(&mut acc[g], &err[g], &self.refs[k * 5], &ya, &ta, &ua, lim);
+                observe(v, &mut acc[g], &self.refs[k * 5], &y[g], tau[g], u[g], lim);
             }
             y = yn;
             for g in 0..G {
@@ -88,7 +86,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         std::array::from_fn(|g| {
             std::array::from_fn(|l| match err[g][l].take() {
                 Some(e) => Err(e),
-                None => Ok(acc[g][l].finish()),
+                None => Ok(acc[g].finish(l)),
             })
         })
     }
@@ -252,6 +250,32 @@ fn feedback(v: Avx2, law: &LawX4<'_>, e: [F64x4; 2], ed: [F64x4; 2]) -> [F64x4; 
             v.load(&g.kp[1]).mul(e[1]).add(v.load(&g.kv[1]).mul(ed[1])),
         ],
     }
+}
+
+/// Pushes sample k of the four lanes (the portable `observe`; a diverged lane's figures
+/// are updated too, and never read).
+#[inline(always)]
+fn observe(
+    v: Avx2,
+    acc: &mut MetricsAcc4,
+    r0: &Ref,
+    y: &Y4,
+    tau: [F64x4; 2],
+    u: [F64x4; 2],
+    lim: [f64; 2],
+) {
+    let deg = v.splat(1.0f64.to_degrees());
+    let e = [
+        v.splat(r0.q[0]).sub(y[0]).mul(deg),
+        v.splat(r0.q[1]).sub(y[1]).mul(deg),
+    ];
+    let sat = [
+        u[0].abs()
+            .gt(v.splat(lim[0] * (1.0 + SATURATION_TOLERANCE))),
+        u[1].abs()
+            .gt(v.splat(lim[1] * (1.0 + SATURATION_TOLERANCE))),
+    ];
+    acc.push(v, e, tau, sat);
 }
 
 /// `sim::clip` lane-wise: `u` limited to `[-lim, lim]` (NaN passes through).
