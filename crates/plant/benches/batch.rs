@@ -1,6 +1,7 @@
 //! Criterion bench: paper simulations (DP5, 2.5 ms, Coulomb friction, SFC+ff) per candidate,
-//! scalar `SimPlan::metrics` vs the lockstep `BatchPlan` with K = 2, 4 and 8 lanes (AVX2 where
-//! the processor has it: one or two groups of four lanes) and the portable K = 4 loop.
+//! scalar `SimPlan::metrics` vs the lockstep `BatchPlan` with K = 2, 4 and 8 lanes (the best
+//! SIMD the processor has: AVX-512 for 8 lanes, AVX2 for 4), AVX2 for 8 lanes (two groups
+//! of four) and the portable K = 4 loop.
 //! Each iteration simulates 8 candidates; divide the time by 8 for one simulation.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
@@ -35,6 +36,10 @@ fn batch(c: &mut Criterion) {
     });
     c.bench_function("batch/k8_x8", |b| {
         b.iter(|| black_box(bp.metrics_lanes::<8, _>(black_box(&cs))))
+    });
+    let avx2 = BatchPlan::new(&plan).with_simd(plant::batch::Simd::Avx2);
+    c.bench_function("batch/k8_x8_avx2", |b| {
+        b.iter(|| black_box(avx2.metrics_lanes::<8, _>(black_box(&cs))))
     });
     let portable = BatchPlan::new(&plan).portable();
     c.bench_function("batch/k4_x8_portable", |b| {

@@ -24,8 +24,34 @@ use crate::{Controller, PdFf, SfcFf, Vector};
 #[cfg(target_arch = "x86_64")]
 mod x4;
 
-/// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`].
-pub const LANES: usize = 4;
+/// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`]: one AVX-512
+/// register of f64, two AVX2 registers interleaved, or eight portable lanes.
+pub const LANES: usize = 8;
+
+/// The instruction set a [`BatchPlan`] runs SFC+ff and PD+ff chunks with (ordered: each
+/// includes the ones before it). The results are bitwise the same with every one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Simd {
+    /// Plain Rust, lane by lane.
+    Portable,
+    /// AVX2, four lanes per register (chunks of 4, or of 8 as two interleaved groups).
+    Avx2,
+    /// AVX-512F, eight lanes per register (chunks of 8; chunks of 4 take AVX2).
+    Avx512,
+}
+
+impl Simd {
+    /// The best this processor has.
+    pub fn detected() -> Simd {
+        if simd4::avx512_detected() {
+            Simd::Avx512
+        } else if simd4::avx2_detected() {
+            Simd::Avx2
+        } else {
+            Simd::Portable
+        }
+    }
+}
 
 /// Desired state and feedforward at one stage time (the plan's table).
 type Ref = Reference<2>;
@@ -38,8 +64,8 @@ pub struct BatchPlan<'a, P: RobotModel<2>> {
     /// does not apply.
     refs: &'a [Ref],
     k_ss: u64,
-    /// Whether 4-lane chunks may take the AVX2 loop (see [`BatchPlan::portable`]).
-    simd: bool,
+    /// The instruction set of SIMD chunks (see [`BatchPlan::with_simd`]).
+    simd: Simd,
 }
 
 impl<P: RobotModel<2>> std::fmt::Debug for BatchPlan<'_, P> {
@@ -72,21 +98,30 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
             plan,
             refs,
             k_ss,
-            simd: true,
+            simd: Simd::detected(),
         }
     }
 
-    /// This plan without the AVX2 loop: every chunk runs the portable lockstep loop (the
-    /// same bits; for tests and comparisons).
-    pub fn portable(mut self) -> Self {
-        self.simd = false;
+    /// This plan with at most the instruction set `max` (what the processor lacks is never
+    /// used): the same bits, for tests and comparisons.
+    pub fn with_simd(mut self, max: Simd) -> Self {
+        self.simd = max.min(Simd::detected());
         self
     }
 
-    /// Whether 4-lane chunks of [`SfcFf`] and [`PdFf`] laws run in AVX2 registers here
-    /// (x86-64 with AVX2, not [`BatchPlan::portable`], lockstep applicable).
-    pub fn uses_avx2(&self) -> bool {
-        self.simd && self.is_lockstep() && simd4::avx2_detected()
+    /// This plan without SIMD: every chunk runs the portable lockstep loop.
+    pub fn portable(self) -> Self {
+        self.with_simd(Simd::Portable)
+    }
+
+    /// The instruction set chunks of [`SfcFf`] and [`PdFf`] laws run with
+    /// ([`Simd::Portable`] when the lockstep loop does not apply).
+    pub fn simd(&self) -> Simd {
+        if self.is_lockstep() {
+            self.simd
+        } else {
+            Simd::Portable
+        }
     }
 
     /// The plan this batch plan reads.
@@ -101,7 +136,8 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     }
 
     /// `cs[i]`'s metrics at index i, equal to `plan.metrics(cs[i])`: chunks of [`LANES`]
-    /// controllers in lockstep, the remainder one by one.
+    /// controllers in lockstep, the remainder one by one (or, in SIMD, as one chunk padded
+    /// with copies of its last law).
     pub fn metrics_batch<C: BatchController + ?Sized>(
         &self,
         cs: &[&C],
@@ -121,45 +157,74 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         };
         let mut out = Vec::with_capacity(cs.len());
         let mut chunks = cs.chunks_exact(K);
-        #[cfg(target_arch = "x86_64")]
-        let avx2 = simd4::Avx2::new().filter(|_| (K == 4 || K == 8) && self.simd);
         for chunk in &mut chunks {
-            #[cfg(target_arch = "x86_64")]
-            if let Some(v) = avx2 {
-                if let Some(r) = self.try_x4(v, arm, chunk) {
-                    out.extend(r);
-                    continue;
-                }
+            if let Some(r) = self.simd_chunk(arm, chunk) {
+                out.extend(r);
+                continue;
             }
             let lanes: [&C; K] = std::array::from_fn(|l| chunk[l]);
             out.extend(self.lockstep(arm, &C::lanes(&lanes)));
         }
-        out.extend(chunks.remainder().iter().map(|c| self.plan.metrics(*c)));
+        let rest = chunks.remainder();
+        if rest.len() >= 2 {
+            // One padded SIMD chunk costs about one simulation per lane-group, less than the
+            // remaining simulations one by one; the padding lanes' results are dropped.
+            let padded: Vec<&C> = (0..K).map(|l| rest[l.min(rest.len() - 1)]).collect();
+            if let Some(r) = self.simd_chunk(arm, &padded) {
+                out.extend(r.into_iter().take(rest.len()));
+                return out;
+            }
+        }
+        out.extend(rest.iter().map(|c| self.plan.metrics(*c)));
         out
     }
 
-    /// The AVX2 loop for a chunk of 4 or 8 laws that have a 4-lane form (8: two groups of
-    /// four interleaved), or `None`.
-    #[cfg(target_arch = "x86_64")]
-    fn try_x4<C: BatchController + ?Sized>(
+    /// The SIMD loop for a chunk of 4 or 8 laws that have a SIMD form, or `None` (other
+    /// lengths, laws, architectures, or [`Simd::Portable`]).
+    fn simd_chunk<C: BatchController + ?Sized>(
         &self,
-        v: simd4::Avx2,
         arm: &TwoLinkArm,
         chunk: &[&C],
     ) -> Option<Vec<Result<Metrics<2>, SimError>>> {
-        let group = |g: usize| -> Option<LawX4<'_>> {
-            let four: [&C; 4] = std::array::from_fn(|l| chunk[4 * g + l]);
-            C::lanes_x4(&four).map(|law| law.0)
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.simd_chunk_x86(arm, chunk)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = (arm, chunk);
+            None
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn simd_chunk_x86<C: BatchController + ?Sized>(
+        &self,
+        arm: &TwoLinkArm,
+        chunk: &[&C],
+    ) -> Option<Vec<Result<Metrics<2>, SimError>>> {
+        let four = |g: usize| -> Option<LawV<'_, 4>> {
+            let cs: [&C; 4] = std::array::from_fn(|l| chunk[4 * g + l]);
+            C::lanes_simd(&cs).map(|law| law.0)
         };
-        // SAFETY (both calls): the token proves that the processor has AVX2.
-        let out: Vec<_> = match chunk.len() {
-            4 => {
-                let laws = [group(0)?];
-                unsafe { self.lockstep_x4(v, arm, &laws) }.concat()
+        // SAFETY (each call): the token was just obtained, so the processor has the
+        // instruction set.
+        let out = match (self.simd, chunk.len()) {
+            (Simd::Avx512, 8) => {
+                let v = simd4::Avx512::new()?;
+                let cs: [&C; 8] = std::array::from_fn(|l| chunk[l]);
+                let laws = [C::lanes_simd(&cs)?.0];
+                unsafe { self.lockstep_avx512(v, arm, &laws) }.concat()
             }
-            8 => {
-                let laws = [group(0)?, group(1)?];
-                unsafe { self.lockstep_x4(v, arm, &laws) }.concat()
+            (Simd::Avx2 | Simd::Avx512, 4) => {
+                let v = simd4::Avx2::new()?;
+                let laws = [four(0)?];
+                unsafe { self.lockstep_avx2(v, arm, &laws) }.concat()
+            }
+            (Simd::Avx2, 8) => {
+                let v = simd4::Avx2::new()?;
+                let laws = [four(0)?, four(1)?];
+                unsafe { self.lockstep_avx2(v, arm, &laws) }.concat()
             }
             _ => return None,
         };
@@ -421,26 +486,26 @@ pub trait BatchController: Controller<2> {
     /// The lane view of `cs` (lane l = `cs[l]`).
     fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a;
 
-    /// The 4-lane AVX2 form of `cs`, if this law has one (default: none, and the portable
-    /// lockstep loop runs).
-    fn lanes_x4<'a>(cs: &[&'a Self; 4]) -> Option<LanesX4<'a>> {
+    /// The K-lane SIMD form of `cs` (K = 4 or 8), if this law has one (default: none, and
+    /// the portable lockstep loop runs).
+    fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
         let _ = cs;
         None
     }
 }
 
-/// Four laws in the form the AVX2 lockstep loop evaluates (see
-/// [`BatchController::lanes_x4`]); opaque.
-pub struct LanesX4<'a>(LawX4<'a>);
+/// K laws in the form the SIMD lockstep loop evaluates (see
+/// [`BatchController::lanes_simd`]); opaque.
+pub struct LanesV<'a, const K: usize>(LawV<'a, K>);
 
-/// The laws the AVX2 loop knows.
+/// The laws the SIMD loop knows.
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 #[allow(clippy::large_enum_variant)] // built once per chunk, on the stack
-enum LawX4<'a> {
-    /// One 4-lane SFC per joint.
-    Sfc([sfc::SfcLanes<'a, 4>; 2]),
+enum LawV<'a, const K: usize> {
+    /// One K-lane SFC per joint.
+    Sfc([sfc::SfcLanes<'a, K>; 2]),
     /// Gains `[joint][lane]`.
-    Pd(PdFfLanes<4>),
+    Pd(PdFfLanes<K>),
 }
 
 /// Any controllers, lane by lane through [`Controller::feedback`].
@@ -475,9 +540,9 @@ impl BatchController for SfcFf<2> {
         PerLane(*cs)
     }
 
-    fn lanes_x4<'a>(cs: &[&'a Self; 4]) -> Option<LanesX4<'a>> {
+    fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
         let joint = |i: usize| sfc::SfcLanes::new(cs.map(|c| &c.sfcs()[i]));
-        Some(LanesX4(LawX4::Sfc([joint(0), joint(1)])))
+        Some(LanesV(LawV::Sfc([joint(0), joint(1)])))
     }
 }
 
@@ -506,8 +571,8 @@ impl BatchController for PdFf<2> {
         pd_lanes(cs)
     }
 
-    fn lanes_x4<'a>(cs: &[&'a Self; 4]) -> Option<LanesX4<'a>> {
-        Some(LanesX4(LawX4::Pd(pd_lanes(cs))))
+    fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
+        Some(LanesV(LawV::Pd(pd_lanes(cs))))
     }
 }
 

@@ -10,6 +10,8 @@
 // The literals are fdlibm's, digit for digit, so they can be checked against the source.
 #![allow(clippy::excessive_precision)]
 
+use simd4::{Isa, Mask, Vf64};
+
 /// Largest |x| (rad) reduced here; beyond it the standard library is used.
 pub const REDUCTION_LIMIT: f64 = 1.0e5;
 
@@ -202,18 +204,19 @@ pub fn sin_cos2_near_lanes<const K: usize>(
     (s, c)
 }
 
-/// [`sin_cos2_near_lanes`] for four lanes in AVX2 registers (`x[i]`: angle i of the four
-/// lanes, rad), bitwise equal; lanes beyond [`NEAR_LIMIT`] fall back to [`sin_cos2`].
-#[cfg(target_arch = "x86_64")]
+/// [`sin_cos2_near_lanes`] for K lanes in SIMD registers ([`simd4`]; `x[i]`: angle i of
+/// every lane, rad), bitwise equal; lanes beyond [`NEAR_LIMIT`] fall back to [`sin_cos2`].
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
 #[inline(always)]
-pub(crate) fn sin_cos2_near_x4(
-    v: simd4::Avx2,
-    x: [simd4::F64x4; 2],
-    x0: [simd4::F64x4; 2],
-    (s0, c0): ([simd4::F64x4; 2], [simd4::F64x4; 2]),
-) -> ([simd4::F64x4; 2], [simd4::F64x4; 2]) {
+pub(crate) fn sin_cos2_near_v<T: Isa<K>, const K: usize>(
+    v: T,
+    x: [T::V; 2],
+    x0: [T::V; 2],
+    (s0, c0): ([T::V; 2], [T::V; 2]),
+) -> ([T::V; 2], [T::V; 2]) {
     let lim = v.splat(NEAR_LIMIT);
-    let mut near = 0b1111;
+    let all = (1_u32 << K) - 1;
+    let mut near = all;
     let mut s = [v.splat(0.0); 2];
     let mut c = [v.splat(0.0); 2];
     for i in 0..2 {
@@ -235,11 +238,11 @@ pub(crate) fn sin_cos2_near_x4(
         s[i] = s0[i].mul(cd).add(c0[i].mul(sd));
         c[i] = c0[i].mul(cd).sub(s0[i].mul(sd));
     }
-    if near != 0b1111 {
+    if near != all {
         let xa = [x[0].to_array(), x[1].to_array()];
         let mut sa = [s[0].to_array(), s[1].to_array()];
         let mut ca = [c[0].to_array(), c[1].to_array()];
-        for l in 0..4 {
+        for l in 0..K {
             if near & (1 << l) == 0 {
                 let (sl, cl) = sin_cos2([xa[0][l], xa[1][l]]);
                 for i in 0..2 {
@@ -254,17 +257,14 @@ pub(crate) fn sin_cos2_near_x4(
     (s, c)
 }
 
-/// [`sin_cos2`] of each of four lanes' two angles (`q[i]`: angle i, rad), lane by lane.
-#[cfg(target_arch = "x86_64")]
+/// [`sin_cos2`] of each of K lanes' two angles (`q[i]`: angle i, rad), lane by lane.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
 #[inline(always)]
-pub(crate) fn sin_cos2_x4(
-    v: simd4::Avx2,
-    q: [simd4::F64x4; 2],
-) -> ([simd4::F64x4; 2], [simd4::F64x4; 2]) {
+pub(crate) fn sin_cos2_v<T: Isa<K>, const K: usize>(v: T, q: [T::V; 2]) -> ([T::V; 2], [T::V; 2]) {
     let (a, b) = (q[0].to_array(), q[1].to_array());
-    let mut s = [[0.0; 4]; 2];
-    let mut c = [[0.0; 4]; 2];
-    for l in 0..4 {
+    let mut s = [[0.0; K]; 2];
+    let mut c = [[0.0; K]; 2];
+    for l in 0..K {
         let (sl, cl) = sin_cos2([a[l], b[l]]);
         for i in 0..2 {
             s[i][l] = sl[i];

@@ -149,10 +149,10 @@ impl JointAcc {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
 mod acc4;
 #[cfg(target_arch = "x86_64")]
-pub(crate) use acc4::MetricsAcc4;
+pub(crate) use acc4::MetricsAccV;
 
 /// Streaming accumulator of all joints; samples must be pushed for k = 0, 1, 2, ... in order.
 #[derive(Clone, Copy, Debug)]

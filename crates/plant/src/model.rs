@@ -3,6 +3,7 @@
 use crate::fastmath::{sin_cos, sin_cos2};
 use crate::{Matrix, Vector};
 use serde::{Deserialize, Serialize};
+use simd4::{Isa, Vf64};
 
 /// Rigid-arm dynamics (1) `M(q) q'' + C(q, q') q' + g(q) + f(q') = tau` with friction (2).
 ///
@@ -325,19 +326,19 @@ impl TwoLinkArm {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
 impl TwoLinkArm {
-    /// [`TwoLinkArm::accel_sc_lanes`] for four lanes in AVX2 registers, bitwise equal (the
-    /// same operations in the same order): sines `s`, cosines `c`, velocities `qd` (rad/s)
-    /// and torques `tau` (N m) per joint; returns q'' (rad/s^2) per joint.
+    /// [`TwoLinkArm::accel_sc_lanes`] for K lanes in SIMD registers ([`simd4`]), bitwise
+    /// equal (the same operations in the same order): sines `s`, cosines `c`, velocities
+    /// `qd` (rad/s) and torques `tau` (N m) per joint; returns q'' (rad/s^2) per joint.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
     #[inline(always)]
-    pub(crate) fn accel_x4(
+    pub(crate) fn accel_v<T: Isa<K>, const K: usize>(
         &self,
-        v: simd4::Avx2,
-        (s, c): ([simd4::F64x4; 2], [simd4::F64x4; 2]),
-        qd: [simd4::F64x4; 2],
-        tau: [simd4::F64x4; 2],
-    ) -> [simd4::F64x4; 2] {
+        v: T,
+        (s, c): ([T::V; 2], [T::V; 2]),
+        qd: [T::V; 2],
+        tau: [T::V; 2],
+    ) -> [T::V; 2] {
         let (s1, s2, c2) = (s[0], s[1], c[1]);
         let (v1, v2) = (qd[0], qd[1]);
         let s12 = s1.mul(c2).add(c[0].mul(s2));
@@ -348,12 +349,12 @@ impl TwoLinkArm {
             .sub(v.splat(self.ga).mul(s1))
             .sub(gb12)
             .sub(v.splat(self.fv[0]).mul(v1))
-            .sub(coulomb_x4(v, self.fc[0], v1));
+            .sub(coulomb_v(v, self.fc[0], v1));
         let r2 = tau[1]
             .sub(h.mul(v1).mul(v1))
             .sub(gb12)
             .sub(v.splat(self.fv[1]).mul(v2))
-            .sub(coulomb_x4(v, self.fc[1], v2));
+            .sub(coulomb_v(v, self.fc[1], v2));
         // `2.0 * self.b * c2` is `(2 b) c2`: the scalar product 2 b is exact.
         let m11 = v.splat(self.a).add(v.splat(2.0 * self.b).mul(c2));
         let m12 = v.splat(self.d).add(v.splat(self.b).mul(c2));
@@ -366,12 +367,12 @@ impl TwoLinkArm {
     }
 }
 
-/// [`coulomb_term`] in four lanes.
-#[cfg(target_arch = "x86_64")]
+/// [`coulomb_term`] in K lanes.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
 #[inline(always)]
-fn coulomb_x4(v: simd4::Avx2, fc: f64, vel: simd4::F64x4) -> simd4::F64x4 {
+fn coulomb_v<T: Isa<K>, const K: usize>(v: T, fc: f64, vel: T::V) -> T::V {
     let zero = v.splat(0.0);
-    simd4::F64x4::select(vel.eq(zero), zero, v.splat(fc).copysign(vel))
+    v.select(vel.eq(zero), zero, v.splat(fc).copysign(vel))
 }
 
 /// `fc * sgn(v)` without branches: fc with the sign of v, 0 for v = +-0. (A NaN v gives

@@ -1,6 +1,6 @@
 //! The lockstep batch path equals the scalar `SimPlan::metrics` per candidate.
 
-use plant::batch::{BatchPlan, LANES};
+use plant::batch::{BatchPlan, Simd, LANES};
 use plant::{
     Controller, ControllerMode, ExpSine, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError,
     SimPlan, TwoLinkArm, TwoLinkParams, Vector,
@@ -77,12 +77,18 @@ fn sfc_batches_equal_scalar_metrics_for_every_length() {
         same(&bp.metrics_lanes::<2, _>(&refs), &scalar[..len]);
         same(&bp.metrics_lanes::<4, _>(&refs), &scalar[..len]);
         same(&bp.metrics_lanes::<8, _>(&refs), &scalar[..len]);
-        let portable = BatchPlan::new(&plan).portable();
-        assert!(!portable.uses_avx2());
-        same(&portable.metrics_lanes::<4, _>(&refs), &scalar[..len]);
+        // Every instruction set the processor has (AVX2: 8 lanes as two groups of 4).
+        for isa in [Simd::Portable, Simd::Avx2, Simd::Avx512] {
+            let p = BatchPlan::new(&plan).with_simd(isa);
+            assert!(p.simd() <= isa);
+            same(&p.metrics_lanes::<4, _>(&refs), &scalar[..len]);
+            same(&p.metrics_lanes::<8, _>(&refs), &scalar[..len]);
+            same(&p.metrics_batch(&refs), &scalar[..len]);
+        }
     }
-    // The AVX2 loop runs here whenever the processor has it.
-    assert_eq!(bp.uses_avx2(), simd4::avx2_detected());
+    // The best loop runs whenever the processor has it.
+    assert_eq!(bp.simd(), Simd::detected());
+    assert_eq!(Simd::detected() >= Simd::Avx2, simd4::avx2_detected());
     // Deterministic: a second run is identical.
     let refs: Vec<&SfcFf<2>> = cands.iter().collect();
     same(&bp.metrics_batch(&refs), &bp.metrics_batch(&refs));
@@ -178,9 +184,10 @@ fn pd_batches_and_diverging_lanes_in_every_loop() {
         &scalar,
     );
     // A chunk whose lanes all diverge ends early.
-    let all = [&nan; 4];
+    let all = [&nan; 8];
     let scalar: Vec<_> = all.iter().map(|c| plan.metrics(*c)).collect();
     same(&bp.metrics_lanes::<4, _>(&all), &scalar);
+    same(&bp.metrics_lanes::<8, _>(&all), &scalar);
 }
 
 #[test]

@@ -10,8 +10,7 @@
 //! discarded where the denominator is exactly 1, instead of skipped.
 
 use crate::map::{FastAxis, Sfc, FAST};
-#[cfg(target_arch = "x86_64")]
-use simd4::{Avx2, F64x4};
+use simd4::{Isa, Vf64};
 
 /// The cell data of one input of K maps, transposed to `[entry][lane]` (see `FastAxis`:
 /// breakpoints padded with NaN, which compares false for every |x|).
@@ -164,11 +163,10 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-impl AxisLanes<4> {
-    /// [`AxisLanes::slots`] in AVX2 registers; the slot comes as an exact f64.
+impl<const K: usize> AxisLanes<K> {
+    /// [`AxisLanes::slots`] in SIMD registers; the slot comes as an exact f64.
     #[inline(always)]
-    fn slots_x4<const L: usize>(&self, v: Avx2, x: F64x4) -> (F64x4, F64x4) {
+    fn slots_v<T: Isa<K>, const L: usize>(&self, v: T, x: T::V) -> (T::V, T::V) {
         let ax = x.abs();
         let mut j = v.splat(0.0);
         let mut start = v.load(&self.start[0]);
@@ -176,50 +174,47 @@ impl AxisLanes<4> {
         let mut k = v.load(&self.k[0]);
         for b in 0..L {
             let m = ax.ge(v.load(&self.breaks[b]));
-            j = j.add(m.ones());
-            start = F64x4::select(m, v.load(&self.start[b + 1]), start);
-            c = F64x4::select(m, v.load(&self.c[b + 1]), c);
-            k = F64x4::select(m, v.load(&self.k[b + 1]), k);
+            j = j.add(v.ones(m));
+            start = v.select(m, v.load(&self.start[b + 1]), start);
+            c = v.select(m, v.load(&self.c[b + 1]), c);
+            k = v.select(m, v.load(&self.k[b + 1]), k);
         }
         let top = v.load(&self.top);
-        let axc = F64x4::select(ax.gt(top), top, ax);
+        let axc = v.select(ax.gt(top), top, ax);
         let tl = c.add(axc.sub(start).mul(k));
         let one = v.splat(1.0);
-        let t = F64x4::select(tl.gt(one), one, tl);
-        let slot = j.add(j).add(x.lt(v.splat(0.0)).ones());
+        let t = v.select(tl.gt(one), one, tl);
+        let slot = j.add(j).add(v.ones(x.lt(v.splat(0.0))));
         (slot, t)
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-impl SfcLanes<'_, 4> {
-    /// [`SfcLanes::phi`] in AVX2 registers, bitwise equal lane by lane (x1 = q~ in deg,
-    /// x2 = q~' in deg/s, N m). `#[inline(always)]`: call it from AVX2-compiled code (see
-    /// [`simd4`]).
+impl<const K: usize> SfcLanes<'_, K> {
+    /// [`SfcLanes::phi`] in SIMD registers ([`simd4`]: AVX2 for K = 4, AVX-512 for K = 8),
+    /// bitwise equal lane by lane (x1 = q~ in deg, x2 = q~' in deg/s, N m).
+    /// `#[inline(always)]`: call it from code compiled with the token's features.
     #[inline(always)]
-    pub fn phi_x4(&self, v: Avx2, x1_deg: F64x4, x2_deg_s: F64x4) -> F64x4 {
+    pub fn phi_v<T: Isa<K>>(&self, v: T, x1_deg: T::V, x2_deg_s: T::V) -> T::V {
         match self.width {
-            3 => self.phi_fast_x4::<3>(v, x1_deg, x2_deg_s),
-            4 => self.phi_fast_x4::<4>(v, x1_deg, x2_deg_s),
-            FAST => self.phi_fast_x4::<FAST>(v, x1_deg, x2_deg_s),
+            3 => self.phi_fast_v::<T, 3>(v, x1_deg, x2_deg_s),
+            4 => self.phi_fast_v::<T, 4>(v, x1_deg, x2_deg_s),
+            FAST => self.phi_fast_v::<T, FAST>(v, x1_deg, x2_deg_s),
             _ => v.load(&self.phi(&x1_deg.to_array(), &x2_deg_s.to_array())),
         }
     }
 
     #[inline(always)]
-    fn phi_fast_x4<const L: usize>(&self, v: Avx2, x1: F64x4, x2: F64x4) -> F64x4 {
-        let (k1, t1) = self.x1.slots_x4::<L>(v, x1);
-        let (k2, t2) = self.x2.slots_x4::<L>(v, x2);
+    fn phi_fast_v<T: Isa<K>, const L: usize>(&self, v: T, x1: T::V, x2: T::V) -> T::V {
+        let (k1, t1) = self.x1.slots_v::<T, L>(v, x1);
+        let (k2, t2) = self.x2.slots_v::<T, L>(v, x2);
         // Small exact integers: slot1 * slots2 + slot2 is exact in f64.
         let idx = k1.mul(v.load(&self.slots2_f)).add(k2).to_i32();
-        // No closures here: they could stay out of line, compiled without AVX2.
-        let rows = [
-            v.load(&self.quads[0][idx[0] as usize]),
-            v.load(&self.quads[1][idx[1] as usize]),
-            v.load(&self.quads[2][idx[2] as usize]),
-            v.load(&self.quads[3][idx[3] as usize]),
-        ];
-        let [yaa, yba, yab, ybb] = simd4::transpose(rows);
+        // A loop, not a closure: closures could stay out of line, compiled without SIMD.
+        let mut rows = [&self.quads[0][0]; K];
+        for l in 0..K {
+            rows[l] = &self.quads[l][idx[l] as usize];
+        }
+        let [yaa, yba, yab, ybb] = v.columns(rows);
         // `Sfc::combine_product`, operation for operation.
         let one = v.splat(1.0);
         let (s1, s2) = (one.sub(t1), one.sub(t2));
@@ -227,7 +222,7 @@ impl SfcLanes<'_, 4> {
         let b = s1.mul(yba).add(t1.mul(ybb));
         let num = s2.mul(a).add(t2.mul(b));
         let den = s1.add(t1).mul(s2.add(t2));
-        F64x4::select(den.eq(one), num, num.div(den))
+        v.select(den.eq(one), num, num.div(den))
     }
 }
 
@@ -306,17 +301,14 @@ mod tests {
         for (x1, x2) in pts {
             let got = lanes.phi(&x1, &x2);
             #[cfg(target_arch = "x86_64")]
-            if let (4, Some(t)) = (K, Avx2::new()) {
-                let four = |a: &[f64; K]| -> [f64; 4] { std::array::from_fn(|l| a[l]) };
-                let l4 = SfcLanes::new(std::array::from_fn::<_, 4, _>(|l| maps[l]));
-                let v = l4
-                    .phi_x4(t, t.load(&four(&x1)), t.load(&four(&x2)))
-                    .to_array();
-                for l in 0..4 {
+            for simd in [
+                simd_phi::<K, 4>(maps, &x1, &x2),
+                simd_phi::<K, 8>(maps, &x1, &x2),
+            ] {
+                for (l, v) in simd.iter().flatten().enumerate() {
                     assert!(
-                        v[l].to_bits() == got[l].to_bits() || (v[l].is_nan() && got[l].is_nan()),
-                        "AVX2 lane {l}: {} vs {}",
-                        v[l],
+                        v.to_bits() == got[l].to_bits() || (v.is_nan() && got[l].is_nan()),
+                        "SIMD lane {l}: {v} vs {}",
                         got[l]
                     );
                 }
@@ -332,6 +324,46 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// [`SfcLanes::phi_v`] of `maps` with the `W`-lane instruction set (AVX2 for 4, AVX-512
+    /// for 8), if `W == K` and the processor has it.
+    #[cfg(target_arch = "x86_64")]
+    fn simd_phi<const K: usize, const W: usize>(
+        maps: [&Sfc; K],
+        x1: &[f64; K],
+        x2: &[f64; K],
+    ) -> Option<[f64; K]> {
+        fn run<const W: usize, T: Isa<W>>(
+            t: T,
+            m: [&Sfc; W],
+            a: &[f64; W],
+            b: &[f64; W],
+        ) -> [f64; W] {
+            SfcLanes::new(m).phi_v(t, t.load(a), t.load(b)).to_array()
+        }
+        fn cast<U: Copy, const A: usize, const B: usize>(x: &[U; A]) -> [U; B] {
+            std::array::from_fn(|l| x[l])
+        }
+        if K != W {
+            return None;
+        }
+        let out: [f64; W] = match W {
+            4 => cast(&run::<4, _>(
+                simd4::Avx2::new()?,
+                cast(&maps),
+                &cast(x1),
+                &cast(x2),
+            )),
+            8 => cast(&run::<8, _>(
+                simd4::Avx512::new()?,
+                cast(&maps),
+                &cast(x1),
+                &cast(x2),
+            )),
+            _ => return None,
+        };
+        Some(cast(&out))
     }
 
     #[test]
@@ -366,5 +398,9 @@ mod tests {
         assert_eq!(SfcLanes::new([&big, &a]).width, 0);
         check([&big, &a, &b, &big]);
         assert_eq!(SfcLanes::new([&a, &b]).maps()[1], &b);
+        // Eight lanes (AVX-512 where present).
+        check([&a, &b, &c, &d, &d, &c, &b, &a]);
+        check([&a, &w, &b, &c, &tri4, &a, &tri, &b]);
+        check([&a, &min, &b, &c, &a, &b, &c, &d]);
     }
 }

@@ -1,23 +1,26 @@
-//! Four `f64` lanes in one AVX2 register ([`F64x4`]) for the lockstep simulation of GA
-//! candidates, chosen at run time ([`avx2_detected`]), so one binary runs everywhere.
+//! K lanes of `f64` in one SIMD register for the lockstep simulation of GA candidates:
+//! four in AVX2 ([`Avx2`], [`F64x4`]) and eight in AVX-512 ([`Avx512`], [`F64x8`]), chosen at
+//! run time ([`Avx2::new`], [`Avx512::new`]), so one binary runs everywhere. Code written
+//! once against the [`Isa`], [`Vf64`] and [`Mask`] traits runs on either.
 //!
 //! Every operation is the lane-wise IEEE-754 operation of the scalar code it replaces:
 //! addition, subtraction, multiplication and division round the same at any vector width,
 //! comparisons are the ordered, quiet predicates of Rust's `<`, `>`, `>=`, `==` (false when
-//! either side is NaN), a select copies bits, and nothing is fused (no FMA). So a 4-lane
+//! either side is NaN), a select copies bits, and nothing is fused (no FMA). So a K-lane
 //! computation written operation for operation like its scalar original gives the same bits
 //! in every lane, and the simulator's output does not depend on the processor.
 //!
-//! Vectors are made through an [`Avx2`] token, which exists only once AVX2 is detected, so
-//! every method is safe. The methods are `#[inline(always)]` wrappers of the intrinsics;
-//! call the code that uses them (itself `#[inline(always)]`) from a function marked
-//! `#[target_feature(enable = "avx2")]`, which compiles it all with AVX2 (elsewhere each
-//! intrinsic stays an out-of-line call). On other architectures the types
-//! do not exist and [`avx2_detected`] is false.
+//! Vectors are made through a token, which exists only once its instruction set is
+//! detected, so every method is safe. The methods are `#[inline(always)]` wrappers of the
+//! intrinsics; call the code that uses them (itself `#[inline(always)]`, without closures)
+//! from a function marked `#[target_feature(enable = ...)]` with the token's features
+//! ([`Avx2::FEATURES`], [`Avx512::FEATURES`]), which compiles it all with them (elsewhere each
+//! intrinsic stays an out-of-line call). On other architectures the types do not exist and
+//! [`avx2_detected`] is false.
 
 #![warn(missing_docs)]
 
-/// Whether this processor runs the [`F64x4`] code (x86-64 with AVX2; the result is cached
+/// Whether this processor runs the [`Avx2`] code (x86-64 with AVX2; the result is cached
 /// by the standard library).
 #[inline]
 pub fn avx2_detected() -> bool {
@@ -31,7 +34,176 @@ pub fn avx2_detected() -> bool {
     }
 }
 
+/// Whether this processor runs the [`Avx512`] code (x86-64 with AVX-512F and AVX2).
+#[inline]
+pub fn avx512_detected() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// A proof that an instruction set with K lanes of `f64` is present: makes its vectors.
+pub trait Isa<const K: usize>: Copy {
+    /// The register type.
+    type V: Vf64<K, M = Self::M>;
+    /// Its comparison masks.
+    type M: Mask;
+    /// All lanes `x`.
+    fn splat(self, x: f64) -> Self::V;
+    /// Lanes `a[0..K]`.
+    fn load(self, a: &[f64; K]) -> Self::V;
+    /// `if m { a } else { b }` lane-wise (bit copies).
+    #[inline(always)]
+    fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V {
+        Self::V::select(m, a, b)
+    }
+    /// 1.0 where `m` holds, 0.0 elsewhere.
+    fn ones(self, m: Self::M) -> Self::V;
+    /// Component i of every lane's row: `out[i]` lane l is `rows[l][i]` (a K x 4
+    /// transpose of four-value rows).
+    fn columns(self, rows: [&[f64; 4]; K]) -> [Self::V; 4];
+}
+
+/// K lanes of `f64` (lane l = element l of the array it was loaded from).
+pub trait Vf64<const K: usize>: Copy {
+    /// The comparison masks.
+    type M: Mask;
+    /// `self + o` lane-wise.
+    fn add(self, o: Self) -> Self;
+    /// `self - o` lane-wise.
+    fn sub(self, o: Self) -> Self;
+    /// `self * o` lane-wise.
+    fn mul(self, o: Self) -> Self;
+    /// `self / o` lane-wise.
+    fn div(self, o: Self) -> Self;
+    /// `self >= o` lane-wise.
+    fn ge(self, o: Self) -> Self::M;
+    /// `self > o` lane-wise.
+    fn gt(self, o: Self) -> Self::M;
+    /// `self < o` lane-wise.
+    fn lt(self, o: Self) -> Self::M;
+    /// `self == o` lane-wise (-0 == +0).
+    fn eq(self, o: Self) -> Self::M;
+    /// `f64::abs` lane-wise (clears the sign bit).
+    fn abs(self) -> Self;
+    /// `f64::copysign(self, sign)` lane-wise.
+    fn copysign(self, sign: Self) -> Self;
+    /// `if m { a } else { b }` lane-wise.
+    fn select(m: Self::M, a: Self, b: Self) -> Self;
+    /// The lanes as an array.
+    fn to_array(self) -> [f64; K];
+    /// The lanes truncated to `i32` (`x as i32` for |x| < 2^31; out of range gives
+    /// `i32::MIN`), straight from the register: no round trip through memory, whose
+    /// store-to-load forwarding from a wide store to narrow loads stalls.
+    fn to_i32(self) -> [i32; K];
+}
+
+/// A lane-wise comparison result.
+pub trait Mask: Copy {
+    /// Bit l set where lane l holds.
+    fn bits(self) -> u32;
+    /// Lane-wise and.
+    fn and(self, o: Self) -> Self;
+    /// Lane-wise or.
+    fn or(self, o: Self) -> Self;
+    /// Lane-wise `self and not o`.
+    fn and_not(self, o: Self) -> Self;
+}
+
 #[cfg(target_arch = "x86_64")]
 mod x86;
 #[cfg(target_arch = "x86_64")]
-pub use x86::{transpose, Avx2, F64x4, M64x4};
+mod x86_512;
+#[cfg(target_arch = "x86_64")]
+pub use x86::{Avx2, F64x4, M64x4};
+#[cfg(target_arch = "x86_64")]
+pub use x86_512::{Avx512, F64x8, M64x8};
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// Bitwise equal, any NaN matching any NaN (payloads differ between constant folding
+    /// and the processor's default NaN, and nothing downstream reads them).
+    fn same<const K: usize>(a: [f64; K], b: [f64; K]) {
+        for (x, y) in a.iter().zip(b) {
+            assert!(
+                x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+                "{a:?} vs {b:?}"
+            );
+        }
+    }
+
+    /// Every operation of `t`'s vectors against the scalar operation, lane by lane.
+    fn check<const K: usize, T: Isa<K>>(t: T) {
+        let pool = [
+            1.5,
+            -0.0,
+            f64::NAN,
+            -3.25e-300,
+            0.1,
+            0.0,
+            2.0,
+            f64::INFINITY,
+            -7.5,
+        ];
+        let a: [f64; K] = std::array::from_fn(|l| pool[l % pool.len()]);
+        let b: [f64; K] = std::array::from_fn(|l| pool[(l + 4) % pool.len()]);
+        let (x, y) = (t.load(&a), t.load(&b));
+        let f = |op: fn(f64, f64) -> f64| -> [f64; K] { std::array::from_fn(|l| op(a[l], b[l])) };
+        same(x.add(y).to_array(), f(|p, q| p + q));
+        same(x.sub(y).to_array(), f(|p, q| p - q));
+        same(x.mul(y).to_array(), f(|p, q| p * q));
+        same(x.div(y).to_array(), f(|p, q| p / q));
+        same(x.abs().to_array(), a.map(f64::abs));
+        same(y.copysign(x).to_array(), f(|p, q| q.copysign(p)));
+        let pick = |m: T::M| t.select(m, x, y).to_array();
+        same(pick(x.ge(y)), f(|p, q| if p >= q { p } else { q }));
+        same(pick(x.gt(y)), f(|p, q| if p > q { p } else { q }));
+        same(pick(x.lt(y)), f(|p, q| if p < q { p } else { q }));
+        same(pick(x.eq(y)), f(|p, q| if p == q { p } else { q }));
+        let bits = |p: fn(f64, f64) -> bool| -> u32 {
+            (0..K).map(|l| u32::from(p(a[l], b[l])) << l).sum()
+        };
+        assert_eq!(x.eq(y).bits(), bits(|p, q| p == q));
+        assert_eq!(x.ge(y).and(x.eq(y)).bits(), bits(|p, q| p >= q && p == q));
+        assert_eq!(x.ge(y).or(x.lt(y)).bits(), bits(|p, q| p >= q || p < q));
+        assert_eq!(x.ge(y).and_not(x.eq(y)).bits(), bits(|p, q| p > q));
+        same(
+            t.ones(x.lt(y)).to_array(),
+            f(|p, q| if p < q { 1.0 } else { 0.0 }),
+        );
+        same(t.splat(2.5).to_array(), [2.5; K]);
+        let ints: [f64; K] = std::array::from_fn(|l| [3.0, -7.9, 1e10, 65.0][l % 4]);
+        let want: [i32; K] = std::array::from_fn(|l| [3, -7, i32::MIN, 65][l % 4]);
+        assert_eq!(t.load(&ints).to_i32(), want);
+        let rows: Vec<[f64; 4]> = (0..K)
+            .map(|l| [0, 1, 2, 3].map(|j| (4 * l + j) as f64))
+            .collect();
+        let refs: [&[f64; 4]; K] = std::array::from_fn(|l| &rows[l]);
+        for (j, c) in t.columns(refs).iter().enumerate() {
+            same(c.to_array(), std::array::from_fn(|l| (4 * l + j) as f64));
+        }
+    }
+
+    #[test]
+    fn avx2_lanes_match_scalar_operations() {
+        match Avx2::new() {
+            Some(t) => check(t),
+            None => eprintln!("no AVX2 here: nothing to compare"),
+        }
+    }
+
+    #[test]
+    fn avx512_lanes_match_scalar_operations() {
+        match Avx512::new() {
+            Some(t) => check(t),
+            None => eprintln!("no AVX-512 here: nothing to compare"),
+        }
+    }
+}

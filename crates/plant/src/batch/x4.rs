@@ -1,68 +1,103 @@
-//! The lockstep loop of four SFC+ff or PD+ff laws in AVX2 registers (x86-64): the portable
-//! loop of `batch.rs` with every per-lane quantity held as one [`F64x4`], operation for
-//! operation, so the bits are the same (tested against the scalar simulator).
+//! The lockstep loop of K SFC+ff or PD+ff laws in SIMD registers ([`simd4`]: AVX2 with
+//! K = 4, AVX-512 with K = 8): the portable loop of `batch.rs` with every per-lane quantity
+//! held as one vector, operation for operation, so the bits are the same (tested against
+//! the scalar simulator).
 //!
-//! Everything below the `#[target_feature]` entry is `#[inline(always)]` and free of
-//! closures, so the whole step compiles with AVX2 and each vector method becomes one
-//! instruction.
+//! Everything below the `#[target_feature]` entries is `#[inline(always)]` and free of
+//! closures, so the whole step compiles with the instruction set and each vector method
+//! becomes one instruction.
 
-use super::{mask_diverged, BatchPlan, LawX4, Ref};
-use crate::fastmath::{sin_cos2_near_x4, sin_cos2_x4};
-use crate::metrics::{Metrics, MetricsAcc4};
+use super::{mask_diverged, BatchPlan, LawV, Ref};
+use crate::fastmath::{sin_cos2_near_v, sin_cos2_v};
+use crate::metrics::{Metrics, MetricsAccV};
 use crate::model::{RobotModel, TwoLinkArm};
 use crate::sim::{Dp5Weights, SimError, SATURATION_TOLERANCE};
-use simd4::{Avx2, F64x4};
+use simd4::{Avx2, Avx512, Isa, Mask, Vf64};
 
-/// `[q1, q2, q1', q2']` of the four lanes.
-type Y4 = [F64x4; 4];
+/// `[q1, q2, q1', q2']` of the K lanes.
+type Yv<V> = [V; 4];
 
-/// Sines and cosines of both joint angles of the four lanes.
-type Sc4 = ([F64x4; 2], [F64x4; 2]);
+/// Sines and cosines of both joint angles of the K lanes.
+type Scv<V> = ([V; 2], [V; 2]);
+
+/// A stage's slopes, applied torques and commands per joint.
+type StageOut<V> = (Yv<V>, [V; 2], [V; 2]);
+
+/// A step's new states, and the first stage's applied torques and commands, per group.
+type StepOut<V, const G: usize> = ([Yv<V>; G], [[V; 2]; G], [[V; 2]; G]);
+
+/// The result of `G` groups of K lanes.
+type Out<const K: usize, const G: usize> = [[Result<Metrics<2>, SimError>; K]; G];
 
 impl<P: RobotModel<2>> BatchPlan<'_, P> {
-    /// The metrics of `G` groups of four lanes (lane l of group g = law l of `laws[g]`),
-    /// equal to the portable `lockstep::<4>` of each group (and so to
-    /// [`crate::SimPlan::metrics`] per law). The groups are independent chains of
-    /// dependent operations; interleaving them stage by stage lets the processor overlap
-    /// their latencies.
+    /// [`BatchPlan::lockstep_v`] compiled with AVX2: `G` groups of four lanes.
     ///
     /// # Safety
     /// The processor must have AVX2 (holding `v` proves it).
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn lockstep_x4<const G: usize>(
+    pub(super) unsafe fn lockstep_avx2<const G: usize>(
         &self,
         v: Avx2,
         arm: &TwoLinkArm,
-        laws: &[LawX4<'_>; G],
-    ) -> [[Result<Metrics<2>, SimError>; 4]; G] {
+        laws: &[LawV<'_, 4>; G],
+    ) -> Out<4, G> {
+        self.lockstep_v(v, arm, laws)
+    }
+
+    /// [`BatchPlan::lockstep_v`] compiled with AVX-512: `G` groups of eight lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx512f,avx2")]
+    pub(super) unsafe fn lockstep_avx512<const G: usize>(
+        &self,
+        v: Avx512,
+        arm: &TwoLinkArm,
+        laws: &[LawV<'_, 8>; G],
+    ) -> Out<8, G> {
+        self.lockstep_v(v, arm, laws)
+    }
+
+    /// The metrics of `G` groups of K lanes (lane l of group g = law l of `laws[g]`),
+    /// equal to the portable `lockstep::<K>` of each group (and so to
+    /// [`crate::SimPlan::metrics`] per law). The groups are independent chains of
+    /// dependent operations, interleaved stage by stage.
+    #[inline(always)]
+    fn lockstep_v<T: Isa<K>, const K: usize, const G: usize>(
+        &self,
+        v: T,
+        arm: &TwoLinkArm,
+        laws: &[LawV<'_, K>; G],
+    ) -> Out<K, G> {
         let cfg = self.plan.config();
         let h = cfg.step;
         let n = self.plan.n_steps();
         let w = Dp5Weights::new(h);
         let lim = [cfg.torque_limits[0], cfg.torque_limits[1]];
         let y0 = [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]];
-        let start: Y4 = [
+        let start: Yv<T::V> = [
             v.splat(y0[0]),
             v.splat(y0[1]),
             v.splat(y0[2]),
             v.splat(y0[3]),
         ];
         let mut y = [start; G];
-        let mut acc = [MetricsAcc4::new(v, h, self.k_ss); G];
-        let mut err: [[Option<SimError>; 4]; G] = std::array::from_fn(|_| [None, None, None, None]);
-        let mut live = 4 * G;
+        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss); G];
+        let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
+        let mut live = K * G;
+        let all = (1_u32 << K) - 1;
         let zero = v.splat(0.0);
         for k in 0..=n {
             if k == n {
                 let r0 = &self.refs[k * 5];
                 for g in 0..G {
-                    let sc = sin_cos2_x4(v, [y[g][0], y[g][1]]);
+                    let sc = sin_cos2_v(v, [y[g][0], y[g][1]]);
                     let (_, tau, u) = stage(v, arm, &laws[g], lim, r0, &y[g], &sc);
                     observe(v, &mut acc[g], r0, &y[g], tau, u, lim);
                 }
                 break;
             }
-            let (yn, tau, u) = self.step_x4(v, arm, laws, &w, lim, k, &y);
+            let (yn, tau, u) = self.step_v(v, arm, laws, &w, lim, k, &y);
             for g in 0..G {
                 observe(v, &mut acc[g], &self.refs[k * 5], &y[g], tau[g], u[g], lim);
             }
@@ -71,7 +106,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                 // Every lane finite iff sum - sum == 0 (inf - inf and NaN are NaN).
                 let yg = &mut y[g];
                 let sum = yg[0].add(yg[1]).add(yg[2]).add(yg[3]);
-                if sum.sub(sum).eq(zero).bits() != 0b1111 {
+                if sum.sub(sum).eq(zero).bits() != all {
                     let mut ya = arrays(yg);
                     mask_diverged(&mut ya, y0, &mut err[g], &mut live, (k + 1) as f64 * h);
                     for (yi, a) in yg.iter_mut().zip(&ya) {
@@ -95,16 +130,16 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     /// at each stage).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // the portable step's arguments plus the token
-    fn step_x4<const G: usize>(
+    fn step_v<T: Isa<K>, const K: usize, const G: usize>(
         &self,
-        v: Avx2,
+        v: T,
         arm: &TwoLinkArm,
-        laws: &[LawX4<'_>; G],
+        laws: &[LawV<'_, K>; G],
         w: &Dp5Weights,
         lim: [f64; 2],
         k: usize,
-        y: &[Y4; G],
-    ) -> ([Y4; G], [[F64x4; 2]; G], [[F64x4; 2]; G]) {
+        y: &[Yv<T::V>; G],
+    ) -> StepOut<T::V, G> {
         let r = &self.refs[k * 5..k * 5 + 6];
         let z = v.splat(0.0);
         let mut sc0 = [([z; 2], [z; 2]); G];
@@ -112,7 +147,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         let mut u = [[z; 2]; G];
         let mut k1 = [[z; 4]; G];
         for g in 0..G {
-            sc0[g] = sin_cos2_x4(v, [y[g][0], y[g][1]]);
+            sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
             (k1[g], tau[g], u[g]) = stage(v, arm, &laws[g], lim, &r[0], &y[g], &sc0[g]);
         }
         let a = &w.a;
@@ -199,53 +234,58 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
 /// rotation from `sc0`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // `stage`'s arguments plus the step's start
-fn stage_near(
-    v: Avx2,
+fn stage_near<T: Isa<K>, const K: usize>(
+    v: T,
     arm: &TwoLinkArm,
-    law: &LawX4<'_>,
+    law: &LawV<'_, K>,
     lim: [f64; 2],
     r: &Ref,
-    y: &Y4,
-    y0: &Y4,
-    sc0: &Sc4,
-) -> Y4 {
-    let sc = sin_cos2_near_x4(v, [y[0], y[1]], [y0[0], y0[1]], *sc0);
+    y: &Yv<T::V>,
+    y0: &Yv<T::V>,
+    sc0: &Scv<T::V>,
+) -> Yv<T::V> {
+    let sc = sin_cos2_near_v(v, [y[0], y[1]], [y0[0], y0[1]], *sc0);
     stage(v, arm, law, lim, r, y, &sc).0
 }
 
 /// One stage of the four lanes: slopes, applied torques and commands (the portable `stage`).
 #[inline(always)]
-fn stage(
-    v: Avx2,
+fn stage<T: Isa<K>, const K: usize>(
+    v: T,
     arm: &TwoLinkArm,
-    law: &LawX4<'_>,
+    law: &LawV<'_, K>,
     lim: [f64; 2],
     r: &Ref,
-    y: &Y4,
-    sc: &Sc4,
-) -> (Y4, [F64x4; 2], [F64x4; 2]) {
+    y: &Yv<T::V>,
+    sc: &Scv<T::V>,
+) -> StageOut<T::V> {
     let e = [v.splat(r.q[0]).sub(y[0]), v.splat(r.q[1]).sub(y[1])];
     let ed = [v.splat(r.v[0]).sub(y[2]), v.splat(r.v[1]).sub(y[3])];
     let fb = feedback(v, law, e, ed);
     let u = [fb[0].add(v.splat(r.ff[0])), fb[1].add(v.splat(r.ff[1]))];
     let tau = [clip(v, u[0], lim[0]), clip(v, u[1], lim[1])];
-    let acc = arm.accel_x4(v, *sc, [y[2], y[3]], tau);
+    let acc = arm.accel_v(v, *sc, [y[2], y[3]], tau);
     ([y[2], y[3], acc[0], acc[1]], tau, u)
 }
 
 /// The laws' feedback (N m) for errors `e` (rad) and `ed` (rad/s), per joint.
 #[inline(always)]
-fn feedback(v: Avx2, law: &LawX4<'_>, e: [F64x4; 2], ed: [F64x4; 2]) -> [F64x4; 2] {
+fn feedback<T: Isa<K>, const K: usize>(
+    v: T,
+    law: &LawV<'_, K>,
+    e: [T::V; 2],
+    ed: [T::V; 2],
+) -> [T::V; 2] {
     match law {
-        LawX4::Sfc(maps) => {
+        LawV::Sfc(maps) => {
             // `f64::to_degrees` is `x * (180 / pi)`; 1.0.to_degrees() is that constant.
             let deg = v.splat(1.0f64.to_degrees());
             [
-                maps[0].phi_x4(v, e[0].mul(deg), ed[0].mul(deg)),
-                maps[1].phi_x4(v, e[1].mul(deg), ed[1].mul(deg)),
+                maps[0].phi_v(v, e[0].mul(deg), ed[0].mul(deg)),
+                maps[1].phi_v(v, e[1].mul(deg), ed[1].mul(deg)),
             ]
         }
-        LawX4::Pd(g) => [
+        LawV::Pd(g) => [
             v.load(&g.kp[0]).mul(e[0]).add(v.load(&g.kv[0]).mul(ed[0])),
             v.load(&g.kp[1]).mul(e[1]).add(v.load(&g.kv[1]).mul(ed[1])),
         ],
@@ -255,13 +295,13 @@ fn feedback(v: Avx2, law: &LawX4<'_>, e: [F64x4; 2], ed: [F64x4; 2]) -> [F64x4; 
 /// Pushes sample k of the four lanes (the portable `observe`; a diverged lane's figures
 /// are updated too, and never read).
 #[inline(always)]
-fn observe(
-    v: Avx2,
-    acc: &mut MetricsAcc4,
+fn observe<T: Isa<K>, const K: usize>(
+    v: T,
+    acc: &mut MetricsAccV<T, K>,
     r0: &Ref,
-    y: &Y4,
-    tau: [F64x4; 2],
-    u: [F64x4; 2],
+    y: &Yv<T::V>,
+    tau: [T::V; 2],
+    u: [T::V; 2],
     lim: [f64; 2],
 ) {
     let deg = v.splat(1.0f64.to_degrees());
@@ -280,15 +320,15 @@ fn observe(
 
 /// `sim::clip` lane-wise: `u` limited to `[-lim, lim]` (NaN passes through).
 #[inline(always)]
-fn clip(v: Avx2, u: F64x4, lim: f64) -> F64x4 {
+fn clip<T: Isa<K>, const K: usize>(v: T, u: T::V, lim: f64) -> T::V {
     let (lo, hi) = (v.splat(-lim), v.splat(lim));
-    let t = F64x4::select(u.lt(lo), lo, u);
-    F64x4::select(t.gt(hi), hi, t)
+    let t = v.select(u.lt(lo), lo, u);
+    v.select(t.gt(hi), hi, t)
 }
 
 /// `y + k a` componentwise.
 #[inline(always)]
-fn axpy(v: Avx2, y: &Y4, k: &Y4, a: f64) -> Y4 {
+fn axpy<T: Isa<K>, const K: usize>(v: T, y: &Yv<T::V>, k: &Yv<T::V>, a: f64) -> Yv<T::V> {
     let a = v.splat(a);
     [
         y[0].add(k[0].mul(a)),
@@ -300,8 +340,8 @@ fn axpy(v: Avx2, y: &Y4, k: &Y4, a: f64) -> Y4 {
 
 /// The lanes of `x` as `[component][lane]` arrays.
 #[inline(always)]
-fn arrays<const M: usize>(x: &[F64x4; M]) -> [[f64; 4]; M] {
-    let mut out = [[0.0; 4]; M];
+fn arrays<V: Vf64<K>, const K: usize, const M: usize>(x: &[V; M]) -> [[f64; K]; M] {
+    let mut out = [[0.0; K]; M];
     for (o, xi) in out.iter_mut().zip(x) {
         *o = xi.to_array();
     }

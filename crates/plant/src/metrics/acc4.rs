@@ -1,5 +1,5 @@
-//! [`MetricsAcc4`]: the streaming accumulator of `MetricsAcc<2>` for four lanes at once, in
-//! AVX2 registers (x86-64), for the 4-lane lockstep loop. Each lane performs the operations
+//! [`MetricsAccV`]: the streaming accumulator of `MetricsAcc<2>` for K lanes at once, in
+//! SIMD registers ([`simd4`]), for the SIMD lockstep loop. Each lane performs the operations
 //! of `JointAcc::push` in the same order, so each lane's figures are bitwise those of the
 //! scalar accumulator (tested through the simulator). The rise time, found once per lane,
 //! is computed lane by lane in scalar code.
@@ -9,43 +9,43 @@
 //! fields that `JointAcc::finish` ignores for them.
 
 use super::{JointAcc, Metrics, SETTLING_BAND};
-use simd4::{Avx2, F64x4, M64x4};
+use simd4::{Isa, Mask, Vf64};
 
-/// One joint's figures in four lanes (see `JointAcc`).
-#[derive(Clone, Copy, Debug)]
-struct JointAcc4 {
-    sum_e2: F64x4,
-    sum_e2_ss: F64x4,
-    sum_t2: F64x4,
-    sum_t2_ss: F64x4,
-    max_t: F64x4,
+/// One joint's figures in K lanes (see `JointAcc`).
+#[derive(Clone, Copy)]
+struct JointAccV<T: Isa<K>, const K: usize> {
+    sum_e2: T::V,
+    sum_e2_ss: T::V,
+    sum_t2: T::V,
+    sum_t2_ss: T::V,
+    max_t: T::V,
     /// Saturated samples, counted in f64 (exact below 2^53).
-    n_sat: F64x4,
-    e0: F64x4,
+    n_sat: T::V,
+    e0: T::V,
     /// `e0.signum()`, constant after the first sample.
-    sgn0: F64x4,
+    sgn0: T::V,
     /// `SETTLING_BAND * |e0|`, constant after the first sample.
-    band: F64x4,
-    min_signed: F64x4,
-    prev_e: F64x4,
+    band: T::V,
+    min_signed: T::V,
+    prev_e: T::V,
     /// Rise times of the lanes whose bit is set in `rise_set`.
-    rise: [f64; 4],
+    rise: [f64; K],
     rise_set: u32,
-    last_set: M64x4,
-    last_t: F64x4,
-    last_e: F64x4,
-    after_set: M64x4,
-    after_t: F64x4,
-    after_e: F64x4,
+    last_set: T::M,
+    last_t: T::V,
+    last_e: T::V,
+    after_set: T::M,
+    after_t: T::V,
+    after_e: T::V,
 }
 
-impl JointAcc4 {
+impl<T: Isa<K>, const K: usize> JointAccV<T, K> {
     /// Before any sample (every field as `JointAcc::default()`).
     #[inline(always)]
-    fn empty(v: Avx2) -> JointAcc4 {
+    fn empty(v: T) -> Self {
         let zero = v.splat(0.0);
         let none = zero.lt(zero);
-        JointAcc4 {
+        JointAccV {
             sum_e2: zero,
             sum_e2_ss: zero,
             sum_t2: zero,
@@ -57,7 +57,7 @@ impl JointAcc4 {
             band: zero,
             min_signed: zero,
             prev_e: zero,
-            rise: [0.0; 4],
+            rise: [0.0; K],
             rise_set: 0,
             last_set: none,
             last_t: zero,
@@ -73,17 +73,7 @@ impl JointAcc4 {
     /// steady state, `first`: whether k = 0.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // one sample's fields, as the scalar push
-    fn push(
-        &mut self,
-        v: Avx2,
-        first: bool,
-        ss: bool,
-        t: f64,
-        h: f64,
-        e: F64x4,
-        tau: F64x4,
-        sat: M64x4,
-    ) {
+    fn push(&mut self, v: T, first: bool, ss: bool, t: f64, h: f64, e: T::V, tau: T::V, sat: T::M) {
         let e2 = e.mul(e);
         let t2 = tau.mul(tau);
         self.sum_e2 = self.sum_e2.add(e2);
@@ -93,8 +83,8 @@ impl JointAcc4 {
             self.sum_t2_ss = self.sum_t2_ss.add(t2);
         }
         let at = tau.abs();
-        self.max_t = F64x4::select(at.gt(self.max_t), at, self.max_t);
-        self.n_sat = self.n_sat.add(sat.ones());
+        self.max_t = v.select(at.gt(self.max_t), at, self.max_t);
+        self.n_sat = self.n_sat.add(v.ones(sat));
         let zero = v.splat(0.0);
         let tv = v.splat(t);
         if first {
@@ -111,11 +101,11 @@ impl JointAcc4 {
             return;
         }
         let es = e.mul(self.sgn0);
-        self.min_signed = F64x4::select(es.lt(self.min_signed), es, self.min_signed);
+        self.min_signed = v.select(es.lt(self.min_signed), es, self.min_signed);
         let crossed = zero.ge(es).bits() & !self.rise_set;
         if crossed != 0 {
             let (es, pe) = (es.to_array(), self.prev_e.mul(self.sgn0).to_array());
-            for l in 0..4 {
+            for l in 0..K {
                 if crossed & (1 << l) != 0 {
                     self.rise[l] = t - h + h * pe[l] / (pe[l] - es[l]);
                 }
@@ -126,19 +116,19 @@ impl JointAcc4 {
         // the first sample after the last one outside.
         let out = e.abs().gt(self.band);
         self.last_set = self.last_set.or(out);
-        self.last_t = F64x4::select(out, tv, self.last_t);
-        self.last_e = F64x4::select(out, e, self.last_e);
+        self.last_t = v.select(out, tv, self.last_t);
+        self.last_e = v.select(out, e, self.last_e);
         let first_in = not(v, out.or(self.after_set));
-        self.after_t = F64x4::select(first_in, tv, self.after_t);
-        self.after_e = F64x4::select(first_in, e, self.after_e);
+        self.after_t = v.select(first_in, tv, self.after_t);
+        self.after_e = v.select(first_in, e, self.after_e);
         self.after_set = self.after_set.or(first_in).and_not(out);
         self.prev_e = e;
     }
 
     /// Lane `l` as the scalar accumulator.
     fn lane(&self, l: usize) -> JointAcc {
-        let pick = |x: F64x4| x.to_array()[l];
-        let bit = |m: M64x4| m.bits() & (1 << l) != 0;
+        let pick = |x: T::V| x.to_array()[l];
+        let bit = |m: T::M| m.bits() & (1 << l) != 0;
         JointAcc {
             sum_e2: pick(self.sum_e2),
             sum_e2_ss: pick(self.sum_e2_ss),
@@ -158,28 +148,28 @@ impl JointAcc4 {
 
 /// Lane-wise not.
 #[inline(always)]
-fn not(v: Avx2, m: M64x4) -> M64x4 {
+fn not<T: Isa<K>, const K: usize>(v: T, m: T::M) -> T::M {
     let zero = v.splat(0.0);
     // Every lane holds 0 == 0; take m away.
     zero.eq(zero).and_not(m)
 }
 
-/// `MetricsAcc<2>` for four lanes: samples k = 0, 1, 2, ... in order.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct MetricsAcc4 {
-    joints: [JointAcc4; 2],
+/// `MetricsAcc<2>` for K lanes: samples k = 0, 1, 2, ... in order.
+#[derive(Clone, Copy)]
+pub(crate) struct MetricsAccV<T: Isa<K>, const K: usize> {
+    joints: [JointAccV<T, K>; 2],
     h: f64,
     k_ss: u64,
     n: u64,
     n_ss: u64,
 }
 
-impl MetricsAcc4 {
+impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
     /// Samples are `t_k = k h`; those with `k >= k_ss` are steady state.
     #[inline(always)]
-    pub(crate) fn new(v: Avx2, h: f64, k_ss: u64) -> MetricsAcc4 {
-        MetricsAcc4 {
-            joints: [JointAcc4::empty(v); 2],
+    pub(crate) fn new(v: T, h: f64, k_ss: u64) -> Self {
+        MetricsAccV {
+            joints: [JointAccV::empty(v); 2],
             h,
             k_ss,
             n: 0,
@@ -190,7 +180,7 @@ impl MetricsAcc4 {
     /// Sample k of every lane: errors in deg, applied torques in N m, whether each joint's
     /// command was clipped (`MetricsAcc::push`).
     #[inline(always)]
-    pub(crate) fn push(&mut self, v: Avx2, e_deg: [F64x4; 2], tau: [F64x4; 2], sat: [M64x4; 2]) {
+    pub(crate) fn push(&mut self, v: T, e_deg: [T::V; 2], tau: [T::V; 2], sat: [T::M; 2]) {
         let k = self.n;
         let ss = k >= self.k_ss;
         let t = k as f64 * self.h;
