@@ -8,6 +8,11 @@
 //! path (tested). A lane whose state turns non-finite gets its [`SimError::Diverged`] and is
 //! masked out; the others continue. Other configurations fall back to [`SimPlan::metrics`].
 //!
+//! SFC+ff and PD+ff chunks run in SIMD registers where the processor allows ([`Simd`]:
+//! AVX-512 with eight lanes per register, AVX2 with four; `batch/simd.rs`), other laws and
+//! processors in the portable loop; all give the same bits. SFC maps are evaluated K at a
+//! time by [`sfc::SfcLanes`].
+//!
 //! A [`BatchPlan`] borrows the plan's precomputed stage references (no rebuild), so it is
 //! cheap to create; it is `Send + Sync` and can be shared between threads.
 
@@ -22,7 +27,7 @@ use crate::sim::{
 use crate::{Controller, PdFf, SfcFf, Vector};
 
 #[cfg(target_arch = "x86_64")]
-mod x4;
+mod simd;
 
 /// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`]: one AVX-512
 /// register of f64, two AVX2 registers interleaved, or eight portable lanes.
@@ -231,6 +236,20 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         Some(out)
     }
 
+    /// The step h (s), the step count, the DP5 weights, the torque limits (N m) and the
+    /// initial state `[q1, q2, q1', q2']` of every lockstep loop.
+    fn loop_params(&self) -> (f64, usize, Dp5Weights, [f64; 2], [f64; 4]) {
+        let cfg = self.plan.config();
+        let h = cfg.step;
+        (
+            h,
+            self.plan.n_steps(),
+            Dp5Weights::new(h),
+            [cfg.torque_limits[0], cfg.torque_limits[1]],
+            [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]],
+        )
+    }
+
     /// The lockstep loop of `K` controllers: the scalar specialised DP5 loop, lane by lane
     /// in the same operation order.
     #[inline(always)]
@@ -239,12 +258,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         arm: &TwoLinkArm,
         cs: &F,
     ) -> [Result<Metrics<2>, SimError>; K] {
-        let cfg = self.plan.config();
-        let h = cfg.step;
-        let n = self.plan.n_steps();
-        let w = Dp5Weights::new(h);
-        let lim = [cfg.torque_limits[0], cfg.torque_limits[1]];
-        let y0 = [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]];
+        let (h, n, w, lim, y0) = self.loop_params();
         let mut y: Lanes<K> = std::array::from_fn(|i| [y0[i]; K]);
         let mut acc = [MetricsAcc::<2>::new(h, self.k_ss); K];
         let mut err: [Option<SimError>; K] = std::array::from_fn(|_| None);

@@ -75,7 +75,7 @@ impl JointAcc {
             self.sum_t2_ss += t2;
         }
         // Explicit comparisons rather than `f64::max` / `min`, whose choice between +0 and -0
-        // is unspecified: the 4-lane accumulator makes the same choice.
+        // is unspecified: the SIMD accumulator (`metrics/simd.rs`) makes the same choice.
         let at = tau.abs();
         if at > self.max_t {
             self.max_t = at;
@@ -150,9 +150,9 @@ impl JointAcc {
 }
 
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
-mod acc4;
+mod simd;
 #[cfg(target_arch = "x86_64")]
-pub(crate) use acc4::MetricsAccV;
+pub(crate) use simd::MetricsAccV;
 
 /// Streaming accumulator of all joints; samples must be pushed for k = 0, 1, 2, ... in order.
 #[derive(Clone, Copy, Debug)]

@@ -69,12 +69,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         arm: &TwoLinkArm,
         laws: &[LawV<'_, K>; G],
     ) -> Out<K, G> {
-        let cfg = self.plan.config();
-        let h = cfg.step;
-        let n = self.plan.n_steps();
-        let w = Dp5Weights::new(h);
-        let lim = [cfg.torque_limits[0], cfg.torque_limits[1]];
-        let y0 = [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]];
+        let (h, n, w, lim, y0) = self.loop_params();
         let start: Yv<T::V> = [
             v.splat(y0[0]),
             v.splat(y0[1]),
@@ -150,81 +145,38 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
             (k1[g], tau[g], u[g]) = stage(v, arm, &laws[g], lim, &r[0], &y[g], &sc0[g]);
         }
-        let a = &w.a;
+        let (a, b) = (&w.a, &w.b);
         let mut k2 = [[z; 4]; G];
         for g in 0..G {
-            let yi = axpy(v, &y[g], &k1[g], a[0]);
+            let yi = lincomb(v, &y[g], [&k1[g]], [a[0]]);
             k2[g] = stage_near(v, arm, &laws[g], lim, &r[1], &yi, &y[g], &sc0[g]);
         }
         let mut k3 = [[z; 4]; G];
         for g in 0..G {
-            let yi = axpy(v, &axpy(v, &y[g], &k1[g], a[1]), &k2[g], a[2]);
+            let yi = lincomb(v, &y[g], [&k1[g], &k2[g]], [a[1], a[2]]);
             k3[g] = stage_near(v, arm, &laws[g], lim, &r[2], &yi, &y[g], &sc0[g]);
         }
         let mut k4 = [[z; 4]; G];
         for g in 0..G {
-            let yi = axpy(
-                v,
-                &axpy(v, &axpy(v, &y[g], &k1[g], a[3]), &k2[g], a[4]),
-                &k3[g],
-                a[5],
-            );
+            let yi = lincomb(v, &y[g], [&k1[g], &k2[g], &k3[g]], [a[3], a[4], a[5]]);
             k4[g] = stage_near(v, arm, &laws[g], lim, &r[3], &yi, &y[g], &sc0[g]);
         }
         let mut k5 = [[z; 4]; G];
         for g in 0..G {
-            let yi = axpy(
-                v,
-                &axpy(
-                    v,
-                    &axpy(v, &axpy(v, &y[g], &k1[g], a[6]), &k2[g], a[7]),
-                    &k3[g],
-                    a[8],
-                ),
-                &k4[g],
-                a[9],
-            );
+            let ks = [&k1[g], &k2[g], &k3[g], &k4[g]];
+            let yi = lincomb(v, &y[g], ks, [a[6], a[7], a[8], a[9]]);
             k5[g] = stage_near(v, arm, &laws[g], lim, &r[4], &yi, &y[g], &sc0[g]);
         }
         let mut k6 = [[z; 4]; G];
         for g in 0..G {
-            let yi = axpy(
-                v,
-                &axpy(
-                    v,
-                    &axpy(
-                        v,
-                        &axpy(v, &axpy(v, &y[g], &k1[g], a[10]), &k2[g], a[11]),
-                        &k3[g],
-                        a[12],
-                    ),
-                    &k4[g],
-                    a[13],
-                ),
-                &k5[g],
-                a[14],
-            );
+            let ks = [&k1[g], &k2[g], &k3[g], &k4[g], &k5[g]];
+            let yi = lincomb(v, &y[g], ks, [a[10], a[11], a[12], a[13], a[14]]);
             k6[g] = stage_near(v, arm, &laws[g], lim, &r[5], &yi, &y[g], &sc0[g]);
         }
-        let b = &w.b;
         let mut yn = [[z; 4]; G];
         for g in 0..G {
-            yn[g] = axpy(
-                v,
-                &axpy(
-                    v,
-                    &axpy(
-                        v,
-                        &axpy(v, &axpy(v, &y[g], &k1[g], b[0]), &k3[g], b[1]),
-                        &k4[g],
-                        b[2],
-                    ),
-                    &k5[g],
-                    b[3],
-                ),
-                &k6[g],
-                b[4],
-            );
+            let ks = [&k1[g], &k3[g], &k4[g], &k5[g], &k6[g]];
+            yn[g] = lincomb(v, &y[g], ks, [b[0], b[1], b[2], b[3], b[4]]);
         }
         (yn, tau, u)
     }
@@ -248,7 +200,7 @@ fn stage_near<T: Isa<K>, const K: usize>(
     stage(v, arm, law, lim, r, y, &sc).0
 }
 
-/// One stage of the four lanes: slopes, applied torques and commands (the portable `stage`).
+/// One stage of the K lanes: slopes, applied torques and commands (the portable `stage`).
 #[inline(always)]
 fn stage<T: Isa<K>, const K: usize>(
     v: T,
@@ -292,7 +244,7 @@ fn feedback<T: Isa<K>, const K: usize>(
     }
 }
 
-/// Pushes sample k of the four lanes (the portable `observe`; a diverged lane's figures
+/// Pushes sample k of the K lanes (the portable `observe`; a diverged lane's figures
 /// are updated too, and never read).
 #[inline(always)]
 fn observe<T: Isa<K>, const K: usize>(
@@ -324,6 +276,22 @@ fn clip<T: Isa<K>, const K: usize>(v: T, u: T::V, lim: f64) -> T::V {
     let (lo, hi) = (v.splat(-lim), v.splat(lim));
     let t = v.select(u.lt(lo), lo, u);
     v.select(t.gt(hi), hi, t)
+}
+
+/// `(((y + k_1 a_1) + k_2 a_2) + ...)` componentwise: the portable step's nested `axpy`
+/// calls, in the same order.
+#[inline(always)]
+fn lincomb<T: Isa<K>, const K: usize, const M: usize>(
+    v: T,
+    y: &Yv<T::V>,
+    ks: [&Yv<T::V>; M],
+    a: [f64; M],
+) -> Yv<T::V> {
+    let mut acc = *y;
+    for i in 0..M {
+        acc = axpy(v, &acc, ks[i], a[i]);
+    }
+    acc
 }
 
 /// `y + k a` componentwise.
