@@ -63,6 +63,40 @@ fn assert_same_files(a: &Path, b: &Path) {
 const SMALL: &[&str] = &["--population", "10", "--quiet"];
 
 #[test]
+fn output_is_byte_identical_with_every_simd_instruction_set() {
+    // Population 20 gives 18 evaluations per generation: two full chunks of 8 and a padded
+    // remainder of 2, so every path of the batched fitness runs.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut stdouts = Vec::new();
+    let sets = ["portable", "avx2", "avx512", "auto"];
+    for set in sets {
+        let o = tune(
+            tmp.path(),
+            &[
+                "--population",
+                "20",
+                "--generations",
+                "4",
+                "--quiet",
+                "--simd",
+                set,
+                "--out",
+                set,
+            ],
+        );
+        ok(&o);
+        stdouts.push(o.stdout);
+    }
+    for (set, out) in sets.iter().zip(&stdouts).skip(1) {
+        assert_same_files(&tmp.path().join("portable"), &tmp.path().join(set));
+        assert_eq!(&stdouts[0], out, "stdout with --simd {set}");
+    }
+    // Not an instruction set: bad usage.
+    let o = tune(tmp.path(), &["--simd", "sse9", "--quiet"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
 fn output_is_byte_identical_for_1_2_and_8_threads() {
     let tmp = tempfile::tempdir().unwrap();
     let mut stdouts = Vec::new();

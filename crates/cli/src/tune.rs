@@ -19,6 +19,7 @@ use ga_tuner::tuning::{
 };
 use ga_tuner::{GaState, Observer, ObserverMode, Termination, TerminationReason};
 use indicatif::{ProgressBar, ProgressStyle};
+use plant::batch::Simd;
 use sfc_docs::{ControllerDoc, LoadedScenario};
 
 /// Which controllers to tune.
@@ -30,6 +31,19 @@ pub enum Which {
     Pd,
     /// Both (SFC first).
     Both,
+}
+
+/// The most SIMD the batched fitness evaluations may use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SimdArg {
+    /// Everything the processor has.
+    Auto,
+    /// None: the portable lane-by-lane loop.
+    Portable,
+    /// At most AVX2 (four lanes per register).
+    Avx2,
+    /// At most AVX-512 (eight lanes per register).
+    Avx512,
 }
 
 /// Tune SFC+ff and/or PD+ff controllers with a genetic algorithm on a scenario; writes the
@@ -77,6 +91,11 @@ pub struct Args {
     /// No progress bar and no timing lines.
     #[arg(long)]
     quiet: bool,
+    /// The most SIMD the fitness evaluations may use (default: all the processor has).
+    /// The output is byte-identical with every choice; this is for checking that and for
+    /// comparing speeds.
+    #[arg(long, value_enum, value_name = "SET", default_value_t = SimdArg::Auto)]
+    simd: SimdArg,
     /// Joint-by-joint tuning: search only joint J's parameters (1-based); every other joint
     /// keeps the values of the --base controller. The cost is the tuning document's, on the
     /// whole arm. Needs --base and a single --controller kind (sfc or pd) matching it.
@@ -184,6 +203,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
         generations: args.generations,
         joint: args.joint,
         base,
+        simd: match args.simd {
+            SimdArg::Auto => None,
+            SimdArg::Portable => Some(Simd::Portable),
+            SimdArg::Avx2 => Some(Simd::Avx2),
+            SimdArg::Avx512 => Some(Simd::Avx512),
+        },
     };
     let runs: Vec<TuneRun> = kinds(args.controller)
         .into_iter()

@@ -10,7 +10,7 @@ pub mod rules;
 
 use std::fmt::Write as _;
 
-use plant::batch::{BatchPlan, LANES};
+use plant::batch::{BatchPlan, Simd, LANES};
 use plant::{JointMetrics, PdFf, RobotModel, SfcFf, SimError, SimPlan, TwoLinkArm, Vector};
 use serde_json::{json, Value};
 use sfc::Sfc;
@@ -67,6 +67,10 @@ pub struct Overrides {
     /// The controller whose other joints stay fixed in a joint-by-joint run; it must be of
     /// the kind being tuned and have one entry per joint of the arm.
     pub base: Option<ControllerDoc>,
+    /// The most SIMD the batched fitness evaluations may use (`None`: all the processor
+    /// has). The results are bitwise the same with every choice, so it is not part of the
+    /// run's digest; it is there to check that, and to compare speeds.
+    pub simd: Option<Simd>,
 }
 
 /// Joint-by-joint tuning: the genome encodes one joint, the others come from a base
@@ -113,6 +117,7 @@ pub struct TuneRun {
     tuning_source: String,
     tuning_digest: String,
     focus: Option<Focus>,
+    simd: Simd,
 }
 
 /// The cost of one genome: decode, simulate, score. Pure, `Sync`, allocation only for the
@@ -405,6 +410,7 @@ impl TuneRun {
             tuning_source: tuning.source.clone(),
             tuning_digest: tuning.digest.clone(),
             focus,
+            simd: overrides.simd.unwrap_or(Simd::Avx512),
         })
     }
 
@@ -477,7 +483,7 @@ impl TuneRun {
     ) -> ControllerProblem<'a, TwoLinkArm, 2> {
         let mut p = self.problem(plan);
         if self.focus.is_none() {
-            let bp = BatchPlan::new(plan);
+            let bp = BatchPlan::new(plan).with_simd(self.simd);
             if bp.is_lockstep() {
                 p.batch = Some(bp);
             }
