@@ -87,9 +87,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     /// for other configurations every call falls back to [`SimPlan::metrics`].
     pub fn new(plan: &'a SimPlan<P, 2>) -> Self {
         let cfg = plan.config();
-        let h = cfg.step;
-        // The same formula as the plan's validation (first sample of the steady state).
-        let k_ss = ((cfg.steady_state_start / h) - 1e-9).ceil().max(0.0) as u64;
+        let k_ss = plan.k_ss();
         let applies = cfg.integrator == IntegratorKind::Dp5
             && cfg.mode == ControllerMode::Continuous
             && plan.plant().as_two_link().is_some();

@@ -411,6 +411,11 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         })
     }
 
+    /// Index of the first steady-state sample (the lockstep loops share it).
+    pub(crate) fn k_ss(&self) -> u64 {
+        self.k_ss
+    }
+
     /// The precomputed stage references (fixed-step integrators: `slots_per_step` per step
     /// plus one at t_N; for DP5 five per step) and the slots per step.
     pub(crate) fn refs(&self) -> (&[Reference<N>], usize) {

@@ -89,7 +89,8 @@ impl<T: Isa<K>, const K: usize> JointAccV<T, K> {
         let tv = v.splat(t);
         if first {
             self.e0 = e;
-            // `e0.signum()` (e is finite: the state is).
+            // `e0.signum()`: equal for every non-NaN e, and e0 is never NaN (q0 and the
+            // references are validated finite, so their difference is at worst infinite).
             self.sgn0 = v.splat(1.0).copysign(e);
             self.band = v.splat(SETTLING_BAND).mul(e.abs());
             self.min_signed = e.abs();
