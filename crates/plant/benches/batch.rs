@@ -8,7 +8,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use plant::batch::BatchPlan;
 use plant::SfcFf;
 
-#[allow(dead_code)] // the shared setup also offers PD+ff
+#[path = "../tests/common/mod.rs"]
 mod common;
 
 const N: usize = 8;

@@ -2,7 +2,7 @@
 //! GA candidates in lockstep: the same arithmetic as [`Sfc::phi`], laid out structure of
 //! arrays so that the compiler can run the lanes in SIMD registers.
 //!
-//! [`SfcLanes::phi`] is bitwise equal to `maps[l].phi(x1[l], x2[l])` in every lane (tested
+//! [`SfcLanes::phi_v`] is bitwise equal to `maps[l].phi(x1[l], x2[l])` in every lane (tested
 //! here and through the lockstep simulator): the same operations in the same order on the
 //! same precomputed data. Only the control flow differs: the cell data of each input is
 //! selected with a chain of compare-and-blend over the breakpoints instead of an indexed
@@ -33,46 +33,6 @@ impl<const K: usize> AxisLanes<K> {
             top: std::array::from_fn(|l| axes[l].top),
         }
     }
-
-    /// Per lane: the slot 2j + (x < 0) and the membership `t` of the slot's outer set, the
-    /// arithmetic of `FastAxis::slot::<L>` (count of breakpoints at or below |x|, |x|
-    /// clamped to `top`, `c + (|x| - start) k`, capped at 1).
-    #[inline(always)]
-    fn slots<const L: usize>(&self, x: &[f64; K]) -> ([usize; K], [f64; K]) {
-        // Plain loops, no `array::map` / `from_fn` closures: those may stay out of line
-        // (and then outside a caller's SIMD target features).
-        let mut ax = [0.0; K];
-        for l in 0..K {
-            ax[l] = x[l].abs();
-        }
-        let mut j = [0_usize; K];
-        let mut start = self.start[0];
-        let mut c = self.c[0];
-        let mut k = self.k[0];
-        // Breakpoints increase, so the masks are a prefix: the last one set selects cell j.
-        for b in 0..L {
-            for l in 0..K {
-                let m = ax[l] >= self.breaks[b][l];
-                j[l] += usize::from(m);
-                start[l] = if m { self.start[b + 1][l] } else { start[l] };
-                c[l] = if m { self.c[b + 1][l] } else { c[l] };
-                k[l] = if m { self.k[b + 1][l] } else { k[l] };
-            }
-        }
-        let mut t = [0.0; K];
-        let mut slot = [0_usize; K];
-        for l in 0..K {
-            let axc = if ax[l] > self.top[l] {
-                self.top[l]
-            } else {
-                ax[l]
-            };
-            let tl = c[l] + (axc - start[l]) * k[l];
-            t[l] = if tl > 1.0 { 1.0 } else { tl };
-            slot[l] = 2 * j[l] + usize::from(x[l] < 0.0);
-        }
-        (slot, t)
-    }
 }
 
 /// K validated SFC maps evaluated together; build one per lockstep chunk (it copies the
@@ -89,9 +49,9 @@ pub struct SfcLanes<'a, const K: usize> {
     x1: AxisLanes<K>,
     x2: AxisLanes<K>,
     quads: [&'a [[f64; 4]]; K],
-    slots2: [usize; K],
-    /// `slots2` as f64 (exact), for the slot arithmetic of [`SfcLanes::phi_x4`].
-    slots2_f: [f64; K],
+    /// Each map's x2 slot count, as f64 (exact) for the slot arithmetic of
+    /// [`SfcLanes::phi_v`].
+    slots2: [f64; K],
 }
 
 impl<'a, const K: usize> SfcLanes<'a, K> {
@@ -114,8 +74,7 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
             x1: AxisLanes::new(maps.map(|m| &m.x1.fast)),
             x2: AxisLanes::new(maps.map(|m| &m.x2.fast)),
             quads: maps.map(|m| m.quads.as_slice()),
-            slots2: maps.map(|m| m.slots2),
-            slots2_f: maps.map(|m| m.slots2 as f64),
+            slots2: maps.map(|m| m.slots2 as f64),
         }
     }
 
@@ -124,47 +83,24 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
         &self.maps
     }
 
-    /// `[maps[l].phi(x1[l], x2[l]) for l in 0..K]` in N m, bitwise (x1 = q~ in deg, x2 = q~'
-    /// in deg/s; SPEC 4 (19)/(23), (37)).
+    /// `[maps[l].phi(x1[l], x2[l]) for l in 0..K]` in N m (x1 = q~ in deg, x2 = q~' in
+    /// deg/s; SPEC 4 (19)/(23), (37)), lane by lane: the form for code without SIMD
+    /// registers, and the reference [`SfcLanes::phi_v`] equals bitwise.
     #[inline(always)]
     pub fn phi(&self, x1_deg: &[f64; K], x2_deg_s: &[f64; K]) -> [f64; K] {
-        match self.width {
-            3 => self.phi_fast::<3>(x1_deg, x2_deg_s),
-            4 => self.phi_fast::<4>(x1_deg, x2_deg_s),
-            FAST => self.phi_fast::<FAST>(x1_deg, x2_deg_s),
-            _ => std::array::from_fn(|l| self.maps[l].phi(x1_deg[l], x2_deg_s[l])),
-        }
-    }
-
-    #[inline(always)]
-    fn phi_fast<const L: usize>(&self, x1: &[f64; K], x2: &[f64; K]) -> [f64; K] {
-        let (k1, t1) = self.x1.slots::<L>(x1);
-        let (k2, t2) = self.x2.slots::<L>(x2);
-        let mut q = [[0.0; K]; 4];
-        for l in 0..K {
-            let quad = self.quads[l][k1[l] * self.slots2[l] + k2[l]];
-            for (qi, v) in q.iter_mut().zip(quad) {
-                qi[l] = v;
-            }
-        }
-        let [yaa, yba, yab, ybb] = q;
         let mut out = [0.0; K];
         for l in 0..K {
-            // `Sfc::combine_product`, operation for operation.
-            let (s1, s2) = (1.0 - t1[l], 1.0 - t2[l]);
-            let a = s1 * yaa[l] + t1[l] * yab[l];
-            let b = s1 * yba[l] + t1[l] * ybb[l];
-            let num = s2 * a + t2[l] * b;
-            let den = (s1 + t1[l]) * (s2 + t2[l]);
-            let r = num / den;
-            out[l] = if den == 1.0 { num } else { r };
+            out[l] = self.maps[l].phi(x1_deg[l], x2_deg_s[l]);
         }
         out
     }
 }
 
 impl<const K: usize> AxisLanes<K> {
-    /// [`AxisLanes::slots`] in SIMD registers; the slot comes as an exact f64.
+    /// Per lane: the slot 2j + (x < 0) (as an exact f64) and the membership `t` of the
+    /// slot's outer set, the arithmetic of `FastAxis::slot::<L>` (count of breakpoints at
+    /// or below |x|, |x| clamped to `top`, `c + (|x| - start) k`, capped at 1), with the
+    /// cell data selected by compare-and-blend instead of an indexed load.
     #[inline(always)]
     fn slots_v<T: Isa<K>, const L: usize>(&self, v: T, x: T::V) -> (T::V, T::V) {
         let ax = x.abs();
@@ -208,7 +144,7 @@ impl<const K: usize> SfcLanes<'_, K> {
         let (k1, t1) = self.x1.slots_v::<T, L>(v, x1);
         let (k2, t2) = self.x2.slots_v::<T, L>(v, x2);
         // Small exact integers: slot1 * slots2 + slot2 is exact in f64.
-        let idx = k1.mul(v.load(&self.slots2_f)).add(k2).to_i32();
+        let idx = k1.mul(v.load(&self.slots2)).add(k2).to_i32();
         // A loop, not a closure: closures could stay out of line, compiled without SIMD.
         let mut rows = [&self.quads[0][0]; K];
         for l in 0..K {
