@@ -8,7 +8,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use plant::batch::BatchPlan;
 use plant::SfcFf;
 
-#[path = "../tests/common/mod.rs"]
+#[allow(dead_code)] // the shared setup also offers PD+ff
 mod common;
 
 const N: usize = 8;

@@ -8,8 +8,14 @@ use plant::{
 };
 use std::f64::consts::FRAC_PI_2;
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+fn puma() -> SerialChain<6> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/puma560/arm.json"
+    );
+    let text = std::fs::read_to_string(path).expect("PUMA 560 fixture");
+    SerialChain::new(serde_json::from_str(&text).expect("fixture JSON")).expect("valid chain")
+}
 
 /// A synthetic anthropomorphic chain of `n` links: twists alternating +-90 deg, 0.3 m links
 /// getting lighter outwards, geared motors (G = 50, Jm = 1e-4 kg m^2), viscous and Coulomb
@@ -74,7 +80,7 @@ fn plan<const N: usize>() -> (SimPlan<SerialChain<N>, N>, PdFf<N>) {
 }
 
 fn puma_kernels(c: &mut Criterion) {
-    let chain = common::puma();
+    let chain = puma();
     let q = Vector::<6>::from_column_slice(&[0.3, 0.8, -1.9, 0.5, 1.0, -0.4]);
     let qd = Vector::<6>::from_column_slice(&[1.0, -1.5, 2.0, 3.0, -2.0, 4.0]);
     let tau = Vector::<6>::from_column_slice(&[10.0, 40.0, 5.0, 1.0, 0.5, 0.2]);

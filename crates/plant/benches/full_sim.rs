@@ -3,7 +3,6 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
-#[path = "../tests/common/mod.rs"]
 mod common;
 
 fn full_sim(c: &mut Criterion) {

@@ -4,7 +4,6 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use plant::{State, Vector};
 
-#[path = "../tests/common/mod.rs"]
 mod common;
 
 fn sim_step(c: &mut Criterion) {

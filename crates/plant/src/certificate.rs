@@ -203,26 +203,6 @@ impl Search<'_> {
     }
 }
 
-/// The largest value of `f(t)` over t in [0, t_end] found by [`Search`] (at: t).
-fn max_over_time(
-    rng: &mut ChaCha8Rng,
-    t_end: f64,
-    settings: &SamplingSettings,
-    f: impl Fn(f64) -> f64,
-) -> Estimate {
-    Search {
-        lo: &[0.0],
-        hi: &[t_end],
-        settings,
-    }
-    .maximise(
-        rng,
-        Extremum::Max,
-        |r| vec![r.gen_range(0.0..=t_end)],
-        |x| f(x[0]),
-    )
-}
-
 fn to_dmatrix<const N: usize>(m: &Matrix<N>) -> DMatrix<f64> {
     DMatrix::from_column_slice(N, N, m.as_slice())
 }
@@ -334,7 +314,18 @@ pub fn robot_constants<const N: usize>(
     );
     let nv = Vector::<N>::from_fn(|i, _| k_c1.at[N + i]).norm();
     k_c1.at[N..].iter_mut().for_each(|x| *x /= nv);
-    let qd_dot_max = max_over_time(&mut rng, t_end, settings, |t| traj.eval(t).qd.norm());
+    let (lo_t, hi_t) = (vec![0.0], vec![t_end]);
+    let search_t = Search {
+        lo: &lo_t,
+        hi: &hi_t,
+        settings,
+    };
+    let qd_dot_max = search_t.maximise(
+        &mut rng,
+        Extremum::Max,
+        |r| vec![r.gen_range(0.0..=t_end)],
+        |x| traj.eval(x[0]).qd.norm(),
+    );
     // k_h2: variables (t, q~); half the samples concentrate near q~ = 0 (log radius), where
     // the ratio is a 0/0 limit.
     let lo_h: Vec<f64> = [vec![0.0], vec![-PI; N]].concat();
@@ -514,10 +505,9 @@ pub fn theorem1(robot: &RobotConstants, sfc: &SfcConstants) -> TheoremReport {
     // Log grid over (0, gamma_max), then golden-section refinement around the best point.
     let m = 4000;
     let grid = |i: usize| gamma_max * 10f64.powf(-9.0 + 9.0 * i as f64 / m as f64) * (1.0 - 1e-9);
-    let (best_i, best_worst) = (0..=m)
-        .map(|i| (i, th.worst(grid(i))))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .expect("the grid is not empty");
+    let best_i = (0..=m)
+        .max_by(|&a, &b| th.worst(grid(a)).total_cmp(&th.worst(grid(b))))
+        .unwrap_or(m);
     let (mut a, mut b) = (grid(best_i.saturating_sub(1)), grid((best_i + 1).min(m)));
     let phi = 0.5 * (5f64.sqrt() - 1.0);
     for _ in 0..100 {
@@ -530,7 +520,7 @@ pub fn theorem1(robot: &RobotConstants, sfc: &SfcConstants) -> TheoremReport {
         }
     }
     let mut g = 0.5 * (a + b);
-    if best_worst > th.worst(g) {
+    if th.worst(grid(best_i)) > th.worst(g) {
         g = grid(best_i);
     }
     let r71 = th.rhs71(g);
@@ -618,12 +608,6 @@ pub struct SensitivityReport {
     pub assumptions: Vec<String>,
 }
 
-/// The generator of the k_Dh searches: its own stream, so k_Dh does not depend on how many
-/// numbers the robot constants drew.
-fn k_dh_rng(settings: &SamplingSettings) -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(settings.seed ^ 0x94)
-}
-
 /// k_Dh of (94) for the two-link arm: sup over t in [0, t_end] and over the true arms whose
 /// m1, m2, I1, I2 deviate by at most `fraction` from `nominal` of `||Delta h(t)||` (N m).
 /// At: t.
@@ -666,7 +650,19 @@ pub fn k_dh_two_link(
             })
             .fold(0.0, f64::max)
     };
-    max_over_time(&mut k_dh_rng(settings), t_end, settings, dh)
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x94);
+    let (lo, hi) = (vec![0.0], vec![t_end]);
+    Search {
+        lo: &lo,
+        hi: &hi,
+        settings,
+    }
+    .maximise(
+        &mut rng,
+        Extremum::Max,
+        |r| vec![r.gen_range(0.0..=t_end)],
+        |x| dh(x[0]),
+    )
 }
 
 fn sym2_min_max(a: f64, b: f64, d: f64) -> (f64, f64) {
@@ -675,20 +671,7 @@ fn sym2_min_max(a: f64, b: f64, d: f64) -> (f64, f64) {
     (m - r, m + r)
 }
 
-/// The (94) assumption of [`k_dh_two_link`].
-const DELTA_H_TWO_LINK: &str = "Delta h of (94): feedforward mismatch along the desired \
-    trajectory, masses and inertias within the fraction, lengths/g/friction exact; worst vertex \
-    of the parameter box";
-
-/// The (94) assumption of [`k_dh_chain`].
-const DELTA_H_CHAIN: &str = "Delta h of (94): feedforward mismatch along the desired \
-    trajectory, every link's mass and COM inertia tensor within the fraction (centres of mass, \
-    geometry, armature, g and friction exact); bounded at each time by the triangle inequality \
-    over the 2n parameter directions (Delta h is linear in them), an upper bound of the worst \
-    vertex";
-
-/// The sensitivity bound (110) given Theorem 1's gamma, the constants and k_Dh (of
-/// [`k_dh_two_link`]).
+/// The sensitivity bound (110) given Theorem 1's gamma, the constants and k_Dh.
 pub fn sensitivity(
     robot: &RobotConstants,
     sfc: &SfcConstants,
@@ -696,23 +679,13 @@ pub fn sensitivity(
     fraction: f64,
     k_dh: Estimate,
 ) -> SensitivityReport {
-    sensitivity_with(robot, sfc, theorem, fraction, k_dh, DELTA_H_TWO_LINK)
-}
-
-/// [`sensitivity`] with `delta_h` describing how k_Dh was found.
-fn sensitivity_with(
-    robot: &RobotConstants,
-    sfc: &SfcConstants,
-    theorem: &TheoremReport,
-    fraction: f64,
-    k_dh: Estimate,
-    delta_h: &str,
-) -> SensitivityReport {
     let assumptions = vec![
         "Q1D, Q2D, Q3D reconstructed from the Lyapunov function of Theorem 1 in w = [||q~||, ||q~'||] \
          with eps = tanh(r)/r (plant::certificate module notes)"
             .to_string(),
-        delta_h.to_string(),
+        "Delta h of (94): feedforward mismatch along the desired trajectory, masses and inertias \
+         within the fraction, lengths/g/friction exact; worst vertex of the parameter box"
+            .to_string(),
         "lmax{M^-1} <= 1 / ((1 - fraction) lmin{M nominal})".to_string(),
         "gamma on a log grid of (0, gamma_max) and r the smallest radius on a log grid of \
          [1e-4, 1e2] with k_sup(r) <= r; the pair with the smallest k_sup is reported"
@@ -904,7 +877,19 @@ pub fn k_dh_chain<const N: usize>(
                 .map(|a| (a.rnea(&p.q, &p.qd, &p.qdd, true) - h0).norm())
                 .sum::<f64>()
     };
-    Ok(max_over_time(&mut k_dh_rng(settings), t_end, settings, dh))
+    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x94);
+    let (lo, hi) = (vec![0.0], vec![t_end]);
+    Ok(Search {
+        lo: &lo,
+        hi: &hi,
+        settings,
+    }
+    .maximise(
+        &mut rng,
+        Extremum::Max,
+        |r| vec![r.gen_range(0.0..=t_end)],
+        |x| dh(x[0]),
+    ))
 }
 
 /// The full certificate of a serial chain with nominal parameters `nominal` along `traj`
@@ -925,14 +910,16 @@ pub fn certify_chain<const N: usize>(
         None => None,
         Some(f) => {
             let k_dh = k_dh_chain(nominal, traj, t_end, f, settings)?;
-            Some(sensitivity_with(
-                &robot,
-                sfc,
-                &theorem,
-                f,
-                k_dh,
-                DELTA_H_CHAIN,
-            ))
+            let mut s = sensitivity(&robot, sfc, &theorem, f, k_dh);
+            if let Some(a) = s.assumptions.get_mut(1) {
+                *a = "Delta h of (94): feedforward mismatch along the desired trajectory, every \
+                      link's mass and COM inertia tensor within the fraction (centres of mass, \
+                      geometry, armature, g and friction exact); bounded at each time by the \
+                      triangle inequality over the 2n parameter directions (Delta h is linear \
+                      in them), an upper bound of the worst vertex"
+                    .to_string();
+            }
+            Some(s)
         }
     };
     Ok(CertificateReport {

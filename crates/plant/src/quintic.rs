@@ -67,7 +67,18 @@ impl<const N: usize> Quintic<N> {
 
 impl<const N: usize> Trajectory<N> for Quintic<N> {
     fn eval(&self, t: f64) -> TrajPoint<N> {
-        TrajPoint::from_joint_derivatives(self.joints.map(|j| j.derivatives(t)))
+        let mut p = TrajPoint {
+            q: Vector::<N>::zeros(),
+            qd: Vector::<N>::zeros(),
+            qdd: Vector::<N>::zeros(),
+        };
+        for (i, j) in self.joints.iter().enumerate() {
+            let [q, qd, qdd, _] = j.derivatives(t);
+            p.q[i] = q;
+            p.qd[i] = qd;
+            p.qdd[i] = qdd;
+        }
+        p
     }
 }
 

@@ -14,18 +14,6 @@ pub struct TrajPoint<const N: usize> {
     pub qdd: Vector<N>,
 }
 
-impl<const N: usize> TrajPoint<N> {
-    /// The point of `N` independent joints from each joint's `[q, q', q'', q''']` (the jerk
-    /// is not part of a point).
-    pub(crate) fn from_joint_derivatives(d: [[f64; 4]; N]) -> Self {
-        TrajPoint {
-            q: Vector::<N>::from_fn(|i, _| d[i][0]),
-            qd: Vector::<N>::from_fn(|i, _| d[i][1]),
-            qdd: Vector::<N>::from_fn(|i, _| d[i][2]),
-        }
-    }
-}
-
 /// A desired trajectory in joint space, with analytic derivatives (SPEC 2).
 pub trait Trajectory<const N: usize>: Send + Sync {
     /// qd, qd', qd'' at time `t` (s).
@@ -131,7 +119,18 @@ impl ExpSine<2> {
 
 impl<const N: usize> Trajectory<N> for ExpSine<N> {
     fn eval(&self, t: f64) -> TrajPoint<N> {
-        TrajPoint::from_joint_derivatives(self.joints.map(|j| j.derivatives(t)))
+        let mut p = TrajPoint {
+            q: Vector::<N>::zeros(),
+            qd: Vector::<N>::zeros(),
+            qdd: Vector::<N>::zeros(),
+        };
+        for (i, j) in self.joints.iter().enumerate() {
+            let [q, qd, qdd, _] = j.derivatives(t);
+            p.q[i] = q;
+            p.qd[i] = qd;
+            p.qdd[i] = qdd;
+        }
+        p
     }
 }
 

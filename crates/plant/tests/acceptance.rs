@@ -1,14 +1,27 @@
 //! Acceptance test of SPEC 7: the paper's PD+ff figure without Coulomb friction.
 
-mod common;
+use plant::{ExpSine, PdFf, SimConfig, SimPlan, TwoLinkArm, TwoLinkParams, Vector};
 
-use common::{paper_pd, paper_plan, paper_sfc};
-use plant::{ExpSine, SimConfig, SimPlan, TwoLinkArm, TwoLinkParams};
+fn paper_plan_without_coulomb() -> SimPlan<TwoLinkArm, 2> {
+    let plant = TwoLinkArm::new(TwoLinkParams::paper().without_coulomb());
+    let model = TwoLinkArm::new(TwoLinkParams::paper());
+    SimPlan::new(
+        plant,
+        Box::new(model),
+        Box::new(ExpSine::paper()),
+        SimConfig::paper(),
+    )
+    .unwrap()
+}
 
 #[test]
 fn pd_ff_ga_gains_reproduce_the_published_rms_errors() {
-    let plan = paper_plan(false);
-    let m = plan.metrics(&paper_pd()).unwrap();
+    let plan = paper_plan_without_coulomb();
+    let pd = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
+    let m = plan.metrics(&pd).unwrap();
     let (e1, e2) = (m.joints[0].rms_error_deg, m.joints[1].rms_error_deg);
     eprintln!(
         "RMS {e1} {e2}; ss {} {}",
@@ -30,11 +43,15 @@ fn pd_ff_ga_gains_reproduce_the_published_rms_errors() {
     );
 }
 
+#[path = "../benches/common/mod.rs"]
+#[allow(dead_code)]
+mod common;
+
 #[test]
 fn paper_sfc_ff_tracks_without_saturating() {
     // SPEC 8: the paper's tuned controllers stay inside the actuator limits (Coulomb on).
-    let plan = paper_plan(true);
-    let out = plan.run(&paper_sfc()).unwrap();
+    let plan = common::paper_plan(true);
+    let out = plan.run(&common::paper_sfc()).unwrap();
     let m = &out.metrics;
     for j in &m.joints {
         assert_eq!(j.saturated_fraction, 0.0, "{j:?}");
@@ -44,7 +61,7 @@ fn paper_sfc_ff_tracks_without_saturating() {
     assert!((out.log.tau[0][1] - 15.0).abs() < 1e-12);
     // It tracks: the steady-state error is a small fraction of the 90 deg initial error.
     assert!(m.joints[0].rms_error_ss_deg < 1.0 && m.joints[1].rms_error_ss_deg < 1.0);
-    assert_eq!(m, &plan.metrics(&paper_sfc()).unwrap());
+    assert_eq!(m, &plan.metrics(&common::paper_sfc()).unwrap());
 }
 
 #[test]
@@ -63,7 +80,11 @@ fn printed_lc2_does_not_reproduce_the_published_figure() {
         SimConfig::paper(),
     )
     .unwrap();
-    let m = plan.metrics(&paper_pd()).unwrap();
+    let pd = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
+    let m = plan.metrics(&pd).unwrap();
     let (e1, e2) = (m.joints[0].rms_error_deg, m.joints[1].rms_error_deg);
     eprintln!("lc2 = 0.091: RMS {e1} {e2}");
     assert!((e1 / 11.7759 - 1.0).abs() > 5e-3 || (e2 / 16.3671 - 1.0).abs() > 5e-3);

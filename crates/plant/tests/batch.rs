@@ -1,16 +1,54 @@
 //! The lockstep batch path equals the scalar `SimPlan::metrics` per candidate.
 
-mod common;
-
-use common::{paper_pd, paper_plan, plan_with};
 use plant::batch::{BatchPlan, Simd, LANES};
 use plant::{
-    Controller, ControllerMode, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError, Vector,
+    Controller, ControllerMode, ExpSine, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError,
+    SimPlan, TwoLinkArm, TwoLinkParams, Vector,
 };
+
+fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> SimPlan<TwoLinkArm, 2> {
+    let p = TwoLinkParams::paper();
+    let plant = TwoLinkArm::new(if coulomb {
+        p.clone()
+    } else {
+        p.clone().without_coulomb()
+    });
+    SimPlan::new(
+        plant,
+        Box::new(TwoLinkArm::new(p)),
+        Box::new(ExpSine::paper()),
+        cfg,
+    )
+    .unwrap()
+}
+
+fn sfc(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
+    sfc::Sfc::new(sfc::SfcSpec {
+        family: sfc::Family::Trapezoidal,
+        inference: sfc::Inference::Product,
+        x1_supports: x1.to_vec(),
+        x2_supports: x2.to_vec(),
+        singletons: y.to_vec(),
+        rules: sfc::paper_rule_table(),
+    })
+    .unwrap()
+}
 
 /// The paper's SFC+ff scaled: `s` scales supports and singletons (s = 1: SPEC 6).
 fn scaled_sfc(s: f64) -> SfcFf<2> {
-    common::scaled_paper_sfc(s, sfc::Inference::Product)
+    let m = |a: [f64; 3]| a.map(|x| x * s);
+    SfcFf::new([
+        sfc(
+            m([6.518, 53.77, 125.5]),
+            m([122.2, 138.5, 871.8]),
+            [82.29 * s, 204.5 * s],
+        ),
+        sfc(
+            m([5.982, 36.67, 163.5]),
+            m([153.8, 318.7, 1016.0]),
+            [15.0 * s, 180.0 * s],
+        ),
+    ])
 }
 
 fn candidates(n: usize) -> Vec<SfcFf<2>> {
@@ -27,7 +65,7 @@ fn same(a: &[Result<Metrics<2>, SimError>], b: &[Result<Metrics<2>, SimError>]) 
 
 #[test]
 fn sfc_batches_equal_scalar_metrics_for_every_length() {
-    let plan = paper_plan(true);
+    let plan = plan_with(true, SimConfig::paper());
     let bp = BatchPlan::new(&plan);
     assert!(bp.is_lockstep());
     let cands = candidates(7);
@@ -59,8 +97,11 @@ fn sfc_batches_equal_scalar_metrics_for_every_length() {
 
 #[test]
 fn mixed_dyn_controllers_and_no_coulomb() {
-    let plan = paper_plan(false);
-    let pd = paper_pd();
+    let plan = plan_with(false, SimConfig::paper());
+    let pd = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
     let s = scaled_sfc(1.0);
     let s2 = scaled_sfc(0.8);
     let cs: Vec<&dyn Controller<2>> = vec![&pd, &s, &s2, &pd, &s];
@@ -88,8 +129,11 @@ fn unstable() -> Blows {
 
 #[test]
 fn diverging_lanes_are_masked_and_the_others_continue() {
-    let plan = paper_plan(true);
-    let good = paper_pd();
+    let plan = plan_with(true, SimConfig::paper());
+    let good = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
     let nan = Blows(0.05);
     let big = unstable();
     let cs: Vec<&dyn Controller<2>> = vec![&good, &nan, &big, &good, &nan, &good, &big, &good];
@@ -114,8 +158,11 @@ fn diverging_lanes_are_masked_and_the_others_continue() {
 fn pd_batches_and_diverging_lanes_in_every_loop() {
     // A NaN gain gives NaN commands, so those lanes diverge at once; the
     // others must go on unchanged, in the AVX2 loop (4 and 8 lanes) and the portable one.
-    let plan = paper_plan(true);
-    let good = paper_pd();
+    let plan = plan_with(true, SimConfig::paper());
+    let good = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
     let stiff = PdFf::new(Vector::<2>::new(700.0, 90.0), Vector::<2>::new(60.0, 10.0));
     let nan = PdFf::new(Vector::<2>::new(f64::NAN, 9.5), Vector::<2>::new(16.0, 4.0));
     let cs = [

@@ -3,11 +3,62 @@
 //! tiny torque limits, maps of widths 3, 8 and 0 (minimum inference) in one chunk, and lanes
 //! that diverge in mid-run; every instruction set the processor has, 4 and 8 lanes.
 
-mod common;
-
-use common::{paper_pd, plan_with, scaled_paper_sfc};
 use plant::batch::{BatchPlan, Simd};
-use plant::{Metrics, PdFf, SfcFf, SimConfig, SimError, SimPlan, TwoLinkArm, Vector};
+use plant::{
+    ExpSine, Metrics, PdFf, SfcFf, SimConfig, SimError, SimPlan, TwoLinkArm, TwoLinkParams, Vector,
+};
+
+fn plan(cfg: SimConfig<2>) -> SimPlan<TwoLinkArm, 2> {
+    let p = TwoLinkParams::paper();
+    SimPlan::new(
+        TwoLinkArm::new(p.clone()),
+        Box::new(TwoLinkArm::new(p)),
+        Box::new(ExpSine::paper()),
+        cfg,
+    )
+    .unwrap()
+}
+
+fn sfc_map(
+    inf: sfc::Inference,
+    fam: sfc::Family,
+    x1: Vec<f64>,
+    x2: Vec<f64>,
+    y: Vec<f64>,
+    rules: Vec<Vec<i32>>,
+) -> sfc::Sfc {
+    sfc::Sfc::new(sfc::SfcSpec {
+        family: fam,
+        inference: inf,
+        x1_supports: x1,
+        x2_supports: x2,
+        singletons: y,
+        rules,
+    })
+    .unwrap()
+}
+
+fn paper_sfc(s: f64, inf: sfc::Inference) -> SfcFf<2> {
+    let m = |a: &[f64]| a.iter().map(|x| x * s).collect::<Vec<_>>();
+    SfcFf::new([
+        sfc_map(
+            inf,
+            sfc::Family::Trapezoidal,
+            m(&[6.518, 53.77, 125.5]),
+            m(&[122.2, 138.5, 871.8]),
+            vec![82.29 * s, 204.5 * s],
+            sfc::paper_rule_table(),
+        ),
+        sfc_map(
+            inf,
+            sfc::Family::Trapezoidal,
+            m(&[5.982, 36.67, 163.5]),
+            m(&[153.8, 318.7, 1016.0]),
+            vec![15.0 * s, 180.0 * s],
+            sfc::paper_rule_table(),
+        ),
+    ])
+}
 
 /// m1 = 3 trapezoidal on x1 (5 breakpoints -> width 8).
 fn wide_sfc(s: f64) -> SfcFf<2> {
@@ -15,15 +66,14 @@ fn wide_sfc(s: f64) -> SfcFf<2> {
         .map(|l2: i32| (-3..=3).map(|l1: i32| (l1 + l2).clamp(-3, 3)).collect())
         .collect();
     let j = |a: f64, b: f64| {
-        sfc::Sfc::new(sfc::SfcSpec {
-            family: sfc::Family::Trapezoidal,
-            inference: sfc::Inference::Product,
-            x1_supports: vec![2.0 * s, 10.0 * s, 30.0 * s, 60.0 * s, 120.0 * s],
-            x2_supports: vec![100.0 * s, 200.0 * s, 800.0 * s],
-            singletons: vec![a * s, b * s, 1.5 * b * s],
-            rules: rules.clone(),
-        })
-        .unwrap()
+        sfc_map(
+            sfc::Inference::Product,
+            sfc::Family::Trapezoidal,
+            vec![2.0 * s, 10.0 * s, 30.0 * s, 60.0 * s, 120.0 * s],
+            vec![100.0 * s, 200.0 * s, 800.0 * s],
+            vec![a * s, b * s, 1.5 * b * s],
+            rules.clone(),
+        )
     };
     SfcFf::new([j(60.0, 150.0), j(10.0, 14.0)])
 }
@@ -57,90 +107,81 @@ fn all_isas<C: plant::batch::BatchController + ?Sized>(
     }
 }
 
-/// The paper's configuration cut to 3 s, the steady-state window from `steady_state_start` s.
-fn three_seconds(steady_state_start: f64) -> SimConfig<2> {
-    SimConfig {
-        duration: 3.0,
-        steady_state_start,
-        ..SimConfig::paper()
-    }
-}
-
-/// [`three_seconds`] from 1 s with unlimited torque.
-fn unlimited() -> SimConfig<2> {
-    SimConfig {
-        torque_limits: Vector::<2>::new(f64::INFINITY, f64::INFINITY),
-        ..three_seconds(1.0)
-    }
-}
-
 #[test]
 fn configs_edge() {
     let sf: Vec<SfcFf<2>> = (0..11)
-        .map(|i| scaled_paper_sfc(0.5 + 0.09 * i as f64, sfc::Inference::Product))
+        .map(|i| paper_sfc(0.5 + 0.09 * i as f64, sfc::Inference::Product))
         .collect();
     let refs: Vec<&SfcFf<2>> = sf.iter().collect();
-    let half_pi = std::f64::consts::FRAC_PI_2;
-    let cfgs = [
-        ("ss0", three_seconds(0.0)),
-        ("ssend", three_seconds(3.0)),
-        (
-            "e0neg",
-            SimConfig {
-                q0: Vector::<2>::new(2.5, 2.9),
-                qd0: Vector::<2>::new(-1.0, 3.0),
-                ..three_seconds(1.0)
-            },
-        ),
-        (
-            "e0zero",
-            SimConfig {
-                q0: Vector::<2>::new(half_pi, half_pi),
-                ..three_seconds(1.0)
-            },
-        ),
-        (
-            "e0zero1",
-            SimConfig {
-                q0: Vector::<2>::new(half_pi, 0.0),
-                ..three_seconds(1.0)
-            },
-        ),
-        ("inflim", unlimited()),
-        (
-            "tiny lim",
-            SimConfig {
-                torque_limits: Vector::<2>::new(5.0, 0.5),
-                ..three_seconds(1.0)
-            },
-        ),
-    ];
+    let mut cfgs = vec![];
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 0.0;
+    cfgs.push(("ss0", c));
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 3.0;
+    cfgs.push(("ssend", c));
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 1.0;
+    c.q0 = Vector::<2>::new(2.5, 2.9);
+    c.qd0 = Vector::<2>::new(-1.0, 3.0);
+    cfgs.push(("e0neg", c));
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 1.0;
+    c.q0 = Vector::<2>::new(std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+    cfgs.push(("e0zero", c));
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 1.0;
+    c.q0 = Vector::<2>::new(std::f64::consts::FRAC_PI_2, 0.0);
+    cfgs.push(("e0zero1", c));
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 1.0;
+    c.torque_limits = Vector::<2>::new(f64::INFINITY, f64::INFINITY);
+    cfgs.push(("inflim", c));
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 1.0;
+    c.torque_limits = Vector::<2>::new(5.0, 0.5);
+    cfgs.push(("tiny lim", c));
     for (name, c) in cfgs {
-        all_isas(&plan_with(true, c), &refs, name);
+        let p = plan(c);
+        all_isas(&p, &refs, name);
     }
 }
 
 #[test]
 fn widths_in_loop() {
-    let p = plan_with(true, three_seconds(1.0));
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 1.0;
+    let p = plan(c);
     let mut v = vec![];
     for i in 0..5 {
-        v.push(scaled_paper_sfc(
-            0.6 + 0.1 * i as f64,
-            sfc::Inference::Product,
-        ));
+        v.push(paper_sfc(0.6 + 0.1 * i as f64, sfc::Inference::Product));
         v.push(wide_sfc(0.7 + 0.1 * i as f64));
     }
-    v.push(scaled_paper_sfc(1.0, sfc::Inference::Minimum));
-    v.push(scaled_paper_sfc(0.8, sfc::Inference::Product));
+    v.push(paper_sfc(1.0, sfc::Inference::Minimum));
+    v.push(paper_sfc(0.8, sfc::Inference::Product));
     let refs: Vec<&SfcFf<2>> = v.iter().collect();
     all_isas(&p, &refs, "widths");
 }
 
 #[test]
 fn mid_run_divergence() {
-    let p = plan_with(true, unlimited());
-    let good = paper_pd();
+    let mut c = SimConfig::paper();
+    c.duration = 3.0;
+    c.steady_state_start = 1.0;
+    c.torque_limits = Vector::<2>::new(f64::INFINITY, f64::INFINITY);
+    let p = plan(c);
+    let good = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
     let mut laws = vec![];
     for i in 0..11 {
         if i % 3 == 1 {

@@ -1,7 +1,5 @@
 //! Tests of the certificate module against closed forms and independent checks.
 
-mod common;
-
 use plant::certificate::{
     h_full, k_dh_two_link, robot_constants, sensitivity, theorem1, Estimate, Extremum,
     RobotConstants, SamplingSettings, SfcConstants,
@@ -17,13 +15,6 @@ fn settings() -> SamplingSettings {
         refine_starts: 4,
         refine_iters: 200,
     }
-}
-
-/// (lambda_min, lambda_max) of the symmetric 2x2 matrix [[a, b], [b, d]], in closed form.
-fn sym2_eigenvalues(a: f64, b: f64, d: f64) -> (f64, f64) {
-    let mid = 0.5 * (a + d);
-    let rad = (0.25 * (a - d) * (a - d) + b * b).sqrt();
-    (mid - rad, mid + rad)
 }
 
 fn paper_constants() -> RobotConstants {
@@ -42,9 +33,11 @@ fn mass_matrix_extremes_and_k_c1_match_closed_forms() {
     let (mut lmin, mut lmax) = (f64::INFINITY, 0.0_f64);
     for i in 0..=200_000 {
         let c = (std::f64::consts::PI * f64::from(i) / 200_000.0).cos();
-        let (lo, hi) = sym2_eigenvalues(a + 2.0 * b * c, d + b * c, d);
-        lmin = lmin.min(lo);
-        lmax = lmax.max(hi);
+        let (m11, m12, m22) = (a + 2.0 * b * c, d + b * c, d);
+        let mid = 0.5 * (m11 + m22);
+        let rad = (0.25 * (m11 - m22).powi(2) + m12 * m12).sqrt();
+        lmin = lmin.min(mid - rad);
+        lmax = lmax.max(mid + rad);
     }
     assert!(
         (rc.lambda_min_m.value / lmin - 1.0).abs() < 1e-8,
@@ -64,7 +57,9 @@ fn mass_matrix_extremes_and_k_c1_match_closed_forms() {
         let (x1, x2) = (th.cos(), th.sin());
         let (k11, k12, k21) = (-x2, -(x1 + x2), x1);
         // sigma_max^2 = largest eigenvalue of K^T K.
-        let s2 = sym2_eigenvalues(k11 * k11 + k21 * k21, k11 * k12, k12 * k12).1;
+        let (p11, p12, p22) = (k11 * k11 + k21 * k21, k11 * k12, k12 * k12);
+        let mid = 0.5 * (p11 + p22);
+        let s2 = mid + (0.25 * (p11 - p22).powi(2) + p12 * p12).sqrt();
         k = k.max(s2.sqrt());
     }
     assert!(
@@ -148,23 +143,17 @@ fn synthetic(k_c1: f64, k_h1: f64, k_h2: f64, fv: (f64, f64)) -> RobotConstants 
     }
 }
 
-/// The hand-checked case: k_C1 = k_h1 = k_h2 = 0, lmin{M} = 1, lmax{M} = 4, Fv in [2, 3];
-/// lmin{A} = 5, lmin{B} = 16, lmax{Z} = 1, lmax{R} = 50.
-fn by_hand_case() -> (RobotConstants, SfcConstants) {
+#[test]
+fn theorem1_by_hand() {
+    // k_C1 = k_h1 = k_h2 = 0: (71) is Fv > 4 gamma and (70) is
+    // A > gamma c^2 / (4 (Fv - 4 gamma)) with c = Z + lmax Fv: holds for a small gamma.
+    let robot = synthetic(0.0, 0.0, 0.0, (2.0, 3.0));
     let sfc = SfcConstants {
         lambda_min_a: 5.0,
         lambda_min_b: 16.0,
         lambda_max_z: 1.0,
         lambda_max_r: Some(50.0),
     };
-    (synthetic(0.0, 0.0, 0.0, (2.0, 3.0)), sfc)
-}
-
-#[test]
-fn theorem1_by_hand() {
-    // k_C1 = k_h1 = k_h2 = 0: (71) is Fv > 4 gamma and (70) is
-    // A > gamma c^2 / (4 (Fv - 4 gamma)) with c = Z + lmax Fv: holds for a small gamma.
-    let (robot, sfc) = by_hand_case();
     let r = theorem1(&robot, &sfc);
     assert!((r.gamma_max - 1.0).abs() < 1e-15); // sqrt(1 * 16) / 4
     assert!((r.c - 4.0).abs() < 1e-15 && (r.e - 4.0).abs() < 1e-15);
@@ -250,7 +239,13 @@ fn theorem1_reports_failing_premises() {
 
 #[test]
 fn sensitivity_bound_by_hand() {
-    let (robot, sfc) = by_hand_case();
+    let robot = synthetic(0.0, 0.0, 0.0, (2.0, 3.0));
+    let sfc = SfcConstants {
+        lambda_min_a: 5.0,
+        lambda_min_b: 16.0,
+        lambda_max_z: 1.0,
+        lambda_max_r: Some(50.0),
+    };
     let th = theorem1(&robot, &sfc);
     let s = sensitivity(&robot, &sfc, &th, 0.1, est(1e-4));
     let (r, k) = (s.radius.unwrap(), s.k_sup.unwrap());
@@ -258,9 +253,14 @@ fn sensitivity_bound_by_hand() {
     // Recompute (110) at the reported radius and gamma from the matrices written out.
     let g = s.gamma.unwrap();
     let eps = r.tanh() / r;
-    let q1 = sym2_eigenvalues(0.5 * eps * eps * 16.0, -0.5 * g * 4.0, 0.5).0;
-    let q2 = sym2_eigenvalues(eps * eps * g * 5.0, -0.5 * g * 4.0, 2.0 - 4.0 * g).0;
-    let q3 = sym2_eigenvalues(25.0, 2.0 * g, 2.0).1;
+    let eig = |a: f64, b: f64, d: f64| {
+        let m = 0.5 * (a + d);
+        let q = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+        (m - q, m + q)
+    };
+    let q1 = eig(0.5 * eps * eps * 16.0, -0.5 * g * 4.0, 0.5).0;
+    let q2 = eig(eps * eps * g * 5.0, -0.5 * g * 4.0, 2.0 - 4.0 * g).0;
+    let q3 = eig(25.0, 2.0 * g, 2.0).1;
     let lminv = 1.0 / 0.9;
     let expect = 2f64.sqrt() * lminv * 1e-4 * g.max(1.0) / (g * q2) * (q3 / q1).sqrt();
     assert!((k / expect - 1.0).abs() < 1e-12, "{k} vs {expect}");
@@ -285,7 +285,8 @@ fn k_dh_is_zero_without_deviation_and_linear_in_it() {
     let t = a.at[0];
     let pt = traj.eval(t);
     let arm = TwoLinkArm::new(p);
-    let f = common::rigid_body_torque(&arm, &pt);
+    let f =
+        arm.mass_matrix(&pt.q) * pt.qdd + arm.coriolis_times_qd(&pt.q, &pt.qd) + arm.gravity(&pt.q);
     assert!(a.value >= 0.1 * f.norm() * (1.0 - 1e-12));
 }
 

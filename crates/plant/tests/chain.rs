@@ -1,9 +1,6 @@
 //! Cross-checks of the DH serial-chain model: CRBA vs RNEA, forward vs inverse dynamics, the
 //! paper's arm vs its closed form, energy conservation, Christoffel consistency, PUMA 560 figures.
 
-mod common;
-
-use common::{fixture, puma};
 use nalgebra::Vector3;
 use plant::{
     ChainError, ChainParams, DhConvention, ExpSine, ExpSineJoint, IntegratorKind, Matrix, PdFf,
@@ -12,24 +9,25 @@ use plant::{
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+fn fixture(name: &str) -> ChainParams {
+    let path = format!(
+        "{}/../../fixtures/{name}/arm.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+fn puma() -> SerialChain<6> {
+    SerialChain::new(fixture("puma560")).expect("PUMA 560 fixture")
+}
+
 fn paper_dh() -> SerialChain<2> {
     SerialChain::new(fixture("paper-dh")).expect("paper-dh fixture")
 }
 
 fn rand_vec<const N: usize>(rng: &mut ChaCha8Rng, r: f64) -> Vector<N> {
     Vector::<N>::from_fn(|_, _| rng.gen_range(-r..r))
-}
-
-/// An inertia tensor as the fixtures store it: [ixx, iyy, izz, ixy, iyz, ixz].
-fn packed_inertia(i: &nalgebra::Matrix3<f64>) -> [f64; 6] {
-    [
-        i[(0, 0)],
-        i[(1, 1)],
-        i[(2, 2)],
-        i[(0, 1)],
-        i[(1, 2)],
-        i[(0, 2)],
-    ]
 }
 
 fn no_friction(mut p: ChainParams) -> ChainParams {
@@ -64,7 +62,14 @@ fn general7(convention: DhConvention) -> SerialChain<7> {
         let rx = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, s, -c, 0.0, c, s);
         let r = rz * rx;
         let i = r * nalgebra::Matrix3::from_diagonal(&Vector3::new(0.2, 0.3, 0.4)) * r.transpose();
-        l.inertia_kg_m2 = packed_inertia(&i);
+        l.inertia_kg_m2 = [
+            i[(0, 0)],
+            i[(1, 1)],
+            i[(2, 2)],
+            i[(0, 1)],
+            i[(1, 2)],
+            i[(0, 2)],
+        ];
     }
     SerialChain::new(p).expect("general chain")
 }
@@ -112,9 +117,12 @@ fn fixtures_parse_validate_and_round_trip() {
             found: 6
         }
     );
-    let text = std::fs::read_to_string(common::fixture_path("paper-dh"))
-        .unwrap()
-        .replacen("\"mass_kg\"", "\"mass\"", 1);
+    let text = std::fs::read_to_string(format!(
+        "{}/../../fixtures/paper-dh/arm.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .replacen("\"mass_kg\"", "\"mass\"", 1);
     let err = serde_json::from_str::<ChainParams>(&text).unwrap_err();
     assert!(err.to_string().contains("unknown field `mass`"), "{err}");
 }
@@ -327,29 +335,19 @@ fn energy_drift<const N: usize>(
     drift
 }
 
-/// Asserts that RK4's energy drift over 2 s shrinks about 16 times from h = 8 ms to 4 ms
-/// (its energy error is O(h^4)); returns the drift at 4 ms, J.
-fn assert_fourth_order_drift<const N: usize>(
-    chain: &SerialChain<N>,
-    q0: Vector<N>,
-    qd0: Vector<N>,
-) -> f64 {
-    let coarse = energy_drift(chain, q0, qd0, 8e-3, 2.0);
-    let fine = energy_drift(chain, q0, qd0, 4e-3, 2.0);
+#[test]
+fn energy_is_conserved_without_friction_and_torque() {
+    // RK4's energy error is O(h^4): halving h divides the drift by about 16.
+    let chain = SerialChain::<6>::new(no_friction(fixture("puma560"))).unwrap();
+    let q0 = Vector::<6>::from_column_slice(&[0.3, 0.8, -1.9, 0.5, 1.0, -0.4]);
+    let qd0 = Vector::<6>::from_column_slice(&[1.0, -1.5, 2.0, 3.0, -2.0, 4.0]);
+    let coarse = energy_drift(&chain, q0, qd0, 8e-3, 2.0);
+    let fine = energy_drift(&chain, q0, qd0, 4e-3, 2.0);
     let ratio = coarse / fine;
     assert!(
         (11.0..24.0).contains(&ratio),
         "drift {coarse:e} / {fine:e} = {ratio}"
     );
-    fine
-}
-
-#[test]
-fn energy_is_conserved_without_friction_and_torque() {
-    let chain = SerialChain::<6>::new(no_friction(fixture("puma560"))).unwrap();
-    let q0 = Vector::<6>::from_column_slice(&[0.3, 0.8, -1.9, 0.5, 1.0, -0.4]);
-    let qd0 = Vector::<6>::from_column_slice(&[1.0, -1.5, 2.0, 3.0, -2.0, 4.0]);
-    let fine = assert_fourth_order_drift(&chain, q0, qd0);
     let e_scale = chain.kinetic_energy(&q0, &qd0);
     assert!(fine < 1e-6 * e_scale, "drift {fine:e} J of {e_scale} J");
 
@@ -357,7 +355,13 @@ fn energy_is_conserved_without_friction_and_torque() {
     let chain = SerialChain::<7>::new(no_friction(chain.params().clone())).unwrap();
     let q0 = Vector::<7>::from_fn(|i, _| 0.3 * i as f64 - 0.8);
     let qd0 = Vector::<7>::from_fn(|i, _| 1.5 - 0.4 * i as f64);
-    assert_fourth_order_drift(&chain, q0, qd0);
+    let coarse = energy_drift(&chain, q0, qd0, 8e-3, 2.0);
+    let fine = energy_drift(&chain, q0, qd0, 4e-3, 2.0);
+    let ratio = coarse / fine;
+    assert!(
+        (11.0..24.0).contains(&ratio),
+        "drift {coarse:e} / {fine:e} = {ratio}"
+    );
 }
 
 #[test]
@@ -478,7 +482,14 @@ fn standard_and_modified_dh_descriptions_of_the_puma_agree() {
         m.a_m = a_prev;
         m.alpha_rad = alpha_prev;
         m.com_m = com.into();
-        m.inertia_kg_m2 = packed_inertia(&i3);
+        m.inertia_kg_m2 = [
+            i3[(0, 0)],
+            i3[(1, 1)],
+            i3[(2, 2)],
+            i3[(0, 1)],
+            i3[(1, 2)],
+            i3[(0, 2)],
+        ];
     }
     let a = puma();
     let b = SerialChain::<6>::new(md).unwrap();
@@ -549,25 +560,32 @@ fn puma_gravity_torques_match_hand_derivation() {
         lever(5, 0.8636),
         0.0,
     ]);
-    // The model's g(q) against the hand values and Corke's published figures.
-    let check = |name: &str, q: &Vector<6>, hand: Vector<6>, published: [f64; 6]| {
-        let got = chain.gravity(q);
-        assert!((got - hand).amax() < 1e-12, "{got:?} vs {hand:?}");
-        for i in 0..6 {
-            assert!(
-                (got[i] - published[i]).abs() < 5e-5,
-                "{name} joint {}: {}",
-                i + 1,
-                got[i]
-            );
-        }
-    };
-    check("qs", &qs, hand, [0.0, 46.0069, 8.7722, 0.0, 0.0283, 0.0]);
+    let got = chain.gravity(&qs);
+    assert!((got - hand).amax() < 1e-12, "{got:?} vs {hand:?}");
+    let published = [0.0, 46.0069, 8.7722, 0.0, 0.0283, 0.0];
+    for i in 0..6 {
+        assert!(
+            (got[i] - published[i]).abs() < 5e-5,
+            "qs joint {}: {}",
+            i + 1,
+            got[i]
+        );
+    }
     let mut qr = qs;
     qr[1] = std::f64::consts::FRAC_PI_2;
     let up = |from: usize| -> f64 { -(from..6).map(|i| m[i] * z[i]).sum::<f64>() * g };
     let hand = Vector::<6>::from_column_slice(&[0.0, up(1), up(2), 0.0, 0.0, 0.0]);
-    check("qr", &qr, hand, [0.0, -0.7752, 0.2489, 0.0, 0.0, 0.0]);
+    let got = chain.gravity(&qr);
+    assert!((got - hand).amax() < 1e-12, "{got:?} vs {hand:?}");
+    let published = [0.0, -0.7752, 0.2489, 0.0, 0.0, 0.0];
+    for i in 0..6 {
+        assert!(
+            (got[i] - published[i]).abs() < 5e-5,
+            "qr joint {}: {}",
+            i + 1,
+            got[i]
+        );
+    }
 }
 
 #[test]

@@ -3,11 +3,8 @@
 //! bounds the worst vertex of the parameter box (brute force on the closed form, and on a
 //! 3-link chain).
 
-mod common;
-
-use common::{fixture, rigid_body_torque};
 use plant::certificate::{k_dh_chain, k_dh_two_link, SamplingSettings};
-use plant::{RobotModel, TrajPoint, Trajectory, TwoLinkArm, TwoLinkParams, Vector};
+use plant::{ChainParams, RobotModel, TrajPoint, Trajectory, TwoLinkArm, TwoLinkParams, Vector};
 
 /// A "trajectory" frozen at one state, so the sup over t is the value at that state.
 struct Fixed<const N: usize>(TrajPoint<N>);
@@ -18,6 +15,13 @@ impl<const N: usize> Trajectory<N> for Fixed<N> {
     }
 }
 
+fn chain(rel: &str) -> ChainParams {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(rel);
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
 fn settings() -> SamplingSettings {
     SamplingSettings {
         samples: 50,
@@ -26,13 +30,14 @@ fn settings() -> SamplingSettings {
 }
 
 fn h2(p: &TwoLinkParams, x: &TrajPoint<2>) -> Vector<2> {
-    rigid_body_torque(&TwoLinkArm::new(p.clone()), x)
+    let a = TwoLinkArm::new(p.clone());
+    a.mass_matrix(&x.q) * x.qdd + a.coriolis_times_qd(&x.q, &x.qd) + a.gravity(&x.q)
 }
 
 #[test]
 fn paper_dh_chain_equals_the_closed_form_triangle_sum_and_bounds_the_vertices() {
     let nominal = TwoLinkParams::paper();
-    let dh = fixture("paper-dh");
+    let dh = chain("paper-dh/arm.json");
     let f = 0.1;
     for (q, qd, qdd) in [
         ([0.3, -0.7], [1.1, 0.4], [0.5, -2.0]),
@@ -77,7 +82,7 @@ fn paper_dh_chain_equals_the_closed_form_triangle_sum_and_bounds_the_vertices() 
 #[test]
 fn three_link_chain_bound_covers_every_vertex() {
     // The PUMA's first three links (a real 3-D chain with offsets and twists).
-    let mut p = fixture("puma560");
+    let mut p = chain("puma560/arm.json");
     p.links.truncate(3);
     let x = TrajPoint {
         q: Vector::<3>::from([0.4, 0.9, -1.3]),

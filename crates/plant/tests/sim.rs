@@ -1,25 +1,31 @@
 //! Integration tests of the simulation loop: validation, integrator cross-checks, modes,
 //! saturation, divergence and the adaptive integrator's collapse report.
 
-mod common;
-
-use common::{paper_pd, paper_plan, plan_with, try_plan_with};
 use plant::{
-    Controller, ControllerMode, ExpSine, IntegratorKind, Matrix, Metrics, PdFf, RobotModel,
-    SimConfig, SimError, SimPlan, State, TwoLinkArm, TwoLinkParams, Vector,
+    Controller, ControllerMode, ExpSine, IntegratorKind, Matrix, PdFf, RobotModel, SimConfig,
+    SimError, SimPlan, State, TwoLinkArm, TwoLinkParams, Vector,
 };
 
-/// The paper's configuration with the adaptive integrator and these tolerances.
-fn dp45(rtol: f64, atol: f64, h_min: f64) -> SimConfig<2> {
-    SimConfig {
-        integrator: IntegratorKind::Dp45 { rtol, atol, h_min },
-        ..SimConfig::paper()
-    }
+fn pd() -> PdFf<2> {
+    PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    )
 }
 
-/// Metrics of the paper's PD+ff in the paper's scenario with `cfg`.
-fn pd_metrics(coulomb: bool, cfg: SimConfig<2>) -> Metrics<2> {
-    plan_with(coulomb, cfg).metrics(&paper_pd()).unwrap()
+fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> Result<SimPlan<TwoLinkArm, 2>, SimError> {
+    let p = TwoLinkParams::paper();
+    let plant = TwoLinkArm::new(if coulomb {
+        p.clone()
+    } else {
+        p.clone().without_coulomb()
+    });
+    SimPlan::new(
+        plant,
+        Box::new(TwoLinkArm::new(p)),
+        Box::new(ExpSine::paper()),
+        cfg,
+    )
 }
 
 fn field_of(r: Result<SimPlan<TwoLinkArm, 2>, SimError>) -> &'static str {
@@ -147,19 +153,45 @@ fn invalid_configs_name_the_field() {
                 ..base()
             },
         ),
-        ("integrator.rtol", dp45(0.0, 1e-9, 1e-9)),
-        ("integrator.atol", dp45(1e-6, -1.0, 1e-9)),
-        ("integrator.h_min", dp45(1e-6, 1e-9, 0.0)),
+        (
+            "integrator.rtol",
+            SimConfig {
+                integrator: IntegratorKind::Dp45 {
+                    rtol: 0.0,
+                    atol: 1e-9,
+                    h_min: 1e-9,
+                },
+                ..base()
+            },
+        ),
+        (
+            "integrator.atol",
+            SimConfig {
+                integrator: IntegratorKind::Dp45 {
+                    rtol: 1e-6,
+                    atol: -1.0,
+                    h_min: 1e-9,
+                },
+                ..base()
+            },
+        ),
+        (
+            "integrator.h_min",
+            SimConfig {
+                integrator: IntegratorKind::Dp45 {
+                    rtol: 1e-6,
+                    atol: 1e-9,
+                    h_min: 0.0,
+                },
+                ..base()
+            },
+        ),
     ];
     for (field, cfg) in cases {
-        assert_eq!(
-            field_of(try_plan_with(false, cfg.clone())),
-            field,
-            "{cfg:?}"
-        );
+        assert_eq!(field_of(plan_with(false, cfg.clone())), field, "{cfg:?}");
     }
     // Within rounding: 10 s is 4000 steps of 2.5 ms although 0.0025 is not exact in binary.
-    assert!(try_plan_with(
+    assert!(plan_with(
         false,
         SimConfig {
             duration: 0.1 + 0.2,
@@ -169,7 +201,7 @@ fn invalid_configs_name_the_field() {
         }
     )
     .is_ok());
-    let ok = try_plan_with(
+    let ok = plan_with(
         false,
         SimConfig {
             mode: ControllerMode::Sampled { period: 0.01 },
@@ -188,15 +220,29 @@ fn invalid_configs_name_the_field() {
 #[test]
 fn dp5_agrees_with_a_tight_adaptive_reference_and_with_rk4() {
     // Smooth plant (no Coulomb): three integrators, same closed loop.
-    let dp5 = pd_metrics(false, SimConfig::paper());
-    let reference = pd_metrics(false, dp45(1e-10, 1e-12, 1e-12));
-    let rk4 = pd_metrics(
+    let dp5 = plan_with(false, SimConfig::paper())
+        .unwrap()
+        .metrics(&pd())
+        .unwrap();
+    let cfg = SimConfig {
+        integrator: IntegratorKind::Dp45 {
+            rtol: 1e-10,
+            atol: 1e-12,
+            h_min: 1e-12,
+        },
+        ..SimConfig::paper()
+    };
+    let reference = plan_with(false, cfg).unwrap().metrics(&pd()).unwrap();
+    let rk4 = plan_with(
         false,
         SimConfig {
             integrator: IntegratorKind::Rk4,
             ..SimConfig::paper()
         },
-    );
+    )
+    .unwrap()
+    .metrics(&pd())
+    .unwrap();
     for j in 0..2 {
         let (a, r, b) = (&dp5.joints[j], &reference.joints[j], &rk4.joints[j]);
         assert!(
@@ -286,9 +332,9 @@ fn unforced_frictionless_arm_conserves_energy() {
 
 #[test]
 fn run_and_metrics_agree_and_the_log_is_complete() {
-    let plan = paper_plan(true);
-    let out = plan.run(&paper_pd()).unwrap();
-    assert_eq!(out.metrics, plan.metrics(&paper_pd()).unwrap());
+    let plan = plan_with(true, SimConfig::paper()).unwrap();
+    let out = plan.run(&pd()).unwrap();
+    assert_eq!(out.metrics, plan.metrics(&pd()).unwrap());
     assert_eq!(out.log.t.len(), 4001);
     assert_eq!(out.log.q.len(), 4001);
     assert_eq!(out.log.tau.len(), 4001);
@@ -320,8 +366,8 @@ fn sampled_mode_holds_the_torque() {
         mode: ControllerMode::Sampled { period: 0.01 },
         ..SimConfig::paper()
     };
-    let plan = plan_with(true, cfg);
-    let out = plan.run(&paper_pd()).unwrap();
+    let plan = plan_with(true, cfg).unwrap();
+    let out = plan.run(&pd()).unwrap();
     for k in 0..4000 {
         if (k + 1) % 4 != 0 {
             assert_eq!(out.log.tau[k], out.log.tau[k + 1], "k = {k}");
@@ -329,14 +375,20 @@ fn sampled_mode_holds_the_torque() {
     }
     assert_ne!(out.log.tau[3], out.log.tau[4]);
     // A 2.5 ms sampled controller is close to the continuous one (within 2 % on RMS error).
-    let cs = pd_metrics(
+    let cs = plan_with(
         true,
         SimConfig {
             mode: ControllerMode::Sampled { period: 2.5e-3 },
             ..SimConfig::paper()
         },
-    );
-    let cc = pd_metrics(true, SimConfig::paper());
+    )
+    .unwrap()
+    .metrics(&pd())
+    .unwrap();
+    let cc = plan_with(true, SimConfig::paper())
+        .unwrap()
+        .metrics(&pd())
+        .unwrap();
     for j in 0..2 {
         let r = cs.joints[j].rms_error_deg / cc.joints[j].rms_error_deg;
         assert!((r - 1.0).abs() < 0.02 && r != 1.0, "joint {j}: {r}");
@@ -349,11 +401,14 @@ fn saturation_clips_and_is_counted() {
         torque_limits: Vector::<2>::new(40.0, 5.0),
         ..SimConfig::paper()
     };
-    let m = pd_metrics(true, cfg);
+    let m = plan_with(true, cfg).unwrap().metrics(&pd()).unwrap();
     assert_eq!(m.joints[0].max_abs_torque, 40.0);
     assert_eq!(m.joints[1].max_abs_torque, 5.0);
     assert!(m.joints[0].saturated_fraction > 0.0 && m.joints[0].saturated_fraction < 1.0);
-    let free = pd_metrics(true, SimConfig::paper());
+    let free = plan_with(true, SimConfig::paper())
+        .unwrap()
+        .metrics(&pd())
+        .unwrap();
     assert_eq!(free.joints[0].saturated_fraction, 0.0);
     assert!(free.joints[0].max_abs_torque < 150.0);
 }
@@ -368,7 +423,7 @@ impl Controller<2> for NanController {
 
 #[test]
 fn non_finite_state_is_reported_as_divergence() {
-    let plan = paper_plan(true);
+    let plan = plan_with(true, SimConfig::paper()).unwrap();
     match plan.metrics(&NanController) {
         Err(SimError::Diverged { t, joint }) => {
             // The first step's second stage already sees q~2' != 0.
@@ -385,7 +440,15 @@ fn non_finite_state_is_reported_as_divergence() {
         Err(SimError::Diverged { .. })
     ));
     // The adaptive path reports divergence too, not a step-size collapse.
-    let r = plan_with(false, dp45(1e-6, 1e-8, 1e-10)).metrics(&NanController);
+    let cfg = SimConfig {
+        integrator: IntegratorKind::Dp45 {
+            rtol: 1e-6,
+            atol: 1e-8,
+            h_min: 1e-10,
+        },
+        ..SimConfig::paper()
+    };
+    let r = plan_with(false, cfg).unwrap().metrics(&NanController);
     match r {
         Err(SimError::Diverged { t, .. }) => assert!(t > 0.0 && t < 2.5e-3, "{t}"),
         other => panic!("{other:?}"),
@@ -394,7 +457,15 @@ fn non_finite_state_is_reported_as_divergence() {
 
 #[test]
 fn adaptive_integrator_reports_collapse_at_coulomb_friction() {
-    match plan_with(true, dp45(1e-10, 1e-12, 1e-8)).metrics(&paper_pd()) {
+    let cfg = SimConfig {
+        integrator: IntegratorKind::Dp45 {
+            rtol: 1e-10,
+            atol: 1e-12,
+            h_min: 1e-8,
+        },
+        ..SimConfig::paper()
+    };
+    match plan_with(true, cfg).unwrap().metrics(&pd()) {
         Err(e @ SimError::StepSizeCollapsed { .. }) => {
             let SimError::StepSizeCollapsed { t, h } = e else {
                 unreachable!()
@@ -413,7 +484,7 @@ fn steady_state_window_at_the_end_uses_one_sample() {
         steady_state_start: 10.0,
         ..SimConfig::paper()
     };
-    let out = plan_with(false, cfg).run(&paper_pd()).unwrap();
+    let out = plan_with(false, cfg).unwrap().run(&pd()).unwrap();
     let e = (out.log.qd[4000][1] - out.log.q[4000][1])
         .to_degrees()
         .abs();
@@ -428,10 +499,10 @@ fn plans_and_controllers_are_shareable_between_threads() {
     assert_send_sync::<plant::SfcFf<2>>();
     assert_send_sync::<Box<dyn Controller<2>>>();
     // The same plan used from two threads gives the same bytes as from one.
-    let plan = paper_plan(true);
-    let here = plan.metrics(&paper_pd()).unwrap();
+    let plan = plan_with(true, SimConfig::paper()).unwrap();
+    let here = plan.metrics(&pd()).unwrap();
     let there = std::thread::scope(|s| {
-        let h = s.spawn(|| plan.metrics(&paper_pd()).unwrap());
+        let h = s.spawn(|| plan.metrics(&pd()).unwrap());
         h.join().unwrap()
     });
     assert_eq!(here, there);
