@@ -47,6 +47,32 @@ fn run(args: &[&str], stdin: Option<&str>) -> Out {
     }
 }
 
+/// Runs `simulate --controller CONTROLLER` followed by `extra`.
+fn simulate(controller: &Path, extra: &[&str]) -> Out {
+    let mut args = vec!["simulate", "--controller", controller.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    run(&args, None)
+}
+
+/// Runs `check FILE` followed by `extra`.
+fn check(file: &Path, extra: &[&str]) -> Out {
+    let mut args = vec!["check", file.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    run(&args, None)
+}
+
+/// Runs `eval --controller CONTROLLER --joint JOINT` with `input` on standard input.
+fn eval(controller: &Path, joint: &str, input: &str) -> Out {
+    let args = [
+        "eval",
+        "--controller",
+        controller.to_str().unwrap(),
+        "--joint",
+        joint,
+    ];
+    run(&args, Some(input))
+}
+
 fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -67,17 +93,14 @@ fn assert_no_panic(o: &Out) {
 
 #[test]
 fn published_pd_ff_rms_errors_are_reproduced_within_half_a_percent() {
-    let o = run(
+    let o = simulate(
+        &fixture("pd-ff-ga.json"),
         &[
-            "simulate",
-            "--controller",
-            fixture("pd-ff-ga.json").to_str().unwrap(),
             "--scenario",
             fixture("scenario-no-coulomb.json").to_str().unwrap(),
             "--json",
             "-",
         ],
-        None,
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let v: serde_json::Value = serde_json::from_str(&o.stdout).expect("--json - writes JSON only");
@@ -110,17 +133,14 @@ fn simulate_prints_a_table_and_writes_csv_and_json_files() {
     let dir = tempfile::tempdir().unwrap();
     let csv = dir.path().join("out/log.csv");
     let json = dir.path().join("m.json");
-    let o = run(
+    let o = simulate(
+        &fixture("sfc-ff.json"),
         &[
-            "simulate",
-            "--controller",
-            fixture("sfc-ff.json").to_str().unwrap(),
             "--csv",
             csv.to_str().unwrap(),
             "--json",
             json.to_str().unwrap(),
         ],
-        None,
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(o.stdout.contains("RMS position error"), "{}", o.stdout);
@@ -207,16 +227,7 @@ fn eval_prints_round_trippable_phi_values_and_names_bad_lines() {
     // x1 = 0, x2 = 500 (x2 in PB, only Z of x1): r(0, 2) = 1 -> Y1 = 82.29;
     // x1 = 6.518/2 (mu_Z = mu_PS = 0.5), x2 = 0: 0.5 * r(0,0) + 0.5 * r(1,0) -> 0.5 * 82.29.
     let input = "0 0\n1000 5000\n0 500\n# comment\n\n3.259 0\n";
-    let o = run(
-        &[
-            "eval",
-            "--controller",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--joint",
-            "1",
-        ],
-        Some(input),
-    );
+    let o = eval(&fixture("sfc-ff.json"), "1", input);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let vals: Vec<f64> = o.stdout.lines().map(|l| l.parse().unwrap()).collect();
     assert_eq!(vals.len(), 4);
@@ -225,16 +236,7 @@ fn eval_prints_round_trippable_phi_values_and_names_bad_lines() {
     assert!((vals[2] - 82.29).abs() < 1e-12);
     assert!((vals[3] - 41.145).abs() < 1e-9);
 
-    let o = run(
-        &[
-            "eval",
-            "--controller",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--joint",
-            "2",
-        ],
-        Some("1 2\n3 oops\n"),
-    );
+    let o = eval(&fixture("sfc-ff.json"), "2", "1 2\n3 oops\n");
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("line 2"), "{}", o.stderr);
     assert_eq!(
@@ -243,29 +245,11 @@ fn eval_prints_round_trippable_phi_values_and_names_bad_lines() {
         "the good line before the bad one is printed"
     );
 
-    let o = run(
-        &[
-            "eval",
-            "--controller",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--joint",
-            "3",
-        ],
-        Some("0 0\n"),
-    );
+    let o = eval(&fixture("sfc-ff.json"), "3", "0 0\n");
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("--joint 3"), "{}", o.stderr);
 
-    let o = run(
-        &[
-            "eval",
-            "--controller",
-            fixture("pd-ff-ga.json").to_str().unwrap(),
-            "--joint",
-            "1",
-        ],
-        Some("0 0\n"),
-    );
+    let o = eval(&fixture("pd-ff-ga.json"), "1", "0 0\n");
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("sfc_ff"), "{}", o.stderr);
 }
@@ -274,16 +258,7 @@ fn eval_prints_round_trippable_phi_values_and_names_bad_lines() {
 fn eval_output_round_trips_f64_exactly() {
     // The same point through eval twice must print the same shortest representation, and a
     // value parsed back must print identically (round trip).
-    let o = run(
-        &[
-            "eval",
-            "--controller",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--joint",
-            "1",
-        ],
-        Some("1.2345678901234 -17.5\n"),
-    );
+    let o = eval(&fixture("sfc-ff.json"), "1", "1.2345678901234 -17.5\n");
     assert_eq!(o.code, 0, "{}", o.stderr);
     let s = o.stdout.trim();
     let v: f64 = s.parse().unwrap();
@@ -295,7 +270,7 @@ fn eval_output_round_trips_f64_exactly() {
 
 #[test]
 fn check_exit_codes_valid_invalid_unreadable() {
-    let o = run(&["check", fixture("sfc-ff.json").to_str().unwrap()], None);
+    let o = check(&fixture("sfc-ff.json"), &[]);
     assert_eq!(o.code, 0, "{}{}", o.stdout, o.stderr);
     assert!(
         o.stdout.contains("sectorial conditions: hold"),
@@ -307,7 +282,7 @@ fn check_exit_codes_valid_invalid_unreadable() {
     let mut v = read_json(&fixture("sfc-ff.json"));
     v["joints"][1]["position_error_supports_deg"] = serde_json::json!([5.9, 5.1, 163.5]);
     let p = write_doc(&dir, "bad.json", &v);
-    let o = run(&["check", p.to_str().unwrap()], None);
+    let o = check(&p, &[]);
     assert_eq!(o.code, 1, "{}{}", o.stdout, o.stderr);
     assert!(o.stdout.contains("joint 2"), "{}", o.stdout);
     assert!(
@@ -316,18 +291,12 @@ fn check_exit_codes_valid_invalid_unreadable() {
         o.stdout
     );
 
-    let o = run(
-        &["check", dir.path().join("missing.json").to_str().unwrap()],
-        None,
-    );
+    let o = check(&dir.path().join("missing.json"), &[]);
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("missing.json"), "{}", o.stderr);
 
     std::fs::write(dir.path().join("junk.json"), "{ not json").unwrap();
-    let o = run(
-        &["check", dir.path().join("junk.json").to_str().unwrap()],
-        None,
-    );
+    let o = check(&dir.path().join("junk.json"), &[]);
     assert_eq!(o.code, 2);
     assert_no_panic(&o);
 }
@@ -358,7 +327,7 @@ fn bad_controller(modify: impl FnOnce(&mut serde_json::Value), field: &str, rule
     let mut v = read_json(&fixture("sfc-ff.json"));
     modify(&mut v);
     let p = write_doc(&dir, "ctrl.json", &v);
-    let o = run(&["simulate", "--controller", p.to_str().unwrap()], None);
+    let o = simulate(&p, &[]);
     assert_invalid(&o, "ctrl.json", field, rule);
 }
 
@@ -368,15 +337,10 @@ fn bad_scenario(modify: impl FnOnce(&mut serde_json::Value), field: &str, rule: 
     let mut v = read_json(&fixture("scenario.json"));
     modify(&mut v);
     let p = write_doc(&dir, "scen.json", &v);
-    let ctrl = fixture("pd-ff-ga.json");
-    let args = [
-        "simulate",
-        "--controller",
-        ctrl.to_str().unwrap(),
-        "--scenario",
-        p.to_str().unwrap(),
-    ];
-    let o = run(&args, None);
+    let o = simulate(
+        &fixture("pd-ff-ga.json"),
+        &["--scenario", p.to_str().unwrap()],
+    );
     assert_invalid(&o, "scen.json", field, rule);
 }
 
@@ -487,16 +451,11 @@ fn wrong_table_shapes_are_rejected() {
 fn nan_and_infinities_are_rejected_with_their_field() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(fixture("sfc-ff.json")).unwrap();
-    for (token, replaced) in [
-        ("NaN", "NaN"),
-        ("Infinity", "Infinity"),
-        ("-inf", "-inf"),
-        ("1e999", "1e999"),
-    ] {
-        let bad = text.replacen("82.29", replaced, 1);
+    for token in ["NaN", "Infinity", "-inf", "1e999"] {
+        let bad = text.replacen("82.29", token, 1);
         let p = dir.path().join("ctrl.json");
         std::fs::write(&p, bad).unwrap();
-        let o = run(&["simulate", "--controller", p.to_str().unwrap()], None);
+        let o = simulate(&p, &[]);
         assert_no_panic(&o);
         assert_eq!(o.code, 2, "{token}: {}", o.stderr);
         assert!(o.stderr.contains("ctrl.json"), "{}", o.stderr);
@@ -601,10 +560,7 @@ fn bad_usage_exits_2() {
     assert_eq!(o.code, 2);
     let o = run(&["no-such-command"], None);
     assert_eq!(o.code, 2);
-    let o = run(
-        &["simulate", "--controller", "/nonexistent/ctrl.json"],
-        None,
-    );
+    let o = simulate(Path::new("/nonexistent/ctrl.json"), &[]);
     assert_eq!(o.code, 2);
     assert!(o.stderr.contains("/nonexistent/ctrl.json"), "{}", o.stderr);
 }
@@ -634,16 +590,7 @@ fn a_diverging_simulation_is_reported_not_propagated() {
     c["joints"][0]["kp"] = serde_json::json!(1e9);
     c["joints"][0]["kv"] = serde_json::json!(1e9);
     let cp = write_doc(&dir, "ctrl.json", &c);
-    let o = run(
-        &[
-            "simulate",
-            "--controller",
-            cp.to_str().unwrap(),
-            "--scenario",
-            sp.to_str().unwrap(),
-        ],
-        None,
-    );
+    let o = simulate(&cp, &["--scenario", sp.to_str().unwrap()]);
     assert_no_panic(&o);
     assert_eq!(o.code, 1, "{}{}", o.stdout, o.stderr);
     assert!(o.stderr.to_lowercase().contains("diverge"), "{}", o.stderr);
@@ -658,7 +605,7 @@ fn check_modified(modify: impl FnOnce(&mut serde_json::Value)) -> Out {
     let mut v = read_json(&fixture("sfc-ff.json"));
     modify(&mut v);
     let p = write_doc(&dir, "design.json", &v);
-    run(&["check", p.to_str().unwrap()], None)
+    check(&p, &[])
 }
 
 /// The FAILED line of a condition must name it.
@@ -749,16 +696,9 @@ fn check_reports_a_failing_property_on_a_valid_sfc() {
 
 #[test]
 fn check_of_the_paper_sfc_reports_inert_parameters_constants_and_the_theorem() {
-    let o = run(
-        &[
-            "check",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--uncertainty",
-            "0.1",
-            "--json",
-            "-",
-        ],
-        None,
+    let o = check(
+        &fixture("sfc-ff.json"),
+        &["--uncertainty", "0.1", "--json", "-"],
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
@@ -812,7 +752,7 @@ fn check_of_the_paper_sfc_reports_inert_parameters_constants_and_the_theorem() {
     assert!(!cert["theorem"]["conditions"].as_array().unwrap().is_empty());
     assert!(cert["sensitivity"]["fraction"].as_f64().unwrap() == 0.1);
 
-    let o = run(&["check", fixture("sfc-ff.json").to_str().unwrap()], None);
+    let o = check(&fixture("sfc-ff.json"), &[]);
     for section in [
         "Sectorial conditions",
         "Properties",
@@ -835,35 +775,12 @@ fn check_of_the_paper_sfc_reports_inert_parameters_constants_and_the_theorem() {
 
 #[test]
 fn require_certificate_follows_the_theorem_verdict() {
-    let o = run(
-        &[
-            "check",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--json",
-            "-",
-        ],
-        None,
-    );
+    let o = check(&fixture("sfc-ff.json"), &["--json", "-"]);
     let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
     let certified = v["certificate"]["theorem"]["certified"].as_bool().unwrap();
-    let o = run(
-        &[
-            "check",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--require-certificate",
-        ],
-        None,
-    );
+    let o = check(&fixture("sfc-ff.json"), &["--require-certificate"]);
     assert_eq!(o.code, if certified { 0 } else { 1 }, "{}", o.stdout);
-    let o = run(
-        &[
-            "check",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--uncertainty",
-            "1.5",
-        ],
-        None,
-    );
+    let o = check(&fixture("sfc-ff.json"), &["--uncertainty", "1.5"]);
     assert_eq!(o.code, 2);
 }
 
@@ -871,15 +788,9 @@ fn require_certificate_follows_the_theorem_verdict() {
 fn simulate_and_compare_write_svg_figures() {
     let dir = tempfile::tempdir().unwrap();
     let sim_dir = dir.path().join("sim");
-    let o = run(
-        &[
-            "simulate",
-            "--controller",
-            fixture("sfc-ff.json").to_str().unwrap(),
-            "--plot",
-            sim_dir.to_str().unwrap(),
-        ],
-        None,
+    let o = simulate(
+        &fixture("sfc-ff.json"),
+        &["--plot", sim_dir.to_str().unwrap()],
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let cmp_dir = dir.path().join("cmp");
@@ -982,15 +893,9 @@ fn adaptive_integration_through_coulomb_friction_gives_up_instead_of_crawling() 
         serde_json::json!({"kind": "dp45", "rtol": 1e-8, "atol": 1e-10, "h_min_s": 1e-15});
     let sp = write_doc(&dir, "scen.json", &s);
     let t0 = std::time::Instant::now();
-    let o = run(
-        &[
-            "simulate",
-            "--controller",
-            fixture("pd-ff-ga.json").to_str().unwrap(),
-            "--scenario",
-            sp.to_str().unwrap(),
-        ],
-        None,
+    let o = simulate(
+        &fixture("pd-ff-ga.json"),
+        &["--scenario", sp.to_str().unwrap()],
     );
     assert_no_panic(&o);
     assert_eq!(o.code, 1, "{}{}", o.stdout, o.stderr);

@@ -132,11 +132,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
 
     let mut joints = Vec::new();
-    let mut sfcs: Vec<Sfc> = Vec::new();
     match &doc.body {
         ControllerBody::SfcFf(specs) => {
             for (i, spec) in specs.iter().enumerate() {
-                joints.push(sfc_joint(i, spec, &mut sfcs));
+                joints.push(sfc_joint(i, spec));
             }
         }
         ControllerBody::PdFf { kp, kv } => {
@@ -172,15 +171,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let is_sfc = matches!(doc.body, ControllerBody::SfcFf(_));
     if is_sfc && conditions_hold {
         let sc = common::scenario(args.scenario.as_ref())?;
-        scenario_name = Some(sc.doc.name.clone().unwrap_or_else(|| sc.source.clone()));
+        scenario_name = Some(sc.display_name());
+        // Every joint is valid here, so every joint has its analysis.
+        let analyses: Vec<&Analysis> = joints.iter().filter_map(|j| j.analysis.as_ref()).collect();
         let n = sc.dof();
-        if sfcs.len() != n {
+        if analyses.len() != n {
             anyhow::bail!(
                 "{source}: joints: the controller has {} joints but the scenario's arm has {n}",
-                sfcs.len()
+                analyses.len()
             );
         }
-        let analyses: Vec<&Analysis> = joints.iter().filter_map(|j| j.analysis.as_ref()).collect();
         let pick =
             |f: fn(&Analysis) -> f64| -> Vec<f64> { analyses.iter().map(|a| f(a)).collect() };
         let sfc_constants = SfcConstants::from_joints(
@@ -239,37 +239,27 @@ pub fn run(args: Args) -> Result<ExitCode> {
         certified,
         exit_code,
     };
-    let to_stdout = args.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    if !to_stdout {
+    if !common::json_to_stdout(args.json.as_deref()) {
         print!("{}", text_report(&report, args.require_certificate));
     }
     if let Some(path) = &args.json {
-        let mut text = serde_json::to_string_pretty(&report)?;
-        text.push('\n');
-        common::write_output(path, &text)?;
+        common::write_json(path, &report)?;
     }
     Ok(ExitCode::from(exit_code))
 }
 
-fn sfc_joint(i: usize, spec: &SfcSpec, sfcs: &mut Vec<Sfc>) -> JointReport {
+fn sfc_joint(i: usize, spec: &SfcSpec) -> JointReport {
     let errors = sfc::check_spec(spec);
     let violations: Vec<Violation> = errors
         .iter()
         .map(|e| Violation {
             condition: e.condition(),
-            field: format!("joints[{i}].{}", doc_field(e.field())),
+            field: format!("joints[{i}].{}", common::doc_field(e.field())),
             message: e.to_string(),
         })
         .collect();
     let analysis = if violations.is_empty() {
-        match Sfc::new(spec.clone()) {
-            Ok(s) => {
-                let a = analysis::analyse(&s);
-                sfcs.push(s);
-                Some(a)
-            }
-            Err(_) => None,
-        }
+        Sfc::new(spec.clone()).ok().map(|s| analysis::analyse(&s))
     } else {
         None
     };
@@ -280,15 +270,6 @@ fn sfc_joint(i: usize, spec: &SfcSpec, sfcs: &mut Vec<Sfc>) -> JointReport {
         analysis,
         kp: None,
         kv: None,
-    }
-}
-
-fn doc_field(f: &str) -> &str {
-    match f {
-        "x1_supports" => "position_error_supports_deg",
-        "x2_supports" => "velocity_error_supports_deg_s",
-        "singletons" => "output_singletons_nm",
-        other => other,
     }
 }
 
@@ -351,19 +332,21 @@ fn text_report(r: &Report, require_certificate: bool) -> String {
             }
         }
     }
-    let analysed: Vec<&JointReport> = r.joints.iter().filter(|j| j.analysis.is_some()).collect();
+    let analysed: Vec<(usize, &Analysis)> = r
+        .joints
+        .iter()
+        .filter_map(|j| j.analysis.as_ref().map(|a| (j.joint, a)))
+        .collect();
     if !analysed.is_empty() {
         let _ = writeln!(
             s,
             "\n== Properties (numeric verification, worst case found)"
         );
-        for j in &analysed {
-            let a = j.analysis.as_ref().unwrap();
+        for (joint, a) in &analysed {
             for p in &a.properties {
                 let _ = writeln!(
                     s,
-                    "  joint {}: {:<6} {:?} {}: worst {} ({}) at q~ = {} deg, q~' = {} deg/s, {} points",
-                    j.joint,
+                    "  joint {joint}: {:<6} {:?} {}: worst {} ({}) at q~ = {} deg, q~' = {} deg/s, {} points",
                     if p.passed { "ok" } else { "FAILED" },
                     p.property,
                     p.clause,
@@ -379,8 +362,8 @@ fn text_report(r: &Report, require_certificate: bool) -> String {
             s,
             "\n== Constants (SI units: phi of q~ in rad and q~' in rad/s, SPEC 5)"
         );
-        for j in &analysed {
-            let c = &j.analysis.as_ref().unwrap().constants;
+        for (joint, a) in &analysed {
+            let c = &a.constants;
             for (name, k) in [
                 ("alpha", &c.alpha),
                 ("beta", &c.beta),
@@ -404,8 +387,7 @@ fn text_report(r: &Report, require_certificate: bool) -> String {
                 };
                 let _ = writeln!(
                     s,
-                    "  joint {}: {name:<5} = {} {} ({:?}, {:?}) {how}",
-                    j.joint,
+                    "  joint {joint}: {name:<5} = {} {} ({:?}, {:?}) {how}",
                     fmt_g(k.value),
                     k.unit,
                     k.bound,
@@ -417,31 +399,28 @@ fn text_report(r: &Report, require_certificate: bool) -> String {
             s,
             "\n== Inert parameters (cannot change phi under the rule table)"
         );
-        for j in &analysed {
-            let a = j.analysis.as_ref().unwrap();
+        for (joint, a) in &analysed {
             if a.inert.is_empty() {
-                let _ = writeln!(s, "  joint {}: none", j.joint);
+                let _ = writeln!(s, "  joint {joint}: none");
             }
             for p in &a.inert {
                 let _ = writeln!(
                     s,
-                    "  joint {}: {} = {} of {}: {} (moving it changes phi by at most {} N m)",
-                    j.joint,
+                    "  joint {joint}: {} = {} of {}: {} (moving it changes phi by at most {} N m)",
                     p.name,
                     p.value,
-                    doc_field(p.field),
+                    common::doc_field(p.field),
                     p.reason,
                     fmt_g(p.max_phi_change_when_moved)
                 );
             }
         }
         let _ = writeln!(s, "\n== Equivalent local PD gains at the origin");
-        for j in &analysed {
-            let g = &j.analysis.as_ref().unwrap().local_gains;
+        for (joint, a) in &analysed {
+            let g = &a.local_gains;
             let _ = writeln!(
                 s,
-                "  joint {}: Kp = {} N m/rad (left {}), Kv = {} N m s/rad (left {})",
-                j.joint,
+                "  joint {joint}: Kp = {} N m/rad (left {}), Kv = {} N m s/rad (left {})",
                 fmt_g(g.kp),
                 fmt_g(g.kp_left),
                 fmt_g(g.kv),

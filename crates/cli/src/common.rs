@@ -1,9 +1,11 @@
 //! Shared plumbing of the subcommands: loading documents, running a simulation with a clear
 //! report of divergence, metric tables, writing outputs to files or standard output.
 
-use anyhow::{Context, Result};
-use plant::{Metrics, RobotModel, SimError, SimOutput, SimPlan};
-use sfc_docs::{AnyController, ControllerDoc, LoadedScenario};
+use anyhow::{anyhow, bail, Context, Result};
+use plant::{JointMetrics, Metrics, RobotModel, SimError, SimLog, SimOutput, SimPlan};
+use serde::Serialize;
+use sfc::{Sfc, SfcSpec};
+use sfc_docs::{AnyController, ControllerBody, ControllerDoc, LoadedScenario};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -17,6 +19,54 @@ pub fn controller<const N: usize>(path: &Path) -> Result<(ControllerDoc, AnyCont
     let doc = sfc_docs::load_controller(path)?;
     let built = doc.build::<N>(&path.display().to_string())?;
     Ok((doc, built))
+}
+
+/// The joints of an sfc_ff controller definition, for the commands that work on one joint's
+/// fuzzy map (`eval`, `plot`).
+pub struct SfcJoints {
+    /// The definition's path, as errors name it.
+    pub source: String,
+    /// One spec per joint, joint 1 first.
+    pub specs: Vec<SfcSpec>,
+}
+
+impl SfcJoints {
+    /// Loads a controller definition that must be of kind sfc_ff; a pd_ff one is the error
+    /// "FILE: kind: {needs}, this one is pd_ff".
+    pub fn load(path: &Path, needs: &str) -> Result<SfcJoints> {
+        let source = path.display().to_string();
+        match sfc_docs::load_controller(path)?.body {
+            ControllerBody::SfcFf(specs) => Ok(SfcJoints { source, specs }),
+            ControllerBody::PdFf { .. } => bail!("{source}: kind: {needs}, this one is pd_ff"),
+        }
+    }
+
+    /// Checks the joint number `j` given with `--joint` (numbered from 1).
+    pub fn check_joint(&self, j: usize) -> Result<()> {
+        if j == 0 || j > self.specs.len() {
+            bail!(
+                "--joint {j}: joints are numbered 1 to {} in {}",
+                self.specs.len(),
+                self.source
+            );
+        }
+        Ok(())
+    }
+
+    /// The SFC of joint `j` (numbered from 1, checked with [`SfcJoints::check_joint`]).
+    pub fn sfc(&self, j: usize) -> Result<Sfc> {
+        Sfc::new(self.specs[j - 1].clone()).map_err(|e| anyhow!("{}: joint {j}: {e}", self.source))
+    }
+}
+
+/// Maps a field of `sfc::SfcSpec` to the name it has in controller documents.
+pub fn doc_field(sfc_field: &str) -> &str {
+    match sfc_field {
+        "x1_supports" => "position_error_supports_deg",
+        "x2_supports" => "velocity_error_supports_deg_s",
+        "singletons" => "output_singletons_nm",
+        other => other,
+    }
 }
 
 /// Why a simulation produced no metrics; not an input error (exit 1, "a check found problems").
@@ -46,9 +96,45 @@ pub fn simulate<P: RobotModel<N>, const N: usize>(
     })
 }
 
+/// Writes the tracking figures of `runs` (per joint: desired vs actual position, error with a
+/// steady-state zoom, applied torque with the scenario's actuator limits) into `dir`.
+pub fn write_tracking_figures<const N: usize>(
+    dir: &Path,
+    runs: &[(&str, &SimLog<N>)],
+    sc: &LoadedScenario,
+) -> Result<()> {
+    let figures = sfc_plot::tracking_figures(
+        runs,
+        &sc.doc.torque_limits_nm,
+        sc.doc.simulation.steady_state_start_s,
+    );
+    for (file, svg) in figures {
+        write_file(&dir.join(file), svg.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Whether `path` names standard output (`-`).
+fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Whether `--json` goes to standard output, which then carries the JSON only (no text report).
+pub fn json_to_stdout(json: Option<&Path>) -> bool {
+    json.is_some_and(is_stdout)
+}
+
+/// Writes `value` as pretty JSON with a trailing newline to `path`, or to standard output when
+/// `path` is `-`.
+pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+    let mut text = serde_json::to_string_pretty(value)?;
+    text.push('\n');
+    write_output(path, &text)
+}
+
 /// Writes `text` to `path`, or to standard output when `path` is `-`.
-pub fn write_output(path: &Path, text: &str) -> Result<()> {
-    if path.as_os_str() == "-" {
+fn write_output(path: &Path, text: &str) -> Result<()> {
+    if is_stdout(path) {
         let mut out = std::io::stdout().lock();
         out.write_all(text.as_bytes())?;
         out.flush()?;
@@ -75,12 +161,117 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Formats an optional time in seconds for a table.
-pub fn opt_s(x: Option<f64>) -> String {
-    match x {
-        Some(v) => format!("{v:.4}"),
-        None => "never".to_string(),
+/// One quantity of SPEC 7 as the metric tables show it (text for `simulate` and `compare`,
+/// HTML for `report`): a section titled `title`, one row `{sym}{joint}` per joint.
+pub struct MetricRow {
+    /// Section title.
+    pub title: String,
+    /// Row label before the joint number.
+    pub sym: &'static str,
+    /// The value of one joint; `None` for a time that was never reached.
+    pub get: fn(&JointMetrics) -> Option<f64>,
+    /// Decimals shown.
+    pub decimals: usize,
+    /// An RMS quantity, where lower is better (the report marks the best controller).
+    pub rms: bool,
+}
+
+impl MetricRow {
+    /// A value as its table cell shows it ("never" for a time never reached).
+    pub fn cell(&self, value: Option<f64>) -> String {
+        match value {
+            Some(v) => {
+                let decimals = self.decimals;
+                format!("{v:.decimals$}")
+            }
+            None => "never".to_string(),
+        }
     }
+}
+
+/// The quantities of SPEC 7 in the order of the paper's Tables 2-7; `duration` and
+/// `ss_start` (seconds) are formatted by the caller for the section titles.
+pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
+    fn row(
+        title: String,
+        sym: &'static str,
+        get: fn(&JointMetrics) -> Option<f64>,
+        decimals: usize,
+        rms: bool,
+    ) -> MetricRow {
+        MetricRow {
+            title,
+            sym,
+            get,
+            decimals,
+            rms,
+        }
+    }
+    [
+        row(
+            format!("RMS position error [deg], t in [0, {duration}] s"),
+            "q~",
+            |m| Some(m.rms_error_deg),
+            4,
+            true,
+        ),
+        row(
+            format!("RMS position error [deg], t >= {ss_start} s"),
+            "q~",
+            |m| Some(m.rms_error_ss_deg),
+            4,
+            true,
+        ),
+        row(
+            format!("RMS torque [N m], t in [0, {duration}] s"),
+            "tau",
+            |m| Some(m.rms_torque),
+            4,
+            true,
+        ),
+        row(
+            format!("RMS torque [N m], t >= {ss_start} s"),
+            "tau",
+            |m| Some(m.rms_torque_ss),
+            4,
+            true,
+        ),
+        row(
+            "Max |torque| [N m]".to_string(),
+            "tau",
+            |m| Some(m.max_abs_torque),
+            4,
+            false,
+        ),
+        row(
+            "Time saturated [%]".to_string(),
+            "tau",
+            |m| Some(100.0 * m.saturated_fraction),
+            2,
+            false,
+        ),
+        row(
+            "Overshoot Mp [%]".to_string(),
+            "q~",
+            |m| Some(m.overshoot_pct),
+            2,
+            false,
+        ),
+        row(
+            "Rise time t_r (0-100 %) [s]".to_string(),
+            "q~",
+            |m| m.rise_time_s,
+            4,
+            false,
+        ),
+        row(
+            "Settling time t_s (2 %) [s]".to_string(),
+            "q~",
+            |m| m.settling_time_s,
+            4,
+            false,
+        ),
+    ]
 }
 
 /// The metric rows of SPEC 7 for a set of controllers, laid out like the paper's Tables 2-7:
@@ -110,50 +301,14 @@ pub fn metrics_table<const N: usize>(
         out.push_str(&format!("  {n:>width$}"));
     }
     out.push('\n');
-    type Getter = fn(&plant::JointMetrics) -> String;
-    let sections: [(String, &str, Getter); 9] = [
-        (
-            format!("RMS position error [deg], t in [0, {duration}] s"),
-            "q~",
-            |m| format!("{:.4}", m.rms_error_deg),
-        ),
-        (
-            format!("RMS position error [deg], t >= {ss_start} s"),
-            "q~",
-            |m| format!("{:.4}", m.rms_error_ss_deg),
-        ),
-        (
-            format!("RMS torque [N m], t in [0, {duration}] s"),
-            "tau",
-            |m| format!("{:.4}", m.rms_torque),
-        ),
-        (format!("RMS torque [N m], t >= {ss_start} s"), "tau", |m| {
-            format!("{:.4}", m.rms_torque_ss)
-        }),
-        ("Max |torque| [N m]".to_string(), "tau", |m| {
-            format!("{:.4}", m.max_abs_torque)
-        }),
-        ("Time saturated [%]".to_string(), "tau", |m| {
-            format!("{:.2}", 100.0 * m.saturated_fraction)
-        }),
-        ("Overshoot Mp [%]".to_string(), "q~", |m| {
-            format!("{:.2}", m.overshoot_pct)
-        }),
-        ("Rise time t_r (0-100 %) [s]".to_string(), "q~", |m| {
-            opt_s(m.rise_time_s)
-        }),
-        ("Settling time t_s (2 %) [s]".to_string(), "q~", |m| {
-            opt_s(m.settling_time_s)
-        }),
-    ];
-    for (title, sym, get) in sections.iter() {
-        out.push_str(title);
+    for row in metric_rows(&duration.to_string(), &ss_start.to_string()) {
+        out.push_str(&row.title);
         out.push('\n');
         for j in 0..n_joints {
-            out.push_str(&format!("{:<label_w$}", format!("  {sym}{}", j + 1)));
+            out.push_str(&format!("{:<label_w$}", format!("  {}{}", row.sym, j + 1)));
             for m in metrics {
                 let cell = match m {
-                    Some(m) => get(&m.joints[j]),
+                    Some(m) => row.cell((row.get)(&m.joints[j])),
                     None => "diverged".to_string(),
                 };
                 out.push_str(&format!("  {cell:>width$}"));

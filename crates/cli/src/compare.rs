@@ -78,12 +78,9 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         results.push(r);
     }
     let cfg = plan.config();
-    let to_stdout = args.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    if !to_stdout {
-        println!(
-            "Scenario: {}",
-            sc.doc.name.clone().unwrap_or_else(|| sc.source.clone())
-        );
+    let scenario = sc.display_name();
+    if !common::json_to_stdout(args.json.as_deref()) {
+        println!("Scenario: {scenario}");
         let ms: Vec<_> = results.iter().map(|r| r.as_ref().ok()).collect();
         print!(
             "{}",
@@ -93,14 +90,7 @@ fn run_on<P: RobotModel<N>, const N: usize>(
     if let Some(dir) = &args.plot {
         let runs: Vec<(&str, &plant::SimLog<N>)> =
             logs.iter().map(|(n, l)| (n.as_str(), l)).collect();
-        let figures = sfc_plot::tracking_figures(
-            &runs,
-            &sc.doc.torque_limits_nm,
-            sc.doc.simulation.steady_state_start_s,
-        );
-        for (file, svg) in figures {
-            common::write_file(&dir.join(file), svg.as_bytes())?;
-        }
+        common::write_tracking_figures(dir, &runs, sc)?;
     }
     if let Some(path) = &args.json {
         let entries: Vec<Entry> = loaded
@@ -114,13 +104,14 @@ fn run_on<P: RobotModel<N>, const N: usize>(
                 error: r.as_ref().err().map(|e| e.to_string()),
             })
             .collect();
-        let mut text = serde_json::to_string_pretty(&serde_json::json!({
-            "format": "sfc-tune/comparison@1",
-            "scenario": sc.doc.name.clone().unwrap_or_else(|| sc.source.clone()),
-            "controllers": entries,
-        }))?;
-        text.push('\n');
-        common::write_output(path, &text)?;
+        common::write_json(
+            path,
+            &serde_json::json!({
+                "format": "sfc-tune/comparison@1",
+                "scenario": scenario,
+                "controllers": entries,
+            }),
+        )?;
     }
     Ok(if failed {
         ExitCode::from(1)

@@ -137,14 +137,11 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         viscous_friction_nm: col(&fv),
         inverse_dynamics_nm: col(&tau),
     };
-    let to_stdout = args.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    if !to_stdout {
+    if !common::json_to_stdout(args.json.as_deref()) {
         print!("{}", text(&report));
     }
     if let Some(path) = &args.json {
-        let mut t = serde_json::to_string_pretty(&report)?;
-        t.push('\n');
-        common::write_output(path, &t)?;
+        common::write_json(path, &report)?;
     }
     Ok(ExitCode::SUCCESS)
 }

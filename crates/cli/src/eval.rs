@@ -1,9 +1,8 @@
 //! `sfc-tune eval`: evaluates one joint's SFC map on points read from standard input, so other
 //! tools (and exports) can be checked against the reference evaluation.
 
+use crate::common::SfcJoints;
 use anyhow::{bail, Context, Result};
-use sfc::Sfc;
-use sfc_docs::ControllerBody;
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,23 +22,9 @@ pub struct Args {
 /// spaces, tabs or a comma) gives one output line phi (N m) in shortest round-trip form.
 /// Blank lines and lines starting with `#` are skipped.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let doc = sfc_docs::load_controller(&args.controller)?;
-    let source = args.controller.display().to_string();
-    let specs = match &doc.body {
-        ControllerBody::SfcFf(s) => s,
-        ControllerBody::PdFf { .. } => {
-            bail!("{source}: kind: eval needs an sfc_ff controller, this one is pd_ff")
-        }
-    };
-    if args.joint == 0 || args.joint > specs.len() {
-        bail!(
-            "--joint {}: joints are numbered 1 to {} in {source}",
-            args.joint,
-            specs.len()
-        );
-    }
-    let sfc = Sfc::new(specs[args.joint - 1].clone())
-        .map_err(|e| anyhow::anyhow!("{source}: joint {}: {e}", args.joint))?;
+    let joints = SfcJoints::load(&args.controller, "eval needs an sfc_ff controller")?;
+    joints.check_joint(args.joint)?;
+    let sfc = joints.sfc(args.joint)?;
     let stdin = std::io::stdin().lock();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     for (i, line) in stdin.lines().enumerate() {

@@ -5,7 +5,7 @@
 
 use crate::common::{self, write_file};
 use anyhow::{Context, Result};
-use plant::{JointMetrics, RobotModel, SimOutput, SimPlan};
+use plant::{RobotModel, SimOutput, SimPlan};
 use sfc::analysis::{check_properties, constants, inert_parameters, local_gains, Probe};
 use sfc::Sfc;
 use sfc_docs::{
@@ -131,18 +131,12 @@ fn f(x: f64) -> String {
     }
 }
 
-/// Row labels are `&str`; the few built at run time (one per joint) live for the process.
-fn leak(s: String) -> &'static str {
-    Box::leak(s.into_boxed_str())
-}
-
 fn list(v: impl IntoIterator<Item = f64>) -> String {
     v.into_iter().map(f).collect::<Vec<_>>().join(", ")
 }
 
 /// The scenario rows of a two_link_arm plant.
 fn two_link_rows(doc: &ScenarioDoc, p: &ArmParamsDoc, rows: &mut Vec<(&str, String)>) {
-    let pair = |a: [f64; 2]| format!("{}, {}", f(a[0]), f(a[1]));
     rows.extend([
         ("l1, l2 [m]", format!("{}, {}", f(p.l1_m), f(p.l2_m))),
         ("lc1, lc2 [m]", format!("{}, {}", f(p.lc1_m), f(p.lc2_m))),
@@ -154,13 +148,13 @@ fn two_link_rows(doc: &ScenarioDoc, p: &ArmParamsDoc, rows: &mut Vec<(&str, Stri
         ("g [m/s^2]", f(p.g_m_s2)),
         (
             "viscous friction Fv [N m s/rad]",
-            pair(p.viscous_friction_nm_s_rad),
+            list(p.viscous_friction_nm_s_rad),
         ),
         (
             "Coulomb friction Fc [N m]",
             if doc.plant.coulomb_friction {
                 p.coulomb_friction_nm
-                    .map(pair)
+                    .map(list)
                     .unwrap_or_else(|| "on".into())
             } else {
                 "off".into()
@@ -185,7 +179,7 @@ fn two_link_rows(doc: &ScenarioDoc, p: &ArmParamsDoc, rows: &mut Vec<(&str, Stri
                     f(c.m1_kg),
                     f(c.m2_kg),
                     f(c.lc2_m),
-                    pair(c.viscous_friction_nm_s_rad)
+                    list(c.viscous_friction_nm_s_rad)
                 ),
             }
         }),
@@ -255,12 +249,9 @@ fn build<const N: usize>(
 ) -> (String, bool) {
     let doc = &sc.doc;
     let mut all_ok = true;
-    let title = title.map(str::to_string).unwrap_or_else(|| {
-        format!(
-            "sfc-tune report: {}",
-            doc.name.clone().unwrap_or_else(|| sc.source.clone())
-        )
-    });
+    let title = title
+        .map(str::to_string)
+        .unwrap_or_else(|| format!("sfc-tune report: {}", sc.display_name()));
     let mut page = Page::new(title);
 
     // ---- scenario
@@ -269,6 +260,43 @@ fn build<const N: usize>(
         page.paragraph(d);
     }
     let sim = &doc.simulation;
+    // Labels built at run time, declared before the rows that borrow them.
+    let (shape, moves): (&str, Vec<String>) = match &doc.trajectory {
+        TrajectoryDoc::Quintic { joints } => (
+            "(quintic)",
+            joints
+                .iter()
+                .map(|j| {
+                    format!(
+                        "q0 {} rad, qf {} rad, t0 {} s, tf {} s",
+                        f(j.q0_rad),
+                        f(j.qf_rad),
+                        f(j.t0_s),
+                        f(j.tf_s)
+                    )
+                })
+                .collect(),
+        ),
+        TrajectoryDoc::ExpSine { joints } => (
+            "(111)-(112)",
+            joints
+                .iter()
+                .map(|j| {
+                    format!(
+                        "a {} rad, b {} rad, c {} rad, d {} 1/s^3, w {} rad/s",
+                        f(j.a_rad),
+                        f(j.b_rad),
+                        f(j.c_rad),
+                        f(j.d_per_s3),
+                        f(j.w_rad_s)
+                    )
+                })
+                .collect(),
+        ),
+    };
+    let move_labels: Vec<String> = (1..=moves.len())
+        .map(|j| format!("trajectory joint {j} {shape}"))
+        .collect();
     let mut rows = vec![
         ("source", format!("{} (sha256 {})", sc.source, sc.digest)),
         ("plant model", doc.plant.model.clone()),
@@ -278,45 +306,11 @@ fn build<const N: usize>(
         (None, Some(c)) => chain_rows(doc, c, &mut rows),
         (None, None) => {}
     }
-    rows.extend([(
+    rows.push((
         "torque limits [N m]",
-        doc.torque_limits_nm
-            .iter()
-            .map(|x| f(*x))
-            .collect::<Vec<_>>()
-            .join(", "),
-    )]);
-    match &doc.trajectory {
-        TrajectoryDoc::Quintic { joints } => {
-            for (i, j) in joints.iter().enumerate() {
-                rows.push((
-                    leak(format!("trajectory joint {} (quintic)", i + 1)),
-                    format!(
-                        "q0 {} rad, qf {} rad, t0 {} s, tf {} s",
-                        f(j.q0_rad),
-                        f(j.qf_rad),
-                        f(j.t0_s),
-                        f(j.tf_s)
-                    ),
-                ));
-            }
-        }
-        TrajectoryDoc::ExpSine { joints } => {
-            for (i, j) in joints.iter().enumerate() {
-                rows.push((
-                    leak(format!("trajectory joint {} (111)-(112)", i + 1)),
-                    format!(
-                        "a {} rad, b {} rad, c {} rad, d {} 1/s^3, w {} rad/s",
-                        f(j.a_rad),
-                        f(j.b_rad),
-                        f(j.c_rad),
-                        f(j.d_per_s3),
-                        f(j.w_rad_s)
-                    ),
-                ));
-            }
-        }
-    }
+        list(doc.torque_limits_nm.iter().copied()),
+    ));
+    rows.extend(move_labels.iter().map(String::as_str).zip(moves));
     rows.push((
         "initial state q(0) [rad], q'(0) [rad/s]",
         format!(
@@ -391,7 +385,6 @@ fn build<const N: usize>(
                 });
             }
             ControllerBody::SfcFf(specs) => {
-                let list = |v: &[f64]| v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(", ");
                 page.table(&Table {
                     caption: "SFC + feedforward (16), SPEC 4".into(),
                     header: vec![
@@ -417,9 +410,9 @@ fn build<const N: usize>(
                                         "minimum"
                                     }
                                 )),
-                                Cell::text(list(&s.x1_supports)),
-                                Cell::text(list(&s.x2_supports)),
-                                Cell::text(list(&s.singletons)),
+                                Cell::text(list(s.x1_supports.iter().copied())),
+                                Cell::text(list(s.x2_supports.iter().copied())),
+                                Cell::text(list(s.singletons.iter().copied())),
                                 Cell::text(
                                     s.rules
                                         .iter()
@@ -446,110 +439,34 @@ fn build<const N: usize>(
         })
         .collect();
     let ss = sim.steady_state_start_s;
-    type Get = fn(&JointMetrics) -> Option<f64>;
-    let sections: [(String, &str, Get, bool, &str); 9] = [
-        (
-            format!(
-                "RMS position error [deg], t in [0, {}] s",
-                f(sim.duration_s)
-            ),
-            "q~",
-            |m| Some(m.rms_error_deg),
-            true,
-            "",
-        ),
-        (
-            format!("RMS position error [deg], t >= {} s", f(ss)),
-            "q~",
-            |m| Some(m.rms_error_ss_deg),
-            true,
-            "",
-        ),
-        (
-            format!("RMS torque [N m], t in [0, {}] s", f(sim.duration_s)),
-            "tau",
-            |m| Some(m.rms_torque),
-            true,
-            "",
-        ),
-        (
-            format!("RMS torque [N m], t >= {} s", f(ss)),
-            "tau",
-            |m| Some(m.rms_torque_ss),
-            true,
-            "",
-        ),
-        (
-            "Max |torque| [N m]".into(),
-            "tau",
-            |m| Some(m.max_abs_torque),
-            false,
-            "",
-        ),
-        (
-            "Time saturated [%]".into(),
-            "tau",
-            |m| Some(100.0 * m.saturated_fraction),
-            false,
-            "",
-        ),
-        (
-            "Overshoot Mp [%]".into(),
-            "q~",
-            |m| Some(m.overshoot_pct),
-            false,
-            "",
-        ),
-        (
-            "Rise time t_r (0-100 %) [s]".into(),
-            "q~",
-            |m| m.rise_time_s,
-            false,
-            "never",
-        ),
-        (
-            "Settling time t_s (2 %) [s]".into(),
-            "q~",
-            |m| m.settling_time_s,
-            false,
-            "never",
-        ),
-    ];
     let mut header = vec!["quantity".to_string()];
     header.extend(entries.iter().map(|e| e.name.clone()));
     let mut rows = Vec::new();
-    for (title, sym, get, mark_best, none) in sections.iter() {
-        rows.push(vec![Cell::text(title.clone())
+    for metric in common::metric_rows(&f(sim.duration_s), &f(ss)) {
+        rows.push(vec![Cell::text(metric.title.clone())
             .class("group")
             .span(entries.len() + 1)]);
         for j in 0..N {
             let vals: Vec<Option<f64>> = entries
                 .iter()
                 .map(|e| match &e.run {
-                    Some(Ok(o)) => o.metrics.joints.get(j).and_then(get),
+                    Some(Ok(o)) => o.metrics.joints.get(j).and_then(metric.get),
                     _ => None,
                 })
                 .collect();
             let best = vals.iter().flatten().copied().fold(f64::INFINITY, f64::min);
-            let mut row = vec![Cell::text(format!("{sym}{}", j + 1))];
+            let mut row = vec![Cell::text(format!("{}{}", metric.sym, j + 1))];
             for (e, v) in entries.iter().zip(&vals) {
                 row.push(match (&e.run, v) {
                     (Some(Ok(_)), Some(x)) => {
-                        let c = Cell::num(
-                            if title.starts_with("Time saturated") || title.starts_with("Overshoot")
-                            {
-                                format!("{x:.2}")
-                            } else {
-                                format!("{x:.4}")
-                            },
-                        );
-                        if *mark_best && *x == best && runs.len() > 1 {
+                        let c = Cell::num(metric.cell(Some(*x)));
+                        if metric.rms && *x == best && runs.len() > 1 {
                             c.class("best")
                         } else {
                             c
                         }
                     }
-                    (Some(Ok(_)), None) => Cell::num(*none),
+                    (Some(Ok(_)), None) => Cell::num(metric.cell(None)),
                     (Some(Err(_)), _) => Cell::num("diverged").class("bad"),
                     (None, _) => Cell::num("invalid").class("bad"),
                 });
@@ -573,8 +490,7 @@ fn build<const N: usize>(
         page.paragraph("No controller produced a simulation.");
     } else {
         let logs: Vec<(&str, &plant::SimLog<N>)> = runs.iter().map(|(n, o)| (*n, &o.log)).collect();
-        let lims: Vec<f64> = doc.torque_limits_nm.clone();
-        for (name, svg) in sfc_plot::tracking_figures(&logs, &lims, ss) {
+        for (name, svg) in sfc_plot::tracking_figures(&logs, &doc.torque_limits_nm, ss) {
             let caption = match name.split_once('-').map(|(_, r)| r) {
                 Some("position.svg") => "desired and actual joint position",
                 Some("error.svg") => "position error; lower panel zoomed on the steady state",
@@ -589,23 +505,25 @@ fn build<const N: usize>(
     }
 
     // ---- SFC figures
-    let sfcs: Vec<&Entry<N>> = entries
+    let sfcs: Vec<(&Entry<N>, &[sfc::SfcSpec])> = entries
         .iter()
-        .filter(|e| matches!(e.doc.body, ControllerBody::SfcFf(_)) && e.problems.is_empty())
+        .filter(|e| e.problems.is_empty())
+        .filter_map(|e| match &e.doc.body {
+            ControllerBody::SfcFf(specs) => Some((e, specs.as_slice())),
+            ControllerBody::PdFf { .. } => None,
+        })
         .collect();
     if !sfcs.is_empty() {
         page.section("sfc", "Fuzzy sets and control surfaces");
-        for e in sfcs {
-            if let ControllerBody::SfcFf(specs) = &e.doc.body {
-                page.subheading(&e.name);
-                for (i, spec) in specs.iter().enumerate() {
-                    if let Ok(sfc) = Sfc::new(spec.clone()) {
-                        for (name, svg) in sfc_plot::sfc_figures(&sfc, i + 1) {
-                            page.figure(
-                                &svg,
-                                &format!("{}: {}", e.name, name.trim_end_matches(".svg")),
-                            );
-                        }
+        for (e, specs) in &sfcs {
+            page.subheading(&e.name);
+            for (i, spec) in specs.iter().enumerate() {
+                if let Ok(sfc) = Sfc::new(spec.clone()) {
+                    for (name, svg) in sfc_plot::sfc_figures(&sfc, i + 1) {
+                        page.figure(
+                            &svg,
+                            &format!("{}: {}", e.name, name.trim_end_matches(".svg")),
+                        );
                     }
                 }
             }
@@ -774,15 +692,9 @@ fn build<const N: usize>(
                     rows: inert
                         .iter()
                         .map(|p| {
-                            let field = match p.field {
-                                "x1_supports" => "position_error_supports_deg",
-                                "x2_supports" => "velocity_error_supports_deg_s",
-                                "singletons" => "output_singletons_nm",
-                                other => other,
-                            };
                             vec![
                                 Cell::text(p.name.clone()),
-                                Cell::text(format!("{field}[{}]", p.index)),
+                                Cell::text(format!("{}[{}]", common::doc_field(p.field), p.index)),
                                 Cell::num(f(p.value)),
                                 Cell::text(p.reason.clone()),
                                 Cell::num(format!("{:.1e}", p.max_phi_change_when_moved)),

@@ -64,13 +64,9 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         }
     };
     let cfg = plan.config();
-    let to_stdout = args.json.as_deref().is_some_and(|p| p.as_os_str() == "-");
-    if !to_stdout {
-        println!(
-            "{} on {}",
-            name,
-            sc.doc.name.clone().unwrap_or_else(|| sc.source.clone())
-        );
+    let scenario = sc.display_name();
+    if !common::json_to_stdout(args.json.as_deref()) {
+        println!("{name} on {scenario}");
         print!(
             "{}",
             common::metrics_table(
@@ -82,14 +78,7 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         );
     }
     if let Some(dir) = &args.plot {
-        let figures = sfc_plot::tracking_figures(
-            &[(name.as_str(), &out.log)],
-            &sc.doc.torque_limits_nm,
-            sc.doc.simulation.steady_state_start_s,
-        );
-        for (file, svg) in figures {
-            common::write_file(&dir.join(file), svg.as_bytes())?;
-        }
+        common::write_tracking_figures(dir, &[(name.as_str(), &out.log)], sc)?;
     }
     if let Some(path) = &args.csv {
         common::write_file(path, common::log_csv(&out).as_bytes())?;
@@ -98,12 +87,10 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         let report = Report {
             format: "sfc-tune/metrics@1",
             controller: name,
-            scenario: sc.doc.name.clone().unwrap_or_else(|| sc.source.clone()),
+            scenario,
             joints: &out.metrics.joints,
         };
-        let mut text = serde_json::to_string_pretty(&report)?;
-        text.push('\n');
-        common::write_output(path, &text)?;
+        common::write_json(path, &report)?;
     }
     Ok(ExitCode::SUCCESS)
 }
