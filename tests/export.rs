@@ -5,7 +5,7 @@
 //! from `sfc-tune eval` (the Rust evaluation) or from the `plant` model, never from an export.
 //! A test whose external tool is missing skips with a loud message on stderr.
 
-use plant::{RobotModel, TwoLinkArm, TwoLinkParams, Vector};
+use robot::{RobotModel, TwoLinkArm, TwoLinkParams, Vector};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -753,7 +753,7 @@ fn c_feedforward_and_control_law_match_the_plant_model() {
         states.push(s);
     }
     let v = |a: f64, b: f64| Vector::<2>::new(a, b);
-    // Feedforward (11)/(16) against plant::TwoLinkArm::feedforward.
+    // Feedforward (11)/(16) against robot::TwoLinkArm::feedforward.
     let ff_in: String = states
         .iter()
         .map(|s| {
@@ -807,7 +807,7 @@ fn c_feedforward_and_control_law_match_the_plant_model() {
         let got = parse_lines(&o.stdout.replace(' ', "\n"));
         let mut saturated = 0;
         for (k, s) in states.iter().enumerate() {
-            use plant::Controller;
+            use sim::Controller;
             let e = v(s[0] - s[6], s[1] - s[7]);
             let ed = v(s[2] - s[8], s[3] - s[9]);
             let u = law.feedback(&e, &ed) + ff_ref[k];

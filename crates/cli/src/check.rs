@@ -7,12 +7,13 @@
 
 use crate::common;
 use anyhow::Result;
-use plant::certificate::{self, CertificateReport, SamplingSettings, SfcConstants};
-use plant::{RobotModel, SimPlan};
+use robot::RobotModel;
 use serde::Serialize;
 use sfc::analysis::{self, Analysis};
 use sfc::{Sfc, SfcSpec};
 use sfc_docs::{ControllerBody, ControllerDoc, ModelParams};
+use sim::SimPlan;
+use stability::{self, CertificateReport, SamplingSettings, SfcConstants};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -79,12 +80,12 @@ struct Report {
 /// The certificate of a scenario whose nominal model is the serial chain `nominal`.
 fn chain_certificate<P: RobotModel<N>, const N: usize>(
     plan: &SimPlan<P, N>,
-    nominal: &plant::ChainParams,
+    nominal: &robot::ChainParams,
     sfc: &SfcConstants,
     uncertainty: Option<f64>,
     settings: &SamplingSettings,
 ) -> Result<CertificateReport> {
-    Ok(certificate::certify_chain::<N>(
+    Ok(stability::certify_chain::<N>(
         nominal,
         plan.trajectory(),
         plan.config().duration,
@@ -194,7 +195,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             ..SamplingSettings::default()
         };
         certificate = Some(match (&sc.controller_params, sc.plan.two_link()) {
-            (ModelParams::TwoLink(nominal), Some(plan)) => certificate::certify_two_link(
+            (ModelParams::TwoLink(nominal), Some(plan)) => stability::certify_two_link(
                 nominal,
                 plan.trajectory(),
                 sc.plan.duration(),

@@ -2,10 +2,11 @@
 //! report of divergence, metric tables, writing outputs to files or standard output.
 
 use anyhow::{anyhow, bail, Context, Result};
-use plant::{JointMetrics, Metrics, RobotModel, SimError, SimLog, SimOutput, SimPlan};
+use robot::RobotModel;
 use serde::Serialize;
 use sfc::{Sfc, SfcSpec};
 use sfc_docs::{AnyController, ControllerBody, ControllerDoc, LoadedScenario};
+use sim::{JointMetrics, Metrics, SimError, SimLog, SimOutput, SimPlan};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

@@ -3,9 +3,10 @@
 
 use crate::common;
 use anyhow::Result;
-use plant::{RobotModel, SimPlan};
+use robot::RobotModel;
 use serde::Serialize;
 use sfc_docs::LoadedScenario;
+use sim::SimPlan;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -32,7 +33,7 @@ struct Entry {
     controller: String,
     file: String,
     /// `null` when the simulation failed.
-    joints: Option<Vec<plant::JointMetrics>>,
+    joints: Option<Vec<sim::JointMetrics>>,
     error: Option<String>,
 }
 
@@ -88,7 +89,7 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         );
     }
     if let Some(dir) = &args.plot {
-        let runs: Vec<(&str, &plant::SimLog<N>)> =
+        let runs: Vec<(&str, &sim::SimLog<N>)> =
             logs.iter().map(|(n, l)| (n.as_str(), l)).collect();
         common::write_tracking_figures(dir, &runs, sc)?;
     }

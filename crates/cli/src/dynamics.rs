@@ -4,9 +4,10 @@
 
 use crate::common;
 use anyhow::{bail, Result};
-use plant::{RobotModel, SimPlan, Vector};
+use robot::{RobotModel, Vector};
 use serde::Serialize;
 use sfc_docs::LoadedScenario;
+use sim::SimPlan;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;

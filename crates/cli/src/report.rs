@@ -5,7 +5,7 @@
 
 use crate::common::{self, write_file};
 use anyhow::{Context, Result};
-use plant::{RobotModel, SimOutput, SimPlan};
+use robot::RobotModel;
 use sfc::analysis::{check_properties, constants, inert_parameters, local_gains, Probe};
 use sfc::Sfc;
 use sfc_docs::{
@@ -13,6 +13,7 @@ use sfc_docs::{
     ScenarioDoc, TrajectoryDoc,
 };
 use sfc_plot::html::{Cell, Page, Table};
+use sim::{SimOutput, SimPlan};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -489,7 +490,7 @@ fn build<const N: usize>(
     if runs.is_empty() {
         page.paragraph("No controller produced a simulation.");
     } else {
-        let logs: Vec<(&str, &plant::SimLog<N>)> = runs.iter().map(|(n, o)| (*n, &o.log)).collect();
+        let logs: Vec<(&str, &sim::SimLog<N>)> = runs.iter().map(|(n, o)| (*n, &o.log)).collect();
         for (name, svg) in sfc_plot::tracking_figures(&logs, &doc.torque_limits_nm, ss) {
             let caption = match name.split_once('-').map(|(_, r)| r) {
                 Some("position.svg") => "desired and actual joint position",

@@ -3,9 +3,10 @@
 
 use crate::common;
 use anyhow::Result;
-use plant::{RobotModel, SimPlan};
+use robot::RobotModel;
 use serde::Serialize;
 use sfc_docs::LoadedScenario;
+use sim::SimPlan;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -40,7 +41,7 @@ pub struct Report<'a> {
     /// Scenario name or source.
     pub scenario: String,
     /// Per-joint metrics.
-    pub joints: &'a [plant::JointMetrics],
+    pub joints: &'a [sim::JointMetrics],
 }
 
 /// Runs `sfc-tune simulate`.

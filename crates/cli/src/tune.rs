@@ -19,8 +19,8 @@ use ga_tuner::tuning::{
 };
 use ga_tuner::{GaState, Observer, ObserverMode, Termination, TerminationReason};
 use indicatif::{ProgressBar, ProgressStyle};
-use plant::batch::Simd;
 use sfc_docs::{ControllerDoc, LoadedScenario};
+use sim::batch::Simd;
 
 /// Which controllers to tune.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

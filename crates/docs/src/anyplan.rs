@@ -3,7 +3,8 @@
 //! once, generic over the model `P` and the DOF `N`, and dispatch with [`with_plan!`] or a
 //! [`PlanVisitor`].
 
-use plant::{RobotModel, SerialChain, SimPlan, TwoLinkArm};
+use robot::{RobotModel, SerialChain, TwoLinkArm};
+use sim::SimPlan;
 
 /// Largest DOF a `serial_chain` scenario may have.
 pub const MAX_DOF: usize = 7;

@@ -3,9 +3,10 @@
 
 use crate::parse::{check_format, parse_typed, parse_value, positive, read_file};
 use crate::DocError;
-use plant::{Controller, PdFf, SfcFf, Vector};
+use robot::Vector;
 use serde::{Deserialize, Serialize};
 use sfc::{Family, Inference, Sfc, SfcSpec};
+use sim::{Controller, PdFf, SfcFf};
 use std::path::Path;
 
 /// Format tag of controller definitions.
@@ -38,7 +39,7 @@ pub enum ControllerBody {
     },
 }
 
-/// A constructed controller of either kind, ready for `plant::SimPlan`.
+/// A constructed controller of either kind, ready for `sim::SimPlan`.
 pub enum AnyController<const N: usize> {
     /// SFC + feedforward.
     Sfc(SfcFf<N>),

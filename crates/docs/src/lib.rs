@@ -1,6 +1,6 @@
 //! The versioned JSON documents of sfc-tune (controller definitions, scenarios): parsing with
 //! unknown fields rejected, validation that names the file, the field and the violated rule,
-//! and construction of the library objects (`sfc::Sfc`, `plant::SimPlan`) they describe.
+//! and construction of the library objects (`sfc::Sfc`, `sim::SimPlan`) they describe.
 
 mod anyplan;
 mod controller;

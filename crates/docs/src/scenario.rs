@@ -7,13 +7,13 @@ use crate::parse::{
     read_file,
 };
 use crate::DocError;
-use plant::quintic::{Quintic, QuinticJoint};
-use plant::{
-    ChainParams, ControllerMode, DhConvention, ExpSine, ExpSineJoint, IntegratorKind, LinkParams,
-    RobotModel, SerialChain, SimConfig, SimError, SimPlan, Trajectory, TwoLinkArm, TwoLinkParams,
-    Vector,
+use robot::quintic::{Quintic, QuinticJoint};
+use robot::{
+    ChainParams, DhConvention, ExpSine, ExpSineJoint, LinkParams, RobotModel, SerialChain,
+    Trajectory, TwoLinkArm, TwoLinkParams, Vector,
 };
 use serde::{Deserialize, Serialize};
+use sim::{ControllerMode, IntegratorKind, SimConfig, SimError, SimPlan};
 use std::path::Path;
 
 /// Format tag of scenario documents.
@@ -82,12 +82,12 @@ pub struct ModelDoc {
     pub chain: Option<ChainDoc>,
 }
 
-/// A serial chain of revolute joints in a scenario: exactly `plant::ChainParams` (the format
+/// A serial chain of revolute joints in a scenario: exactly `robot::ChainParams` (the format
 /// of `fixtures/puma560/arm.json`), so the document and the model cannot drift apart.
 pub type ChainDoc = ChainParams;
-/// One link of a [`ChainDoc`] (`plant::LinkParams`).
+/// One link of a [`ChainDoc`] (`robot::LinkParams`).
 pub type LinkDoc = LinkParams;
-/// Denavit-Hartenberg convention of a [`ChainDoc`] (`plant::DhConvention`).
+/// Denavit-Hartenberg convention of a [`ChainDoc`] (`robot::DhConvention`).
 pub type ConventionDoc = DhConvention;
 
 /// Parameters of the 2-DOF arm of SPEC 1.1, with units in the names.
@@ -119,7 +119,7 @@ pub enum TrajectoryDoc {
         /// Per-joint parameters.
         joints: Vec<TrajectoryJointDoc>,
     },
-    /// Quintic point-to-point moves (`plant::quintic`): q0 -> qf over [t0, tf] with zero
+    /// Quintic point-to-point moves (`robot::quintic`): q0 -> qf over [t0, tf] with zero
     /// velocity and acceleration at both ends, q0 held before t0 and qf after tf.
     Quintic {
         /// Per-joint moves.
@@ -376,7 +376,7 @@ fn chain<const N: usize>(
     let chain = SerialChain::<N>::new(params.clone()).map_err(|e| {
         let field = match (e.link(), &e) {
             (Some(k), _) => format!("{prefix}.chain.links[{k}].{}", e.field()),
-            (None, plant::ChainError::Gravity { .. }) => format!("{prefix}.chain.gravity_m_s2"),
+            (None, robot::ChainError::Gravity { .. }) => format!("{prefix}.chain.gravity_m_s2"),
             _ => format!("{prefix}.chain.links"),
         };
         DocError::new(source, field, e.to_string())

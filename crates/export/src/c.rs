@@ -61,7 +61,7 @@ impl Feedforward {
                 message: "required for the two_link_arm".into(),
             });
         };
-        // The same expressions, in the same order, as plant::TwoLinkArm::new.
+        // The same expressions, in the same order, as robot::TwoLinkArm::new.
         Ok(Feedforward {
             a: p.m1_kg * p.lc1_m * p.lc1_m
                 + p.m2_kg * (p.l1_m * p.l1_m + p.lc2_m * p.lc2_m)

@@ -2,8 +2,8 @@
 //! (membership functions, singletons, control surface) and the GA convergence history.
 
 use crate::chart::{render, Figure, HLine, Heat, Panel, Series, SeriesKind};
-use plant::SimLog;
 use sfc::{Input, Sfc};
+use sim::SimLog;
 
 /// Curve colours, one per controller in order (colour-blind-friendly, Tableau 10 order).
 pub const PALETTE: [&str; 8] = [
@@ -493,7 +493,7 @@ pub fn convergence_svg(history: &[ConvergencePoint], title: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use plant::Vector;
+    use robot::Vector;
 
     fn paper_sfc() -> Sfc {
         Sfc::new(sfc::SfcSpec {

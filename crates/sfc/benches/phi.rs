@@ -77,8 +77,8 @@ fn sweep_scalar(maps: &[Sfc; 8], x1: &[[f64; 8]; 8], x2: &[[f64; 8]; 8]) -> f64 
 
 #[cfg(target_arch = "x86_64")]
 mod simd {
+    use lanes::{Avx2, Avx512, Isa, Vf64};
     use sfc::SfcLanes;
-    use simd4::{Avx2, Avx512, Isa, Vf64};
 
     /// The same sum, eight lanes per AVX-512 register.
     #[target_feature(enable = "avx512f,avx2")]
@@ -140,14 +140,14 @@ fn bench_lanes(c: &mut Criterion) {
     #[cfg(target_arch = "x86_64")]
     {
         let refs: [&Sfc; 8] = std::array::from_fn(|l| &maps[l]);
-        if let Some(t) = simd4::Avx512::new() {
+        if let Some(t) = lanes::Avx512::new() {
             let lanes = sfc::SfcLanes::new(refs);
             c.bench_function("phi_sweep/avx512_x8", |b| {
                 // SAFETY: the token proves AVX-512F and AVX2.
                 b.iter(|| black_box(unsafe { simd::sweep_avx512(t, black_box(&lanes), &x1, &x2) }))
             });
         }
-        if let Some(t) = simd4::Avx2::new() {
+        if let Some(t) = lanes::Avx2::new() {
             let lo = sfc::SfcLanes::new([refs[0], refs[1], refs[2], refs[3]]);
             let hi = sfc::SfcLanes::new([refs[4], refs[5], refs[6], refs[7]]);
             c.bench_function("phi_sweep/avx2_x4x2", |b| {

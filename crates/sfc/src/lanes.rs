@@ -10,7 +10,7 @@
 //! discarded where the denominator is exactly 1, instead of skipped.
 
 use crate::map::{FastAxis, Sfc, FAST};
-use simd4::{Isa, Vf64};
+use lanes::{Isa, Vf64};
 
 /// The cell data of one input of K maps, transposed to `[entry][lane]` (see `FastAxis`:
 /// breakpoints padded with NaN, which compares false for every |x|).
@@ -126,7 +126,7 @@ impl<const K: usize> AxisLanes<K> {
 }
 
 impl<const K: usize> SfcLanes<'_, K> {
-    /// [`SfcLanes::phi`] in SIMD registers ([`simd4`]: AVX2 for K = 4, AVX-512 for K = 8),
+    /// [`SfcLanes::phi`] in SIMD registers ([`lanes`]: AVX2 for K = 4, AVX-512 for K = 8),
     /// bitwise equal lane by lane (x1 = q~ in deg, x2 = q~' in deg/s, N m).
     /// `#[inline(always)]`: call it from code compiled with the token's features.
     #[inline(always)]
@@ -286,13 +286,13 @@ mod tests {
         }
         let out: [f64; W] = match W {
             4 => cast(&run::<4, _>(
-                simd4::Avx2::new()?,
+                lanes::Avx2::new()?,
                 cast(&maps),
                 &cast(x1),
                 &cast(x2),
             )),
             8 => cast(&run::<8, _>(
-                simd4::Avx512::new()?,
+                lanes::Avx512::new()?,
                 cast(&maps),
                 &cast(x1),
                 &cast(x2),

@@ -27,8 +27,8 @@
 //! - diverged_cost = 1e4: far above any completed run (which cost tens), finite so the GA's
 //!   statistics stay finite.
 
-use plant::{JointMetrics, SimError};
 use serde::{Deserialize, Serialize};
+use sim::{JointMetrics, SimError};
 
 use crate::tuning::TuneError;
 
@@ -178,7 +178,7 @@ impl CostSpec {
     /// J of a simulation result: metrics, or `diverged_cost` for any [`SimError`].
     pub fn of_result<const N: usize>(
         &self,
-        r: &Result<plant::Metrics<N>, SimError>,
+        r: &Result<sim::Metrics<N>, SimError>,
         limits: &[f64],
     ) -> f64 {
         match r {
@@ -230,7 +230,7 @@ mod tests {
         assert!((b.total - 24.2).abs() < 1e-12, "{b:?}");
         assert!((b.peak_torque - 1.0).abs() < 1e-12);
         assert!(!b.diverged);
-        let r: Result<plant::Metrics<2>, SimError> = Err(SimError::Diverged { t: 1.0, joint: 0 });
+        let r: Result<sim::Metrics<2>, SimError> = Err(SimError::Diverged { t: 1.0, joint: 0 });
         assert_eq!(spec().of_result(&r, &[150.0, 15.0]), 1e4);
     }
 

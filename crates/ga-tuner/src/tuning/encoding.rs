@@ -13,10 +13,11 @@
 //! bounds on the linear scale, their geometric mean on the log scale), which keeps the
 //! ordering valid. With the paper's Table 1 that is P2, P3 of both inputs of every joint.
 
-use plant::{PdFf, SfcFf, Vector};
+use robot::Vector;
 use serde::{Deserialize, Serialize};
 use sfc::{Family, Inference, Input, Sfc, SfcSpec};
 use sfc_docs::{AnyController, ControllerBody, ControllerDoc};
+use sim::{PdFf, SfcFf};
 
 use crate::bounds::Bounds;
 use crate::tuning::doc::{GeneScale, PdSpace, Range, SfcSpace};

@@ -1,5 +1,5 @@
 //! The tuning problems: SFC+ff and PD+ff controllers of a scenario's arm, scored by one
-//! closed-loop simulation each (`plant::SimPlan::metrics`) under the cost of a tuning
+//! closed-loop simulation each (`sim::SimPlan::metrics`) under the cost of a tuning
 //! document, searched with the GA, and written back as controller definitions with
 //! provenance.
 
@@ -10,11 +10,12 @@ pub mod rules;
 
 use std::fmt::Write as _;
 
-use plant::batch::{BatchPlan, Simd, LANES};
-use plant::{JointMetrics, PdFf, RobotModel, SfcFf, SimError, SimPlan, TwoLinkArm, Vector};
+use robot::{RobotModel, TwoLinkArm, Vector};
 use serde_json::{json, Value};
 use sfc::Sfc;
 use sfc_docs::{ControllerBody, ControllerDoc, LoadedScenario};
+use sim::batch::{BatchPlan, Simd, LANES};
+use sim::{JointMetrics, PdFf, SfcFf, SimError, SimPlan};
 
 use crate::checkpoint::{CheckpointFile, FileCheckpoint};
 use crate::executor::Termination;
@@ -476,7 +477,7 @@ impl TuneRun {
     /// The fitness problem on a `two_link_arm` plan: as [`TuneRun::problem`], and when the
     /// plan is DP5 with a continuous controller (and no joint focus) its
     /// [`Problem::cost_batch`] simulates [`LANES`] candidates in lockstep
-    /// ([`plant::batch::BatchPlan`]), with costs bitwise equal to [`Problem::cost`].
+    /// ([`sim::batch::BatchPlan`]), with costs bitwise equal to [`Problem::cost`].
     pub fn problem_two_link<'a>(
         &'a self,
         plan: &'a SimPlan<TwoLinkArm, 2>,

@@ -1,0 +1,27 @@
+//! Robot arm models and desired trajectories: what the closed loop simulates and the
+//! stability analysis bounds (docs/model.md, docs/trajectory.md).
+//!
+//! All quantities are SI (rad, rad/s, N m, s) unless a name ends in `_deg`.
+//!
+//! - [`model`]: the [`RobotModel`] trait (1)-(2) and the paper's 2-DOF arm [`TwoLinkArm`]
+//!   in closed form (docs/model.md §1.1).
+//! - [`chain`]: serial chains of revolute joints from Denavit-Hartenberg parameters and
+//!   their dynamics algorithms (docs/model.md §1.2).
+//! - [`trajectory`]: the exp-sine reference (111)-(112) with analytic derivatives;
+//!   [`quintic`]: quintic point-to-point segments.
+//! - [`fastmath`]: an allocation-free, inlinable `sin_cos` used in the hot loop.
+//! - [`linalg`]: the [`Vector`] / [`Matrix`] aliases.
+
+#![warn(missing_docs)]
+
+pub mod chain;
+pub mod fastmath;
+pub mod linalg;
+pub mod model;
+pub mod quintic;
+pub mod trajectory;
+
+pub use chain::{ChainError, ChainParams, DhConvention, LinkParams, SerialChain};
+pub use linalg::{Matrix, Vector};
+pub use model::{RobotModel, TwoLinkArm, TwoLinkParams};
+pub use trajectory::{ExpSine, ExpSineJoint, TrajPoint, Trajectory};

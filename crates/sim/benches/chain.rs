@@ -1,0 +1,133 @@
+//! Criterion bench of the DH serial chain: PUMA 560 dynamics kernels, and the cost of one full
+//! 10 s closed-loop simulation (PD+ff, exp-sine per joint, DP5 at 2.5 ms) for n = 2..7 links.
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use robot::{
+    ChainParams, DhConvention, ExpSine, ExpSineJoint, LinkParams, RobotModel, SerialChain, Vector,
+};
+use sim::{ControllerMode, IntegratorKind, PdFf, SimConfig, SimPlan};
+use std::f64::consts::FRAC_PI_2;
+
+fn puma() -> SerialChain<6> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/puma560/arm.json"
+    );
+    let text = std::fs::read_to_string(path).expect("PUMA 560 fixture");
+    SerialChain::new(serde_json::from_str(&text).expect("fixture JSON")).expect("valid chain")
+}
+
+/// A synthetic anthropomorphic chain of `n` links: twists alternating +-90 deg, 0.3 m links
+/// getting lighter outwards, geared motors (G = 50, Jm = 1e-4 kg m^2), viscous and Coulomb
+/// friction, base z up.
+fn synthetic(n: usize) -> ChainParams {
+    let links = (0..n)
+        .map(|i| {
+            let m = 8.0 / (1.0 + i as f64);
+            LinkParams {
+                a_m: 0.3,
+                alpha_rad: if i % 2 == 0 { FRAC_PI_2 } else { -FRAC_PI_2 },
+                d_m: 0.05,
+                theta_offset_rad: 0.0,
+                mass_kg: m,
+                com_m: [-0.15, 0.01, 0.02],
+                inertia_kg_m2: [0.02 * m, 0.08 * m, 0.08 * m, 0.001, 0.0, 0.002],
+                motor_inertia_kg_m2: 1e-4,
+                gear_ratio: 50.0,
+                viscous_friction_nm_s_rad: 1.0,
+                coulomb_friction_nm: 0.5,
+                torque_limit_nm: 1e3,
+                joint_limits_rad: [-3.0, 3.0],
+            }
+        })
+        .collect();
+    ChainParams {
+        convention: DhConvention::StandardDh,
+        gravity_m_s2: [0.0, 0.0, -9.81],
+        links,
+    }
+}
+
+fn plan<const N: usize>() -> (SimPlan<SerialChain<N>, N>, PdFf<N>) {
+    let chain = SerialChain::<N>::new(synthetic(N)).expect("synthetic chain");
+    let joints = std::array::from_fn(|i| ExpSineJoint {
+        a: 0.0,
+        b: 0.3,
+        c: 0.2,
+        d: 2.0,
+        w: 2.0 + i as f64,
+    });
+    let m0 = chain.mass_matrix(&Vector::<N>::zeros()).diagonal();
+    let pd = PdFf::new(m0 * 400.0, m0 * 40.0);
+    let config = SimConfig {
+        duration: 10.0,
+        step: 2.5e-3,
+        integrator: IntegratorKind::Dp5,
+        mode: ControllerMode::Continuous,
+        torque_limits: chain.torque_limits(),
+        steady_state_start: 5.0,
+        q0: Vector::<N>::zeros(),
+        qd0: Vector::<N>::zeros(),
+    };
+    let plan = SimPlan::new(
+        chain.clone(),
+        Box::new(chain),
+        Box::new(ExpSine { joints }),
+        config,
+    )
+    .expect("plan");
+    (plan, pd)
+}
+
+fn puma_kernels(c: &mut Criterion) {
+    let chain = puma();
+    let q = Vector::<6>::from_column_slice(&[0.3, 0.8, -1.9, 0.5, 1.0, -0.4]);
+    let qd = Vector::<6>::from_column_slice(&[1.0, -1.5, 2.0, 3.0, -2.0, 4.0]);
+    let tau = Vector::<6>::from_column_slice(&[10.0, 40.0, 5.0, 1.0, 0.5, 0.2]);
+    let mut g = c.benchmark_group("chain/puma560");
+    g.bench_function("forward_dynamics", |b| {
+        b.iter(|| {
+            black_box(&chain).forward_dynamics(black_box(&q), black_box(&qd), black_box(&tau))
+        })
+    });
+    g.bench_function("forward_dynamics_aba", |b| {
+        b.iter(|| {
+            black_box(&chain).forward_dynamics_aba(black_box(&q), black_box(&qd), black_box(&tau))
+        })
+    });
+    g.bench_function("inverse_dynamics_rnea", |b| {
+        b.iter(|| {
+            black_box(&chain).inverse_dynamics(black_box(&q), black_box(&qd), black_box(&tau))
+        })
+    });
+    g.bench_function("mass_matrix_crba", |b| {
+        b.iter(|| black_box(&chain).mass_matrix(black_box(&q)))
+    });
+    g.bench_function("coriolis_matrix", |b| {
+        b.iter(|| black_box(&chain).coriolis_matrix(black_box(&q), black_box(&qd)))
+    });
+    g.finish();
+}
+
+fn sweep_one<const N: usize>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+) {
+    let (plan, pd) = plan::<N>();
+    g.bench_with_input(BenchmarkId::from_parameter(N), &N, |b, _| {
+        b.iter(|| black_box(plan.metrics(black_box(&pd)).expect("simulation")))
+    });
+}
+
+fn sim_sweep(c: &mut Criterion) {
+    let mut g = c.benchmark_group("chain/full_sim_10s_pd_ff");
+    g.sample_size(10);
+    sweep_one::<2>(&mut g);
+    sweep_one::<3>(&mut g);
+    sweep_one::<4>(&mut g);
+    sweep_one::<6>(&mut g);
+    sweep_one::<7>(&mut g);
+    g.finish();
+}
+
+criterion_group!(benches, puma_kernels, sim_sweep);
+criterion_main!(benches);

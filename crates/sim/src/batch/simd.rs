@@ -1,0 +1,317 @@
+//! The lockstep loop of K SFC+ff or PD+ff laws in SIMD registers ([`lanes`]: AVX2 with
+//! K = 4, AVX-512 with K = 8): the portable loop of `batch.rs` with every per-lane quantity
+//! held as one vector, operation for operation, so the bits are the same (tested against
+//! the scalar simulator).
+//!
+//! Everything below the `#[target_feature]` entries is `#[inline(always)]` and free of
+//! closures, so the whole step compiles with the instruction set and each vector method
+//! becomes one instruction.
+
+use super::{mask_diverged, BatchPlan, LawV, Ref};
+use crate::metrics::{Metrics, MetricsAccV};
+use crate::sim::{Dp5Weights, SimError, SATURATION_TOLERANCE};
+use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
+use robot::fastmath::{sin_cos2_near_v, sin_cos2_v};
+use robot::model::{RobotModel, TwoLinkArm};
+
+/// `[q1, q2, q1', q2']` of the K lanes.
+type Yv<V> = [V; 4];
+
+/// Sines and cosines of both joint angles of the K lanes.
+type Scv<V> = ([V; 2], [V; 2]);
+
+/// A stage's slopes, applied torques and commands per joint.
+type StageOut<V> = (Yv<V>, [V; 2], [V; 2]);
+
+/// A step's new states, and the first stage's applied torques and commands, per group.
+type StepOut<V, const G: usize> = ([Yv<V>; G], [[V; 2]; G], [[V; 2]; G]);
+
+/// The result of `G` groups of K lanes.
+type Out<const K: usize, const G: usize> = [[Result<Metrics<2>, SimError>; K]; G];
+
+impl<P: RobotModel<2>> BatchPlan<'_, P> {
+    /// [`BatchPlan::lockstep_v`] compiled with AVX2: `G` groups of four lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lockstep_avx2<const G: usize>(
+        &self,
+        v: Avx2,
+        arm: &TwoLinkArm,
+        laws: &[LawV<'_, 4>; G],
+    ) -> Out<4, G> {
+        self.lockstep_v(v, arm, laws)
+    }
+
+    /// [`BatchPlan::lockstep_v`] compiled with AVX-512: `G` groups of eight lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx512f,avx2")]
+    pub(super) unsafe fn lockstep_avx512<const G: usize>(
+        &self,
+        v: Avx512,
+        arm: &TwoLinkArm,
+        laws: &[LawV<'_, 8>; G],
+    ) -> Out<8, G> {
+        self.lockstep_v(v, arm, laws)
+    }
+
+    /// The metrics of `G` groups of K lanes (lane l of group g = law l of `laws[g]`),
+    /// equal to the portable `lockstep::<K>` of each group (and so to
+    /// [`crate::SimPlan::metrics`] per law). The groups are independent chains of
+    /// dependent operations, interleaved stage by stage.
+    #[inline(always)]
+    fn lockstep_v<T: Isa<K>, const K: usize, const G: usize>(
+        &self,
+        v: T,
+        arm: &TwoLinkArm,
+        laws: &[LawV<'_, K>; G],
+    ) -> Out<K, G> {
+        let (h, n, w, lim, y0) = self.loop_params();
+        let start: Yv<T::V> = [
+            v.splat(y0[0]),
+            v.splat(y0[1]),
+            v.splat(y0[2]),
+            v.splat(y0[3]),
+        ];
+        let mut y = [start; G];
+        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss); G];
+        let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
+        let mut live = K * G;
+        let all = (1_u32 << K) - 1;
+        let zero = v.splat(0.0);
+        for k in 0..=n {
+            if k == n {
+                let r0 = &self.refs[k * 5];
+                for g in 0..G {
+                    let sc = sin_cos2_v(v, [y[g][0], y[g][1]]);
+                    let (_, tau, u) = stage(v, arm, &laws[g], lim, r0, &y[g], &sc);
+                    observe(v, &mut acc[g], r0, &y[g], tau, u, lim);
+                }
+                break;
+            }
+            let (yn, tau, u) = self.step_v(v, arm, laws, &w, lim, k, &y);
+            for g in 0..G {
+                observe(v, &mut acc[g], &self.refs[k * 5], &y[g], tau[g], u[g], lim);
+            }
+            y = yn;
+            for g in 0..G {
+                // Every lane finite iff sum - sum == 0 (inf - inf and NaN are NaN).
+                let yg = &mut y[g];
+                let sum = yg[0].add(yg[1]).add(yg[2]).add(yg[3]);
+                if sum.sub(sum).eq(zero).bits() != all {
+                    let mut ya = arrays(yg);
+                    mask_diverged(&mut ya, y0, &mut err[g], &mut live, (k + 1) as f64 * h);
+                    for (yi, a) in yg.iter_mut().zip(&ya) {
+                        *yi = v.load(a);
+                    }
+                }
+            }
+            if live == 0 {
+                break;
+            }
+        }
+        std::array::from_fn(|g| {
+            std::array::from_fn(|l| match err[g][l].take() {
+                Some(e) => Err(e),
+                None => Ok(acc[g].finish(l)),
+            })
+        })
+    }
+
+    /// One DP5 step of every group from `y` at t_k (the portable `step`, group after group
+    /// at each stage).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the portable step's arguments plus the token
+    fn step_v<T: Isa<K>, const K: usize, const G: usize>(
+        &self,
+        v: T,
+        arm: &TwoLinkArm,
+        laws: &[LawV<'_, K>; G],
+        w: &Dp5Weights,
+        lim: [f64; 2],
+        k: usize,
+        y: &[Yv<T::V>; G],
+    ) -> StepOut<T::V, G> {
+        let r = &self.refs[k * 5..k * 5 + 6];
+        let z = v.splat(0.0);
+        let mut sc0 = [([z; 2], [z; 2]); G];
+        let mut tau = [[z; 2]; G];
+        let mut u = [[z; 2]; G];
+        let mut k1 = [[z; 4]; G];
+        for g in 0..G {
+            sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
+            (k1[g], tau[g], u[g]) = stage(v, arm, &laws[g], lim, &r[0], &y[g], &sc0[g]);
+        }
+        let (a, b) = (&w.a, &w.b);
+        let mut k2 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = lincomb(v, &y[g], [&k1[g]], [a[0]]);
+            k2[g] = stage_near(v, arm, &laws[g], lim, &r[1], &yi, &y[g], &sc0[g]);
+        }
+        let mut k3 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = lincomb(v, &y[g], [&k1[g], &k2[g]], [a[1], a[2]]);
+            k3[g] = stage_near(v, arm, &laws[g], lim, &r[2], &yi, &y[g], &sc0[g]);
+        }
+        let mut k4 = [[z; 4]; G];
+        for g in 0..G {
+            let yi = lincomb(v, &y[g], [&k1[g], &k2[g], &k3[g]], [a[3], a[4], a[5]]);
+            k4[g] = stage_near(v, arm, &laws[g], lim, &r[3], &yi, &y[g], &sc0[g]);
+        }
+        let mut k5 = [[z; 4]; G];
+        for g in 0..G {
+            let ks = [&k1[g], &k2[g], &k3[g], &k4[g]];
+            let yi = lincomb(v, &y[g], ks, [a[6], a[7], a[8], a[9]]);
+            k5[g] = stage_near(v, arm, &laws[g], lim, &r[4], &yi, &y[g], &sc0[g]);
+        }
+        let mut k6 = [[z; 4]; G];
+        for g in 0..G {
+            let ks = [&k1[g], &k2[g], &k3[g], &k4[g], &k5[g]];
+            let yi = lincomb(v, &y[g], ks, [a[10], a[11], a[12], a[13], a[14]]);
+            k6[g] = stage_near(v, arm, &laws[g], lim, &r[5], &yi, &y[g], &sc0[g]);
+        }
+        let mut yn = [[z; 4]; G];
+        for g in 0..G {
+            let ks = [&k1[g], &k3[g], &k4[g], &k5[g], &k6[g]];
+            yn[g] = lincomb(v, &y[g], ks, [b[0], b[1], b[2], b[3], b[4]]);
+        }
+        (yn, tau, u)
+    }
+}
+
+/// A stage whose angles are near those of the step's start `y0` (sines and cosines by
+/// rotation from `sc0`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // `stage`'s arguments plus the step's start
+fn stage_near<T: Isa<K>, const K: usize>(
+    v: T,
+    arm: &TwoLinkArm,
+    law: &LawV<'_, K>,
+    lim: [f64; 2],
+    r: &Ref,
+    y: &Yv<T::V>,
+    y0: &Yv<T::V>,
+    sc0: &Scv<T::V>,
+) -> Yv<T::V> {
+    let sc = sin_cos2_near_v(v, [y[0], y[1]], [y0[0], y0[1]], *sc0);
+    stage(v, arm, law, lim, r, y, &sc).0
+}
+
+/// One stage of the K lanes: slopes, applied torques and commands (the portable `stage`).
+#[inline(always)]
+fn stage<T: Isa<K>, const K: usize>(
+    v: T,
+    arm: &TwoLinkArm,
+    law: &LawV<'_, K>,
+    lim: [f64; 2],
+    r: &Ref,
+    y: &Yv<T::V>,
+    sc: &Scv<T::V>,
+) -> StageOut<T::V> {
+    let e = [v.splat(r.q[0]).sub(y[0]), v.splat(r.q[1]).sub(y[1])];
+    let ed = [v.splat(r.v[0]).sub(y[2]), v.splat(r.v[1]).sub(y[3])];
+    let fb = feedback(v, law, e, ed);
+    let u = [fb[0].add(v.splat(r.ff[0])), fb[1].add(v.splat(r.ff[1]))];
+    let tau = [clip(v, u[0], lim[0]), clip(v, u[1], lim[1])];
+    let acc = arm.accel_v(v, *sc, [y[2], y[3]], tau);
+    ([y[2], y[3], acc[0], acc[1]], tau, u)
+}
+
+/// The laws' feedback (N m) for errors `e` (rad) and `ed` (rad/s), per joint.
+#[inline(always)]
+fn feedback<T: Isa<K>, const K: usize>(
+    v: T,
+    law: &LawV<'_, K>,
+    e: [T::V; 2],
+    ed: [T::V; 2],
+) -> [T::V; 2] {
+    match law {
+        LawV::Sfc(maps) => {
+            // `f64::to_degrees` is `x * (180 / pi)`; 1.0.to_degrees() is that constant.
+            let deg = v.splat(1.0f64.to_degrees());
+            [
+                maps[0].phi_v(v, e[0].mul(deg), ed[0].mul(deg)),
+                maps[1].phi_v(v, e[1].mul(deg), ed[1].mul(deg)),
+            ]
+        }
+        LawV::Pd(g) => [
+            v.load(&g.kp[0]).mul(e[0]).add(v.load(&g.kv[0]).mul(ed[0])),
+            v.load(&g.kp[1]).mul(e[1]).add(v.load(&g.kv[1]).mul(ed[1])),
+        ],
+    }
+}
+
+/// Pushes sample k of the K lanes (the portable `observe`; a diverged lane's figures
+/// are updated too, and never read).
+#[inline(always)]
+fn observe<T: Isa<K>, const K: usize>(
+    v: T,
+    acc: &mut MetricsAccV<T, K>,
+    r0: &Ref,
+    y: &Yv<T::V>,
+    tau: [T::V; 2],
+    u: [T::V; 2],
+    lim: [f64; 2],
+) {
+    let deg = v.splat(1.0f64.to_degrees());
+    let e = [
+        v.splat(r0.q[0]).sub(y[0]).mul(deg),
+        v.splat(r0.q[1]).sub(y[1]).mul(deg),
+    ];
+    let sat = [
+        u[0].abs()
+            .gt(v.splat(lim[0] * (1.0 + SATURATION_TOLERANCE))),
+        u[1].abs()
+            .gt(v.splat(lim[1] * (1.0 + SATURATION_TOLERANCE))),
+    ];
+    acc.push(v, e, tau, sat);
+}
+
+/// `sim::clip` lane-wise: `u` limited to `[-lim, lim]` (NaN passes through).
+#[inline(always)]
+fn clip<T: Isa<K>, const K: usize>(v: T, u: T::V, lim: f64) -> T::V {
+    let (lo, hi) = (v.splat(-lim), v.splat(lim));
+    let t = v.select(u.lt(lo), lo, u);
+    v.select(t.gt(hi), hi, t)
+}
+
+/// `(((y + k_1 a_1) + k_2 a_2) + ...)` componentwise: the portable step's nested `axpy`
+/// calls, in the same order.
+#[inline(always)]
+fn lincomb<T: Isa<K>, const K: usize, const M: usize>(
+    v: T,
+    y: &Yv<T::V>,
+    ks: [&Yv<T::V>; M],
+    a: [f64; M],
+) -> Yv<T::V> {
+    let mut acc = *y;
+    for i in 0..M {
+        acc = axpy(v, &acc, ks[i], a[i]);
+    }
+    acc
+}
+
+/// `y + k a` componentwise.
+#[inline(always)]
+fn axpy<T: Isa<K>, const K: usize>(v: T, y: &Yv<T::V>, k: &Yv<T::V>, a: f64) -> Yv<T::V> {
+    let a = v.splat(a);
+    [
+        y[0].add(k[0].mul(a)),
+        y[1].add(k[1].mul(a)),
+        y[2].add(k[2].mul(a)),
+        y[3].add(k[3].mul(a)),
+    ]
+}
+
+/// The lanes of `x` as `[component][lane]` arrays.
+#[inline(always)]
+fn arrays<V: Vf64<K>, const K: usize, const M: usize>(x: &[V; M]) -> [[f64; K]; M] {
+    let mut out = [[0.0; K]; M];
+    for (o, xi) in out.iter_mut().zip(x) {
+        *o = xi.to_array();
+    }
+    out
+}

@@ -1,0 +1,1118 @@
+//! The closed-loop simulation of one scenario: configuration, validation, precomputation and
+//! the allocation-free inner loop (SPEC 3 and 7).
+//!
+//! [`SimPlan::new`] validates a [`SimConfig`] and, for the fixed-step integrators, evaluates the
+//! desired trajectory and the full feedforward of the controller's model at every distinct
+//! stage time `t_k + c_i h` once. A simulation of a controller then only computes errors,
+//! the controller's feedback, the saturation and the plant's forward dynamics per stage.
+
+use crate::integrator::{
+    advance_adaptive, dp5_step, rk4_step, AdaptiveStats, OdeState, State, Tolerances,
+};
+use crate::metrics::{Metrics, MetricsAcc};
+use crate::tableau::{Tableau, DP45, DP5, DP_A, DP_B5, RK4};
+use crate::Controller;
+use robot::fastmath::{sin_cos2, sin_cos2_near};
+use robot::model::{RobotModel, TwoLinkArm};
+use robot::trajectory::Trajectory;
+use robot::Vector;
+use serde::{Deserialize, Serialize};
+
+/// Integration method (SPEC 7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum IntegratorKind {
+    /// Fixed-step fifth-order Dormand-Prince, Simulink's "ode5" (six stages per step); the
+    /// paper's and the default.
+    Dp5,
+    /// Fixed-step classical Runge-Kutta 4.
+    Rk4,
+    /// Adaptive Dormand-Prince 5(4) with error control, for reference solutions. Steps are
+    /// clamped to land on every sample time. `rtol`, `atol` (rad and rad/s) > 0; fails with
+    /// [`SimError::StepSizeCollapsed`] when the step would fall below `h_min` (s).
+    ///
+    /// With Coulomb friction in the plant the right-hand side jumps with sgn(q'): already at
+    /// t = 0 (q' = 0) and at every velocity reversal, where the sgn model chatters while the
+    /// joint sticks. The step then shrinks to about atol / jump: expect `StepSizeCollapsed`
+    /// (or, with a tiny `h_min`, a very long run). Use it for reference runs of smooth plants.
+    Dp45 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance, rad and rad/s.
+        atol: f64,
+        /// Smallest step size, s.
+        h_min: f64,
+    },
+}
+
+/// When the control law is evaluated (SPEC 7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ControllerMode {
+    /// At every integrator stage, from the stage's state (the paper's simulations).
+    Continuous,
+    /// At `t = j * period` from the state there, zero-order hold until the next sampling
+    /// instant (the real arm). `period` (s) must be a positive integer multiple of the step.
+    Sampled {
+        /// Sampling period, s.
+        period: f64,
+    },
+}
+
+/// A simulation scenario's numerical settings (SPEC 7).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimConfig<const N: usize> {
+    /// Simulated time T, s (10 in the paper); samples `t_k = k * step`, k = 0..=T/step.
+    pub duration: f64,
+    /// Step size h = sample spacing, s (2.5e-3 in the paper).
+    pub step: f64,
+    /// Integration method.
+    pub integrator: IntegratorKind,
+    /// Continuous or sampled controller.
+    pub mode: ControllerMode,
+    /// Actuator limits, N m (> 0; +inf disables saturation): applied torque is clipped to
+    /// `[-limit, limit]`.
+    pub torque_limits: Vector<N>,
+    /// Start of the steady-state window of the metrics, s (5 in the paper).
+    pub steady_state_start: f64,
+    /// Initial joint angles, rad.
+    pub q0: Vector<N>,
+    /// Initial joint velocities, rad/s.
+    pub qd0: Vector<N>,
+}
+
+impl SimConfig<2> {
+    /// The paper's protocol (SPEC 7): T = 10 s, h = 2.5 ms, DP5, continuous, limits 150/15 N m,
+    /// steady state from 5 s, q(0) = q'(0) = 0.
+    pub fn paper() -> Self {
+        SimConfig {
+            duration: 10.0,
+            step: 2.5e-3,
+            integrator: IntegratorKind::Dp5,
+            mode: ControllerMode::Continuous,
+            torque_limits: Vector::<2>::new(150.0, 15.0),
+            steady_state_start: 5.0,
+            q0: Vector::<2>::zeros(),
+            qd0: Vector::<2>::zeros(),
+        }
+    }
+}
+
+/// Why a simulation could not be set up or completed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A configuration value is out of range; `field` names the [`SimConfig`] field.
+    #[error("invalid simulation setting `{field}`: {message}")]
+    InvalidConfig {
+        /// The offending field, e.g. "step", "torque_limits", "mode.period".
+        field: &'static str,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// The state became non-finite (NaN or infinite) at time `t` (s) on `joint` (0-based).
+    #[error("simulation diverged at t = {t} s (joint {})", joint + 1)]
+    Diverged {
+        /// End time of the step that produced the non-finite state, s.
+        t: f64,
+        /// 0-based joint index.
+        joint: usize,
+    },
+    /// The adaptive integrator could not meet its tolerance with a step of at least h_min.
+    #[error(
+        "adaptive step size collapsed to {h:e} s at t = {t} s (below h_min); typical causes: \
+         Coulomb friction's discontinuity at zero velocity, saturation switching, divergence; \
+         loosen rtol/atol, lower h_min or use a fixed-step integrator"
+    )]
+    StepSizeCollapsed {
+        /// Time where no acceptable step was found, s.
+        t: f64,
+        /// The last rejected step size, s.
+        h: f64,
+    },
+    /// The adaptive integrator used its whole step budget
+    /// ([`crate::integrator::MAX_ADAPTIVE_STEPS`]) before the end of the run.
+    #[error(
+        "adaptive integrator gave up at t = {t} s after {steps} steps (step size {h:e} s): the \
+         solution crawls, typically at Coulomb friction's discontinuity while a joint sticks; \
+         raise h_min, loosen rtol/atol or use a fixed-step integrator (dp5)"
+    )]
+    StepBudgetExceeded {
+        /// Time reached, s.
+        t: f64,
+        /// Steps taken (accepted + rejected).
+        steps: u64,
+        /// Step size when it gave up, s.
+        h: f64,
+    },
+    /// The desired trajectory or the feedforward is not finite at time `t` (s).
+    #[error("desired trajectory or feedforward not finite at t = {t} s")]
+    NonFiniteReference {
+        /// Time, s.
+        t: f64,
+    },
+}
+
+/// Relative excess over the torque limit below which a clipped sample is not counted as
+/// saturated in [`crate::JointMetrics::saturated_fraction`] (the torque is clipped anyway).
+pub const SATURATION_TOLERANCE: f64 = 1e-9;
+
+/// Largest number of steps a plan accepts (bounds the precomputed tables: ~240 bytes per DP5
+/// step for 2 joints).
+pub const MAX_STEPS: usize = 2_000_000;
+
+/// The fixed-step methods (their steps are written out in [`crate::integrator`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fixed {
+    Dp5,
+    Rk4,
+}
+
+/// Desired state and feedforward at one stage time.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Reference<const N: usize> {
+    pub(crate) q: Vector<N>,
+    pub(crate) v: Vector<N>,
+    pub(crate) ff: Vector<N>,
+}
+
+/// Result of [`SimPlan::run`]: the metrics and the full log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimOutput<const N: usize> {
+    /// SPEC 7 figures.
+    pub metrics: Metrics<N>,
+    /// Samples k = 0..=N.
+    pub log: SimLog<N>,
+}
+
+/// Logged samples `t_k = k h`, k = 0..=N (all vectors have the same length).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SimLog<const N: usize> {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Desired joint angles qd(t_k), rad.
+    pub qd: Vec<Vector<N>>,
+    /// Actual joint angles q(t_k), rad.
+    pub q: Vec<Vector<N>>,
+    /// Applied (saturated) torque at t_k, N m.
+    pub tau: Vec<Vector<N>>,
+}
+
+/// Everything that does not depend on the controller under test, precomputed once
+/// (desired states and feedforward at every stage time). `Send + Sync`: share it by
+/// reference between threads.
+pub struct SimPlan<P: RobotModel<N>, const N: usize> {
+    plant: P,
+    controller_model: Box<dyn RobotModel<N>>,
+    trajectory: Box<dyn Trajectory<N>>,
+    config: SimConfig<N>,
+    n_steps: usize,
+    k_ss: u64,
+    /// Steps per controller sample (0 = continuous).
+    hold: usize,
+    /// References, `slots_per_step` per step plus one at t_N (fixed-step integrators only).
+    refs: Vec<Reference<N>>,
+    slots_per_step: usize,
+    /// Stage i of step k uses `refs[k * slots_per_step + slot[i]]`.
+    slot: [usize; 8],
+}
+
+impl<P: RobotModel<N>, const N: usize> std::fmt::Debug for SimPlan<P, N> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimPlan")
+            .field("config", &self.config)
+            .field("n_steps", &self.n_steps)
+            .finish_non_exhaustive()
+    }
+}
+
+fn invalid(field: &'static str, message: String) -> SimError {
+    SimError::InvalidConfig { field, message }
+}
+
+/// Integer `m >= 1` with `m * step == x` within 1e-9 relative, or None.
+fn multiple_of(x: f64, step: f64) -> Option<usize> {
+    let m = (x / step).round();
+    if (1.0..=1e15).contains(&m) && (m * step - x).abs() <= 1e-9 * x.abs().max(step) {
+        Some(m as usize)
+    } else {
+        None
+    }
+}
+
+fn validate<const N: usize>(c: &SimConfig<N>) -> Result<(usize, u64, usize), SimError> {
+    if !(c.step.is_finite() && c.step > 0.0) {
+        return Err(invalid(
+            "step",
+            format!("must be finite and > 0 s, got {}", c.step),
+        ));
+    }
+    if !(c.duration.is_finite() && c.duration > 0.0) {
+        return Err(invalid(
+            "duration",
+            format!("must be finite and > 0 s, got {}", c.duration),
+        ));
+    }
+    let n_steps = multiple_of(c.duration, c.step).ok_or_else(|| {
+        invalid(
+            "duration",
+            format!(
+                "must be a whole multiple of the step {} s, got {} s",
+                c.step, c.duration
+            ),
+        )
+    })?;
+    if n_steps > MAX_STEPS {
+        return Err(invalid(
+            "duration",
+            format!(
+                "{n_steps} steps of {} s exceed the limit of {MAX_STEPS}",
+                c.step
+            ),
+        ));
+    }
+    for (i, l) in c.torque_limits.iter().enumerate() {
+        if l.is_nan() || *l <= 0.0 {
+            return Err(invalid(
+                "torque_limits",
+                format!("joint {}: must be > 0 N m, got {l}", i + 1),
+            ));
+        }
+    }
+    if !(c.steady_state_start >= 0.0 && c.steady_state_start <= c.duration) {
+        return Err(invalid(
+            "steady_state_start",
+            format!(
+                "must lie in [0, {}] s, got {}",
+                c.duration, c.steady_state_start
+            ),
+        ));
+    }
+    for (name, v) in [("q0", &c.q0), ("qd0", &c.qd0)] {
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(invalid(
+                name,
+                format!("joint {}: must be finite, got {}", i + 1, v[i]),
+            ));
+        }
+    }
+    let hold = match c.mode {
+        ControllerMode::Continuous => 0,
+        ControllerMode::Sampled { period } => {
+            if !(period.is_finite() && period > 0.0) {
+                return Err(invalid(
+                    "mode.period",
+                    format!("must be finite and > 0 s, got {period}"),
+                ));
+            }
+            multiple_of(period, c.step).ok_or_else(|| {
+                invalid(
+                    "mode.period",
+                    format!(
+                        "must be a whole multiple of the step {} s, got {period} s",
+                        c.step
+                    ),
+                )
+            })?
+        }
+    };
+    if let IntegratorKind::Dp45 { rtol, atol, h_min } = c.integrator {
+        for (name, v) in [("integrator.rtol", rtol), ("integrator.atol", atol)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(name, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        if !(h_min.is_finite() && h_min > 0.0 && h_min <= c.step) {
+            return Err(invalid(
+                "integrator.h_min",
+                format!("must be > 0 and at most the step {} s, got {h_min}", c.step),
+            ));
+        }
+    }
+    // First sample in the steady-state window: smallest k with k h >= start (1e-9 h slack
+    // so that 5.0 / 0.0025 counts k = 2000 whatever the rounding of k h).
+    let k_ss = ((c.steady_state_start / c.step) - 1e-9).ceil().max(0.0) as u64;
+    Ok((n_steps, k_ss, hold))
+}
+
+/// Distinct stage nodes of a tableau (c = 1 excluded: it is the next step's c = 0) and the
+/// slot of each stage.
+fn stage_slots<const S: usize>(tab: &Tableau<S>) -> (Vec<f64>, [usize; 8]) {
+    let mut nodes: Vec<f64> = Vec::new();
+    let mut slot = [0; 8];
+    for (i, s) in slot.iter_mut().enumerate().take(S) {
+        let c = tab.c[i];
+        *s = if c == 1.0 {
+            usize::MAX
+        } else if let Some(j) = nodes.iter().position(|&x| x == c) {
+            j
+        } else {
+            nodes.push(c);
+            nodes.len() - 1
+        };
+    }
+    let u = nodes.len();
+    for s in slot.iter_mut().take(S) {
+        if *s == usize::MAX {
+            *s = u;
+        }
+    }
+    (nodes, slot)
+}
+
+impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
+    /// Validates `config` and precomputes the references. `controller_model` is the model
+    /// the feedforward of (11)/(16) is computed from (nominal parameters; its Coulomb
+    /// friction is never used); `plant` is the simulated arm.
+    pub fn new(
+        plant: P,
+        controller_model: Box<dyn RobotModel<N>>,
+        trajectory: Box<dyn Trajectory<N>>,
+        config: SimConfig<N>,
+    ) -> Result<Self, SimError> {
+        let (n_steps, k_ss, hold) = validate(&config)?;
+        let (nodes, slot) = match config.integrator {
+            IntegratorKind::Dp5 => stage_slots(&DP5),
+            IntegratorKind::Rk4 => stage_slots(&RK4),
+            IntegratorKind::Dp45 { .. } => (Vec::new(), [0; 8]),
+        };
+        let h = config.step;
+        let mut refs = Vec::new();
+        if !nodes.is_empty() {
+            refs.reserve_exact(n_steps * nodes.len() + 1);
+            for k in 0..=n_steps {
+                for &c in if k == n_steps {
+                    &nodes[..1]
+                } else {
+                    &nodes[..]
+                } {
+                    let t = (k as f64 + c) * h;
+                    let r = reference(&*controller_model, &*trajectory, t);
+                    if !(r
+                        .q
+                        .iter()
+                        .chain(r.v.iter())
+                        .chain(r.ff.iter())
+                        .all(|x| x.is_finite()))
+                    {
+                        return Err(SimError::NonFiniteReference { t });
+                    }
+                    refs.push(r);
+                }
+            }
+        }
+        Ok(SimPlan {
+            plant,
+            controller_model,
+            trajectory,
+            config,
+            n_steps,
+            k_ss,
+            hold,
+            refs,
+            slots_per_step: nodes.len(),
+            slot,
+        })
+    }
+
+    /// Index of the first steady-state sample (the lockstep loops share it).
+    pub(crate) fn k_ss(&self) -> u64 {
+        self.k_ss
+    }
+
+    /// The precomputed stage references (fixed-step integrators: `slots_per_step` per step
+    /// plus one at t_N; for DP5 five per step) and the slots per step.
+    pub(crate) fn refs(&self) -> (&[Reference<N>], usize) {
+        (&self.refs, self.slots_per_step)
+    }
+
+    /// The validated configuration.
+    pub fn config(&self) -> &SimConfig<N> {
+        &self.config
+    }
+
+    /// The simulated arm.
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    /// The model the feedforward is computed from.
+    pub fn controller_model(&self) -> &dyn RobotModel<N> {
+        &*self.controller_model
+    }
+
+    /// The desired trajectory.
+    pub fn trajectory(&self) -> &dyn Trajectory<N> {
+        &*self.trajectory
+    }
+
+    /// Number of steps N = duration / step (samples k = 0..=N).
+    pub fn n_steps(&self) -> usize {
+        self.n_steps
+    }
+
+    /// Metrics of the closed loop with controller `c`, streaming: no log, no allocation
+    /// besides the returned `Vec` of N joints.
+    pub fn metrics<C: Controller<N> + ?Sized>(&self, c: &C) -> Result<Metrics<N>, SimError> {
+        let mut acc = MetricsAcc::<N>::new(self.config.step, self.k_ss);
+        self.simulate(c, |_, qd, y, tau, sat| {
+            let e = std::array::from_fn(|i| (qd[i] - y.q[i]).to_degrees());
+            acc.push(&e, &tau.data.0[0], sat);
+        })?;
+        Ok(acc.finish())
+    }
+
+    /// Metrics and the full log of samples k = 0..=N.
+    pub fn run<C: Controller<N> + ?Sized>(&self, c: &C) -> Result<SimOutput<N>, SimError> {
+        let mut acc = MetricsAcc::<N>::new(self.config.step, self.k_ss);
+        let n = self.n_steps + 1;
+        let mut log = SimLog {
+            t: Vec::with_capacity(n),
+            qd: Vec::with_capacity(n),
+            q: Vec::with_capacity(n),
+            tau: Vec::with_capacity(n),
+        };
+        let h = self.config.step;
+        self.simulate(c, |k, qd, y, tau, sat| {
+            let e = std::array::from_fn(|i| (qd[i] - y.q[i]).to_degrees());
+            acc.push(&e, &tau.data.0[0], sat);
+            log.t.push(k as f64 * h);
+            log.qd.push(*qd);
+            log.q.push(y.q);
+            log.tau.push(*tau);
+        })?;
+        Ok(SimOutput {
+            metrics: acc.finish(),
+            log,
+        })
+    }
+
+    /// One fixed step of the configured integrator from sample `k` (state `y` at `t_k`) to
+    /// `t_{k+1}`, exactly as the simulation loop takes it; in sampled mode the torque is
+    /// computed at t_k and held over the step. For benchmarks and tests.
+    pub fn step_from<C: Controller<N> + ?Sized>(
+        &self,
+        c: &C,
+        k: usize,
+        y: &State<N>,
+    ) -> Result<State<N>, SimError> {
+        if k >= self.n_steps {
+            return Err(invalid(
+                "k",
+                format!("sample {k} has no step (N = {})", self.n_steps),
+            ));
+        }
+        if N == 2 && self.config.integrator == IntegratorKind::Dp5 && self.hold == 0 {
+            if let Some(arm) = self.plant.as_two_link() {
+                let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
+                let w = Dp5Weights::new(self.config.step);
+                let y2 = [y.q[0], y.q[1], y.v[0], y.v[1]];
+                return Ok(state2(&self.dp5_two_link_step(arm, c, &w, lim, k, &y2).0));
+            }
+        }
+        let held =
+            (self.hold > 0).then(|| self.command(c, &self.refs[k * self.slots_per_step], y).0);
+        match self.config.integrator {
+            IntegratorKind::Dp5 => Ok(self.fixed_step(Fixed::Dp5, c, k, y, held)),
+            IntegratorKind::Rk4 => Ok(self.fixed_step(Fixed::Rk4, c, k, y, held)),
+            IntegratorKind::Dp45 { .. } => Err(invalid(
+                "integrator",
+                "step_from needs a fixed-step integrator".into(),
+            )),
+        }
+    }
+
+    /// Saturated torque and clip flags for reference `r` and state `y` (SPEC 3).
+    #[inline(always)]
+    fn command<C: Controller<N> + ?Sized>(
+        &self,
+        c: &C,
+        r: &Reference<N>,
+        y: &State<N>,
+    ) -> (Vector<N>, [bool; N]) {
+        let e = r.q - y.q;
+        let ed = r.v - y.v;
+        let u = c.feedback(&e, &ed) + r.ff;
+        let lim = &self.config.torque_limits;
+        let mut sat = [false; N];
+        let tau = Vector::<N>::from_fn(|i, _| {
+            // Counted as saturated when clipped by more than rounding (1e-9 relative): the
+            // paper's joint-2 SFC commands exactly its 15 N m limit plus g2(qd(0)) ~ 1e-16.
+            sat[i] = u[i].abs() > lim[i] * (1.0 + SATURATION_TOLERANCE);
+            // clamp keeps NaN (so a NaN law shows up as divergence, not as -limit).
+            u[i].clamp(-lim[i], lim[i])
+        });
+        (tau, sat)
+    }
+
+    #[inline(always)]
+    fn slope(&self, y: &State<N>, tau: &Vector<N>) -> State<N> {
+        State {
+            q: y.v,
+            v: self.plant.forward_dynamics(&y.q, &y.v, tau),
+        }
+    }
+
+    /// Step k of a fixed-step method; `held` is the torque in sampled mode.
+    #[inline(always)]
+    fn fixed_step<C: Controller<N> + ?Sized>(
+        &self,
+        method: Fixed,
+        c: &C,
+        k: usize,
+        y: &State<N>,
+        held: Option<Vector<N>>,
+    ) -> State<N> {
+        let base = k * self.slots_per_step;
+        let tau0 = match held {
+            Some(t) => t,
+            None => self.command(c, &self.refs[base], y).0,
+        };
+        let k1 = self.slope(y, &tau0);
+        self.fixed_step_k1(method, c, base, y, k1, held)
+    }
+
+    #[inline(always)]
+    fn fixed_step_k1<C: Controller<N> + ?Sized>(
+        &self,
+        method: Fixed,
+        c: &C,
+        base: usize,
+        y: &State<N>,
+        k1: State<N>,
+        held: Option<Vector<N>>,
+    ) -> State<N> {
+        let refs = &self.refs[base..base + self.slots_per_step + 1];
+        let f = |i: usize, yi: &State<N>| {
+            let tau = match held {
+                Some(t) => t,
+                None => self.command(c, &refs[self.slot[i]], yi).0,
+            };
+            self.slope(yi, &tau)
+        };
+        let h = self.config.step;
+        match method {
+            Fixed::Dp5 => dp5_step(h, y, k1, f),
+            Fixed::Rk4 => rk4_step(h, y, k1, f),
+        }
+    }
+
+    /// The loop; `observe(k, qd(t_k), y(t_k), tau(t_k), clipped)` is called for k = 0..=N.
+    fn simulate<C, O>(&self, c: &C, observe: O) -> Result<(), SimError>
+    where
+        C: Controller<N> + ?Sized,
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+    {
+        match self.config.integrator {
+            IntegratorKind::Dp5 => self.simulate_fixed(Fixed::Dp5, c, observe),
+            IntegratorKind::Rk4 => self.simulate_fixed(Fixed::Rk4, c, observe),
+            IntegratorKind::Dp45 { rtol, atol, h_min } => {
+                self.simulate_adaptive(Tolerances { rtol, atol, h_min }, c, observe)
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn simulate_fixed<C, O>(&self, method: Fixed, c: &C, mut observe: O) -> Result<(), SimError>
+    where
+        C: Controller<N> + ?Sized,
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+    {
+        if N == 2 && method == Fixed::Dp5 && self.hold == 0 {
+            if let Some(arm) = self.plant.as_two_link() {
+                return self.simulate_dp5_two_link(arm, c, observe);
+            }
+        }
+        let h = self.config.step;
+        let mut y = State {
+            q: self.config.q0,
+            v: self.config.qd0,
+        };
+        let mut held = (Vector::<N>::zeros(), [false; N]);
+        for k in 0..=self.n_steps {
+            let base = k * self.slots_per_step;
+            let r0 = &self.refs[base];
+            let sampled = self.hold > 0;
+            let (tau, sat) = if sampled {
+                if k % self.hold == 0 {
+                    held = self.command(c, r0, &y);
+                }
+                held
+            } else {
+                self.command(c, r0, &y)
+            };
+            observe(k, &r0.q, &y, &tau, &sat);
+            if k == self.n_steps {
+                break;
+            }
+            let k1 = self.slope(&y, &tau);
+            y = self.fixed_step_k1(method, c, base, &y, k1, sampled.then_some(tau));
+            if let Some(joint) = y.first_non_finite() {
+                return Err(SimError::Diverged {
+                    t: (k + 1) as f64 * h,
+                    joint,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The paper's case, specialised: DP5, continuous controller, the 2-DOF arm (N = 2).
+    /// The generic loop's operations in the same order on plain `[q1, q2, q1', q2']` arrays:
+    /// the DP5 stage sums written out with the products `h a_ij` precomputed, the six stage
+    /// references of a step read from one slice, the stages' sines and cosines rotated from
+    /// the step's start ([`sin_cos2_near`]), one finiteness test per step. The results
+    /// agree with the generic loop up to rounding (tested).
+    #[inline(always)]
+    fn simulate_dp5_two_link<C, O>(
+        &self,
+        arm: &TwoLinkArm,
+        c: &C,
+        mut observe: O,
+    ) -> Result<(), SimError>
+    where
+        C: Controller<N> + ?Sized,
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+    {
+        let h = self.config.step;
+        let w = Dp5Weights::new(h);
+        let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
+        let mut y = [
+            self.config.q0[0],
+            self.config.q0[1],
+            self.config.qd0[0],
+            self.config.qd0[1],
+        ];
+        for k in 0..=self.n_steps {
+            if k == self.n_steps {
+                let r0 = &self.refs[k * 5];
+                let (_, tau, u) = self.stage2(arm, c, lim, r0, &y, sin_cos2([y[0], y[1]]));
+                observe(k, &r0.q, &state2(&y), &vec2(tau), &saturated(u, lim));
+                break;
+            }
+            let (yn, tau, u) = self.dp5_two_link_step(arm, c, &w, lim, k, &y);
+            observe(
+                k,
+                &self.refs[k * 5].q,
+                &state2(&y),
+                &vec2(tau),
+                &saturated(u, lim),
+            );
+            y = yn;
+            // One test for the common case: a sum of finite numbers is finite unless it
+            // overflows; only then look at the components.
+            if !(y[0] + y[1] + y[2] + y[3]).is_finite() {
+                if let Some(joint) = state2::<N>(&y).first_non_finite() {
+                    return Err(SimError::Diverged {
+                        t: (k + 1) as f64 * h,
+                        joint,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Step k (< N) of [`SimPlan::simulate_dp5_two_link`] from `y` at t_k: the state at
+    /// t_{k+1}, and the applied torque and the command at t_k (stage 1).
+    #[inline(always)]
+    fn dp5_two_link_step<C: Controller<N> + ?Sized>(
+        &self,
+        arm: &TwoLinkArm,
+        c: &C,
+        w: &Dp5Weights,
+        lim: [f64; 2],
+        k: usize,
+        y: &[f64; 4],
+    ) -> ([f64; 4], [f64; 2], [f64; 2]) {
+        debug_assert!(N == 2 && self.slots_per_step == 5 && self.slot[..6] == [0, 1, 2, 3, 4, 5]);
+        let y = *y;
+        let r = &self.refs[k * 5..k * 5 + 6];
+        let q0 = [y[0], y[1]];
+        let sc0 = sin_cos2(q0);
+        let (k1, tau, u) = self.stage2(arm, c, lim, &r[0], &y, sc0);
+        let stage = |r: &Reference<N>, yi: &[f64; 4]| {
+            let sc = sin_cos2_near([yi[0], yi[1]], q0, sc0);
+            self.stage2(arm, c, lim, r, yi, sc).0
+        };
+        let a = &w.a;
+        let k2 = stage(&r[1], &axpy(y, &k1, a[0]));
+        let k3 = stage(&r[2], &axpy(axpy(y, &k1, a[1]), &k2, a[2]));
+        let k4 = stage(&r[3], &axpy(axpy(axpy(y, &k1, a[3]), &k2, a[4]), &k3, a[5]));
+        let y5 = axpy(
+            axpy(axpy(axpy(y, &k1, a[6]), &k2, a[7]), &k3, a[8]),
+            &k4,
+            a[9],
+        );
+        let k5 = stage(&r[4], &y5);
+        let y6 = axpy(
+            axpy(
+                axpy(axpy(axpy(y, &k1, a[10]), &k2, a[11]), &k3, a[12]),
+                &k4,
+                a[13],
+            ),
+            &k5,
+            a[14],
+        );
+        let k6 = stage(&r[5], &y6);
+        // DP_B5[1] = 0.
+        let b = &w.b;
+        let yn = axpy(
+            axpy(
+                axpy(axpy(axpy(y, &k1, b[0]), &k3, b[1]), &k4, b[2]),
+                &k5,
+                b[3],
+            ),
+            &k6,
+            b[4],
+        );
+        (yn, tau, u)
+    }
+
+    /// One stage of [`SimPlan::simulate_dp5_two_link`]: slope `[q1', q2', q1'', q2'']`,
+    /// applied torque and command at reference `r`, state `y`, with `sc` the sines and
+    /// cosines of y's angles.
+    #[inline(always)]
+    fn stage2<C: Controller<N> + ?Sized>(
+        &self,
+        arm: &TwoLinkArm,
+        c: &C,
+        lim: [f64; 2],
+        r: &Reference<N>,
+        y: &[f64; 4],
+        sc: ([f64; 2], [f64; 2]),
+    ) -> ([f64; 4], [f64; 2], [f64; 2]) {
+        let e = vec2::<N>([r.q[0] - y[0], r.q[1] - y[1]]);
+        let ed = vec2::<N>([r.v[0] - y[2], r.v[1] - y[3]]);
+        let fb = c.feedback(&e, &ed);
+        let u = [fb[0] + r.ff[0], fb[1] + r.ff[1]];
+        let tau = [clip(u[0], lim[0]), clip(u[1], lim[1])];
+        let acc = arm.accel_sc(sc, [y[2], y[3]], tau);
+        ([y[2], y[3], acc[0], acc[1]], tau, u)
+    }
+
+    /// DP45 path: references computed on the fly from the boxed model and trajectory.
+    fn simulate_adaptive<C, O>(
+        &self,
+        tol: Tolerances,
+        c: &C,
+        mut observe: O,
+    ) -> Result<(), SimError>
+    where
+        C: Controller<N> + ?Sized,
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+    {
+        let h = self.config.step;
+        let mut y = State {
+            q: self.config.q0,
+            v: self.config.qd0,
+        };
+        let mut h_adapt = h;
+        let mut stats = AdaptiveStats::default();
+        let mut held = (Vector::<N>::zeros(), [false; N]);
+        let cm = &*self.controller_model;
+        let traj = &*self.trajectory;
+        for k in 0..=self.n_steps {
+            let t = k as f64 * h;
+            let r0 = reference(cm, traj, t);
+            if !(r0
+                .q
+                .iter()
+                .chain(r0.v.iter())
+                .chain(r0.ff.iter())
+                .all(|x| x.is_finite()))
+            {
+                return Err(SimError::NonFiniteReference { t });
+            }
+            let sampled = self.hold > 0;
+            let (tau, sat) = if sampled {
+                if k % self.hold == 0 {
+                    held = self.command(c, &r0, &y);
+                }
+                held
+            } else {
+                self.command(c, &r0, &y)
+            };
+            observe(k, &r0.q, &y, &tau, &sat);
+            if k == self.n_steps {
+                break;
+            }
+            let t1 = (k + 1) as f64 * h;
+            // A non-finite slope from a finite stage state (a NaN control law, a singular
+            // model): remember where, the run then reports divergence.
+            let non_finite = std::cell::Cell::new(None);
+            let rhs = |ts: f64, yi: &State<N>| {
+                let tau_s = if sampled {
+                    tau
+                } else {
+                    self.command(c, &reference(cm, traj, ts), yi).0
+                };
+                let k = self.slope(yi, &tau_s);
+                if non_finite.get().is_none() && yi.first_non_finite().is_none() {
+                    if let Some(j) = k.first_non_finite() {
+                        non_finite.set(Some((ts, j)));
+                    }
+                }
+                k
+            };
+            let step = advance_adaptive(&DP45, &tol, (t, t1), y, &mut h_adapt, &mut stats, rhs);
+            // Even a rejected trial with a non-finite slope means the closed loop is undefined
+            // there: report it instead of letting the step control steer around it.
+            if let Some((t, joint)) = non_finite.get() {
+                return Err(SimError::Diverged { t, joint });
+            }
+            let steps = stats.accepted + stats.rejected;
+            let (yn, _) = step.map_err(|e| {
+                if e.budget_exhausted {
+                    SimError::StepBudgetExceeded {
+                        t: e.t,
+                        steps,
+                        h: e.h,
+                    }
+                } else {
+                    SimError::StepSizeCollapsed { t: e.t, h: e.h }
+                }
+            })?;
+            y = yn;
+            if let Some(joint) = y.first_non_finite() {
+                return Err(SimError::Diverged { t: t1, joint });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The products `h a_ij` (nonzero, row by row) and `h b_i` (b_2 = 0 left out) of DP5 at
+/// step `h`, as the generic step computes them.
+pub(crate) struct Dp5Weights {
+    pub(crate) a: [f64; 15],
+    pub(crate) b: [f64; 5],
+}
+
+impl Dp5Weights {
+    pub(crate) fn new(h: f64) -> Self {
+        let mut a = [0.0; 15];
+        let mut n = 0;
+        for (i, row) in DP_A.iter().enumerate().take(6).skip(1) {
+            for &aij in &row[..i] {
+                a[n] = h * aij;
+                n += 1;
+            }
+        }
+        let b = [
+            h * DP_B5[0],
+            h * DP_B5[2],
+            h * DP_B5[3],
+            h * DP_B5[4],
+            h * DP_B5[5],
+        ];
+        Dp5Weights { a, b }
+    }
+}
+
+/// `y + k a` componentwise (one term of a Runge-Kutta stage sum).
+#[inline(always)]
+fn axpy(y: [f64; 4], k: &[f64; 4], a: f64) -> [f64; 4] {
+    [
+        y[0] + k[0] * a,
+        y[1] + k[1] * a,
+        y[2] + k[2] * a,
+        y[3] + k[3] * a,
+    ]
+}
+
+/// A 2-vector as `Vector<N>` (only called with N = 2).
+#[inline(always)]
+fn vec2<const N: usize>(x: [f64; 2]) -> Vector<N> {
+    let mut v = Vector::<N>::zeros();
+    v[0] = x[0];
+    v[1] = x[1];
+    v
+}
+
+/// `[q1, q2, q1', q2']` as a [`State`] (only called with N = 2).
+#[inline(always)]
+fn state2<const N: usize>(y: &[f64; 4]) -> State<N> {
+    State {
+        q: vec2([y[0], y[1]]),
+        v: vec2([y[2], y[3]]),
+    }
+}
+
+/// `u` clipped to `[-lim, lim]`; NaN stays NaN (so a NaN law shows up as divergence).
+#[inline(always)]
+pub(crate) fn clip(u: f64, lim: f64) -> f64 {
+    let t = if u < -lim { -lim } else { u };
+    if t > lim {
+        lim
+    } else {
+        t
+    }
+}
+
+/// The saturation flags of [`SimPlan::command`] for commands `u` (only called with N = 2).
+#[inline(always)]
+fn saturated<const N: usize>(u: [f64; 2], lim: [f64; 2]) -> [bool; N] {
+    let mut s = [false; N];
+    s[0] = u[0].abs() > lim[0] * (1.0 + SATURATION_TOLERANCE);
+    s[1] = u[1].abs() > lim[1] * (1.0 + SATURATION_TOLERANCE);
+    s
+}
+
+fn reference<const N: usize>(
+    model: &dyn RobotModel<N>,
+    traj: &dyn Trajectory<N>,
+    t: f64,
+) -> Reference<N> {
+    let p = traj.eval(t);
+    Reference {
+        q: p.q,
+        v: p.qd,
+        ff: model.feedforward(&p.q, &p.qd, &p.qdd),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{PdFf, SfcFf};
+    use robot::model::{sgn, TwoLinkParams};
+    use robot::{ExpSine, Matrix};
+
+    /// The paper's arm seen only through the trait (no `as_two_link`): the generic loop.
+    struct Generic(TwoLinkArm);
+    impl RobotModel<2> for Generic {
+        fn mass_matrix(&self, q: &Vector<2>) -> Matrix<2> {
+            self.0.mass_matrix(q)
+        }
+        fn coriolis_matrix(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
+            self.0.coriolis_matrix(q, qd)
+        }
+        fn coriolis_times_qd(&self, q: &Vector<2>, qd: &Vector<2>) -> Vector<2> {
+            self.0.coriolis_times_qd(q, qd)
+        }
+        fn gravity(&self, q: &Vector<2>) -> Vector<2> {
+            self.0.gravity(q)
+        }
+        fn viscous(&self) -> Vector<2> {
+            self.0.viscous()
+        }
+        fn coulomb(&self) -> Vector<2> {
+            self.0.coulomb()
+        }
+        fn forward_dynamics(&self, q: &Vector<2>, qd: &Vector<2>, tau: &Vector<2>) -> Vector<2> {
+            self.0.forward_dynamics(q, qd, tau)
+        }
+    }
+
+    fn arm(coulomb: bool) -> TwoLinkArm {
+        let p = TwoLinkParams::paper();
+        TwoLinkArm::new(if coulomb { p } else { p.without_coulomb() })
+    }
+
+    fn plan<P: RobotModel<2>>(plant: P) -> SimPlan<P, 2> {
+        SimPlan::new(
+            plant,
+            Box::new(arm(true)),
+            Box::new(ExpSine::paper()),
+            SimConfig::paper(),
+        )
+        .unwrap()
+    }
+
+    fn paper_sfc() -> SfcFf<2> {
+        let s = |x1: [f64; 3], x2: [f64; 3], y: [f64; 2]| {
+            sfc::Sfc::new(sfc::SfcSpec {
+                family: sfc::Family::Trapezoidal,
+                inference: sfc::Inference::Product,
+                x1_supports: x1.to_vec(),
+                x2_supports: x2.to_vec(),
+                singletons: y.to_vec(),
+                rules: sfc::paper_rule_table(),
+            })
+            .unwrap()
+        };
+        SfcFf::new([
+            s([6.518, 53.77, 125.5], [122.2, 138.5, 871.8], [82.29, 204.5]),
+            s([5.982, 36.67, 163.5], [153.8, 318.7, 1016.0], [15.0, 180.0]),
+        ])
+    }
+
+    fn close(a: &Metrics<2>, b: &Metrics<2>, rel: f64) {
+        for (x, y) in a.joints.iter().zip(&b.joints) {
+            let pairs = [
+                (x.rms_error_deg, y.rms_error_deg),
+                (x.rms_error_ss_deg, y.rms_error_ss_deg),
+                (x.rms_torque, y.rms_torque),
+                (x.rms_torque_ss, y.rms_torque_ss),
+                (x.max_abs_torque, y.max_abs_torque),
+                (x.overshoot_pct, y.overshoot_pct),
+            ];
+            // Absolute slack 1e-12 (deg, N m): a steady-state RMS of 5e-4 deg is a difference of
+            // angles of ~90 deg, whose rounding is ~1e-14 deg.
+            for (p, q) in pairs {
+                assert!(
+                    (p - q).abs() <= rel * p.abs().max(q.abs()) + 1e-12,
+                    "{p} vs {q}"
+                );
+            }
+            assert_eq!(x.saturated_fraction, y.saturated_fraction);
+            for (p, q) in [
+                (x.rise_time_s, y.rise_time_s),
+                (x.settling_time_s, y.settling_time_s),
+            ] {
+                match (p, q) {
+                    (Some(p), Some(q)) => assert!((p - q).abs() <= rel * p.abs(), "{p} vs {q}"),
+                    (p, q) => assert_eq!(p, q),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn two_link_fast_path_agrees_with_the_generic_loop() {
+        // The specialised loop changes only the rounding (the rotated sines and cosines, the
+        // branch-free Coulomb sign): both controllers, Coulomb friction on and off.
+        for coulomb in [true, false] {
+            let fast = plan(arm(coulomb));
+            let generic = plan(Generic(arm(coulomb)));
+            assert!(fast.plant().as_two_link().is_some());
+            assert!(generic.plant().as_two_link().is_none());
+            let pd = PdFf::new(
+                Vector::<2>::new(70.7137, 9.5283),
+                Vector::<2>::new(16.1162, 4.377),
+            );
+            close(
+                &fast.metrics(&pd).unwrap(),
+                &generic.metrics(&pd).unwrap(),
+                1e-11,
+            );
+            let s = paper_sfc();
+            close(
+                &fast.metrics(&s).unwrap(),
+                &generic.metrics(&s).unwrap(),
+                1e-11,
+            );
+            // One step from an arbitrary state, as step_from takes it.
+            let y = State {
+                q: Vector::<2>::new(1.2, 0.9),
+                v: Vector::<2>::new(0.3, -0.5),
+            };
+            let a = fast.step_from(&s, 1000, &y).unwrap();
+            let b = generic.step_from(&s, 1000, &y).unwrap();
+            assert!(
+                (a.q - b.q).amax() < 1e-14 && (a.v - b.v).amax() < 1e-12,
+                "{a:?} {b:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn clip_and_coulomb_helpers() {
+        assert_eq!(clip(3.0, 2.0), 2.0);
+        assert_eq!(clip(-3.0, 2.0), -2.0);
+        assert_eq!(clip(1.5, 2.0), 1.5);
+        assert!(clip(f64::NAN, 2.0).is_nan());
+        assert_eq!(clip(1e300, f64::INFINITY), 1e300);
+        for v in [-2.0, -1e-300, -0.0, 0.0, 1e-300, 3.0] {
+            assert_eq!(robot::model::coulomb_term(1.734, v), 1.734 * sgn(v));
+        }
+    }
+}

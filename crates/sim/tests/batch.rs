@@ -1,0 +1,212 @@
+//! The lockstep batch path equals the scalar `SimPlan::metrics` per candidate.
+
+use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
+use sim::batch::{BatchPlan, Simd, LANES};
+use sim::{
+    Controller, ControllerMode, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError, SimPlan,
+};
+
+fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> SimPlan<TwoLinkArm, 2> {
+    let p = TwoLinkParams::paper();
+    let plant = TwoLinkArm::new(if coulomb {
+        p.clone()
+    } else {
+        p.clone().without_coulomb()
+    });
+    SimPlan::new(
+        plant,
+        Box::new(TwoLinkArm::new(p)),
+        Box::new(ExpSine::paper()),
+        cfg,
+    )
+    .unwrap()
+}
+
+fn sfc(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
+    sfc::Sfc::new(sfc::SfcSpec {
+        family: sfc::Family::Trapezoidal,
+        inference: sfc::Inference::Product,
+        x1_supports: x1.to_vec(),
+        x2_supports: x2.to_vec(),
+        singletons: y.to_vec(),
+        rules: sfc::paper_rule_table(),
+    })
+    .unwrap()
+}
+
+/// The paper's SFC+ff scaled: `s` scales supports and singletons (s = 1: SPEC 6).
+fn scaled_sfc(s: f64) -> SfcFf<2> {
+    let m = |a: [f64; 3]| a.map(|x| x * s);
+    SfcFf::new([
+        sfc(
+            m([6.518, 53.77, 125.5]),
+            m([122.2, 138.5, 871.8]),
+            [82.29 * s, 204.5 * s],
+        ),
+        sfc(
+            m([5.982, 36.67, 163.5]),
+            m([153.8, 318.7, 1016.0]),
+            [15.0 * s, 180.0 * s],
+        ),
+    ])
+}
+
+fn candidates(n: usize) -> Vec<SfcFf<2>> {
+    (0..n).map(|i| scaled_sfc(0.6 + 0.07 * i as f64)).collect()
+}
+
+fn same(a: &[Result<Metrics<2>, SimError>], b: &[Result<Metrics<2>, SimError>]) {
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        // Bitwise equal (PartialEq of f64; NaN never occurs in finished metrics).
+        assert_eq!(x, y, "candidate {i}");
+    }
+}
+
+#[test]
+fn sfc_batches_equal_scalar_metrics_for_every_length() {
+    let plan = plan_with(true, SimConfig::paper());
+    let bp = BatchPlan::new(&plan);
+    assert!(bp.is_lockstep());
+    let cands = candidates(7);
+    let scalar: Vec<_> = cands.iter().map(|c| plan.metrics(c)).collect();
+    for len in 0..=cands.len() {
+        let refs: Vec<&SfcFf<2>> = cands[..len].iter().collect();
+        same(&plan.metrics_batch(&refs), &scalar[..len]);
+        same(&plan.metrics_batch_sfc(&refs), &scalar[..len]);
+        same(&bp.metrics_lanes::<2, _>(&refs), &scalar[..len]);
+        same(&bp.metrics_lanes::<4, _>(&refs), &scalar[..len]);
+        same(&bp.metrics_lanes::<8, _>(&refs), &scalar[..len]);
+        // Every instruction set the processor has (AVX2: 8 lanes as two groups of 4).
+        for isa in [Simd::Portable, Simd::Avx2, Simd::Avx512] {
+            let p = BatchPlan::new(&plan).with_simd(isa);
+            assert!(p.simd() <= isa);
+            same(&p.metrics_lanes::<4, _>(&refs), &scalar[..len]);
+            same(&p.metrics_lanes::<8, _>(&refs), &scalar[..len]);
+            same(&p.metrics_batch(&refs), &scalar[..len]);
+        }
+    }
+    // The best loop runs whenever the processor has it.
+    assert_eq!(bp.simd(), Simd::detected());
+    assert_eq!(Simd::detected() >= Simd::Avx2, lanes::avx2_detected());
+    // Deterministic: a second run is identical.
+    let refs: Vec<&SfcFf<2>> = cands.iter().collect();
+    same(&bp.metrics_batch(&refs), &bp.metrics_batch(&refs));
+    assert!((1..=8).contains(&LANES));
+}
+
+#[test]
+fn mixed_dyn_controllers_and_no_coulomb() {
+    let plan = plan_with(false, SimConfig::paper());
+    let pd = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
+    let s = scaled_sfc(1.0);
+    let s2 = scaled_sfc(0.8);
+    let cs: Vec<&dyn Controller<2>> = vec![&pd, &s, &s2, &pd, &s];
+    let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
+    same(&plan.metrics_batch(&cs), &scalar);
+    same(&BatchPlan::new(&plan).metrics_lanes::<4, _>(&cs), &scalar);
+}
+
+/// A PD law that turns NaN once joint 1's error falls below a threshold (rad).
+struct Blows(f64);
+impl Controller<2> for Blows {
+    fn feedback(&self, e: &Vector<2>, ed: &Vector<2>) -> Vector<2> {
+        if e[0].abs() < self.0 {
+            Vector::<2>::new(f64::NAN, 0.0)
+        } else {
+            Vector::<2>::new(100.0 * e[0] + 20.0 * ed[0], 20.0 * e[1] + 5.0 * ed[1])
+        }
+    }
+}
+
+/// Saturation keeps every finite law bounded, so divergence is a NaN law: here later.
+fn unstable() -> Blows {
+    Blows(0.01)
+}
+
+#[test]
+fn diverging_lanes_are_masked_and_the_others_continue() {
+    let plan = plan_with(true, SimConfig::paper());
+    let good = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
+    let nan = Blows(0.05);
+    let big = unstable();
+    let cs: Vec<&dyn Controller<2>> = vec![&good, &nan, &big, &good, &nan, &good, &big, &good];
+    let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
+    assert!(scalar[0].is_ok(), "{:?}", scalar[0]);
+    assert!(
+        scalar[1].is_err() && scalar[2].is_err(),
+        "{:?}",
+        &scalar[1..3]
+    );
+    assert_ne!(scalar[1], scalar[2]);
+    let bp = BatchPlan::new(&plan);
+    same(&bp.metrics_lanes::<2, _>(&cs), &scalar);
+    same(&bp.metrics_lanes::<4, _>(&cs), &scalar);
+    // Every lane of a chunk diverging ends the chunk early.
+    let all: Vec<&dyn Controller<2>> = vec![&nan, &big, &nan, &big];
+    let scalar: Vec<_> = all.iter().map(|c| plan.metrics(*c)).collect();
+    same(&bp.metrics_lanes::<4, _>(&all), &scalar);
+}
+
+#[test]
+fn pd_batches_and_diverging_lanes_in_every_loop() {
+    // A NaN gain gives NaN commands, so those lanes diverge at once; the
+    // others must go on unchanged, in the AVX2 loop (4 and 8 lanes) and the portable one.
+    let plan = plan_with(true, SimConfig::paper());
+    let good = PdFf::new(
+        Vector::<2>::new(70.7137, 9.5283),
+        Vector::<2>::new(16.1162, 4.377),
+    );
+    let stiff = PdFf::new(Vector::<2>::new(700.0, 90.0), Vector::<2>::new(60.0, 10.0));
+    let nan = PdFf::new(Vector::<2>::new(f64::NAN, 9.5), Vector::<2>::new(16.0, 4.0));
+    let cs = [
+        &good, &nan, &stiff, &good, &stiff, &good, &nan, &good, &stiff,
+    ];
+    let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
+    assert!(
+        matches!(scalar[1], Err(SimError::Diverged { .. })),
+        "{:?}",
+        scalar[1]
+    );
+    assert!(scalar[0].is_ok() && scalar[2].is_ok());
+    let bp = BatchPlan::new(&plan);
+    same(&bp.metrics_lanes::<4, _>(&cs), &scalar);
+    same(&bp.metrics_lanes::<8, _>(&cs), &scalar);
+    same(&bp.metrics_batch(&cs), &scalar);
+    same(
+        &BatchPlan::new(&plan).portable().metrics_lanes::<4, _>(&cs),
+        &scalar,
+    );
+    // A chunk whose lanes all diverge ends early.
+    let all = [&nan; 8];
+    let scalar: Vec<_> = all.iter().map(|c| plan.metrics(*c)).collect();
+    same(&bp.metrics_lanes::<4, _>(&all), &scalar);
+    same(&bp.metrics_lanes::<8, _>(&all), &scalar);
+}
+
+#[test]
+fn other_configurations_fall_back_to_scalar() {
+    let s = scaled_sfc(1.0);
+    let s2 = scaled_sfc(0.9);
+    let cs = [&s, &s2, &s];
+    let mut rk4 = SimConfig::paper();
+    rk4.integrator = IntegratorKind::Rk4;
+    rk4.duration = 2.0;
+    rk4.steady_state_start = 1.0;
+    let mut sampled = SimConfig::paper();
+    sampled.mode = ControllerMode::Sampled { period: 5e-3 };
+    sampled.duration = 2.0;
+    sampled.steady_state_start = 1.0;
+    for cfg in [rk4, sampled] {
+        let plan = plan_with(true, cfg);
+        assert!(!BatchPlan::new(&plan).is_lockstep());
+        let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
+        same(&plan.metrics_batch(&cs), &scalar);
+    }
+}
