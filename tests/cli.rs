@@ -89,7 +89,7 @@ fn assert_no_panic(o: &Out) {
 }
 
 // ---------------------------------------------------------------------------------------
-// The published figure (SPEC 7): PD+ff with the GA gains, no Coulomb friction in the plant.
+// The published figure (docs/simulation.md §7): PD+ff with the GA gains, no Coulomb friction in the plant.
 
 #[test]
 fn published_pd_ff_rms_errors_are_reproduced_within_half_a_percent() {
@@ -222,7 +222,7 @@ fn compare_lays_controllers_side_by_side() {
 
 #[test]
 fn eval_prints_round_trippable_phi_values_and_names_bad_lines() {
-    // Points where the paper's joint-1 SFC has a closed form (Table 1, supports of SPEC 6):
+    // Points where the paper's joint-1 SFC has a closed form (Table 1, supports of docs/paper-values.md §6):
     // (0, 0) -> 0; far outside the supports both inputs are in PB: rule (2, 2) -> Y2 = 204.5;
     // x1 = 0, x2 = 500 (x2 in PB, only Z of x1): r(0, 2) = 1 -> Y1 = 82.29;
     // x1 = 6.518/2 (mu_Z = mu_PS = 0.5), x2 = 0: 0.5 * r(0,0) + 0.5 * r(1,0) -> 0.5 * 82.29.
@@ -703,7 +703,7 @@ fn check_of_the_paper_sfc_reports_inert_parameters_constants_and_the_theorem() {
     assert_eq!(o.code, 0, "{}", o.stderr);
     let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
     let deg = std::f64::consts::PI / 180.0;
-    // SPEC 6 values; closed forms for Table 1 (phi depends on each input only through mu_Z):
+    // docs/paper-values.md §6 values; closed forms for Table 1 (phi depends on each input only through mu_Z):
     // alpha = min(Y1, Y2 - Y1), rho = (Y2 - Y1) / P1[rad], zeta = (Y2 - Y1) / P1'[rad/s].
     let published = [
         ((82.29, 204.5), 6.518, 122.2),

@@ -100,7 +100,7 @@ impl Rng {
     }
 }
 
-/// The supports of a joint of the paper's SFC fixture (SPEC 6).
+/// The supports of a joint of the paper's SFC fixture (docs/paper-values.md §6).
 fn paper_supports(joint: usize) -> ([f64; 3], [f64; 3]) {
     match joint {
         1 => ([6.518, 53.77, 125.5], [122.2, 138.5, 871.8]),
@@ -1005,7 +1005,7 @@ fn report_is_self_contained_and_renders_in_headless_chromium() {
         text.matches("xmlns=\"http://www.w3.org/2000/svg\"").count(),
         "only SVG namespaces may name a URL"
     );
-    // The content: scenario, one column per controller, SPEC 7 rows, checks.
+    // The content: scenario, one column per controller, docs/simulation.md §7 rows, checks.
     for needle in [
         "Scenario",
         "Paper SFC+ff",

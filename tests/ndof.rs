@@ -101,7 +101,7 @@ fn dynamics_of_the_paper_dh_chain_equal_the_closed_form() {
             }
         }
     }
-    // A hand value of the closed form (SPEC 1.1) at q = 0, q' = 0, q'' = 0: g1 = (m1 lc1 +
+    // A hand value of the closed form (docs/model.md §1.1) at q = 0, q' = 0, q'' = 0: g1 = (m1 lc1 +
     // m2 l1) g sin 0 = 0 and M11 = m1 lc1^2 + m2 (l1^2 + lc2^2 + 2 l1 lc2) + I1 + I2.
     let z = dynamics(Some(&dh), "0 0", "0 0", "0 0");
     let m11 = 23.902 * 0.091f64.powi(2)

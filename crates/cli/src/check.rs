@@ -1,7 +1,7 @@
 //! `sfc-tune check`: the design report of a controller definition: sectorial conditions
-//! (SPEC 4), numeric verification of properties P1-P6, the constants alpha, beta, zeta, rho,
+//! (docs/sfc.md §4), numeric verification of properties P1-P6, the constants alpha, beta, zeta, rho,
 //! delta, inert parameters, local PD gains, the robot constants of the scenario's nominal arm,
-//! the Theorem 1 verdict with margins and the sensitivity bound (110) (SPEC 5).
+//! the Theorem 1 verdict with margins and the sensitivity bound (110) (docs/stability.md §5).
 //! Exit 0 valid and properties hold; 1 a condition or property fails (or, with
 //! `--require-certificate`, Theorem 1 is not met); 2 unreadable input.
 
@@ -300,7 +300,7 @@ fn text_report(r: &Report, require_certificate: bool) -> String {
         r.kind,
         r.joints.len()
     );
-    let _ = writeln!(s, "\n== Sectorial conditions (SPEC 4)");
+    let _ = writeln!(s, "\n== Sectorial conditions (docs/sfc.md §4)");
     for j in &r.joints {
         if r.kind == "pd_ff" {
             match (&j.kp, &j.kv, j.violations.first()) {
@@ -361,7 +361,7 @@ fn text_report(r: &Report, require_certificate: bool) -> String {
         }
         let _ = writeln!(
             s,
-            "\n== Constants (SI units: phi of q~ in rad and q~' in rad/s, SPEC 5)"
+            "\n== Constants (SI units: phi of q~ in rad and q~' in rad/s, docs/stability.md §5)"
         );
         for (joint, a) in &analysed {
             let c = &a.constants;

@@ -162,7 +162,7 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// One quantity of SPEC 7 as the metric tables show it (text for `simulate` and `compare`,
+/// One quantity of docs/simulation.md §7 as the metric tables show it (text for `simulate` and `compare`,
 /// HTML for `report`): a section titled `title`, one row `{sym}{joint}` per joint.
 pub struct MetricRow {
     /// Section title.
@@ -190,7 +190,7 @@ impl MetricRow {
     }
 }
 
-/// The quantities of SPEC 7 in the order of the paper's Tables 2-7; `duration` and
+/// The quantities of docs/simulation.md §7 in the order of the paper's Tables 2-7; `duration` and
 /// `ss_start` (seconds) are formatted by the caller for the section titles.
 pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
     fn row(
@@ -275,7 +275,7 @@ pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
     ]
 }
 
-/// The metric rows of SPEC 7 for a set of controllers, laid out like the paper's Tables 2-7:
+/// The metric rows of docs/simulation.md §7 for a set of controllers, laid out like the paper's Tables 2-7:
 /// one row per quantity and joint, one column per controller (a failed run shows "diverged").
 pub fn metrics_table<const N: usize>(
     names: &[String],

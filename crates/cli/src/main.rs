@@ -26,7 +26,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Simulate one controller on a scenario and print the metrics of SPEC 7.
+    /// Simulate one controller on a scenario and print the metrics of docs/simulation.md §7.
     Simulate(simulate::Args),
     /// Simulate several controllers on one scenario and print their metrics side by side.
     Compare(compare::Args),

@@ -1,5 +1,5 @@
 //! `sfc-tune report`: one self-contained HTML file (inline CSS and SVG, no scripts, no network)
-//! with the scenario, the controllers, their metrics side by side (SPEC 7, laid out like the
+//! with the scenario, the controllers, their metrics side by side (docs/simulation.md §7, laid out like the
 //! paper's Tables 2-7), the tracking / error / torque figures, the SFC figures, and the check
 //! results (sectorial validity, properties P1-P6, constants, inert parameters).
 
@@ -387,7 +387,7 @@ fn build<const N: usize>(
             }
             ControllerBody::SfcFf(specs) => {
                 page.table(&Table {
-                    caption: "SFC + feedforward (16), SPEC 4".into(),
+                    caption: "SFC + feedforward (16), docs/sfc.md §4".into(),
                     header: vec![
                         "joint".into(),
                         "family / inference".into(),
@@ -431,7 +431,7 @@ fn build<const N: usize>(
     }
 
     // ---- metrics
-    page.section("metrics", "Metrics (SPEC 7)");
+    page.section("metrics", "Metrics (docs/simulation.md §7)");
     let runs: Vec<(&str, &SimOutput<N>)> = entries
         .iter()
         .filter_map(|e| match &e.run {
@@ -557,7 +557,7 @@ fn build<const N: usize>(
             (
                 Cell::text("valid").class("good"),
                 if e.doc.kind() == "sfc_ff" {
-                    "every sectorial condition of SPEC 4 holds".to_string()
+                    "every sectorial condition of docs/sfc.md §4 holds".to_string()
                 } else {
                     "positive gains".to_string()
                 },
@@ -623,7 +623,7 @@ fn build<const N: usize>(
                 ]);
             }
             page.table(&Table {
-                caption: "Properties of SPEC 4, checked numerically".into(),
+                caption: "Properties of docs/sfc.md §4, checked numerically".into(),
                 header: [
                     "property",
                     "clause",
@@ -668,7 +668,8 @@ fn build<const N: usize>(
                 Cell::text("slope of phi along q~'"),
             ]);
             page.table(&Table {
-                caption: "Constants for the stability analysis (SI units, SPEC 5)".into(),
+                caption: "Constants for the stability analysis (SI units, docs/stability.md §5)"
+                    .into(),
                 header: ["constant", "value", "unit", "kind"]
                     .map(String::from)
                     .to_vec(),

@@ -1,4 +1,4 @@
-//! `sfc-tune simulate`: one controller on one scenario; prints the SPEC 7 metrics, optionally
+//! `sfc-tune simulate`: one controller on one scenario; prints the docs/simulation.md §7 metrics, optionally
 //! writes them as JSON and the time series as CSV.
 
 use crate::common;

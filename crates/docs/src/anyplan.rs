@@ -14,7 +14,7 @@ pub const MAX_DOF: usize = 7;
 // the variants (a few kB) costs nothing worth a box.
 #[allow(missing_docs, clippy::large_enum_variant)]
 pub enum AnyPlan {
-    /// The paper's arm in closed form (SPEC 1.1).
+    /// The paper's arm in closed form (docs/model.md §1.1).
     TwoLink(SimPlan<TwoLinkArm, 2>),
     Chain1(SimPlan<SerialChain<1>, 1>),
     Chain2(SimPlan<SerialChain<2>, 2>),

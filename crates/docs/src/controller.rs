@@ -1,5 +1,5 @@
 //! The controller definition document `sfc-tune/controller@1`: an SFC+ff (one SFC per joint,
-//! SPEC 4 and (16)) or a PD+ff (gains per joint, (11)), with optional provenance.
+//! docs/sfc.md §4 and (16)) or a PD+ff (gains per joint, (11)), with optional provenance.
 
 use crate::parse::{check_format, parse_typed, parse_value, positive, read_file};
 use crate::DocError;
@@ -162,7 +162,7 @@ fn doc_field(sfc_field: &str) -> &str {
 
 impl ControllerDoc {
     /// Parses and validates a controller definition. `source` names the document in errors.
-    /// Every SFC is checked against all sectorial conditions (SPEC 4); gains must be positive.
+    /// Every SFC is checked against all sectorial conditions (docs/sfc.md §4); gains must be positive.
     pub fn parse(text: &str, source: &str) -> Result<ControllerDoc, DocError> {
         let (doc, mut problems) = Self::parse_lenient(text, source)?;
         if problems.is_empty() {

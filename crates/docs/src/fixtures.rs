@@ -1,4 +1,4 @@
-//! The paper's setup (SPEC 1.1, 2, 6, 7) embedded in the binary: the same bytes as the files
+//! The paper's setup (docs/model.md §1.1, docs/trajectory.md §2, docs/paper-values.md §6, docs/simulation.md §7) embedded in the binary: the same bytes as the files
 //! under `fixtures/paper/`, so the default run needs no file.
 
 use crate::ControllerDoc;
@@ -8,7 +8,7 @@ pub fn paper_scenario_text() -> &'static str {
     include_str!("../../../fixtures/paper/scenario.json")
 }
 
-/// The paper's scenario without Coulomb friction (used for the published PD+ff check, SPEC 7).
+/// The paper's scenario without Coulomb friction (used for the published PD+ff check, docs/simulation.md §7).
 pub fn paper_scenario_no_coulomb_text() -> &'static str {
     include_str!("../../../fixtures/paper/scenario-no-coulomb.json")
 }
@@ -17,7 +17,7 @@ fn embedded(text: &str, name: &str) -> ControllerDoc {
     ControllerDoc::parse(text, name).expect("embedded fixtures are valid (tested)")
 }
 
-/// The paper's GA-tuned SFC+ff (SPEC 6).
+/// The paper's GA-tuned SFC+ff (docs/paper-values.md §6).
 pub fn paper_sfc() -> ControllerDoc {
     embedded(
         include_str!("../../../fixtures/paper/sfc-ff.json"),
@@ -25,7 +25,7 @@ pub fn paper_sfc() -> ControllerDoc {
     )
 }
 
-/// The paper's GA-tuned PD+ff (SPEC 6).
+/// The paper's GA-tuned PD+ff (docs/paper-values.md §6).
 pub fn paper_pd_ga() -> ControllerDoc {
     embedded(
         include_str!("../../../fixtures/paper/pd-ff-ga.json"),
@@ -33,7 +33,7 @@ pub fn paper_pd_ga() -> ControllerDoc {
     )
 }
 
-/// The paper's PD+ff retuned on the real arm (SPEC 6).
+/// The paper's PD+ff retuned on the real arm (docs/paper-values.md §6).
 pub fn paper_pd_retuned() -> ControllerDoc {
     embedded(
         include_str!("../../../fixtures/paper/pd-ff-retuned.json"),

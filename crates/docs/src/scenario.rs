@@ -1,6 +1,6 @@
-//! The scenario document `sfc-tune/scenario@1`: the plant (SPEC 1), the controller's nominal
-//! model used by the feedforward (SPEC 3), actuator limits, the desired trajectory (SPEC 2),
-//! the initial state and the simulation protocol (SPEC 7).
+//! The scenario document `sfc-tune/scenario@1`: the plant (docs/model.md §1), the controller's nominal
+//! model used by the feedforward (docs/control-laws.md §3), actuator limits, the desired trajectory (docs/trajectory.md §2),
+//! the initial state and the simulation protocol (docs/simulation.md §7).
 
 use crate::parse::{
     canonical_digest, check_format, finite, non_negative, parse_typed, parse_value, positive,
@@ -39,7 +39,7 @@ pub struct ScenarioDoc {
     /// The simulated arm (the "real" one: may include Coulomb friction, other masses).
     pub plant: PlantDoc,
     /// The controller's nominal model, used for the feedforward of (11)/(16); its Coulomb
-    /// friction, if given, is ignored (the controller never knows Fc, SPEC 1).
+    /// friction, if given, is ignored (the controller never knows Fc, docs/model.md §1).
     pub controller_model: ModelDoc,
     /// Actuator limits |tau_i| <= limit_i, N m; the applied torque is saturated to them.
     pub torque_limits_nm: Vec<f64>,
@@ -55,7 +55,7 @@ pub struct ScenarioDoc {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlantDoc {
-    /// Model kind: `"two_link_arm"` (SPEC 1.1, closed form; needs `params`) or
+    /// Model kind: `"two_link_arm"` (docs/model.md §1.1, closed form; needs `params`) or
     /// `"serial_chain"` (n revolute joints from DH parameters, n = 1..=7; needs `chain`).
     pub model: String,
     /// Physical parameters of the `two_link_arm`.
@@ -90,7 +90,7 @@ pub type LinkDoc = LinkParams;
 /// Denavit-Hartenberg convention of a [`ChainDoc`] (`robot::DhConvention`).
 pub type ConventionDoc = DhConvention;
 
-/// Parameters of the 2-DOF arm of SPEC 1.1, with units in the names.
+/// Parameters of the 2-DOF arm of docs/model.md §1.1, with units in the names.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 #[allow(missing_docs)]
@@ -171,7 +171,7 @@ pub struct InitialStateDoc {
     pub qd_rad_s: Vec<f64>,
 }
 
-/// Simulation protocol (SPEC 7).
+/// Simulation protocol (docs/simulation.md §7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationDoc {

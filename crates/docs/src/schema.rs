@@ -31,7 +31,7 @@ fn object(_: &mut SchemaGenerator) -> Schema {
 #[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct SfcJoint {
-    /// Membership-function family (SPEC 4).
+    /// Membership-function family (docs/sfc.md §4).
     #[serde(default)]
     #[schemars(schema_with = "family")]
     family: Option<String>,

@@ -15,7 +15,7 @@ use sfc::{Family, Inference, Input, Sfc, SfcSpec};
 use sfc_docs::{ControllerBody, ControllerDoc, ScenarioDoc};
 use std::fmt::Write;
 
-/// The 2-DOF arm's controller model for the feedforward (SPEC 1.1, 3), as the products the
+/// The 2-DOF arm's controller model for the feedforward (docs/model.md §1.1, docs/control-laws.md §3), as the products the
 /// closed form needs: M11 = a + 2 b cos q2, M12 = d + b cos q2, M22 = d, h = b sin q2,
 /// g1 = ga sin q1 + gb sin(q1 + q2), g2 = gb sin(q1 + q2).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,7 +38,7 @@ pub struct Feedforward {
 
 impl Feedforward {
     /// The controller model of a scenario (its `controller_model`, Coulomb friction ignored
-    /// as in SPEC 1) and its actuator limits.
+    /// as in docs/model.md §1) and its actuator limits.
     pub fn from_scenario(doc: &ScenarioDoc) -> Result<Feedforward, ExportError> {
         if doc.controller_model.model != "two_link_arm" {
             return Err(ExportError::BadScenario {
@@ -255,7 +255,7 @@ impl Gen {
         );
         let _ = writeln!(
             w,
-            " * the SFC inputs are in deg and deg/s (SPEC 3). No malloc, no recursion, no"
+            " * the SFC inputs are in deg and deg/s (docs/control-laws.md §3). No malloc, no recursion, no"
         );
         let _ = writeln!(
             w,
@@ -290,7 +290,7 @@ impl Gen {
         );
         let _ = writeln!(w);
         if sfc {
-            let _ = writeln!(w, "/* phi of joint `joint` (0-based): the sectorial fuzzy map of SPEC 4 at x1 = q~ (deg),");
+            let _ = writeln!(w, "/* phi of joint `joint` (0-based): the sectorial fuzzy map of docs/sfc.md §4 at x1 = q~ (deg),");
             let _ = writeln!(
                 w,
                 " * x2 = q~' (deg/s), in N m. NaN in gives NaN out; 0 for a joint out of range. */"
@@ -593,7 +593,7 @@ impl Gen {
             w,
             "    num = waa * y[ra + a1] + wab * y[ra + b1] + wba * y[rb + a1] + wbb * y[rb + b1];"
         );
-        let _ = writeln!(w, "    den = waa + wab + wba + wbb; /* 1 for complementary sets; computed anyway (SPEC 4) */");
+        let _ = writeln!(w, "    den = waa + wab + wba + wbb; /* 1 for complementary sets; computed anyway (docs/sfc.md §4) */");
         let _ = writeln!(w, "    return num / den;");
         let _ = writeln!(w, "}}");
         let _ = writeln!(w);
@@ -625,7 +625,7 @@ impl Gen {
         let _ = writeln!(w);
         let _ = writeln!(
             w,
-            "/* Controller model (SPEC 1.1): M11 = A + 2 B cos q2, M12 = D + B cos q2, M22 = D,"
+            "/* Controller model (docs/model.md §1.1): M11 = A + 2 B cos q2, M12 = D + B cos q2, M22 = D,"
         );
         let _ = writeln!(w, " * h = B sin q2, g1 = GA sin q1 + GB sin(q1 + q2), g2 = GB sin(q1 + q2), Fv = FV1, FV2. */");
         for (n, v) in [
@@ -738,7 +738,7 @@ mod tests {
     fn feedforward_constants_match_the_plant_model() {
         let sc = sfc_docs::load_scenario(None).unwrap().doc;
         let ff = Feedforward::from_scenario(&sc).unwrap();
-        // Hand computation from SPEC 1.1: b = m2 l1 lc2 = 3.88 * 0.45 * 0.048.
+        // Hand computation from docs/model.md §1.1: b = m2 l1 lc2 = 3.88 * 0.45 * 0.048.
         assert!((ff.b - 0.083808).abs() < 1e-15);
         assert!((ff.d - (3.88 * 0.048 * 0.048 + 0.093)).abs() < 1e-15);
         assert!((ff.gb - 3.88 * 0.048 * 9.81).abs() < 1e-12);

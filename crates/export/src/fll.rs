@@ -1,7 +1,7 @@
 //! The fuzzylite language (FLL) export: one engine per joint, loadable by fuzzylite (C++,
 //! 6.0 and later) and pyfuzzylite (7, 8).
 //!
-//! Choices that make fuzzylite reproduce `phi` exactly (SPEC 4, (19), (20), (23)):
+//! Choices that make fuzzylite reproduce `phi` exactly (docs/sfc.md §4, (19), (20), (23)):
 //! - inputs `e` (q~, deg) and `de` (q~', deg/s) with `Triangle` / `Trapezoid` terms and the
 //!   outer sets as `Ramp` terms, which stay at membership 1 beyond the outermost support for
 //!   any input, so no value outside the declared range needs clamping (`lock-range: false`);
@@ -37,7 +37,7 @@ pub fn fll_of_spec(spec: &SfcSpec, joint: usize, title: &str) -> String {
     );
     let _ = writeln!(
         w,
-        "#phi(e, de) of SPEC 4: zero-order Takagi-Sugeno, centre average (23)"
+        "#phi(e, de) of docs/sfc.md §4: zero-order Takagi-Sugeno, centre average (23)"
     );
     let _ = writeln!(w, "Engine: sfc_joint{joint}");
     let _ = writeln!(
@@ -90,7 +90,7 @@ pub fn fll_of_spec(spec: &SfcSpec, joint: usize, title: &str) -> String {
     let _ = writeln!(w, "RuleBlock: rules");
     let _ = writeln!(
         w,
-        "  description: rule table rows = de sets, columns = e sets (SPEC 4)"
+        "  description: rule table rows = de sets, columns = e sets (docs/sfc.md §4)"
     );
     let _ = writeln!(w, "  enabled: true");
     let conj = match spec.inference {

@@ -2,7 +2,7 @@
 //! ([`fll`]), the MATLAB Fuzzy Logic Toolbox FIS format ([`fis`]) and C99 source for embedded
 //! targets ([`c`]). Every export is a pure function of the definition: same input, same bytes.
 //!
-//! The SFC of SPEC section 4 is a zero-order Takagi-Sugeno system: piecewise-linear input
+//! The SFC of docs/sfc.md §4 is a zero-order Takagi-Sugeno system: piecewise-linear input
 //! sets (triangles, trapezoids, shoulders), product (19) or minimum (20) conjunction, constant
 //! consequents (the singletons) and the centre-average (weighted-average) defuzzifier (23).
 //! The exports state it in those terms so that each tool reproduces `phi` exactly.

@@ -1,4 +1,4 @@
-//! The input fuzzy sets of an SFC (SPEC 4, Decision "membership functions") as named
+//! The input fuzzy sets of an SFC (docs/sfc.md §4, Decision "membership functions") as named
 //! piecewise-linear shapes that fuzzylite and MATLAB know: triangles, trapezoids and the two
 //! outer shoulders.
 

@@ -3,7 +3,7 @@
 //!
 //! The GA half ([`Executor`], [`Problem`], [`operators`], [`checkpoint`]) knows nothing about
 //! robots. The tuning half ([`tuning`]) encodes controllers as genomes (every genome a valid
-//! sectorial SFC by construction, SPEC 4), scores them with one simulation each
+//! sectorial SFC by construction, docs/sfc.md §4), scores them with one simulation each
 //! (`sim::SimPlan::metrics`) under the cost of a tuning document (`sfc-tune/tuning@1`), and
 //! turns the best genome back into a controller definition.
 

@@ -1,5 +1,5 @@
 //! Tuning-layer tests: the tuning document (defaults, validation messages), the encodings
-//! against the paper's published controllers (SPEC 6), validity by construction, inert
+//! against the paper's published controllers (docs/paper-values.md §6), validity by construction, inert
 //! parameters, and the fitness against an independent scoring path.
 
 use ga_tuner::tuning::doc::{default_tuning_text, GeneScale};

@@ -1,4 +1,4 @@
-//! Robot models: the [`RobotModel`] trait of (1)-(2) and the paper's 2-DOF arm (SPEC 1.1).
+//! Robot models: the [`RobotModel`] trait of (1)-(2) and the paper's 2-DOF arm (docs/model.md §1.1).
 
 use crate::fastmath::{sin_cos, sin_cos2};
 use crate::{Matrix, Vector};
@@ -92,7 +92,7 @@ macro_rules! forward_robot_model {
 }
 forward_robot_model!(Box<R>, &R, std::sync::Arc<R>);
 
-/// Physical parameters of the planar 2-DOF arm of SPEC 1.1 (q = 0 hangs straight down).
+/// Physical parameters of the planar 2-DOF arm of docs/model.md §1.1 (q = 0 hangs straight down).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TwoLinkParams {
     /// Length of link 1, m.
@@ -101,7 +101,7 @@ pub struct TwoLinkParams {
     pub l2: f64,
     /// Distance from joint 1 to the centre of mass of link 1, m.
     pub lc1: f64,
-    /// Distance from joint 2 to the centre of mass of link 2, m (SPEC Decision: 0.048).
+    /// Distance from joint 2 to the centre of mass of link 2, m (docs/decisions.md §10.1: 0.048).
     pub lc2: f64,
     /// Mass of link 1, kg.
     pub m1: f64,
@@ -120,7 +120,7 @@ pub struct TwoLinkParams {
 }
 
 impl TwoLinkParams {
-    /// The paper's CICESE arm (SPEC 1.1, lc2 = 0.048 and Fc = (7.17, 1.734) per the SPEC
+    /// The paper's CICESE arm (docs/model.md §1.1, lc2 = 0.048 and Fc = (7.17, 1.734) per docs/decisions.md
     /// Decisions), Coulomb friction on.
     pub fn paper() -> Self {
         TwoLinkParams {
@@ -145,11 +145,11 @@ impl TwoLinkParams {
     }
 }
 
-/// The paper's 2-DOF arm (SPEC 1.1) in closed form, with the parameter products precomputed.
+/// The paper's 2-DOF arm (docs/model.md §1.1) in closed form, with the parameter products precomputed.
 ///
 /// `M11 = a + 2 b cos q2`, `M12 = d + b cos q2`, `M22 = d`, `h = b sin q2`, with
 /// `a = m1 lc1^2 + m2 (l1^2 + lc2^2) + I1 + I2`, `b = m2 l1 lc2`, `d = m2 lc2^2 + I2`;
-/// `C = [[-h q2', -h (q1' + q2')], [+h q1', 0]]` (SPEC Decision C21: +);
+/// `C = [[-h q2', -h (q1' + q2')], [+h q1', 0]]` (docs/decisions.md §10.2: +);
 /// `g1 = g_a sin q1 + g_b sin(q1 + q2)`, `g2 = g_b sin(q1 + q2)`, `g_a = (m1 lc1 + m2 l1) g`,
 /// `g_b = m2 lc2 g`.
 #[derive(Clone, Debug, PartialEq)]
@@ -428,7 +428,7 @@ mod tests {
 
     #[test]
     fn paper_c21_sign_would_break_skew_symmetry() {
-        // The printed C21 = -h q1' (SPEC Decision C21) fails (5): guard the test's power.
+        // The printed C21 = -h q1' (docs/decisions.md §10.2) fails (5): guard the test's power.
         let arm = arm();
         let q = Vector::<2>::new(0.3, 0.9);
         let qd = Vector::<2>::new(1.1, -0.4);

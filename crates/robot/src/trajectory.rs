@@ -14,7 +14,7 @@ pub struct TrajPoint<const N: usize> {
     pub qdd: Vector<N>,
 }
 
-/// A desired trajectory in joint space, with analytic derivatives (SPEC 2).
+/// A desired trajectory in joint space, with analytic derivatives (docs/trajectory.md §2).
 pub trait Trajectory<const N: usize>: Send + Sync {
     /// qd, qd', qd'' at time `t` (s).
     fn eval(&self, t: f64) -> TrajPoint<N>;
@@ -92,7 +92,7 @@ impl<const N: usize> ExpSine<N> {
 }
 
 impl ExpSine<2> {
-    /// The paper's trajectory (SPEC 2): a = pi/2 both; b = (pi/4, pi/3); c = (pi/18, 25 pi/36);
+    /// The paper's trajectory (docs/trajectory.md §2): a = pi/2 both; b = (pi/4, pi/3); c = (pi/18, 25 pi/36);
     /// d = (2.0, 1.8) 1/s^3; w = (15, 3.5) rad/s.
     pub fn paper() -> Self {
         use std::f64::consts::PI;

@@ -1,4 +1,4 @@
-//! Criterion benchmark of `Sfc::phi` on the paper's joint-1 SFC (SPEC 6) over a spread of
+//! Criterion benchmark of `Sfc::phi` on the paper's joint-1 SFC (docs/paper-values.md §6) over a spread of
 //! points covering every interval of both inputs and both signs, and of `SfcLanes::phi_v`
 //! (eight or four maps at once in AVX-512 / AVX2) against eight scalar calls on the same
 //! points: `phi_sweep/*` evaluate all 64 points, so divide by 64 for one evaluation.

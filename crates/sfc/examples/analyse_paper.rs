@@ -1,4 +1,4 @@
-//! Prints the analysis (JSON) of the paper's two SFCs (SPEC 6).
+//! Prints the analysis (JSON) of the paper's two SFCs (docs/paper-values.md §6).
 
 use sfc::{analysis::analyse, paper_rule_table, Family, Inference, Sfc, SfcSpec};
 

@@ -1,10 +1,10 @@
-//! Analysis of one SFC (SPEC 4 "Properties" and "Constants", SPEC 5 "units"): numeric checks
+//! Analysis of one SFC (docs/sfc.md §4 "Properties" and "Constants", docs/stability.md §5 "units"): numeric checks
 //! of P1..P6 over a dense grid plus adversarial points, the constants alpha (Lemma 3,
 //! (43)-(44)), beta (Lemma 2, (27)), zeta and rho (P3, (21)-(22)) and delta (P5) in SI
 //! units, inert parameters, and the equivalent local PD gains at the origin.
 //!
 //! **Units.** Property checks work in the map's own units (x1 in deg, x2 in deg/s, N m).
-//! Constants are SI as SPEC 5 decides: phi is taken as a function of q~ in rad and q~' in
+//! Constants are SI as docs/stability.md §5 decides: phi is taken as a function of q~ in rad and q~' in
 //! rad/s, `tanh` is of radians; alpha, beta, delta in N m, rho in N m/rad, zeta in
 //! N m s/rad.
 //!
@@ -23,7 +23,7 @@ use crate::error::SfcError;
 use crate::map::{singleton_value, Sfc};
 use crate::spec::{check_spec, Family, Inference, Input, SfcSpec};
 
-/// Degrees per radian: x_deg = x_rad * DEG_PER_RAD (SPEC 5 "units").
+/// Degrees per radian: x_deg = x_rad * DEG_PER_RAD (docs/stability.md §5 "units").
 pub const DEG_PER_RAD: f64 = 180.0 / std::f64::consts::PI;
 
 /// Beyond this |x| (rad) tanh(x)^2 = 1 to within 4e-17, so H/tanh and I/tanh^2 equal their
@@ -119,7 +119,7 @@ impl<'a> Probe<'a> {
         (self.eval)(x1_deg, x2_deg_s)
     }
 
-    /// phi of SI arguments: q~ in rad, q~' in rad/s (SPEC 5).
+    /// phi of SI arguments: q~ in rad, q~' in rad/s (docs/stability.md §5).
     fn eval_si(&self, e: f64, ed: f64) -> f64 {
         self.eval(e * DEG_PER_RAD, ed * DEG_PER_RAD)
     }
@@ -171,7 +171,7 @@ fn cell_sets(family: Family, m: usize, ps: &[f64]) -> Vec<(f64, f64, usize)> {
         .collect()
 }
 
-/// Membership of set l at x straight from the family definitions of SPEC 4 (a second
+/// Membership of set l at x straight from the family definitions of docs/sfc.md §4 (a second
 /// implementation, independent of the fast path's cell tables).
 fn raw_membership(family: Family, ps: &[f64], m: usize, l: i64, x: f64) -> f64 {
     let (l, x) = if l < 0 { (-l, -x) } else { (l, x) };
@@ -235,7 +235,7 @@ fn all_rules_phi(spec: &SfcSpec, x1: f64, x2: f64) -> f64 {
 // Properties P1..P6
 // ---------------------------------------------------------------------------------------
 
-/// The properties of SPEC 4.
+/// The properties of docs/sfc.md §4.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Property {
     /// phi(0,0) = 0.
@@ -257,7 +257,7 @@ pub enum Property {
 pub struct PropertyCheck {
     /// Which property.
     pub property: Property,
-    /// The clause checked, in words with its SPEC equation.
+    /// The clause checked, in words with its equation number.
     pub clause: &'static str,
     /// Whether the property held at every probe point.
     pub passed: bool,
@@ -501,7 +501,7 @@ pub enum Method {
     Sampling,
 }
 
-/// One constant of SPEC 4 "Constants" in SI units.
+/// One constant of docs/sfc.md §4 "Constants" in SI units.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Constant {
     /// The value (see `unit`).
@@ -534,7 +534,7 @@ impl Constant {
     }
 }
 
-/// The constants of SPEC 4 for one SFC, SI units (SPEC 5).
+/// The constants of docs/sfc.md §4 for one SFC, SI units (docs/stability.md §5).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Constants {
     /// alpha of Lemma 3 (43)-(44): |phi(x1,x2) - phi(0,x2)| >= alpha |tanh(x1)|, N m.
@@ -874,7 +874,7 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
     0.5 * (a + b)
 }
 
-/// All constants of SPEC 4 in SI units (SPEC 5) for the map of `probe`.
+/// All constants of docs/sfc.md §4 in SI units (docs/stability.md §5) for the map of `probe`.
 pub fn constants(probe: &Probe) -> Constants {
     let s = probe.structure();
     let mut delta = Constant::new(s.delta, "N m", BoundKind::TightSupremum, Method::Formula);
@@ -905,7 +905,7 @@ pub fn constants(probe: &Probe) -> Constants {
 pub struct InertParameter {
     /// Spec field: "x1_supports", "x2_supports" or "singletons".
     pub field: &'static str,
-    /// Name in SPEC 4's notation: "P2", "Y1", ...
+    /// Name in docs/sfc.md §4's notation: "P2", "Y1", ...
     pub name: String,
     /// 0-based index in the field's vector.
     pub index: usize,

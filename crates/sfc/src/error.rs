@@ -1,13 +1,13 @@
 //! The error enum of SFC validation: one variant per violated rule, each naming the field, the
-//! input in words (q~ / q~'), the offending values and the sectorial condition of SPEC 4.
+//! input in words (q~ / q~'), the offending values and the sectorial condition of docs/sfc.md §4.
 
 use crate::spec::{Family, Input};
 
 /// Why an [`SfcSpec`](crate::SfcSpec) is not a valid sectorial fuzzy controller.
 ///
-/// Every variant belongs to one sectorial condition of SPEC section 4 (see
+/// Every variant belongs to one sectorial condition of docs/sfc.md §4 (see
 /// [`SfcError::condition`]) and one field of the spec (see [`SfcError::field`]). Rule
-/// indices `l1`, `l2`, `r` are the signed set indices of SPEC 4 (`-m..m`), not row/column
+/// indices `l1`, `l2`, `r` are the signed set indices of docs/sfc.md §4 (`-m..m`), not row/column
 /// positions. Conditions 3 (complementary convex sets, triangle at zero) and 6 (centre-average
 /// defuzzifier, product or minimum inference) hold by construction of the families and of
 /// [`Inference`](crate::Inference); condition 3 can only fail through floating-point
@@ -225,7 +225,7 @@ impl SfcError {
         }
     }
 
-    /// The sectorial condition (1..=6) of SPEC section 4 that is violated.
+    /// The sectorial condition (1..=6) of docs/sfc.md §4 that is violated.
     pub fn condition(&self) -> u8 {
         use SfcError::*;
         match self {

@@ -84,7 +84,7 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
     }
 
     /// `[maps[l].phi(x1[l], x2[l]) for l in 0..K]` in N m (x1 = q~ in deg, x2 = q~' in
-    /// deg/s; SPEC 4 (19)/(23), (37)), lane by lane: the form for code without SIMD
+    /// deg/s; docs/sfc.md §4 (19)/(23), (37)), lane by lane: the form for code without SIMD
     /// registers, and the reference [`SfcLanes::phi_v`] equals bitwise.
     #[inline(always)]
     pub fn phi(&self, x1_deg: &[f64; K], x2_deg_s: &[f64; K]) -> [f64; K] {

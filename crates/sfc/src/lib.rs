@@ -1,10 +1,10 @@
-//! Sectorial fuzzy controller (SFC) maps of SPEC section 4: membership families, rule tables,
+//! Sectorial fuzzy controller (SFC) maps of docs/sfc.md §4: membership families, rule tables,
 //! a validated [`Sfc`] with an allocation-free four-rule evaluation of `phi`, and
 //! ([`analysis`]) the per-map checks of properties P1..P6 and the stability constants.
 //!
 //! Units: the inputs of [`Sfc::phi`] are the position error `x1` in degrees and the velocity
-//! error `x2` in degrees per second (SPEC 3, Decision "units"); the output is in N m.
-//! The analysis module converts to SI (rad, rad/s) as SPEC 5 decides.
+//! error `x2` in degrees per second (docs/control-laws.md §3, Decision "units"); the output is in N m.
+//! The analysis module converts to SI (rad, rad/s) as docs/stability.md §5 decides.
 //!
 //! Entry points: [`SfcSpec`] (plain data) -> [`Sfc::new`] (validates every sectorial
 //! condition, or returns an [`SfcError`] naming condition, field, input and values; use

@@ -1,5 +1,5 @@
 //! The validated SFC map: precomputed cells per input and, per pair of cells, the four
-//! consequents that can fire, evaluated by the four-rule fast path of SPEC 4 ((19), (23), (37)).
+//! consequents that can fire, evaluated by the four-rule fast path of docs/sfc.md §4 ((19), (23), (37)).
 
 use crate::error::SfcError;
 use crate::spec::{check_spec, Family, Inference, Input, SfcSpec};
@@ -217,7 +217,7 @@ impl Axis {
     }
 }
 
-/// A validated sectorial fuzzy controller (SPEC 4): every sectorial condition holds, the
+/// A validated sectorial fuzzy controller (docs/sfc.md §4): every sectorial condition holds, the
 /// breakpoints of both inputs and the consequent values are precomputed, so [`Sfc::phi`]
 /// evaluates at most four rules without allocating.
 #[derive(Clone, Debug, PartialEq)]
@@ -245,7 +245,7 @@ pub struct Sfc {
 }
 
 impl Sfc {
-    /// Validates `spec` against every sectorial condition of SPEC 4 (1..6) and precomputes
+    /// Validates `spec` against every sectorial condition of docs/sfc.md §4 (1..6) and precomputes
     /// the evaluation data. Returns the first violation found (see [`check_spec`] for all).
     pub fn new(spec: SfcSpec) -> Result<Sfc, SfcError> {
         if let Some(e) = check_spec(&spec).into_iter().next() {

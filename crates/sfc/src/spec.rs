@@ -1,11 +1,11 @@
 //! The plain description of one SFC ([`SfcSpec`]), its enums, and the validation of every
-//! sectorial condition of SPEC section 4 ([`check_spec`]).
+//! sectorial condition of docs/sfc.md §4 ([`check_spec`]).
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::SfcError;
 
-/// Membership-function family of SPEC 4 (Decision "membership functions").
+/// Membership-function family of docs/sfc.md §4 (Decision "membership functions").
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
 )]
@@ -39,7 +39,7 @@ impl Family {
     }
 }
 
-/// Inference t-norm (SPEC 4, (19)-(20)); the defuzzifier is always the centre average.
+/// Inference t-norm (docs/sfc.md §4, (19)-(20)); the defuzzifier is always the centre average.
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema,
 )]
@@ -97,7 +97,7 @@ impl Input {
     }
 }
 
-/// Plain description of one SFC (what the controller document holds per joint), SPEC 4.
+/// Plain description of one SFC (what the controller document holds per joint), docs/sfc.md §4.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SfcSpec {
     /// Membership family of both inputs.
@@ -133,7 +133,7 @@ impl SfcSpec {
         }
     }
 
-    /// Consequent index r(l1, l2), if inside the table (signed set indices of SPEC 4).
+    /// Consequent index r(l1, l2), if inside the table (signed set indices of docs/sfc.md §4).
     pub fn rule(&self, l1: i64, l2: i64) -> Option<i32> {
         let m1 = (self.set_count(Input::X1) / 2) as i64;
         let m2 = (self.set_count(Input::X2) / 2) as i64;

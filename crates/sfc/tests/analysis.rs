@@ -1,4 +1,4 @@
-//! Tests of `sfc::analysis`: the paper's constants against hand derivations (SPEC 4, 5),
+//! Tests of `sfc::analysis`: the paper's constants against hand derivations (docs/sfc.md §4, docs/stability.md §5),
 //! every constant against brute-force sampling (paper maps and random valid maps), property
 //! checks on valid and deliberately broken maps, inert parameters and local gains.
 
@@ -297,7 +297,7 @@ prop_compose! {
 }
 
 /// Column distinctness, the analogue of Lemma 3 (42) for q~': r(l1, +-1) != r(l1, 0) for
-/// every column. Not a sectorial condition of SPEC 4, but (22) needs it: at the core of
+/// every column. Not a sectorial condition of docs/sfc.md §4, but (22) needs it: at the core of
 /// set l1 and small x2, phi(x1,x2) - phi(x1,0) = mu(x2) (ybar^{l1,1} - ybar^{l1,0}).
 fn columns_distinct(spec: &SfcSpec) -> bool {
     let m1 = spec.rules[0].len() as i64 / 2;

@@ -1,4 +1,4 @@
-//! Hand-computed values of the paper's joint-1 SFC (SPEC 6, Table 1) at points in every
+//! Hand-computed values of the paper's joint-1 SFC (docs/paper-values.md §6, Table 1) at points in every
 //! interval of both inputs, plus memberships, families, minimum inference and saturation.
 //!
 //! Joint 1: q~ supports P1 = 6.518, P2 = 53.77, P3 = 125.5 deg; q~' supports 122.2, 138.5,
@@ -82,7 +82,7 @@ fn phi_in_every_interval_of_joint1() {
 #[test]
 fn memberships_of_joint1_by_hand() {
     let sfc = Sfc::new(paper_joint1()).unwrap();
-    // (input, set, x, mu) worked from the set definitions of SPEC 4.
+    // (input, set, x, mu) worked from the set definitions of docs/sfc.md §4.
     let cases: &[(Input, i32, f64, f64)] = &[
         (Input::X1, 0, 3.259, 0.5),               // 1 - 3.259/6.518
         (Input::X1, 1, 3.259, 0.5),               // 3.259/6.518

@@ -1,5 +1,5 @@
 //! Criterion bench: one full 10 s paper simulation (DP5, 2.5 ms, Coulomb friction), via the
-//! streaming `SimPlan::metrics`, for SFC+ff (SPEC 6) and PD+ff.
+//! streaming `SimPlan::metrics`, for SFC+ff (docs/paper-values.md §6) and PD+ff.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 

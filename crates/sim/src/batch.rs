@@ -16,11 +16,10 @@
 //! A [`BatchPlan`] borrows the plan's precomputed stage references (no rebuild), so it is
 //! cheap to create; it is `Send + Sync` and can be shared between threads.
 
-use crate::integrator::{OdeState, State};
+use crate::integrator::{dp5_step, Dp5Weights, OdeState, State};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::sim::{
-    clip, ControllerMode, Dp5Weights, IntegratorKind, Reference, SimError, SimPlan,
-    SATURATION_TOLERANCE,
+    clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan, SATURATION_TOLERANCE,
 };
 use crate::{Controller, PdFf, SfcFf};
 use robot::fastmath::{sin_cos2, sin_cos2_near_lanes, SinCosLanes};
@@ -243,7 +242,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         (
             h,
             self.plan.n_steps(),
-            Dp5Weights::new(h),
+            *self.plan.dp5_weights(),
             [cfg.torque_limits[0], cfg.torque_limits[1]],
             [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]],
         )
@@ -298,44 +297,11 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         let q0 = [y[0], y[1]];
         let sc0 = sin_cos_lanes(y);
         let (k1, tau, u) = stage(arm, cs, lim, &r[0], y, &sc0);
-        let st = |r: &Ref, yi: &Lanes<K>| {
+        let mut st = |i: usize, yi: &Lanes<K>| {
             let sc = sin_cos2_near_lanes(&[yi[0], yi[1]], &q0, &sc0);
-            stage(arm, cs, lim, r, yi, &sc).0
+            stage(arm, cs, lim, &r[i], yi, &sc).0
         };
-        let a = &w.a;
-        let k2 = st(&r[1], &axpy(y, &k1, a[0]));
-        let k3 = st(&r[2], &axpy(&axpy(y, &k1, a[1]), &k2, a[2]));
-        let k4 = st(
-            &r[3],
-            &axpy(&axpy(&axpy(y, &k1, a[3]), &k2, a[4]), &k3, a[5]),
-        );
-        let y5 = axpy(
-            &axpy(&axpy(&axpy(y, &k1, a[6]), &k2, a[7]), &k3, a[8]),
-            &k4,
-            a[9],
-        );
-        let k5 = st(&r[4], &y5);
-        let y6 = axpy(
-            &axpy(
-                &axpy(&axpy(&axpy(y, &k1, a[10]), &k2, a[11]), &k3, a[12]),
-                &k4,
-                a[13],
-            ),
-            &k5,
-            a[14],
-        );
-        let k6 = st(&r[5], &y6);
-        let b = &w.b;
-        let yn = axpy(
-            &axpy(
-                &axpy(&axpy(&axpy(y, &k1, b[0]), &k3, b[1]), &k4, b[2]),
-                &k5,
-                b[3],
-            ),
-            &k6,
-            b[4],
-        );
-        (yn, tau, u)
+        (dp5_step(w, y, &k1, &mut st), tau, u)
     }
 }
 
@@ -469,18 +435,6 @@ fn state<const K: usize>(y: &Lanes<K>, l: usize) -> State<2> {
         q: Vector::<2>::new(y[0][l], y[1][l]),
         v: Vector::<2>::new(y[2][l], y[3][l]),
     }
-}
-
-/// `y + k a` componentwise for every lane.
-#[inline(always)]
-fn axpy<const K: usize>(y: &Lanes<K>, k: &Lanes<K>, a: f64) -> Lanes<K> {
-    let mut out = [[0.0; K]; 4];
-    for i in 0..4 {
-        for l in 0..K {
-            out[i][l] = y[i][l] + k[i][l] * a;
-        }
-    }
-    out
 }
 
 /// Feedback of K controllers at once, lane l = controller l: what the lockstep loop calls at

@@ -51,7 +51,7 @@ impl<const N: usize> Controller<N> for PdFf<N> {
 
 /// SFC part of (16): `Phi = [phi_1(deg(e_1), deg(ed_1)), ...]`, one SFC per joint.
 ///
-/// SPEC 3 Decision (units): each SFC takes the position error in deg and the velocity error
+/// docs/control-laws.md §3 Decision (units): each SFC takes the position error in deg and the velocity error
 /// in deg/s, and returns N m.
 #[derive(Clone, Debug)]
 pub struct SfcFf<const N: usize> {

@@ -1,4 +1,4 @@
-//! Explicit Runge-Kutta steps on a caller-defined state, fixed-step and adaptive (SPEC 7).
+//! Explicit Runge-Kutta steps on a caller-defined state, fixed-step and adaptive (docs/simulation.md §7).
 //!
 //! The functions are generic over the state type and take the right-hand side as a closure
 //! `f(stage, y)` so the simulator can look up precomputed references by stage index; they
@@ -137,33 +137,130 @@ pub fn rk_step<T: OdeState, const S: usize>(
     out
 }
 
-/// [`rk_step`] with [`crate::tableau::DP5`] written out stage by stage (the simulator's hot
-/// path: the generic loops are not always unrolled, and their coefficient tests then stay).
-/// Same operations in the same order as the generic step, so the results are identical.
+/// A state the fixed-step DP5 step combines: `y + k a` componentwise, in one rounding per
+/// operation (a multiply, then an add; never fused). Implemented for every [`OdeState`]
+/// (one simulation) and by the lockstep loop for its lane sets (K simulations side by side).
+pub trait Axpy: Copy {
+    /// `self + k a`, componentwise.
+    fn axpy(&self, k: &Self, a: f64) -> Self;
+}
+
+impl<T: OdeState> Axpy for T {
+    #[inline(always)]
+    fn axpy(&self, k: &Self, a: f64) -> Self {
+        *self + *k * a
+    }
+}
+
+/// `[q1, q2, q1', q2']` of the paper's 2-DOF fast path.
+impl Axpy for [f64; 4] {
+    #[inline(always)]
+    fn axpy(&self, k: &Self, a: f64) -> Self {
+        [
+            self[0] + k[0] * a,
+            self[1] + k[1] * a,
+            self[2] + k[2] * a,
+            self[3] + k[3] * a,
+        ]
+    }
+}
+
+/// `[q1, q2, q1', q2']` of K lockstep lanes, `[component][lane]`.
+impl<const K: usize> Axpy for [[f64; K]; 4] {
+    #[inline(always)]
+    fn axpy(&self, k: &Self, a: f64) -> Self {
+        let mut out = [[0.0; K]; 4];
+        for i in 0..4 {
+            for l in 0..K {
+                out[i][l] = self[i][l] + k[i][l] * a;
+            }
+        }
+        out
+    }
+}
+
+/// The slopes of a closed loop at the stages of a step: `slope(i, y_i)` is f(t + c_i h, y_i)
+/// for stage i = 1..=5 (stage 0 is the caller's `k1`). A trait rather than a closure so
+/// that the lockstep loop's implementations inline into its `#[target_feature]` entries.
+pub trait Slopes<Y> {
+    /// The slope at stage `i` (1-based stage index of the tableau row) and state `y`.
+    fn slope(&mut self, i: usize, y: &Y) -> Y;
+}
+
+impl<Y, F: FnMut(usize, &Y) -> Y> Slopes<Y> for F {
+    #[inline(always)]
+    fn slope(&mut self, i: usize, y: &Y) -> Y {
+        self(i, y)
+    }
+}
+
+/// The products `h a_ij` (nonzero, row by row) and `h b_i` (b_2 = 0 left out) of the
+/// Dormand-Prince 5 tableau at step `h` s (docs/simulation.md §7), computed once per plan.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dp5Weights {
+    /// `h a_ij` for rows 2..=6 of [`crate::tableau::DP_A`], row by row (15 values).
+    pub a: [f64; 15],
+    /// `h b_i` of [`crate::tableau::DP_B5`] for i = 1, 3, 4, 5, 6 (b_2 = 0).
+    pub b: [f64; 5],
+}
+
+impl Dp5Weights {
+    /// The weights at step `h` (s).
+    pub fn new(h: f64) -> Self {
+        use crate::tableau::{DP_A, DP_B5};
+        let mut a = [0.0; 15];
+        let mut n = 0;
+        for (i, row) in DP_A.iter().enumerate().take(6).skip(1) {
+            for &aij in &row[..i] {
+                a[n] = h * aij;
+                n += 1;
+            }
+        }
+        let b = [
+            h * DP_B5[0],
+            h * DP_B5[2],
+            h * DP_B5[3],
+            h * DP_B5[4],
+            h * DP_B5[5],
+        ];
+        Dp5Weights { a, b }
+    }
+}
+
+/// One fixed Dormand-Prince 5 ("ode5") step from `y` with first slope `k1 = f(0, y)`:
+/// `y + h sum_i b_i k_i`, the stage inputs `y + h sum_j a_ij k_j` summed left to right.
+///
+/// This is the only closed-loop DP5 step of the workspace: the simulator of any arm
+/// (`Y` = [`State`]), the paper's 2-DOF fast path (`[f64; 4]`) and the lockstep loop of K
+/// controllers (portable lanes, AVX2, AVX-512) all take it, so they perform the same
+/// operations in the same order and give the same bits. The same operations as
+/// [`rk_step`] with [`crate::tableau::DP5`] (tested).
 #[inline(always)]
-pub fn dp5_step<T: OdeState>(h: f64, y: &T, k1: T, mut f: impl FnMut(usize, &T) -> T) -> T {
-    use crate::tableau::{DP_A as A, DP_B5 as B};
-    let y = *y;
-    let k2 = f(1, &(y + k1 * (h * A[1][0])));
-    let k3 = f(2, &(y + k1 * (h * A[2][0]) + k2 * (h * A[2][1])));
-    let k4 = f(
-        3,
-        &(y + k1 * (h * A[3][0]) + k2 * (h * A[3][1]) + k3 * (h * A[3][2])),
-    );
-    let k5 = f(
-        4,
-        &(y + k1 * (h * A[4][0]) + k2 * (h * A[4][1]) + k3 * (h * A[4][2]) + k4 * (h * A[4][3])),
-    );
-    let k6 = f(
-        5,
-        &(y + k1 * (h * A[5][0])
-            + k2 * (h * A[5][1])
-            + k3 * (h * A[5][2])
-            + k4 * (h * A[5][3])
-            + k5 * (h * A[5][4])),
-    );
-    // B[1] = 0.
-    y + k1 * (h * B[0]) + k3 * (h * B[2]) + k4 * (h * B[3]) + k5 * (h * B[4]) + k6 * (h * B[5])
+pub fn dp5_step<Y: Axpy, F: Slopes<Y>>(w: &Dp5Weights, y: &Y, k1: &Y, f: &mut F) -> Y {
+    let a = &w.a;
+    let k2 = f.slope(1, &y.axpy(k1, a[0]));
+    let k3 = f.slope(2, &y.axpy(k1, a[1]).axpy(&k2, a[2]));
+    let k4 = f.slope(3, &y.axpy(k1, a[3]).axpy(&k2, a[4]).axpy(&k3, a[5]));
+    let y5 = y
+        .axpy(k1, a[6])
+        .axpy(&k2, a[7])
+        .axpy(&k3, a[8])
+        .axpy(&k4, a[9]);
+    let k5 = f.slope(4, &y5);
+    let y6 = y
+        .axpy(k1, a[10])
+        .axpy(&k2, a[11])
+        .axpy(&k3, a[12])
+        .axpy(&k4, a[13])
+        .axpy(&k5, a[14]);
+    let k6 = f.slope(5, &y6);
+    // b_2 = 0.
+    let b = &w.b;
+    y.axpy(k1, b[0])
+        .axpy(&k3, b[1])
+        .axpy(&k4, b[2])
+        .axpy(&k5, b[3])
+        .axpy(&k6, b[4])
 }
 
 /// [`rk_step`] with [`crate::tableau::RK4`] written out; identical results.
@@ -363,11 +460,12 @@ mod tests {
 
     #[test]
     fn unrolled_steps_equal_the_generic_ones() {
-        let f = |i: usize, y: &Vector<2>| Vector::<2>::new(y[1] * (1.0 + i as f64), -y[0].sin());
+        let mut f =
+            |i: usize, y: &Vector<2>| Vector::<2>::new(y[1] * (1.0 + i as f64), -y[0].sin());
         let y = Vector::<2>::new(0.3, -1.2);
         let h = 0.05;
         assert_eq!(
-            dp5_step(h, &y, f(0, &y), f),
+            dp5_step(&Dp5Weights::new(h), &y, &f(0, &y), &mut f),
             rk_step(&DP5, h, &y, f(0, &y), f)
         );
         assert_eq!(

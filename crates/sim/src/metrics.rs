@@ -1,8 +1,8 @@
-//! Per-joint performance figures of SPEC 7, accumulated sample by sample (no log needed).
+//! Per-joint performance figures of docs/simulation.md §7, accumulated sample by sample (no log needed).
 
 use serde::{Deserialize, Serialize};
 
-/// SPEC 7 figures of one joint over the logged samples `t_k = k h`, k = 0..=N.
+/// docs/simulation.md §7 figures of one joint over the logged samples `t_k = k h`, k = 0..=N.
 ///
 /// Errors are `e_k = qd(t_k) - q(t_k)` in deg; torques are the applied (saturated) ones.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -20,7 +20,7 @@ pub struct JointMetrics {
     /// Fraction of samples (0..=1) at which the commanded torque exceeded the limit (by more
     /// than [`crate::sim::SATURATION_TOLERANCE`] relative) and was clipped.
     pub saturated_fraction: f64,
-    /// Overshoot MP = max(0, -min_k(e_k sgn e0) / |e0|) * 100, percent (SPEC 7's
+    /// Overshoot MP = max(0, -min_k(e_k sgn e0) / |e0|) * 100, percent (docs/simulation.md §7's
     /// `-min e / e0` for e0 > 0, mirrored for e0 < 0); 0 when e0 = 0.
     pub overshoot_pct: f64,
     /// Rise time (0-100 %): first time e reaches 0, s, linearly interpolated between the two
@@ -33,14 +33,14 @@ pub struct JointMetrics {
     pub settling_time_s: Option<f64>,
 }
 
-/// SPEC 7 figures of every joint (`joints.len() == N`).
+/// docs/simulation.md §7 figures of every joint (`joints.len() == N`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Metrics<const N: usize> {
     /// One entry per joint, in joint order.
     pub joints: Vec<JointMetrics>,
 }
 
-/// Relative width of the settling band (2 % of |e0|, SPEC 7).
+/// Relative width of the settling band (2 % of |e0|, docs/simulation.md §7).
 pub const SETTLING_BAND: f64 = 0.02;
 
 /// Streaming accumulator of one joint's figures.

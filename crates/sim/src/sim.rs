@@ -1,5 +1,5 @@
 //! The closed-loop simulation of one scenario: configuration, validation, precomputation and
-//! the allocation-free inner loop (SPEC 3 and 7).
+//! the allocation-free inner loop (docs/control-laws.md §3, docs/simulation.md §7).
 //!
 //! [`SimPlan::new`] validates a [`SimConfig`] and, for the fixed-step integrators, evaluates the
 //! desired trajectory and the full feedforward of the controller's model at every distinct
@@ -7,10 +7,10 @@
 //! the controller's feedback, the saturation and the plant's forward dynamics per stage.
 
 use crate::integrator::{
-    advance_adaptive, dp5_step, rk4_step, AdaptiveStats, OdeState, State, Tolerances,
+    advance_adaptive, dp5_step, rk4_step, AdaptiveStats, Dp5Weights, OdeState, State, Tolerances,
 };
 use crate::metrics::{Metrics, MetricsAcc};
-use crate::tableau::{Tableau, DP45, DP5, DP_A, DP_B5, RK4};
+use crate::tableau::{Tableau, DP45, DP5, RK4};
 use crate::Controller;
 use robot::fastmath::{sin_cos2, sin_cos2_near};
 use robot::model::{RobotModel, TwoLinkArm};
@@ -18,7 +18,7 @@ use robot::trajectory::Trajectory;
 use robot::Vector;
 use serde::{Deserialize, Serialize};
 
-/// Integration method (SPEC 7).
+/// Integration method (docs/simulation.md §7).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum IntegratorKind {
     /// Fixed-step fifth-order Dormand-Prince, Simulink's "ode5" (six stages per step); the
@@ -44,7 +44,7 @@ pub enum IntegratorKind {
     },
 }
 
-/// When the control law is evaluated (SPEC 7).
+/// When the control law is evaluated (docs/simulation.md §7).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum ControllerMode {
     /// At every integrator stage, from the stage's state (the paper's simulations).
@@ -57,7 +57,7 @@ pub enum ControllerMode {
     },
 }
 
-/// A simulation scenario's numerical settings (SPEC 7).
+/// A simulation scenario's numerical settings (docs/simulation.md §7).
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimConfig<const N: usize> {
     /// Simulated time T, s (10 in the paper); samples `t_k = k * step`, k = 0..=T/step.
@@ -80,7 +80,7 @@ pub struct SimConfig<const N: usize> {
 }
 
 impl SimConfig<2> {
-    /// The paper's protocol (SPEC 7): T = 10 s, h = 2.5 ms, DP5, continuous, limits 150/15 N m,
+    /// The paper's protocol (docs/simulation.md §7): T = 10 s, h = 2.5 ms, DP5, continuous, limits 150/15 N m,
     /// steady state from 5 s, q(0) = q'(0) = 0.
     pub fn paper() -> Self {
         SimConfig {
@@ -176,7 +176,7 @@ pub(crate) struct Reference<const N: usize> {
 /// Result of [`SimPlan::run`]: the metrics and the full log.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimOutput<const N: usize> {
-    /// SPEC 7 figures.
+    /// docs/simulation.md §7 figures.
     pub metrics: Metrics<N>,
     /// Samples k = 0..=N.
     pub log: SimLog<N>,
@@ -212,6 +212,8 @@ pub struct SimPlan<P: RobotModel<N>, const N: usize> {
     slots_per_step: usize,
     /// Stage i of step k uses `refs[k * slots_per_step + slot[i]]`.
     slot: [usize; 8],
+    /// The DP5 weights `h a_ij`, `h b_i` at the configured step.
+    dp5: Dp5Weights,
 }
 
 impl<P: RobotModel<N>, const N: usize> std::fmt::Debug for SimPlan<P, N> {
@@ -399,6 +401,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             }
         }
         Ok(SimPlan {
+            dp5: Dp5Weights::new(config.step),
             plant,
             controller_model,
             trajectory,
@@ -410,6 +413,11 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             slots_per_step: nodes.len(),
             slot,
         })
+    }
+
+    /// The DP5 weights at the configured step (the lockstep loops share them).
+    pub(crate) fn dp5_weights(&self) -> &Dp5Weights {
+        &self.dp5
     }
 
     /// Index of the first steady-state sample (the lockstep loops share it).
@@ -502,9 +510,8 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         if N == 2 && self.config.integrator == IntegratorKind::Dp5 && self.hold == 0 {
             if let Some(arm) = self.plant.as_two_link() {
                 let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
-                let w = Dp5Weights::new(self.config.step);
                 let y2 = [y.q[0], y.q[1], y.v[0], y.v[1]];
-                return Ok(state2(&self.dp5_two_link_step(arm, c, &w, lim, k, &y2).0));
+                return Ok(state2(&self.dp5_two_link_step(arm, c, lim, k, &y2).0));
             }
         }
         let held =
@@ -519,7 +526,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         }
     }
 
-    /// Saturated torque and clip flags for reference `r` and state `y` (SPEC 3).
+    /// Saturated torque and clip flags for reference `r` and state `y` (docs/control-laws.md §3).
     #[inline(always)]
     fn command<C: Controller<N> + ?Sized>(
         &self,
@@ -580,7 +587,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         held: Option<Vector<N>>,
     ) -> State<N> {
         let refs = &self.refs[base..base + self.slots_per_step + 1];
-        let f = |i: usize, yi: &State<N>| {
+        let mut f = |i: usize, yi: &State<N>| {
             let tau = match held {
                 Some(t) => t,
                 None => self.command(c, &refs[self.slot[i]], yi).0,
@@ -589,7 +596,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         };
         let h = self.config.step;
         match method {
-            Fixed::Dp5 => dp5_step(h, y, k1, f),
+            Fixed::Dp5 => dp5_step(&self.dp5, y, &k1, &mut f),
             Fixed::Rk4 => rk4_step(h, y, k1, f),
         }
     }
@@ -672,7 +679,6 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
     {
         let h = self.config.step;
-        let w = Dp5Weights::new(h);
         let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
         let mut y = [
             self.config.q0[0],
@@ -687,7 +693,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 observe(k, &r0.q, &state2(&y), &vec2(tau), &saturated(u, lim));
                 break;
             }
-            let (yn, tau, u) = self.dp5_two_link_step(arm, c, &w, lim, k, &y);
+            let (yn, tau, u) = self.dp5_two_link_step(arm, c, lim, k, &y);
             observe(
                 k,
                 &self.refs[k * 5].q,
@@ -717,53 +723,20 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         &self,
         arm: &TwoLinkArm,
         c: &C,
-        w: &Dp5Weights,
         lim: [f64; 2],
         k: usize,
         y: &[f64; 4],
     ) -> ([f64; 4], [f64; 2], [f64; 2]) {
         debug_assert!(N == 2 && self.slots_per_step == 5 && self.slot[..6] == [0, 1, 2, 3, 4, 5]);
-        let y = *y;
         let r = &self.refs[k * 5..k * 5 + 6];
         let q0 = [y[0], y[1]];
         let sc0 = sin_cos2(q0);
-        let (k1, tau, u) = self.stage2(arm, c, lim, &r[0], &y, sc0);
-        let stage = |r: &Reference<N>, yi: &[f64; 4]| {
+        let (k1, tau, u) = self.stage2(arm, c, lim, &r[0], y, sc0);
+        let mut stage = |i: usize, yi: &[f64; 4]| {
             let sc = sin_cos2_near([yi[0], yi[1]], q0, sc0);
-            self.stage2(arm, c, lim, r, yi, sc).0
+            self.stage2(arm, c, lim, &r[i], yi, sc).0
         };
-        let a = &w.a;
-        let k2 = stage(&r[1], &axpy(y, &k1, a[0]));
-        let k3 = stage(&r[2], &axpy(axpy(y, &k1, a[1]), &k2, a[2]));
-        let k4 = stage(&r[3], &axpy(axpy(axpy(y, &k1, a[3]), &k2, a[4]), &k3, a[5]));
-        let y5 = axpy(
-            axpy(axpy(axpy(y, &k1, a[6]), &k2, a[7]), &k3, a[8]),
-            &k4,
-            a[9],
-        );
-        let k5 = stage(&r[4], &y5);
-        let y6 = axpy(
-            axpy(
-                axpy(axpy(axpy(y, &k1, a[10]), &k2, a[11]), &k3, a[12]),
-                &k4,
-                a[13],
-            ),
-            &k5,
-            a[14],
-        );
-        let k6 = stage(&r[5], &y6);
-        // DP_B5[1] = 0.
-        let b = &w.b;
-        let yn = axpy(
-            axpy(
-                axpy(axpy(axpy(y, &k1, b[0]), &k3, b[1]), &k4, b[2]),
-                &k5,
-                b[3],
-            ),
-            &k6,
-            b[4],
-        );
-        (yn, tau, u)
+        (dp5_step(&self.dp5, y, &k1, &mut stage), tau, u)
     }
 
     /// One stage of [`SimPlan::simulate_dp5_two_link`]: slope `[q1', q2', q1'', q2'']`,
@@ -877,45 +850,6 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         }
         Ok(())
     }
-}
-
-/// The products `h a_ij` (nonzero, row by row) and `h b_i` (b_2 = 0 left out) of DP5 at
-/// step `h`, as the generic step computes them.
-pub(crate) struct Dp5Weights {
-    pub(crate) a: [f64; 15],
-    pub(crate) b: [f64; 5],
-}
-
-impl Dp5Weights {
-    pub(crate) fn new(h: f64) -> Self {
-        let mut a = [0.0; 15];
-        let mut n = 0;
-        for (i, row) in DP_A.iter().enumerate().take(6).skip(1) {
-            for &aij in &row[..i] {
-                a[n] = h * aij;
-                n += 1;
-            }
-        }
-        let b = [
-            h * DP_B5[0],
-            h * DP_B5[2],
-            h * DP_B5[3],
-            h * DP_B5[4],
-            h * DP_B5[5],
-        ];
-        Dp5Weights { a, b }
-    }
-}
-
-/// `y + k a` componentwise (one term of a Runge-Kutta stage sum).
-#[inline(always)]
-fn axpy(y: [f64; 4], k: &[f64; 4], a: f64) -> [f64; 4] {
-    [
-        y[0] + k[0] * a,
-        y[1] + k[1] * a,
-        y[2] + k[2] * a,
-        y[3] + k[3] * a,
-    ]
 }
 
 /// A 2-vector as `Vector<N>` (only called with N = 2).

@@ -1,4 +1,4 @@
-//! Butcher tableaux of the explicit Runge-Kutta methods (SPEC 7), as named constants.
+//! Butcher tableaux of the explicit Runge-Kutta methods (docs/simulation.md §7), as named constants.
 
 /// An explicit `S`-stage Runge-Kutta method: stage times `c`, strictly lower-triangular `a`,
 /// weights `b` (of the propagated solution).
@@ -76,7 +76,7 @@ pub const DP_A: [[f64; 7]; 7] = [
     ],
 ];
 
-/// Fifth-order weights of Dormand-Prince (SPEC 7: 35/384, 0, 500/1113, 125/192, -2187/6784, 11/84).
+/// Fifth-order weights of Dormand-Prince (docs/simulation.md §7: 35/384, 0, 500/1113, 125/192, -2187/6784, 11/84).
 pub const DP_B5: [f64; 7] = [
     35.0 / 384.0,
     0.0,
@@ -112,7 +112,7 @@ const fn first6(m: [[f64; 7]; 7]) -> [[f64; 6]; 6] {
     out
 }
 
-/// Fixed-step fifth-order Dormand-Prince, Simulink's "ode5" (SPEC 7): the first six stages of
+/// Fixed-step fifth-order Dormand-Prince, Simulink's "ode5" (docs/simulation.md §7): the first six stages of
 /// the pair with the 5th-order weights (the seventh, FSAL stage only serves the error estimate).
 pub const DP5: Tableau<6> = Tableau {
     c: [DP_C[0], DP_C[1], DP_C[2], DP_C[3], DP_C[4], DP_C[5]],

@@ -1,4 +1,4 @@
-//! Acceptance test of SPEC 7: the paper's PD+ff figure without Coulomb friction.
+//! Acceptance test of docs/simulation.md §7: the paper's PD+ff figure without Coulomb friction.
 
 use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
 use sim::{PdFf, SimConfig, SimPlan};
@@ -28,7 +28,7 @@ fn pd_ff_ga_gains_reproduce_the_published_rms_errors() {
         "RMS {e1} {e2}; ss {} {}",
         m.joints[0].rms_error_ss_deg, m.joints[1].rms_error_ss_deg
     );
-    // Published (SPEC 7): 11.7759 deg and 16.3671 deg, within 0.5 %.
+    // Published (docs/simulation.md §7): 11.7759 deg and 16.3671 deg, within 0.5 %.
     assert!((e1 / 11.7759 - 1.0).abs() < 5e-3, "joint 1 RMS {e1}");
     assert!((e2 / 16.3671 - 1.0).abs() < 5e-3, "joint 2 RMS {e2}");
     // Steady state: published 0 and 0.0005 deg (4 decimals).
@@ -50,7 +50,7 @@ mod common;
 
 #[test]
 fn paper_sfc_ff_tracks_without_saturating() {
-    // SPEC 8: the paper's tuned controllers stay inside the actuator limits (Coulomb on).
+    // docs/tuning.md §8: the paper's tuned controllers stay inside the actuator limits (Coulomb on).
     let plan = common::paper_plan(true);
     let out = plan.run(&common::paper_sfc()).unwrap();
     let m = &out.metrics;
@@ -67,7 +67,7 @@ fn paper_sfc_ff_tracks_without_saturating() {
 
 #[test]
 fn printed_lc2_does_not_reproduce_the_published_figure() {
-    // SPEC Decision (lc2): with the printed lc2 = 0.091 m the published RMS is missed.
+    // docs/decisions.md §10.1 (lc2): with the printed lc2 = 0.091 m the published RMS is missed.
     let mut p = TwoLinkParams::paper().without_coulomb();
     p.lc2 = 0.091;
     let model = TwoLinkParams {

@@ -34,7 +34,7 @@ fn sfc(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
     .unwrap()
 }
 
-/// The paper's SFC+ff scaled: `s` scales supports and singletons (s = 1: SPEC 6).
+/// The paper's SFC+ff scaled: `s` scales supports and singletons (s = 1: docs/paper-values.md §6).
 fn scaled_sfc(s: f64) -> SfcFf<2> {
     let m = |a: [f64; 3]| a.map(|x| x * s);
     SfcFf::new([

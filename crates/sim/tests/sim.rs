@@ -348,7 +348,7 @@ fn run_and_metrics_agree_and_the_log_is_complete() {
     assert!((ss - out.metrics.joints[0].rms_error_ss_deg).abs() < 1e-12);
     let tmax = out.log.tau.iter().map(|t| t[1].abs()).fold(0.0, f64::max);
     assert_eq!(tmax, out.metrics.joints[1].max_abs_torque);
-    // The initial error is 90 deg on both joints (SPEC 2).
+    // The initial error is 90 deg on both joints (docs/trajectory.md §2).
     assert!((e1[0] - 90.0).abs() < 1e-12);
     // With the paper's gains the first sample's torque is Kp * pi/2 + ff(0) on joint 1.
     let ff0 = TwoLinkArm::new(TwoLinkParams::paper()).gravity(&Vector::<2>::new(

@@ -1,4 +1,4 @@
-//! Stability certificate of Theorem 1 (70)-(72) and the sensitivity bound (110) (SPEC 5).
+//! Stability certificate of Theorem 1 (70)-(72) and the sensitivity bound (110) (docs/stability.md §5).
 //!
 //! The robot constants are found by seeded random sampling plus a local pattern search
 //! (deterministic for a given [`SamplingSettings`]). A sampled supremum is a *lower*
@@ -15,7 +15,7 @@
 //! - The time range of the sup over t is the scenario's [0, T].
 //! - Margins of (70)-(71) have different units; gamma maximises the smaller *relative*
 //!   margin `(lhs - rhs) / max(|lhs|, |rhs|)`.
-//! - (110): the matrices (97), (100), (105) are not printed in SPEC; they are reconstructed
+//! - (110): the matrices (97), (100), (105) are not reproduced in our reference; they are reconstructed (docs/decisions.md §10.13)
 //!   from the Lyapunov function `V = 1/2 q~'^T M q~' + sum_i int_0^{q~_i} phi_i(s, 0) ds +
 //!   gamma tanh(q~)^T M q~'` whose positivity is (72) and whose derivative's negativity is
 //!   (70)-(71), in `w = [||q~||, ||q~'||]` on the ball ||w|| <= r, with
@@ -374,7 +374,7 @@ pub fn robot_constants<const N: usize>(
     }
 }
 
-/// Per-arm SFC constants of SPEC 4 in SI units (SPEC 5 Decision), over the joints:
+/// Per-arm SFC constants of docs/sfc.md §4 in SI units (docs/stability.md §5 Decision), over the joints:
 /// lmin{A} = min alpha_i, lmin{B} = min beta_i, lmax{Z} = max zeta_i, lmax{R} = max rho_i.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SfcConstants {
@@ -681,7 +681,7 @@ pub fn sensitivity(
 ) -> SensitivityReport {
     let assumptions = vec![
         "Q1D, Q2D, Q3D reconstructed from the Lyapunov function of Theorem 1 in w = [||q~||, ||q~'||] \
-         with eps = tanh(r)/r (stability::certificate module notes)"
+         with eps = tanh(r)/r (docs/stability.md §5.6)"
             .to_string(),
         "Delta h of (94): feedforward mismatch along the desired trajectory, masses and inertias \
          within the fraction, lengths/g/friction exact; worst vertex of the parameter box"

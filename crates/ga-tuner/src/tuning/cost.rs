@@ -1,4 +1,4 @@
-//! The tuning cost: one number from a simulation's SPEC 7 metrics, the same for SFC+ff and
+//! The tuning cost: one number from a simulation's docs/simulation.md §7 metrics, the same for SFC+ff and
 //! PD+ff, lower is better, always finite.
 //!
 //! ```text
@@ -21,7 +21,7 @@
 //!   gravity and feedforward) is a mild effort term that discourages gains which buy no
 //!   accuracy.
 //! - s = 100: 1 % of the run in saturation costs as much as 1 deg of RMS error; the paper's
-//!   tuned controllers practically never saturate (SPEC 8).
+//!   tuned controllers practically never saturate (docs/tuning.md §8).
 //! - p = 0, rho = 1: the peak term is off by default (applied torque never exceeds the limit,
 //!   so with rho = 1 it is 0 anyway); set rho < 1 and p > 0 to demand a torque margin.
 //! - diverged_cost = 1e4: far above any completed run (which cost tens), finite so the GA's

@@ -65,7 +65,7 @@ pub struct SfcSpace {
     /// Inference t-norm.
     #[serde(default)]
     pub inference: Inference,
-    /// The rule table of every joint (SPEC 4 layout); also fixes the set counts. Default:
+    /// The rule table of every joint (docs/sfc.md §4 layout); also fixes the set counts. Default:
     /// the paper's Table 1.
     #[serde(default = "sfc::paper_rule_table")]
     pub rules: Vec<Vec<i32>>,

@@ -1,4 +1,4 @@
-//! Rule tables as genes, and the parameters a rule table makes inert (SPEC 4).
+//! Rule tables as genes, and the parameters a rule table makes inert (docs/sfc.md §4).
 //!
 //! [`decode_rules`] maps genes in [0, 1] onto rule tables that satisfy every sectorial
 //! condition on consequents by construction (monotone left to right and top to bottom,
@@ -212,7 +212,7 @@ mod tests {
         let t = paper_rule_table();
         let g = encode_rules(&t, 2).expect("Table 1 is reachable");
         assert_eq!(decode_rules(&g, 2, 2, 2), t);
-        // SPEC 4 note: P2 and P3 (indices 1, 2) of both inputs are inert; P1 is not.
+        // docs/sfc.md §4 note: P2 and P3 (indices 1, 2) of both inputs are inert; P1 is not.
         for input in [Input::X1, Input::X2] {
             assert_eq!(
                 inert_supports(&t, Family::Trapezoidal, Inference::Product, input),

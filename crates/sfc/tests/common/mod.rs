@@ -1,5 +1,5 @@
-//! Shared test helpers: the paper's SFCs (SPEC 6) and an independent reference evaluation
-//! (memberships written straight from the definitions of SPEC 4, all rules summed).
+//! Shared test helpers: the paper's SFCs (docs/paper-values.md §6) and an independent reference evaluation
+//! (memberships written straight from the definitions of docs/sfc.md §4, all rules summed).
 #![allow(dead_code)]
 
 use sfc::{Family, Inference, SfcSpec};
@@ -15,7 +15,7 @@ pub fn table1() -> Vec<Vec<i32>> {
     ]
 }
 
-/// The paper's joint-1 SFC (SPEC 6).
+/// The paper's joint-1 SFC (docs/paper-values.md §6).
 pub fn paper_joint1() -> SfcSpec {
     SfcSpec {
         family: Family::Trapezoidal,
@@ -27,7 +27,7 @@ pub fn paper_joint1() -> SfcSpec {
     }
 }
 
-/// The paper's joint-2 SFC (SPEC 6).
+/// The paper's joint-2 SFC (docs/paper-values.md §6).
 pub fn paper_joint2() -> SfcSpec {
     SfcSpec {
         family: Family::Trapezoidal,
@@ -51,7 +51,7 @@ fn trapezoid(a: f64, b: f64, c: f64, d: f64, x: f64) -> f64 {
     }
 }
 
-/// mu of set l (-m..m) at x, straight from SPEC 4's definitions (positive side, mirrored).
+/// mu of set l (-m..m) at x, straight from docs/sfc.md §4's definitions (positive side, mirrored).
 pub fn reference_membership(family: Family, supports: &[f64], m: usize, l: i64, x: f64) -> f64 {
     let (l, x) = if l < 0 { (-l, -x) } else { (l, x) };
     let l = l as usize;

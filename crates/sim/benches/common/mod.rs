@@ -1,4 +1,4 @@
-//! Shared setup of the benches: the paper's scenario and controllers (SPEC 1.1, 2, 6, 7).
+//! Shared setup of the benches: the paper's scenario and controllers (docs/model.md §1.1, docs/trajectory.md §2, docs/paper-values.md §6, docs/simulation.md §7).
 
 use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
 use sim::{PdFf, SfcFf, SimConfig, SimPlan};
@@ -32,7 +32,7 @@ fn sfc(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
     .expect("paper SFC")
 }
 
-/// The paper's GA-tuned SFC+ff (SPEC 6).
+/// The paper's GA-tuned SFC+ff (docs/paper-values.md §6).
 pub fn paper_sfc() -> SfcFf<2> {
     SfcFf::new([
         sfc([6.518, 53.77, 125.5], [122.2, 138.5, 871.8], [82.29, 204.5]),
@@ -40,7 +40,7 @@ pub fn paper_sfc() -> SfcFf<2> {
     ])
 }
 
-/// The paper's GA-tuned PD+ff (SPEC 6).
+/// The paper's GA-tuned PD+ff (docs/paper-values.md §6).
 pub fn paper_pd() -> PdFf<2> {
     PdFf::new(
         Vector::<2>::new(70.7137, 9.5283),

@@ -8,8 +8,9 @@
 //! becomes one instruction.
 
 use super::{mask_diverged, BatchPlan, LawV, Ref};
+use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes};
 use crate::metrics::{Metrics, MetricsAccV};
-use crate::sim::{Dp5Weights, SimError, SATURATION_TOLERANCE};
+use crate::sim::{SimError, SATURATION_TOLERANCE};
 use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
 use robot::fastmath::{sin_cos2_near_v, sin_cos2_v};
 use robot::model::{RobotModel, TwoLinkArm};
@@ -145,40 +146,81 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
             (k1[g], tau[g], u[g]) = stage(v, arm, &laws[g], lim, &r[0], &y[g], &sc0[g]);
         }
-        let (a, b) = (&w.a, &w.b);
-        let mut k2 = [[z; 4]; G];
+        let mut slopes = StagesV {
+            arm,
+            laws,
+            lim,
+            r,
+            y0: y,
+            sc0: &sc0,
+        };
+        let yn = dp5_step(w, &Groups { v, y: *y }, &Groups { v, y: k1 }, &mut slopes);
+        (yn.y, tau, u)
+    }
+}
+
+/// The states of `G` groups of K lanes, with the token that makes their vectors: the
+/// lockstep loop's state for [`dp5_step`].
+struct Groups<T: Isa<K>, const K: usize, const G: usize> {
+    v: T,
+    y: [Yv<T::V>; G],
+}
+
+impl<T: Isa<K>, const K: usize, const G: usize> Clone for Groups<T, K, G> {
+    #[inline(always)]
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T: Isa<K>, const K: usize, const G: usize> Copy for Groups<T, K, G> {}
+
+impl<T: Isa<K>, const K: usize, const G: usize> Axpy for Groups<T, K, G> {
+    #[inline(always)]
+    fn axpy(&self, k: &Self, a: f64) -> Self {
+        let v = self.v;
+        let a = v.splat(a);
+        let mut y = self.y;
         for g in 0..G {
-            let yi = lincomb(v, &y[g], [&k1[g]], [a[0]]);
-            k2[g] = stage_near(v, arm, &laws[g], lim, &r[1], &yi, &y[g], &sc0[g]);
+            for c in 0..4 {
+                y[g][c] = self.y[g][c].add(k.y[g][c].mul(a));
+            }
         }
-        let mut k3 = [[z; 4]; G];
+        Groups { v, y }
+    }
+}
+
+/// The stages 2..=6 of one step of every group (angles near the step's start `y0`).
+struct StagesV<'s, 'l, T: Isa<K>, const K: usize, const G: usize> {
+    arm: &'s TwoLinkArm,
+    laws: &'s [LawV<'l, K>; G],
+    lim: [f64; 2],
+    /// The step's six stage references.
+    r: &'s [Ref],
+    y0: &'s [Yv<T::V>; G],
+    sc0: &'s [Scv<T::V>; G],
+}
+
+impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
+    for StagesV<'_, '_, T, K, G>
+{
+    #[inline(always)]
+    fn slope(&mut self, i: usize, y: &Groups<T, K, G>) -> Groups<T, K, G> {
+        let v = y.v;
+        let mut out = y.y;
         for g in 0..G {
-            let yi = lincomb(v, &y[g], [&k1[g], &k2[g]], [a[1], a[2]]);
-            k3[g] = stage_near(v, arm, &laws[g], lim, &r[2], &yi, &y[g], &sc0[g]);
+            out[g] = stage_near(
+                v,
+                self.arm,
+                &self.laws[g],
+                self.lim,
+                &self.r[i],
+                &y.y[g],
+                &self.y0[g],
+                &self.sc0[g],
+            );
         }
-        let mut k4 = [[z; 4]; G];
-        for g in 0..G {
-            let yi = lincomb(v, &y[g], [&k1[g], &k2[g], &k3[g]], [a[3], a[4], a[5]]);
-            k4[g] = stage_near(v, arm, &laws[g], lim, &r[3], &yi, &y[g], &sc0[g]);
-        }
-        let mut k5 = [[z; 4]; G];
-        for g in 0..G {
-            let ks = [&k1[g], &k2[g], &k3[g], &k4[g]];
-            let yi = lincomb(v, &y[g], ks, [a[6], a[7], a[8], a[9]]);
-            k5[g] = stage_near(v, arm, &laws[g], lim, &r[4], &yi, &y[g], &sc0[g]);
-        }
-        let mut k6 = [[z; 4]; G];
-        for g in 0..G {
-            let ks = [&k1[g], &k2[g], &k3[g], &k4[g], &k5[g]];
-            let yi = lincomb(v, &y[g], ks, [a[10], a[11], a[12], a[13], a[14]]);
-            k6[g] = stage_near(v, arm, &laws[g], lim, &r[5], &yi, &y[g], &sc0[g]);
-        }
-        let mut yn = [[z; 4]; G];
-        for g in 0..G {
-            let ks = [&k1[g], &k3[g], &k4[g], &k5[g], &k6[g]];
-            yn[g] = lincomb(v, &y[g], ks, [b[0], b[1], b[2], b[3], b[4]]);
-        }
-        (yn, tau, u)
+        Groups { v, y: out }
     }
 }
 
@@ -276,34 +318,6 @@ fn clip<T: Isa<K>, const K: usize>(v: T, u: T::V, lim: f64) -> T::V {
     let (lo, hi) = (v.splat(-lim), v.splat(lim));
     let t = v.select(u.lt(lo), lo, u);
     v.select(t.gt(hi), hi, t)
-}
-
-/// `(((y + k_1 a_1) + k_2 a_2) + ...)` componentwise: the portable step's nested `axpy`
-/// calls, in the same order.
-#[inline(always)]
-fn lincomb<T: Isa<K>, const K: usize, const M: usize>(
-    v: T,
-    y: &Yv<T::V>,
-    ks: [&Yv<T::V>; M],
-    a: [f64; M],
-) -> Yv<T::V> {
-    let mut acc = *y;
-    for i in 0..M {
-        acc = axpy(v, &acc, ks[i], a[i]);
-    }
-    acc
-}
-
-/// `y + k a` componentwise.
-#[inline(always)]
-fn axpy<T: Isa<K>, const K: usize>(v: T, y: &Yv<T::V>, k: &Yv<T::V>, a: f64) -> Yv<T::V> {
-    let a = v.splat(a);
-    [
-        y[0].add(k[0].mul(a)),
-        y[1].add(k[1].mul(a)),
-        y[2].add(k[2].mul(a)),
-        y[3].add(k[3].mul(a)),
-    ]
 }
 
 /// The lanes of `x` as `[component][lane]` arrays.
