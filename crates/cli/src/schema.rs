@@ -27,7 +27,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let v = match args.which {
         Which::Controller => sfc_docs::controller_schema(),
         Which::Scenario => sfc_docs::scenario_schema(),
-        Which::Tuning => ga_tuner::tuning::tuning_schema(),
+        Which::Tuning => sfc_tuning::tuning_schema(),
     };
     println!("{}", serde_json::to_string_pretty(&v)?);
     Ok(ExitCode::SUCCESS)

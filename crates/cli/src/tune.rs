@@ -1,4 +1,4 @@
-//! `sfc-tune tune`: tunes SFC+ff and/or PD+ff controllers with the GA of `ga-tuner`, writes
+//! `sfc-tune tune`: tunes SFC+ff and/or PD+ff controllers with the GA of `ga`, writes
 //! the tuned definitions and per-generation histories into `--out`, and prints a table that
 //! compares them with the paper's published controllers under the same cost.
 //!
@@ -13,14 +13,14 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use ga_tuner::checkpoint::{write_atomic, CheckpointFile, FileCheckpoint, RunCheckpoint};
-use ga_tuner::tuning::{
-    history_csv, score_doc, ControllerKind, LoadedTuning, Overrides, Score, TuneResult, TuneRun,
-};
-use ga_tuner::{GaState, Observer, ObserverMode, Termination, TerminationReason};
+use ga::checkpoint::{write_atomic, CheckpointFile, FileCheckpoint, RunCheckpoint};
+use ga::{GaState, Observer, ObserverMode, Termination, TerminationReason};
 use indicatif::{ProgressBar, ProgressStyle};
 use plant::batch::Simd;
 use sfc_docs::{ControllerDoc, LoadedScenario};
+use sfc_tuning::{
+    history_csv, score_doc, ControllerKind, LoadedTuning, Overrides, Score, TuneResult, TuneRun,
+};
 
 /// Which controllers to tune.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

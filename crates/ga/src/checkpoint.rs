@@ -13,7 +13,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::executor::{CheckpointSink, GaState};
+use crate::executor::CheckpointSink;
+use crate::step::GaState;
 use crate::GaError;
 
 /// Format tag of checkpoint files.

@@ -2,16 +2,16 @@
 //! against the paper's published controllers (SPEC 6), validity by construction, inert
 //! parameters, and the fitness against an independent scoring path.
 
-use ga_tuner::tuning::doc::{default_tuning_text, GeneScale};
-use ga_tuner::tuning::{
-    score_doc, ControllerKind, Encoding, LoadedTuning, Overrides, PdEncoding, SfcEncoding,
-    TuneError, TuneRun,
-};
-use ga_tuner::Problem;
+use ga::Problem;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use sfc::{Sfc, SfcSpec};
 use sfc_docs::{fixtures, ControllerBody};
+use sfc_tuning::doc::{default_tuning_text, GeneScale};
+use sfc_tuning::{
+    score_doc, ControllerKind, Encoding, LoadedTuning, Overrides, PdEncoding, SfcEncoding,
+    TuneError, TuneRun,
+};
 
 fn parse_err(text: &str) -> String {
     match LoadedTuning::parse(text, "t.json") {

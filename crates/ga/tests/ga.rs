@@ -5,9 +5,9 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
-use ga_tuner::checkpoint::{CheckpointFile, FileCheckpoint};
-use ga_tuner::operators::{CrossoverConfig, MutationConfig};
-use ga_tuner::{
+use ga::checkpoint::{CheckpointFile, FileCheckpoint};
+use ga::operators::{CrossoverConfig, MutationConfig};
+use ga::{
     Bounds, CheckpointSink, Executor, GaError, GaSettings, GaState, Observer, ObserverMode,
     Termination, TerminationReason,
 };
@@ -318,7 +318,7 @@ fn batched_evaluation_gives_the_same_run() {
     // A problem that evaluates 3 genomes per call (as a lockstep simulator would) must give
     // the same run as one genome per call.
     struct Batched;
-    impl ga_tuner::Problem for Batched {
+    impl ga::Problem for Batched {
         fn cost(&self, g: &[f64]) -> f64 {
             rosenbrock(g)
         }

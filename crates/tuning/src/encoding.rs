@@ -3,12 +3,12 @@
 //!
 //! SFC genome, joint after joint: the free increments of the q~ supports, of the q~'
 //! supports, of the singletons (each a gene on the document's [`GeneScale`]), then, in
-//! rule-search mode, [`crate::tuning::rules::rule_genes`] genes in [0, 1] for the joint's rule table.
+//! rule-search mode, [`crate::rules::rule_genes`] genes in [0, 1] for the joint's rule table.
 //! Supports are P_k = d_1 + ... + d_k, singletons Y_k = e_1 + ... + e_k: positive, strictly
 //! increasing, Y_m' <= sum of the upper bounds <= `singleton_max_nm`.
 //!
 //! Inert parameters (fixed rule table only): a support or singleton that cannot change phi
-//! under the table ([`crate::tuning::rules::inert_supports`], [`crate::tuning::rules::inert_singletons`]) gets no gene;
+//! under the table ([`crate::rules::inert_supports`], [`crate::rules::inert_singletons`]) gets no gene;
 //! its increment is fixed at the centre of its gene interval (the arithmetic midpoint of its
 //! bounds on the linear scale, their geometric mean on the log scale), which keeps the
 //! ordering valid. With the paper's Table 1 that is P2, P3 of both inputs of every joint.
@@ -18,9 +18,9 @@ use serde::{Deserialize, Serialize};
 use sfc::{Family, Inference, Input, Sfc, SfcSpec};
 use sfc_docs::{AnyController, ControllerBody, ControllerDoc};
 
-use crate::bounds::Bounds;
-use crate::tuning::doc::{GeneScale, PdSpace, Range, SfcSpace};
-use crate::tuning::rules::{decode_rules, inert_singletons, inert_supports, rule_genes};
+use crate::doc::{GeneScale, PdSpace, Range, SfcSpace};
+use crate::rules::{decode_rules, inert_singletons, inert_supports, rule_genes};
+use ga::Bounds;
 
 /// Which controller kind a run tunes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -115,8 +115,8 @@ impl SfcEncoding {
     /// The layout of `space`.
     ///
     /// # Panics
-    /// If `space` fails [`crate::tuning::TuningDoc::validate`] (e.g. a range with
-    /// lo >= hi); [`crate::tuning::TuneRun::new`] validates first.
+    /// If `space` fails [`crate::TuningDoc::validate`] (e.g. a range with
+    /// lo >= hi); [`crate::TuneRun::new`] validates first.
     pub fn new(space: &SfcSpace) -> SfcEncoding {
         let rules = space.rules.clone();
         let (m1, m2) = (rules[0].len() / 2, rules.len() / 2);
@@ -391,7 +391,7 @@ impl PdEncoding {
     /// The layout of `space`.
     ///
     /// # Panics
-    /// If `space` fails [`crate::tuning::TuningDoc::validate`].
+    /// If `space` fails [`crate::TuningDoc::validate`].
     pub fn new(space: &PdSpace) -> PdEncoding {
         let ranges: Vec<Range> = space.joints.iter().flat_map(|j| [j.kp, j.kv]).collect();
         let lo = ranges

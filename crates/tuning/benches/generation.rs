@@ -4,8 +4,8 @@
 //! thread that is simulations/s/core, and parallel efficiency = (t_1 / t_2) / 2.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use ga_tuner::tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
-use ga_tuner::{Executor, Problem, Termination};
+use ga::{Executor, Problem, Termination};
+use sfc_tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
 use std::time::Duration;
 
 fn generation(c: &mut Criterion) {
@@ -16,7 +16,8 @@ fn generation(c: &mut Criterion) {
         ..Overrides::default()
     };
     let run = TuneRun::new(&scenario, &tuning, ControllerKind::Sfc, &overrides).unwrap();
-    let problem = run.problem_two_link(scenario.plan.two_link().unwrap());
+    // The paper's arm: the problem's batches run in the lockstep SIMD simulator.
+    let problem = run.problem(scenario.plan.two_link().unwrap());
     let bounds = run.encoding().bounds().clone();
     // Generation 0 (the initial population), evaluated once outside the measurement.
     let initial = Executor::new(

@@ -1,25 +1,30 @@
-//! The tuning problems: SFC+ff and PD+ff controllers of a scenario's arm, scored by one
-//! closed-loop simulation each (`plant::SimPlan::metrics`) under the cost of a tuning
-//! document, searched with the GA, and written back as controller definitions with
-//! provenance.
+//! `sfc-tuning`: the tuning problems: SFC+ff and PD+ff controllers of a scenario's arm,
+//! encoded as genomes (every genome a valid sectorial SFC by construction, SPEC 4), scored
+//! by one closed-loop simulation each (`plant::SimPlan::metrics`, or several in lockstep)
+//! under the cost of a tuning document (`sfc-tune/tuning@1`), searched with the GA of the
+//! `ga` crate, and written back as controller definitions with provenance.
+
+#![warn(missing_docs)]
 
 pub mod cost;
 pub mod doc;
 pub mod encoding;
 pub mod rules;
 
+use std::any::Any;
 use std::fmt::Write as _;
 
+use ga::checkpoint::{CheckpointFile, FileCheckpoint};
+use ga::{
+    Executor, GaError, GaOutcome, GaSettings, GaState, GaStep, Observer, ObserverMode, Problem,
+    Termination, TerminationReason,
+};
 use plant::batch::{BatchPlan, Simd, LANES};
 use plant::{JointMetrics, PdFf, RobotModel, SfcFf, SimError, SimPlan, TwoLinkArm, Vector};
 use serde_json::{json, Value};
 use sfc::Sfc;
 use sfc_docs::{ControllerBody, ControllerDoc, LoadedScenario};
 
-use crate::checkpoint::{CheckpointFile, FileCheckpoint};
-use crate::executor::Termination;
-use crate::executor::{Executor, GaOutcome, GaSettings, GaState, Observer, ObserverMode, Problem};
-use crate::GaError;
 pub use cost::{CostBreakdown, CostSpec};
 pub use doc::{tuning_schema, LoadedTuning, TuningDoc, TUNING_FORMAT};
 pub use encoding::{ControllerKind, Encoding, InertParameter, PdEncoding, SfcEncoding};
@@ -128,52 +133,80 @@ pub struct ControllerProblem<'a, P: RobotModel<N>, const N: usize> {
     cost: &'a CostSpec,
     limits: [f64; N],
     focus: Option<&'a Focus>,
-    /// The lockstep simulator of the same plan (two_link_arm, DP5, continuous controller,
-    /// no joint focus only): [`Problem::cost_batch`] runs [`LANES`] candidates at once,
-    /// bitwise equal to [`Problem::cost`].
-    batch: Option<BatchPlan<'a, TwoLinkArm>>,
+    /// The plan's lockstep simulator, if it has one ([`lockstep`]): [`Problem::cost_batch`]
+    /// runs that many candidates at once, bitwise equal to [`Problem::cost`].
+    batch: Option<Lockstep<'a>>,
+}
+
+/// A lockstep batch simulator: its lane count and the costs of up to that many genomes
+/// (`costs[i]` of `genomes[i]`, bitwise equal to [`Problem::cost`] of each).
+struct Lockstep<'a> {
+    lanes: usize,
+    costs: Box<dyn Fn(&[Vec<f64>], &mut [f64]) + Sync + 'a>,
+}
+
+// TODO(lockstep): one batch entry point
+/// The lockstep batch costs of `plan` under `encoding` and `cost`, if the plan has a
+/// lockstep simulator. Today `plant` has one for the 2-DOF arm only
+/// ([`BatchPlan`]`<TwoLinkArm>`: DP5, continuous controller), so only `two_link_arm` plans
+/// get one, picked out by type here; every other plan is simulated once per genome. This is
+/// the one place the tuning problems know about it: to be replaced by the plan's own batch
+/// entry point for any model and DOF.
+fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
+    plan: &'a SimPlan<P, N>,
+    simd: Simd,
+    encoding: &'a Encoding,
+    cost: &'a CostSpec,
+) -> Option<Lockstep<'a>> {
+    let plan = (plan as &dyn Any).downcast_ref::<SimPlan<TwoLinkArm, 2>>()?;
+    let bp = BatchPlan::new(plan).with_simd(simd);
+    if !bp.is_lockstep() {
+        return None;
+    }
+    let limits = torque_limits(plan);
+    let costs = move |genomes: &[Vec<f64>], costs: &mut [f64]| match encoding {
+        Encoding::Sfc(e) => {
+            let mut idx = Vec::with_capacity(genomes.len());
+            let mut cs = Vec::with_capacity(genomes.len());
+            for (i, (c, g)) in costs.iter_mut().zip(genomes).enumerate() {
+                match e.controller::<2>(g) {
+                    Ok(ctrl) => {
+                        idx.push(i);
+                        cs.push(ctrl);
+                    }
+                    Err(_) => *c = cost.diverged_cost,
+                }
+            }
+            let refs: Vec<&SfcFf<2>> = cs.iter().collect();
+            for (i, r) in idx.into_iter().zip(bp.metrics_batch(&refs)) {
+                costs[i] = cost.of_result(&r, &limits);
+            }
+        }
+        Encoding::Pd(e) => {
+            let cs: Vec<PdFf<2>> = genomes.iter().map(|g| e.controller::<2>(g)).collect();
+            let refs: Vec<&PdFf<2>> = cs.iter().collect();
+            for (c, r) in costs.iter_mut().zip(bp.metrics_batch(&refs)) {
+                *c = cost.of_result(&r, &limits);
+            }
+        }
+    };
+    Some(Lockstep {
+        lanes: LANES,
+        costs: Box::new(costs),
+    })
 }
 
 impl<P: RobotModel<N>, const N: usize> Problem for ControllerProblem<'_, P, N> {
     fn batch_size(&self) -> usize {
-        if self.batch.is_some() {
-            LANES
-        } else {
-            1
-        }
+        self.batch.as_ref().map_or(1, |b| b.lanes)
     }
 
     fn cost_batch(&self, genomes: &[Vec<f64>], costs: &mut [f64]) {
-        let Some(bp) = &self.batch else {
-            for (c, g) in costs.iter_mut().zip(genomes) {
-                *c = self.cost(g);
-            }
-            return;
-        };
-        let limits = &self.limits[..];
-        match self.encoding {
-            Encoding::Sfc(e) => {
-                let mut idx = Vec::with_capacity(genomes.len());
-                let mut cs = Vec::with_capacity(genomes.len());
-                for (i, (c, g)) in costs.iter_mut().zip(genomes).enumerate() {
-                    match e.controller::<2>(g) {
-                        Ok(ctrl) => {
-                            idx.push(i);
-                            cs.push(ctrl);
-                        }
-                        Err(_) => *c = self.cost.diverged_cost,
-                    }
-                }
-                let refs: Vec<&SfcFf<2>> = cs.iter().collect();
-                for (i, r) in idx.into_iter().zip(bp.metrics_batch(&refs)) {
-                    costs[i] = self.cost.of_result(&r, limits);
-                }
-            }
-            Encoding::Pd(e) => {
-                let cs: Vec<PdFf<2>> = genomes.iter().map(|g| e.controller::<2>(g)).collect();
-                let refs: Vec<&PdFf<2>> = cs.iter().collect();
-                for (c, r) in costs.iter_mut().zip(bp.metrics_batch(&refs)) {
-                    *c = self.cost.of_result(&r, limits);
+        match &self.batch {
+            Some(b) => (b.costs)(genomes, costs),
+            None => {
+                for (c, g) in costs.iter_mut().zip(genomes) {
+                    *c = self.cost(g);
                 }
             }
         }
@@ -363,27 +396,22 @@ impl TuneRun {
         settings.validate()?;
         // The digest covers everything that shapes the search, but not the budget, so a
         // finished run can be resumed with more generations.
-        let ex = Executor::new(
-            &|_: &[f64]| 0.0,
-            encoding.bounds().clone(),
-            settings.clone(),
-            termination.clone(),
-        )?;
-        let digest = crate::checkpoint::sha256_hex(
+        let step = GaStep::new(encoding.bounds().clone(), settings.clone())?;
+        let digest = ga::checkpoint::sha256_hex(
             format!(
                 "sfc-tune/run@1\nkind={}\nscenario={}\ntuning={}\nencoding={}\nga={}\ncost={}\n{}",
                 kind.name(),
                 scenario.digest,
                 tuning.digest,
                 encoding.describe(),
-                ex.describe(),
+                step.describe(),
                 serde_json::to_string(&doc.cost).unwrap_or_default(),
                 match &focus {
                     None => String::new(),
                     Some(f) => format!(
                         "joint={}\nbase={}\n",
                         f.joint + 1,
-                        crate::checkpoint::sha256_hex(
+                        ga::checkpoint::sha256_hex(
                             ControllerDoc {
                                 name: None,
                                 description: None,
@@ -458,8 +486,10 @@ impl TuneRun {
         &self.cost
     }
 
-    /// The fitness problem on `plan`.
-    pub fn problem<'a, P: RobotModel<N>, const N: usize>(
+    /// The fitness problem on `plan`; when the plan has a lockstep simulator (and the run
+    /// has no joint focus) its [`Problem::cost_batch`] simulates several candidates at once,
+    /// with costs bitwise equal to [`Problem::cost`].
+    pub fn problem<'a, P: RobotModel<N> + 'static, const N: usize>(
         &'a self,
         plan: &'a SimPlan<P, N>,
     ) -> ControllerProblem<'a, P, N> {
@@ -469,26 +499,11 @@ impl TuneRun {
             cost: &self.cost,
             limits: torque_limits(plan),
             focus: self.focus.as_ref(),
-            batch: None,
+            batch: match self.focus {
+                None => lockstep(plan, self.simd, &self.encoding, &self.cost),
+                Some(_) => None,
+            },
         }
-    }
-
-    /// The fitness problem on a `two_link_arm` plan: as [`TuneRun::problem`], and when the
-    /// plan is DP5 with a continuous controller (and no joint focus) its
-    /// [`Problem::cost_batch`] simulates [`LANES`] candidates in lockstep
-    /// ([`plant::batch::BatchPlan`]), with costs bitwise equal to [`Problem::cost`].
-    pub fn problem_two_link<'a>(
-        &'a self,
-        plan: &'a SimPlan<TwoLinkArm, 2>,
-    ) -> ControllerProblem<'a, TwoLinkArm, 2> {
-        let mut p = self.problem(plan);
-        if self.focus.is_none() {
-            let bp = BatchPlan::new(plan).with_simd(self.simd);
-            if bp.is_lockstep() {
-                p.batch = Some(bp);
-            }
-        }
-        p
     }
 
     /// The state of this run in checkpoint `file` (read from `path`), if it holds one;
@@ -511,22 +526,13 @@ impl TuneRun {
         checkpoint: Option<(u64, FileCheckpoint)>,
         observers: Vec<(Box<dyn Observer + 'o>, ObserverMode)>,
     ) -> Result<TuneResult, TuneError> {
-        let outcome = match &scenario.plan {
-            sfc_docs::AnyPlan::TwoLink(p) => self.run_problem(
-                &self.problem_two_link(p),
-                pool,
-                resume,
-                checkpoint,
-                observers,
-            ),
-            plan => sfc_docs::with_plan!(plan, |p| self.run_problem(
-                &self.problem(p),
-                pool,
-                resume,
-                checkpoint,
-                observers
-            )),
-        }?;
+        let outcome = sfc_docs::with_plan!(&scenario.plan, |p| self.run_problem(
+            &self.problem(p),
+            pool,
+            resume,
+            checkpoint,
+            observers
+        ))?;
         Ok(self.finish(scenario, outcome))
     }
 
@@ -681,7 +687,7 @@ impl Observer for BoxedObserver<'_> {
     fn observe_iter(&mut self, s: &GaState) {
         self.0.observe_iter(s)
     }
-    fn observe_final(&mut self, s: &GaState, r: crate::TerminationReason) {
+    fn observe_final(&mut self, s: &GaState, r: TerminationReason) {
         self.0.observe_final(s, r)
     }
 }

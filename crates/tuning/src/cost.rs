@@ -30,7 +30,7 @@
 use plant::{JointMetrics, SimError};
 use serde::{Deserialize, Serialize};
 
-use crate::tuning::TuneError;
+use crate::TuneError;
 
 /// Cost weights of a tuning document (see the module docs for the formula and defaults).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]

@@ -1,11 +1,11 @@
-//! `ga-tuner`: a generic real-coded genetic algorithm (operators, executor, observers,
-//! checkpoints) and the SFC+ff / PD+ff tuning problems built on the plant simulation.
+//! `ga`: a generic real-coded genetic algorithm: box [`Bounds`], [`operators`], the
+//! generation step as ask/tell ([`GaStep`]), and an [`Executor`] with termination,
+//! [`Observer`]s and [`checkpoint`]s, after argmin (the step only advances the state, the
+//! executor owns the loop).
 //!
-//! The GA half ([`Executor`], [`Problem`], [`operators`], [`checkpoint`]) knows nothing about
-//! robots. The tuning half ([`tuning`]) encodes controllers as genomes (every genome a valid
-//! sectorial SFC by construction, SPEC 4), scores them with one simulation each
-//! (`plant::SimPlan::metrics`) under the cost of a tuning document (`sfc-tune/tuning@1`), and
-//! turns the best genome back into a controller definition.
+//! The crate knows nothing about robots or simulations: a [`Problem`] is only asked for the
+//! costs of genomes, and a driver other than the executor (another optimiser, process or
+//! machine) can compute them and hand them to [`GaStep::tell`].
 
 #![warn(missing_docs)]
 
@@ -13,14 +13,15 @@ pub mod bounds;
 pub mod checkpoint;
 pub mod executor;
 pub mod operators;
-pub mod tuning;
+pub mod step;
 
 pub use bounds::{BoundHandling, Bounds};
 pub use checkpoint::{CheckpointFile, FileCheckpoint, CHECKPOINT_FORMAT};
 pub use executor::{
-    evaluate, CheckpointSink, Executor, GaOutcome, GaSettings, GaState, GenerationStats, Observer,
-    ObserverMode, Problem, Termination, TerminationReason,
+    evaluate, CheckpointSink, Executor, GaOutcome, Observer, ObserverMode, Problem, Termination,
+    TerminationReason,
 };
+pub use step::{GaSettings, GaState, GaStep, GenerationStats};
 
 /// Errors of the GA machinery.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -39,6 +40,10 @@ pub enum GaError {
     /// A restored state that does not fit the run.
     #[error("checkpointed state does not fit this run: {0}")]
     StateMismatch(String),
+    /// A [`GaStep::tell`] (or [`GaStep::tell_initial`]) that does not answer the pending
+    /// ask: none pending, an ask on another generation, or another number of costs.
+    #[error("ask/tell out of step: {0}")]
+    AskTell(String),
     /// Reading, writing or matching a checkpoint failed.
     #[error("checkpoint {path}: {message}")]
     Checkpoint {

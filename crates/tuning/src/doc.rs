@@ -5,9 +5,9 @@
 use serde::{Deserialize, Serialize};
 use sfc::{Family, Inference, Sfc, SfcSpec};
 
-use crate::executor::{GaSettings, Termination};
-use crate::tuning::cost::CostSpec;
-use crate::tuning::TuneError;
+use crate::cost::CostSpec;
+use crate::TuneError;
+use ga::{GaSettings, Termination};
 
 /// Format tag of tuning documents.
 pub const TUNING_FORMAT: &str = "sfc-tune/tuning@1";
@@ -17,7 +17,7 @@ pub const DEFAULT_TUNING_NAME: &str = "<embedded default tuning>";
 
 /// The embedded default tuning document (same bytes as `fixtures/tuning/default.json`).
 pub fn default_tuning_text() -> &'static str {
-    include_str!("../../../../fixtures/tuning/default.json")
+    include_str!("../../../fixtures/tuning/default.json")
 }
 
 /// How a gene maps to a positive parameter value.
@@ -246,7 +246,7 @@ impl TuningDoc {
     pub fn validate(&self, source: &str) -> Result<(), TuneError> {
         self.cost.validate(source)?;
         self.ga.validate().map_err(|e| match e {
-            crate::GaError::InvalidSettings { field, message } => {
+            ga::GaError::InvalidSettings { field, message } => {
                 err(source, format!("ga.{field}"), message)
             }
             other => err(source, "ga", other.to_string()),
@@ -258,7 +258,7 @@ impl TuningDoc {
         ] {
             if let Some(e) = c {
                 let msg = match e {
-                    crate::GaError::InvalidSettings { field, message } => {
+                    ga::GaError::InvalidSettings { field, message } => {
                         return Err(err(source, format!("ga.{field}"), message))
                     }
                     other => other.to_string(),

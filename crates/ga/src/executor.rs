@@ -1,0 +1,328 @@
+//! The GA executor: owns the generational loop, termination, observers and checkpointing
+//! (after argmin's `Executor`); the problem is only ever asked for costs.
+//!
+//! Per generation the executor asks the [`GaStep`] for the genomes that need a cost,
+//! evaluates them in parallel (rayon, into index-aligned slots, in chunks of
+//! [`Problem::batch_size`]), tells the step their costs, then calls the observers and the
+//! checkpoint sink. Every random number is drawn by the step on the calling thread from the
+//! one `ChaCha8Rng` in [`GaState`], so the result is byte-identical for any number of rayon
+//! threads. A checkpoint holds the state (population, costs, RNG, history), never the
+//! problem.
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::bounds::Bounds;
+use crate::operators::{Crossover, Mutation, Selection};
+use crate::step::{GaSettings, GaState, GaStep};
+use crate::GaError;
+
+/// An optimisation problem: the cost of a genome, lower is better.
+///
+/// Must be a pure function of the genome (the determinism and resume guarantees rest on it)
+/// and should be finite; a non-finite cost is replaced by [`f64::MAX`].
+pub trait Problem: Sync {
+    /// Cost of `genome` (length = the bounds' dimension).
+    fn cost(&self, genome: &[f64]) -> f64;
+
+    /// How many genomes [`Problem::cost_batch`] prefers at once (e.g. the lane count of a
+    /// simulator that advances several candidates in lockstep with SIMD); 1 by default.
+    fn batch_size(&self) -> usize {
+        1
+    }
+
+    /// Costs of up to [`Problem::batch_size`] genomes into the index-aligned `costs`; by
+    /// default one [`Problem::cost`] call each. An override must give the same values as
+    /// `cost` (the GA's results must not depend on how genomes are batched).
+    fn cost_batch(&self, genomes: &[Vec<f64>], costs: &mut [f64]) {
+        for (c, g) in costs.iter_mut().zip(genomes) {
+            *c = self.cost(g);
+        }
+    }
+}
+
+impl<F: Fn(&[f64]) -> f64 + Sync> Problem for F {
+    fn cost(&self, genome: &[f64]) -> f64 {
+        self(genome)
+    }
+}
+
+/// When to stop. Checked before each generation, in the order target, generations, stall,
+/// wall clock.
+///
+/// The wall-clock limit makes the number of generations depend on the machine's speed, so
+/// a run stopped by it is not reproducible byte for byte (everything else is).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Termination {
+    /// Stop after this many generations (generation 0 = the initial population).
+    pub max_generations: u64,
+    /// Stop after this many consecutive generations without a strictly lower best cost.
+    #[serde(default)]
+    pub stall_generations: Option<u64>,
+    /// Stop as soon as the best cost is <= this.
+    #[serde(default)]
+    pub target_cost: Option<f64>,
+    /// Stop when this call of [`Executor::run`] has run this long, s (not reproducible).
+    #[serde(default)]
+    pub wall_clock_s: Option<f64>,
+}
+
+impl Termination {
+    /// Only a generation limit.
+    pub fn generations(n: u64) -> Termination {
+        Termination {
+            max_generations: n,
+            stall_generations: None,
+            target_cost: None,
+            wall_clock_s: None,
+        }
+    }
+}
+
+/// Why a run stopped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TerminationReason {
+    /// `max_generations` reached.
+    MaxGenerations,
+    /// `stall_generations` without improvement.
+    Stalled,
+    /// `target_cost` reached.
+    TargetReached,
+    /// `wall_clock_s` used up.
+    WallClock,
+}
+
+/// Called by the executor at the start, after generations, and at the end (on the calling
+/// thread).
+pub trait Observer {
+    /// Once, after the initial population is evaluated (or a checkpoint is restored).
+    fn observe_init(&mut self, _state: &GaState, _termination: &Termination) {}
+    /// After a generation, as selected by the [`ObserverMode`].
+    fn observe_iter(&mut self, _state: &GaState) {}
+    /// Once, when the run stops.
+    fn observe_final(&mut self, _state: &GaState, _reason: TerminationReason) {}
+}
+
+/// Which generations an observer sees.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObserverMode {
+    /// Every generation.
+    Always,
+    /// Generations that are multiples of n.
+    Every(u64),
+    /// Generations that lowered the best cost.
+    NewBest,
+    /// None (only init and final).
+    Never,
+}
+
+/// Receives the state to checkpoint.
+pub trait CheckpointSink {
+    /// Stores `state` (e.g. [`crate::checkpoint::FileCheckpoint`]).
+    fn save(&mut self, state: &GaState) -> Result<(), GaError>;
+}
+
+/// Result of a run.
+#[derive(Clone, Debug)]
+pub struct GaOutcome {
+    /// Final state (best genome, history, ...).
+    pub state: GaState,
+    /// Why it stopped.
+    pub reason: TerminationReason,
+    /// Wall time of this call, excluding nothing.
+    pub elapsed: Duration,
+}
+
+/// The run loop. Build it, attach observers and a checkpoint sink, call [`Executor::run`].
+pub struct Executor<'a, P: Problem + ?Sized> {
+    problem: &'a P,
+    step: GaStep,
+    termination: Termination,
+    observers: Vec<(Box<dyn Observer + 'a>, ObserverMode)>,
+    checkpoint: Option<(u64, Box<dyn CheckpointSink + 'a>)>,
+    pool: Option<&'a rayon::ThreadPool>,
+}
+
+impl<'a, P: Problem + ?Sized> Executor<'a, P> {
+    /// Validates the settings and builds the configured operators.
+    pub fn new(
+        problem: &'a P,
+        bounds: Bounds,
+        settings: GaSettings,
+        termination: Termination,
+    ) -> Result<Self, GaError> {
+        Ok(Executor::from_step(
+            problem,
+            GaStep::new(bounds, settings)?,
+            termination,
+        ))
+    }
+
+    /// Drives an already built step (e.g. one with user-defined operators).
+    pub fn from_step(problem: &'a P, step: GaStep, termination: Termination) -> Self {
+        Executor {
+            problem,
+            step,
+            termination,
+            observers: Vec::new(),
+            checkpoint: None,
+            pool: None,
+        }
+    }
+
+    /// Replaces the selection operator (e.g. a user-defined one).
+    pub fn with_selection(mut self, s: Box<dyn Selection>) -> Self {
+        self.step = self.step.with_selection(s);
+        self
+    }
+
+    /// Replaces the crossover operator.
+    pub fn with_crossover(mut self, c: Box<dyn Crossover>) -> Self {
+        self.step = self.step.with_crossover(c);
+        self
+    }
+
+    /// Replaces the mutation operator.
+    pub fn with_mutation(mut self, m: Box<dyn Mutation>) -> Self {
+        self.step = self.step.with_mutation(m);
+        self
+    }
+
+    /// Adds an observer.
+    pub fn with_observer(mut self, o: impl Observer + 'a, mode: ObserverMode) -> Self {
+        self.observers.push((Box::new(o), mode));
+        self
+    }
+
+    /// Checkpoints every `every` generations (>= 1) and when the run stops.
+    pub fn with_checkpoint(mut self, every: u64, sink: impl CheckpointSink + 'a) -> Self {
+        self.checkpoint = Some((every.max(1), Box::new(sink)));
+        self
+    }
+
+    /// Evaluates costs on `pool` (else on the current rayon pool). Only the evaluations run
+    /// there; the loop, the RNG, observers and checkpoints stay on the calling thread.
+    pub fn with_pool(mut self, pool: &'a rayon::ThreadPool) -> Self {
+        self.pool = Some(pool);
+        self
+    }
+
+    /// A description of the operators and settings, stable across runs (for digests and
+    /// provenance); that of the step, [`GaStep::describe`].
+    pub fn describe(&self) -> String {
+        self.step.describe()
+    }
+
+    /// Evaluates the initial population (or continues `resume`) until termination.
+    pub fn run(mut self, resume: Option<GaState>) -> Result<GaOutcome, GaError> {
+        let start = Instant::now();
+        let n = self.step.settings().population;
+        let dim = self.step.bounds().dim();
+        let (problem, pool) = (self.problem, self.pool);
+        let mut state = match resume {
+            Some(s) => {
+                s.check_shape(n, dim)?;
+                s
+            }
+            None => {
+                let genomes = self.step.ask_initial();
+                let mut costs = vec![0.0; genomes.len()];
+                evaluate_on(pool, problem, genomes, &mut costs);
+                self.step.tell_initial(&costs)?
+            }
+        };
+        for (o, _) in &mut self.observers {
+            o.observe_init(&state, &self.termination);
+        }
+        let mut costs = vec![0.0; self.step.batch_len()];
+        let reason = loop {
+            if let Some(r) = self.should_stop(&state, start) {
+                break r;
+            }
+            let genomes = self.step.ask(&state)?;
+            evaluate_on(pool, problem, genomes, &mut costs);
+            self.step.tell(&mut state, &costs)?;
+            let improved = state.stall == 0;
+            for (o, mode) in &mut self.observers {
+                let show = match *mode {
+                    ObserverMode::Always => true,
+                    ObserverMode::Every(k) => k > 0 && state.generation % k == 0,
+                    ObserverMode::NewBest => improved,
+                    ObserverMode::Never => false,
+                };
+                if show {
+                    o.observe_iter(&state);
+                }
+            }
+            if let Some((every, sink)) = &mut self.checkpoint {
+                if state.generation % *every == 0 {
+                    sink.save(&state)?;
+                }
+            }
+        };
+        if let Some((_, sink)) = &mut self.checkpoint {
+            sink.save(&state)?;
+        }
+        for (o, _) in &mut self.observers {
+            o.observe_final(&state, reason);
+        }
+        Ok(GaOutcome {
+            state,
+            reason,
+            elapsed: start.elapsed(),
+        })
+    }
+
+    fn should_stop(&self, s: &GaState, start: Instant) -> Option<TerminationReason> {
+        let t = &self.termination;
+        if t.target_cost.is_some_and(|c| s.best_cost <= c) {
+            Some(TerminationReason::TargetReached)
+        } else if s.generation >= t.max_generations {
+            Some(TerminationReason::MaxGenerations)
+        } else if t.stall_generations.is_some_and(|k| s.stall >= k) {
+            Some(TerminationReason::Stalled)
+        } else if t
+            .wall_clock_s
+            .is_some_and(|w| start.elapsed().as_secs_f64() >= w)
+        {
+            Some(TerminationReason::WallClock)
+        } else {
+            None
+        }
+    }
+}
+
+/// [`evaluate`] on `pool`, or on the current rayon pool.
+fn evaluate_on<P: Problem + ?Sized>(
+    pool: Option<&rayon::ThreadPool>,
+    problem: &P,
+    genomes: &[Vec<f64>],
+    costs: &mut [f64],
+) {
+    match pool {
+        Some(p) => p.install(|| evaluate(problem, genomes, costs)),
+        None => evaluate(problem, genomes, costs),
+    }
+}
+
+/// Evaluates `genomes` in parallel on the current rayon pool into the index-aligned `costs`,
+/// in chunks of [`Problem::batch_size`]; non-finite costs become [`f64::MAX`].
+pub fn evaluate<P: Problem + ?Sized>(problem: &P, genomes: &[Vec<f64>], costs: &mut [f64]) {
+    let b = problem.batch_size().max(1);
+    costs
+        .par_chunks_mut(b)
+        .zip(genomes.par_chunks(b))
+        .with_max_len(1)
+        .for_each(|(c, g)| {
+            problem.cost_batch(g, c);
+            for v in c.iter_mut() {
+                if !v.is_finite() {
+                    *v = f64::MAX;
+                }
+            }
+        });
+}

@@ -1,0 +1,505 @@
+//! The GA's generation step as ask/tell (after argmin's `Solver::next_iter`, split in two so
+//! that fitness can come from anywhere): [`GaStep::ask`] breeds the next generation's new
+//! individuals from a [`GaState`] and hands out their genomes, [`GaStep::tell`] takes their
+//! costs and advances the state. The step never sees a problem; [`crate::Executor`] is one
+//! driver (ask, evaluate in parallel, tell, observers, checkpoints, termination), another
+//! optimiser, process or machine can be another.
+//!
+//! One generation: sort by (cost, index); copy the `elitism` best unchanged; fill the rest by
+//! tournament-selecting two parents, crossing them with probability `crossover_probability`,
+//! mutating both children and repairing them into the bounds (that is [`GaStep::ask`]); take
+//! the new individuals' costs and replace the population ([`GaStep::tell`]). Every random
+//! number is drawn in `ask`, on the calling thread, from the state's one `ChaCha8Rng`, so a
+//! seeded run is byte-identical whoever computes the costs and on how many threads. Buffers
+//! are allocated once per step; only [`GaState::history`] grows (one [`GenerationStats`] per
+//! generation).
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::bounds::{BoundHandling, Bounds};
+use crate::operators::{
+    Crossover, CrossoverConfig, Mutation, MutationConfig, Selection, SelectionConfig,
+};
+use crate::GaError;
+
+/// Settings that shape the search (all enter the checkpoint digest).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GaSettings {
+    /// Population size (>= 2).
+    pub population: usize,
+    /// Number of best individuals copied unchanged into the next generation (< population).
+    pub elitism: usize,
+    /// Probability that a selected pair is crossed (else copied), in [0, 1].
+    pub crossover_probability: f64,
+    /// Parent selection.
+    pub selection: SelectionConfig,
+    /// Crossover operator.
+    pub crossover: CrossoverConfig,
+    /// Mutation operator.
+    pub mutation: MutationConfig,
+    /// Repair of genes outside the bounds.
+    #[serde(default)]
+    pub bound_handling: BoundHandling,
+    /// Seed of the run's `ChaCha8Rng`.
+    pub seed: u64,
+}
+
+impl Default for GaSettings {
+    /// Population 48, 2 elites, SBX (eta 15, p 0.9), polynomial mutation (eta 20, 1/dim),
+    /// 2-tournament, reflection at the bounds, seed 1.
+    fn default() -> Self {
+        GaSettings {
+            population: 48,
+            elitism: 2,
+            crossover_probability: 0.9,
+            selection: SelectionConfig::Tournament { size: 2 },
+            crossover: CrossoverConfig::Sbx {
+                eta: 15.0,
+                gene_probability: 0.5,
+            },
+            mutation: MutationConfig::Polynomial {
+                eta: 20.0,
+                rate: None,
+            },
+            bound_handling: BoundHandling::Reflect,
+            seed: 1,
+        }
+    }
+}
+
+impl GaSettings {
+    /// Checks the plain numeric settings; errors name the field.
+    pub fn validate(&self) -> Result<(), GaError> {
+        let bad = |field: &str, message: &str| GaError::InvalidSettings {
+            field: field.into(),
+            message: message.into(),
+        };
+        if self.population < 2 {
+            return Err(bad("population", "must be at least 2"));
+        }
+        if self.elitism >= self.population {
+            return Err(bad("elitism", "must be smaller than the population"));
+        }
+        if !(self.crossover_probability.is_finite()
+            && (0.0..=1.0).contains(&self.crossover_probability))
+        {
+            return Err(bad("crossover_probability", "must be in [0, 1]"));
+        }
+        Ok(())
+    }
+}
+
+/// Cost statistics of one generation's population.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationStats {
+    /// Generation number (0 = initial population).
+    pub generation: u64,
+    /// Lowest cost.
+    pub best: f64,
+    /// Mean cost.
+    pub mean: f64,
+    /// Median cost (mean of the two middle values for an even population).
+    pub median: f64,
+    /// Cost evaluations so far, including this generation.
+    pub evaluations: u64,
+}
+
+/// Everything needed to continue a run (checkpointed), never the problem.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GaState {
+    /// Generations done (0 after the initial population).
+    pub generation: u64,
+    /// Current population, `population` genomes.
+    pub population: Vec<Vec<f64>>,
+    /// Cost of each individual, index-aligned with `population`.
+    pub costs: Vec<f64>,
+    /// Best genome seen.
+    pub best_genome: Vec<f64>,
+    /// Its cost.
+    pub best_cost: f64,
+    /// Consecutive generations without a strictly lower best cost.
+    pub stall: u64,
+    /// Cost evaluations done.
+    pub evaluations: u64,
+    /// The run's random number generator, mid-stream.
+    pub rng: ChaCha8Rng,
+    /// One entry per generation, 0..=generation.
+    pub history: Vec<GenerationStats>,
+}
+
+impl GaState {
+    /// Whether `self` fits a run with this population size and genome dimension.
+    pub fn check_shape(&self, population: usize, dim: usize) -> Result<(), GaError> {
+        let ok = self.population.len() == population
+            && self.costs.len() == population
+            && self.population.iter().all(|g| g.len() == dim)
+            && self.best_genome.len() == dim
+            && self.history.len() as u64 == self.generation + 1;
+        if ok {
+            Ok(())
+        } else {
+            Err(GaError::StateMismatch(format!(
+                "expected {population} genomes of {dim} genes and one history row per generation"
+            )))
+        }
+    }
+}
+
+/// What the step has handed out and waits for costs of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pending {
+    /// Nothing: the next call is an ask.
+    Nothing,
+    /// The initial population ([`GaStep::ask_initial`]).
+    Initial,
+    /// The new individuals bred from the state after this many generations.
+    Generation(u64),
+}
+
+/// The generation step of the GA: operators, settings and the buffers of one generation, no
+/// problem and no loop.
+///
+/// Protocol: [`GaStep::ask_initial`] then [`GaStep::tell_initial`] create the state of
+/// generation 0; then, per generation, [`GaStep::ask`] then [`GaStep::tell`]. `ask` does not
+/// change the state (it breeds from a copy of the state's RNG, which `tell` commits), so the
+/// state stays a consistent checkpoint while costs are being computed, and asking again
+/// before telling hands out the same genomes. A `tell` that does not answer the pending ask
+/// is refused with [`GaError::AskTell`].
+///
+/// ```
+/// use ga::{Bounds, GaSettings, GaStep};
+///
+/// let bounds = Bounds::new(vec![-1.0; 2], vec![1.0; 2]).unwrap();
+/// let mut step = GaStep::new(bounds, GaSettings::default()).unwrap();
+/// let sphere = |g: &[f64]| g.iter().map(|x| x * x).sum::<f64>();
+/// let costs: Vec<f64> = step.ask_initial().iter().map(|g| sphere(g)).collect();
+/// let mut state = step.tell_initial(&costs).unwrap();
+/// for _ in 0..10 {
+///     let costs: Vec<f64> = step.ask(&state).unwrap().iter().map(|g| sphere(g)).collect();
+///     step.tell(&mut state, &costs).unwrap();
+/// }
+/// assert_eq!(state.generation, 10);
+/// ```
+pub struct GaStep {
+    bounds: Bounds,
+    settings: GaSettings,
+    selection: Box<dyn Selection>,
+    crossover: Box<dyn Crossover>,
+    mutation: Box<dyn Mutation>,
+    /// The population being built: elites, then the individuals handed out by `ask`.
+    next: Vec<Vec<f64>>,
+    /// Their costs (the elites' copied in `ask`, the others' written by `tell`).
+    next_costs: Vec<f64>,
+    /// Population indices sorted by (cost, index).
+    order: Vec<usize>,
+    /// Second child of the last pair when the number of new individuals is odd.
+    scratch: Vec<f64>,
+    /// Sorted costs, for the statistics.
+    sorted: Vec<f64>,
+    /// The RNG as the pending ask left it; `tell` moves it into the state.
+    rng: ChaCha8Rng,
+    pending: Pending,
+}
+
+impl std::fmt::Debug for GaStep {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GaStep")
+            .field("describe", &self.describe())
+            .field("pending", &self.pending)
+            .finish_non_exhaustive()
+    }
+}
+
+impl GaStep {
+    /// Validates the settings and builds the configured operators.
+    pub fn new(bounds: Bounds, settings: GaSettings) -> Result<GaStep, GaError> {
+        settings.validate()?;
+        let n = settings.population;
+        let dim = bounds.dim();
+        Ok(GaStep {
+            selection: settings.selection.build()?,
+            crossover: settings.crossover.build()?,
+            mutation: settings.mutation.build()?,
+            next: vec![vec![0.0; dim]; n],
+            next_costs: vec![0.0; n],
+            order: (0..n).collect(),
+            scratch: vec![0.0; dim],
+            sorted: vec![0.0; n],
+            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            pending: Pending::Nothing,
+            bounds,
+            settings,
+        })
+    }
+
+    /// Replaces the selection operator (e.g. a user-defined one).
+    pub fn with_selection(mut self, s: Box<dyn Selection>) -> Self {
+        self.selection = s;
+        self
+    }
+
+    /// Replaces the crossover operator.
+    pub fn with_crossover(mut self, c: Box<dyn Crossover>) -> Self {
+        self.crossover = c;
+        self
+    }
+
+    /// Replaces the mutation operator.
+    pub fn with_mutation(mut self, m: Box<dyn Mutation>) -> Self {
+        self.mutation = m;
+        self
+    }
+
+    /// The bounds of the genomes.
+    pub fn bounds(&self) -> &Bounds {
+        &self.bounds
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &GaSettings {
+        &self.settings
+    }
+
+    /// How many genomes [`GaStep::ask`] hands out per generation (population - elitism).
+    pub fn batch_len(&self) -> usize {
+        self.settings.population - self.settings.elitism
+    }
+
+    /// A description of the operators and settings, stable across runs (for digests and
+    /// provenance).
+    pub fn describe(&self) -> String {
+        format!(
+            "population={};elitism={};crossover_probability={:?};selection={};crossover={};mutation={};bounds={:?};seed={};dim={};lo={:?};hi={:?}",
+            self.settings.population,
+            self.settings.elitism,
+            self.settings.crossover_probability,
+            self.selection.name(),
+            self.crossover.name(),
+            self.mutation.name(),
+            self.settings.bound_handling,
+            self.settings.seed,
+            self.bounds.dim(),
+            self.bounds.lo(),
+            self.bounds.hi(),
+        )
+    }
+
+    /// The initial population, `population` genomes drawn uniformly in the bounds from a
+    /// `ChaCha8Rng` seeded with the settings' seed; answer with [`GaStep::tell_initial`].
+    pub fn ask_initial(&mut self) -> &[Vec<f64>] {
+        self.rng = ChaCha8Rng::seed_from_u64(self.settings.seed);
+        for g in &mut self.next {
+            self.bounds.sample_into(&mut self.rng, g);
+        }
+        self.pending = Pending::Initial;
+        &self.next
+    }
+
+    /// The state of generation 0 from the costs of the genomes [`GaStep::ask_initial`]
+    /// handed out (index-aligned); non-finite costs become [`f64::MAX`].
+    pub fn tell_initial(&mut self, costs: &[f64]) -> Result<GaState, GaError> {
+        let n = self.settings.population;
+        if self.pending != Pending::Initial {
+            return Err(self.out_of_turn("tell_initial"));
+        }
+        if costs.len() != n {
+            return Err(GaError::AskTell(format!(
+                "{} costs for the {n} genomes of the initial population",
+                costs.len()
+            )));
+        }
+        let costs: Vec<f64> = costs.iter().map(|&c| finite_or_max(c)).collect();
+        let population = self.next.clone();
+        let stats = stats(0, &costs, &mut self.sorted, n as u64);
+        let b = argmin(&costs);
+        self.pending = Pending::Nothing;
+        Ok(GaState {
+            generation: 0,
+            best_genome: population[b].clone(),
+            best_cost: costs[b],
+            population,
+            costs,
+            stall: 0,
+            evaluations: n as u64,
+            rng: self.rng.clone(),
+            history: vec![stats],
+        })
+    }
+
+    /// Breeds the next generation from `state` and hands out the genomes that need a cost
+    /// ([`GaStep::batch_len`] of them: every individual but the elites); answer with
+    /// [`GaStep::tell`] on the same state. `state` is not changed. Errors if the state does
+    /// not fit this step's population size and genome dimension.
+    pub fn ask(&mut self, state: &GaState) -> Result<&[Vec<f64>], GaError> {
+        let n = self.settings.population;
+        let e = self.settings.elitism;
+        state.check_shape(n, self.bounds.dim())?;
+        self.rng.clone_from(&state.rng);
+        for (i, o) in self.order.iter_mut().enumerate() {
+            *o = i;
+        }
+        let costs = &state.costs;
+        self.order
+            .sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        for k in 0..e {
+            self.next[k].copy_from_slice(&state.population[self.order[k]]);
+            self.next_costs[k] = state.costs[self.order[k]];
+        }
+        let rng = &mut self.rng;
+        let mut i = e;
+        while i < n {
+            let a = self.selection.select(&state.costs, rng);
+            let b = self.selection.select(&state.costs, rng);
+            let cross = rand::Rng::gen::<f64>(rng) < self.settings.crossover_probability;
+            let (head, tail) = self.next.split_at_mut(i + 1);
+            let c1 = &mut head[i];
+            let c2: &mut [f64] = match tail.first_mut() {
+                Some(g) => g,
+                None => &mut self.scratch,
+            };
+            if cross {
+                self.crossover.crossover(
+                    &state.population[a],
+                    &state.population[b],
+                    &self.bounds,
+                    rng,
+                    c1,
+                    c2,
+                );
+            } else {
+                c1.copy_from_slice(&state.population[a]);
+                c2.copy_from_slice(&state.population[b]);
+            }
+            self.mutation.mutate(c1, &self.bounds, rng);
+            self.mutation.mutate(c2, &self.bounds, rng);
+            self.bounds.repair(c1, self.settings.bound_handling);
+            self.bounds.repair(c2, self.settings.bound_handling);
+            i += 2;
+        }
+        self.pending = Pending::Generation(state.generation);
+        Ok(&self.next[e..])
+    }
+
+    /// Advances `state` by one generation with the costs of the genomes the last
+    /// [`GaStep::ask`] on it handed out (index-aligned); non-finite costs become
+    /// [`f64::MAX`]. Errors, leaving `state` unchanged, if no ask on a state of this
+    /// generation is pending or the number of costs differs.
+    pub fn tell(&mut self, state: &mut GaState, costs: &[f64]) -> Result<(), GaError> {
+        let n = self.settings.population;
+        let e = self.settings.elitism;
+        if self.pending != Pending::Generation(state.generation) {
+            return Err(self.out_of_turn("tell"));
+        }
+        if costs.len() != n - e {
+            return Err(GaError::AskTell(format!(
+                "{} costs for the {} genomes handed out",
+                costs.len(),
+                n - e
+            )));
+        }
+        state.check_shape(n, self.bounds.dim())?;
+        for (slot, &c) in self.next_costs[e..].iter_mut().zip(costs) {
+            *slot = finite_or_max(c);
+        }
+        for (p, q) in state.population.iter_mut().zip(self.next.iter_mut()) {
+            std::mem::swap(p, q);
+        }
+        state.costs.copy_from_slice(&self.next_costs);
+        std::mem::swap(&mut state.rng, &mut self.rng);
+        state.generation += 1;
+        state.evaluations += (n - e) as u64;
+        let b = argmin(&state.costs);
+        if state.costs[b] < state.best_cost {
+            state.best_cost = state.costs[b];
+            state.best_genome.copy_from_slice(&state.population[b]);
+            state.stall = 0;
+        } else {
+            state.stall += 1;
+        }
+        state.history.push(stats(
+            state.generation,
+            &state.costs,
+            &mut self.sorted,
+            state.evaluations,
+        ));
+        self.pending = Pending::Nothing;
+        Ok(())
+    }
+
+    fn out_of_turn(&self, call: &str) -> GaError {
+        GaError::AskTell(match self.pending {
+            Pending::Nothing => format!("{call} without a pending ask"),
+            Pending::Initial => {
+                format!("{call} while the initial population is pending (tell_initial)")
+            }
+            Pending::Generation(g) => format!(
+                "{call} does not answer the pending ask, which was on the state after {g} generations"
+            ),
+        })
+    }
+}
+
+/// `c`, or [`f64::MAX`] if it is not finite.
+fn finite_or_max(c: f64) -> f64 {
+    if c.is_finite() {
+        c
+    } else {
+        f64::MAX
+    }
+}
+
+fn argmin(costs: &[f64]) -> usize {
+    let mut b = 0;
+    for (i, &c) in costs.iter().enumerate() {
+        if c < costs[b] {
+            b = i;
+        }
+    }
+    b
+}
+
+fn stats(generation: u64, costs: &[f64], sorted: &mut [f64], evaluations: u64) -> GenerationStats {
+    sorted.copy_from_slice(costs);
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    let median = if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    };
+    GenerationStats {
+        generation,
+        best: sorted[0],
+        mean: costs.iter().sum::<f64>() / n as f64,
+        median,
+        evaluations,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_of_a_known_population() {
+        let mut sorted = [0.0; 4];
+        let s = stats(3, &[4.0, 1.0, 3.0, 2.0], &mut sorted, 10);
+        assert_eq!((s.best, s.mean, s.median), (1.0, 2.5, 2.5));
+        let mut sorted = [0.0; 3];
+        let s = stats(0, &[5.0, 1.0, 3.0], &mut sorted, 3);
+        assert_eq!(s.median, 3.0);
+    }
+
+    #[test]
+    fn settings_validation_names_the_field() {
+        let s = GaSettings {
+            elitism: 48,
+            ..GaSettings::default()
+        };
+        assert!(s.validate().unwrap_err().to_string().contains("elitism"));
+    }
+}
