@@ -138,11 +138,14 @@ pub struct ControllerProblem<'a, P: RobotModel<N>, const N: usize> {
     batch: Option<Lockstep<'a>>,
 }
 
-/// A lockstep batch simulator: its lane count and the costs of up to that many genomes
-/// (`costs[i]` of `genomes[i]`, bitwise equal to [`Problem::cost`] of each).
+/// Writes the costs of several genomes into the index-aligned slots (`costs[i]` of
+/// `genomes[i]`, bitwise equal to [`Problem::cost`] of each).
+type BatchCosts<'a> = Box<dyn Fn(&[Vec<f64>], &mut [f64]) + Sync + 'a>;
+
+/// A lockstep batch simulator: its lane count and the costs of up to that many genomes.
 struct Lockstep<'a> {
     lanes: usize,
-    costs: Box<dyn Fn(&[Vec<f64>], &mut [f64]) + Sync + 'a>,
+    costs: BatchCosts<'a>,
 }
 
 // TODO(lockstep): one batch entry point

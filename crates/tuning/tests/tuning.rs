@@ -292,3 +292,51 @@ fn a_document_for_another_arm_is_refused() {
     }
     let _ = Encoding::Pd(PdEncoding::new(&tuning.doc.pd));
 }
+
+#[test]
+fn batched_costs_equal_single_simulations_and_only_the_paper_arm_batches() {
+    // The lockstep dispatch: on the two_link_arm plan (DP5, continuous) a batch of 8 runs in
+    // lockstep, and its costs are bitwise those of one simulation per genome; a joint-by-joint
+    // run and a serial-chain plan of the same arm simulate one genome at a time.
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let tuning = LoadedTuning::default_doc();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for kind in [ControllerKind::Sfc, ControllerKind::Pd] {
+        let run = TuneRun::new(&scenario, &tuning, kind, &Overrides::default()).unwrap();
+        let problem = run.problem(scenario.plan.two_link().unwrap());
+        assert_eq!(problem.batch_size(), plant::batch::LANES, "{kind:?}");
+        let b = run.encoding().bounds();
+        let genomes: Vec<Vec<f64>> = (0..11)
+            .map(|_| {
+                b.lo()
+                    .iter()
+                    .zip(b.hi())
+                    .map(|(l, h)| l + (h - l) * rng.gen::<f64>())
+                    .collect()
+            })
+            .collect();
+        let mut batched = vec![0.0; genomes.len()];
+        for (g, c) in genomes.chunks(8).zip(batched.chunks_mut(8)) {
+            problem.cost_batch(g, c);
+        }
+        for (g, c) in genomes.iter().zip(&batched) {
+            assert_eq!(problem.cost(g).to_bits(), c.to_bits(), "{kind:?}");
+        }
+    }
+    let focus = Overrides {
+        joint: Some(1),
+        base: Some(fixtures::paper_sfc()),
+        ..Overrides::default()
+    };
+    let run = TuneRun::new(&scenario, &tuning, ControllerKind::Sfc, &focus).unwrap();
+    assert_eq!(
+        run.problem(scenario.plan.two_link().unwrap()).batch_size(),
+        1
+    );
+    let dh = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/paper-dh/scenario.json");
+    let chain = sfc_docs::load_scenario(Some(dh.as_path())).unwrap();
+    let run = TuneRun::new(&chain, &tuning, ControllerKind::Pd, &Overrides::default()).unwrap();
+    let batch = sfc_docs::with_plan!(&chain.plan, |p| run.problem(p).batch_size());
+    assert_eq!(batch, 1);
+}
