@@ -391,3 +391,42 @@ fn rule_table_search_writes_valid_controllers() {
     let doc = sfc_docs::load_controller(&d.join("o").join("sfc-ff.json")).unwrap();
     assert_eq!(doc.joints(), 2);
 }
+
+#[test]
+fn rule_table_search_output_passes_check() {
+    // `tune` with rule-table search must only ship designs that `sfc-tune check` accepts
+    // (exit 0: sectorial conditions and every property P1..P6).
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let text = ga_tuner::tuning::doc::default_tuning_text()
+        .replace("\"search_rules\": false", "\"search_rules\": true");
+    std::fs::write(d.join("t.json"), text).unwrap();
+    for seed in ["1", "2", "3"] {
+        let out = format!("o{seed}");
+        ok(&tune(
+            d,
+            &[
+                SMALL,
+                &[
+                    "--tuning",
+                    "t.json",
+                    "--controller",
+                    "sfc",
+                    "--generations",
+                    "2",
+                    "--seed",
+                    seed,
+                    "--out",
+                    &out,
+                ],
+            ]
+            .concat(),
+        ));
+        let c = bin()
+            .current_dir(d)
+            .args(["check", &format!("{out}/sfc-ff.json")])
+            .output()
+            .expect("run sfc-tune check");
+        ok(&c);
+    }
+}

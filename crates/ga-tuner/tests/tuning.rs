@@ -135,9 +135,16 @@ fn search_rules_mode_only_yields_valid_controllers() {
     let mut doc = LoadedTuning::default_doc().doc;
     doc.sfc.search_rules = true;
     doc.sfc.gene_scale = GeneScale::Linear;
+    // With m' = 2 singletons Table 1 is the only 5 x 5 table that passes P3 (every column
+    // must step up from row 0 into row 1), so give the search a third singleton.
+    for jt in &mut doc.sfc.joints {
+        jt.singleton_increments_nm.push([1.0, 50.0]);
+        jt.singleton_max_nm += 50.0;
+    }
+    doc.validate("t.json").unwrap();
     let enc = SfcEncoding::new(&doc.sfc);
     // Every support and singleton is searched, plus 12 rule genes per joint.
-    assert_eq!(enc.bounds().dim(), 2 * (3 + 3 + 2 + 12));
+    assert_eq!(enc.bounds().dim(), 2 * (3 + 3 + 3 + 12));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let mut tables = std::collections::BTreeSet::new();
     for _ in 0..500 {
@@ -156,6 +163,72 @@ fn search_rules_mode_only_yields_valid_controllers() {
     }
     // The mode explores many different tables, not one.
     assert!(tables.len() > 50, "{} tables", tables.len());
+}
+
+#[test]
+fn search_rules_refuses_one_singleton_and_minimum_inference() {
+    let mut doc = LoadedTuning::default_doc().doc;
+    doc.sfc.search_rules = true;
+    doc.validate("t.json").unwrap();
+    let mut one = doc.clone();
+    one.sfc.joints[1].singleton_increments_nm.truncate(1);
+    let e = one.validate("t.json").unwrap_err().to_string();
+    assert!(
+        e.starts_with("t.json: sfc.joints[1].singleton_increments_nm: search_rules needs at least 2 singletons, got 1"),
+        "{e}"
+    );
+    let mut min = doc.clone();
+    min.sfc.inference = sfc::Inference::Minimum;
+    let e = min.validate("t.json").unwrap_err().to_string();
+    assert!(
+        e.starts_with("t.json: sfc.inference: search_rules needs product inference"),
+        "{e}"
+    );
+}
+
+#[test]
+fn search_rules_decodes_pass_every_check_of_sfc_tune_check() {
+    // Seeded random genomes of the default space in rule-search mode (2 and 3 singletons),
+    // on both gene scales: every decoded joint must pass what `sfc-tune check` tests (the
+    // sectorial conditions, then `analyse` with every property P1..P6 holding).
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    for (scale, inference, extra) in [
+        (GeneScale::Linear, sfc::Inference::Product, false),
+        (GeneScale::Log, sfc::Inference::Product, true),
+        (GeneScale::Linear, sfc::Inference::Product, true),
+    ] {
+        let mut doc = LoadedTuning::default_doc().doc;
+        doc.sfc.search_rules = true;
+        doc.sfc.gene_scale = scale;
+        doc.sfc.inference = inference;
+        if extra {
+            // A third singleton: many tables instead of Table 1 alone.
+            for jt in &mut doc.sfc.joints {
+                jt.singleton_increments_nm.push([1.0, 50.0]);
+                jt.singleton_max_nm += 50.0;
+            }
+        }
+        let enc = SfcEncoding::new(&doc.sfc);
+        for _ in 0..40 {
+            let g: Vec<f64> = enc
+                .bounds()
+                .lo()
+                .iter()
+                .zip(enc.bounds().hi())
+                .map(|(l, h)| rng.gen_range(*l..=*h))
+                .collect();
+            for (j, s) in enc.specs(&g).into_iter().enumerate() {
+                assert!(sfc::check_spec(&s).is_empty(), "joint {j}: {:?}", s.rules);
+                let a = sfc::analysis::analyse(&Sfc::new(s.clone()).unwrap());
+                for c in a.properties.iter().filter(|c| !c.passed) {
+                    panic!(
+                        "joint {j}, {scale:?}, {inference:?}: {:?} {} fails (worst {} at {:?}) for {:?}",
+                        c.property, c.clause, c.worst, c.at, s.rules
+                    );
+                }
+            }
+        }
+    }
 }
 
 proptest! {

@@ -284,6 +284,15 @@ impl TuningDoc {
         if s.joints.is_empty() {
             return Err(err(source, "sfc.joints", "needs one entry per joint"));
         }
+        if s.search_rules && s.inference != Inference::Product {
+            return Err(err(
+                source,
+                "sfc.inference",
+                "search_rules needs product inference: with minimum inference the sector \
+                 conditions (21)-(22) of P3 depend on the supports and singletons, not only on \
+                 the rule table, so a searched table cannot be guaranteed to pass them",
+            ));
+        }
         let (m1, m2) = (cols / 2, rows / 2);
         for (j, jt) in s.joints.iter().enumerate() {
             let f = |name: &str| format!("sfc.joints[{j}].{name}");
@@ -320,6 +329,17 @@ impl TuningDoc {
                     source,
                     f("singleton_increments_nm"),
                     "needs at least one singleton",
+                ));
+            }
+            if s.search_rules && mp < 2 {
+                return Err(err(
+                    source,
+                    f("singleton_increments_nm"),
+                    format!(
+                        "search_rules needs at least 2 singletons, got {mp}: with one, row 0 of \
+                         every table already reaches +-Y1, so no column can step up into row 1 \
+                         and the sector condition (22) of P3 fails"
+                    ),
                 ));
             }
             for (k, r) in jt.singleton_increments_nm.iter().enumerate() {

@@ -50,6 +50,15 @@ pub enum TuneError {
     /// The GA failed (settings, checkpoint).
     #[error(transparent)]
     Ga(#[from] GaError),
+    /// The tuned controller fails a check of `sfc-tune check` (a sectorial condition or a
+    /// property P1..P6); it is not written.
+    #[error("the tuned controller fails `sfc-tune check`: joint {joint}: {message}")]
+    Unverified {
+        /// Joint, 1-based.
+        joint: usize,
+        /// The failed condition or property with its worst value.
+        message: String,
+    },
 }
 
 /// Command-line style overrides of a tuning document's GA settings and budget.
@@ -527,7 +536,9 @@ impl TuneRun {
                 observers
             )),
         }?;
-        Ok(self.finish(scenario, outcome))
+        let res = self.finish(scenario, outcome);
+        verify(&res.doc)?;
+        Ok(res)
     }
 
     fn run_problem<'o, Q: Problem>(
@@ -626,6 +637,33 @@ impl TuneRun {
             "joint_only": self.focus.as_ref().map(|f| f.joint + 1),
         })
     }
+}
+
+/// What `sfc-tune check` requires of an SFC+ff design, on the tuned controller: every joint
+/// satisfies the sectorial conditions and every numeric property P1..P6 holds
+/// ([`sfc::analysis::analyse`]). PD+ff has nothing to check.
+fn verify(doc: &ControllerDoc) -> Result<(), TuneError> {
+    let ControllerBody::SfcFf(specs) = &doc.body else {
+        return Ok(());
+    };
+    for (j, spec) in specs.iter().enumerate() {
+        let fail = |message: String| TuneError::Unverified {
+            joint: j + 1,
+            message,
+        };
+        if let Some(e) = sfc::check_spec(spec).first() {
+            return Err(fail(e.to_string()));
+        }
+        let sfc = Sfc::new(spec.clone()).map_err(|e| fail(e.to_string()))?;
+        let analysis = sfc::analysis::analyse(&sfc);
+        if let Some(c) = analysis.properties.iter().find(|c| !c.passed) {
+            return Err(fail(format!(
+                "property {:?} {} fails: worst {} at {:?} ({})",
+                c.property, c.clause, c.worst, c.at, c.worst_is
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Validates a joint-by-joint setup: `joint` (1-based) of an `n`-joint arm, base controller

@@ -2,7 +2,9 @@
 //!
 //! [`decode_rules`] maps genes in [0, 1] onto rule tables that satisfy every sectorial
 //! condition on consequents by construction (monotone left to right and top to bottom,
-//! r(0,0) = 0, antisymmetric, Lemma 3 distinctness (42), |r| <= m'). [`inert_supports`] and
+//! r(0,0) = 0, antisymmetric, Lemma 3 distinctness (42), |r| <= m') and whose every column
+//! steps strictly from row 0 to rows +-1, which the sector condition (22) of P3 needs (a
+//! column constant there makes phi(x1,x2) = phi(x1,0) on that set's core). [`inert_supports`] and
 //! [`inert_singletons`] find the parameters that cannot change phi under a given table.
 
 use sfc::{Family, Inference, Input};
@@ -21,21 +23,32 @@ fn pick(lo: i32, hi: i32, g: f64) -> i32 {
 }
 
 /// A rule table (`rules[row][col]`, rows l2 = -m2..m2, columns l1 = -m1..m1) from
-/// [`rule_genes`]`(m1, m2)` genes in [0, 1], for `mp` = m' >= 1 positive output singletons.
+/// [`rule_genes`]`(m1, m2)` genes in [0, 1], for `mp` = m' >= 2 positive output singletons.
 ///
-/// Construction: row 0 is `-a_m1 .. -a_1, 0, a_1 .. a_m1` with `1 <= a_1 <= .. <= a_m1 <= m'`.
+/// Construction: row 0 is `-a_m1 .. -a_1, 0, a_1 .. a_m1` with `1 <= a_1 <= .. <= a_m1 <= m' - 1`
+/// (room for the strict step up into row 1 in column m1).
 /// Rows l2 = 1..m2 are filled left to right, each entry drawn from the interval
 /// `[max(left + s, below), m' - strict steps still to come]`, where `s = 1` on the two steps
 /// into columns 0 and 1 (Lemma 3 makes them strict, monotonicity makes them increase) and 0
 /// elsewhere; `below` is the entry of row l2 - 1 (top-to-bottom monotonicity). The interval
-/// is never empty: the row below is itself feasible. Rows l2 < 0 follow by antisymmetry
-/// `r(l1, -l2) = -r(-l1, l2)`, which also carries monotonicity and distinctness over.
+/// is never empty: the row below is itself feasible. In row 1, `below` is raised to
+/// `r(l1, 0) + 1`: (22) of P3 needs `r(l1, 1) > r(l1, 0)` in every column (at the core of set
+/// l1, phi(x1, x2) - phi(x1, 0) = mu_1(x2) (ybar^{r(l1,1)} - ybar^{r(l1,0)}) for small x2 > 0);
+/// the interval stays non-empty since `a_m1 <= m' - 1` and, for l1 <= 0, `r(l1, 0) + 1 <= 1
+/// <= m' - 1`. Rows l2 < 0 follow by antisymmetry `r(l1, -l2) = -r(-l1, l2)`, which also
+/// carries monotonicity, distinctness and the strict step into row -1 over.
+///
+/// With m' = 1 no table satisfies (22) (row 0 already reaches +-m'), hence the panic;
+/// [`crate::tuning::TuningDoc::validate`] refuses rule search with fewer than 2 singletons.
 ///
 /// # Panics
-/// If `genes.len() != rule_genes(m1, m2)` or `mp == 0`.
+/// If `genes.len() != rule_genes(m1, m2)` or `mp < 2`.
 pub fn decode_rules(genes: &[f64], m1: usize, m2: usize, mp: usize) -> Vec<Vec<i32>> {
     assert_eq!(genes.len(), rule_genes(m1, m2), "rule gene count");
-    assert!(mp >= 1, "need at least one positive singleton");
+    assert!(
+        mp >= 2,
+        "rule search needs at least two positive singletons"
+    );
     let (m1i, m2i, mpi) = (m1 as i32, m2 as i32, mp as i32);
     let cols = 2 * m1 + 1;
     let mut t = vec![vec![0i32; cols]; 2 * m2 + 1];
@@ -45,7 +58,7 @@ pub fn decode_rules(genes: &[f64], m1: usize, m2: usize, mp: usize) -> Vec<Vec<i
     // Row 0.
     let mut prev = 1;
     for l1 in 1..=m1i {
-        let a = pick(prev, mpi, g.next().unwrap_or(0.0));
+        let a = pick(prev, mpi - 1, g.next().unwrap_or(0.0));
         t[row(0)][col(l1)] = a;
         t[row(0)][col(-l1)] = -a;
         prev = a;
@@ -54,7 +67,7 @@ pub fn decode_rules(genes: &[f64], m1: usize, m2: usize, mp: usize) -> Vec<Vec<i
     for l2 in 1..=m2i {
         let mut left = -mpi;
         for l1 in -m1i..=m1i {
-            let (lo, hi) = entry_bounds(l1, m1i, mpi, left, t[row(l2 - 1)][col(l1)]);
+            let (lo, hi) = entry_bounds(l1, l2, m1i, mpi, left, t[row(l2 - 1)][col(l1)]);
             debug_assert!(lo <= hi, "rule decoding interval empty");
             let v = pick(lo, hi.max(lo), g.next().unwrap_or(0.0));
             t[row(l2)][col(l1)] = v;
@@ -71,10 +84,12 @@ pub fn decode_rules(genes: &[f64], m1: usize, m2: usize, mp: usize) -> Vec<Vec<i
 
 /// The admissible range `[lo, hi]` of entry (l1, l2 > 0) given its left neighbour `left` (or
 /// -m' at the row start) and the entry below it in row l2 - 1: monotone left to right and
-/// top to bottom, strictly increasing where Lemma 3 (42) needs it (into columns 0 and 1), and
-/// leaving room for the strict steps still to come on the right. Shared by [`decode_rules`]
-/// and [`encode_rules`], which must agree exactly.
-fn entry_bounds(l1: i32, m1i: i32, mpi: i32, left: i32, below: i32) -> (i32, i32) {
+/// top to bottom, strictly increasing where Lemma 3 (42) needs it (into columns 0 and 1) and
+/// where (22) needs it (from row 0 into row 1), and leaving room for the strict steps still
+/// to come on the right. Shared by [`decode_rules`] and [`encode_rules`], which must agree
+/// exactly.
+fn entry_bounds(l1: i32, l2: i32, m1i: i32, mpi: i32, left: i32, below: i32) -> (i32, i32) {
+    let below = below + i32::from(l2 == 1);
     let s = i32::from(l1 == 0 || l1 == 1);
     let strict_right = i32::from(l1 < 0) + i32::from(l1 < 1);
     let lo = if l1 == -m1i {
@@ -86,7 +101,8 @@ fn entry_bounds(l1: i32, m1i: i32, mpi: i32, left: i32, below: i32) -> (i32, i32
 }
 
 /// Genes that [`decode_rules`] turns into `table` (the centre of each entry's bin), if the
-/// table is reachable (it is whenever it satisfies the sectorial conditions).
+/// table is reachable (it is whenever it satisfies the sectorial conditions, steps strictly
+/// from row 0 into row 1 in every column, and `mp >= 2`).
 pub fn encode_rules(table: &[Vec<i32>], mp: usize) -> Option<Vec<f64>> {
     let m2 = table.len() / 2;
     let m1 = table.first()?.len() / 2;
@@ -100,16 +116,19 @@ pub fn encode_rules(table: &[Vec<i32>], mp: usize) -> Option<Vec<f64>> {
         }
         Some(((v - lo) as f64 + 0.5) / (hi - lo + 1) as f64)
     };
+    if mp < 2 {
+        return None;
+    }
     let mut prev = 1;
     for l1 in 1..=m1i {
         let a = table[row(0)][col(l1)];
-        genes.push(gene(prev, mpi, a)?);
+        genes.push(gene(prev, mpi - 1, a)?);
         prev = a;
     }
     for l2 in 1..=m2i {
         let mut left = -mpi;
         for l1 in -m1i..=m1i {
-            let (lo, hi) = entry_bounds(l1, m1i, mpi, left, table[row(l2 - 1)][col(l1)]);
+            let (lo, hi) = entry_bounds(l1, l2, m1i, mpi, left, table[row(l2 - 1)][col(l1)]);
             let v = table[row(l2)][col(l1)];
             genes.push(gene(lo, hi, v)?);
             left = v;
@@ -250,7 +269,7 @@ mod tests {
 
         #[test]
         fn decoded_tables_are_always_valid(
-            m1 in 1usize..4, m2 in 1usize..4, mp in 1usize..4,
+            m1 in 1usize..4, m2 in 1usize..4, mp in 2usize..5,
             seed in proptest::collection::vec(0.0f64..=1.0, 40),
             tri in any::<bool>(),
         ) {
@@ -265,8 +284,30 @@ mod tests {
         }
 
         #[test]
+        fn decoded_tables_pass_every_property_check(
+            m1 in 1usize..4, m2 in 1usize..4, mp in 2usize..5,
+            seed in proptest::collection::vec(0.0f64..=1.0, 40),
+            tri in any::<bool>(),
+        ) {
+            // What `sfc-tune check` requires of a design: the sectorial conditions and every
+            // numeric property P1..P6 (P3 as both clauses (21), (22)).
+            let n = rule_genes(m1, m2);
+            let t = decode_rules(&seed[..n], m1, m2, mp);
+            let family = if tri { Family::Triangular } else { Family::Trapezoidal };
+            // Product inference: rule search refuses minimum inference, under which P3 also
+            // depends on the supports and singletons.
+            let s = spec(t.clone(), family, mp);
+            prop_assert!(sfc::check_spec(&s).is_empty(), "conditions fail for {:?}", t);
+            let sfc = Sfc::new(s).unwrap();
+            let probe = sfc::analysis::Probe::from_sfc(&sfc);
+            for c in sfc::analysis::check_properties(&probe, 60) {
+                prop_assert!(c.passed, "{:?} {} fails (worst {} at {:?}) for {:?}", c.property, c.clause, c.worst, c.at, t);
+            }
+        }
+
+        #[test]
         fn inert_parameters_do_not_change_phi(
-            m1 in 1usize..4, m2 in 1usize..4, mp in 1usize..4,
+            m1 in 1usize..4, m2 in 1usize..4, mp in 2usize..5,
             seed in proptest::collection::vec(0.0f64..=1.0, 40),
             tri in any::<bool>(),
             factor in 1.05f64..1.6,
