@@ -201,7 +201,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 &sfc_constants,
                 args.uncertainty,
                 &settings,
-            ),
+            )?,
             (ModelParams::Chain(nominal), _) => {
                 sfc_docs::with_plan!(&sc.plan, |p| chain_certificate(
                     p,

@@ -46,6 +46,42 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
+/// A bad argument of a certificate entry point (or the chain it was asked about).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CertificateError {
+    /// The end of the time range is negative, NaN or infinite.
+    #[error("t_end = {t_end}: the end time of the trajectory range [0, t_end] must be finite and >= 0 s")]
+    EndTime {
+        /// The value given, s.
+        t_end: f64,
+    },
+    /// The parameter-uncertainty fraction of (94)/(110) is outside [0, 1).
+    #[error("fraction = {fraction}: the mass/inertia uncertainty fraction must be in [0, 1) (e.g. 0.1 for +-10 %)")]
+    Fraction {
+        /// The value given.
+        fraction: f64,
+    },
+    /// The serial chain's parameters are invalid.
+    #[error(transparent)]
+    Chain(#[from] ChainError),
+}
+
+fn check_t_end(t_end: f64) -> Result<(), CertificateError> {
+    if t_end.is_finite() && t_end >= 0.0 {
+        Ok(())
+    } else {
+        Err(CertificateError::EndTime { t_end })
+    }
+}
+
+fn check_fraction(fraction: f64) -> Result<(), CertificateError> {
+    if (0.0..1.0).contains(&fraction) {
+        Ok(())
+    } else {
+        Err(CertificateError::Fraction { fraction })
+    }
+}
+
 /// How the robot constants are searched.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SamplingSettings {
@@ -259,12 +295,16 @@ pub fn h_full<const N: usize>(
 }
 
 /// Estimates the robot constants of `model` along `traj` over t in [0, t_end] (s).
+///
+/// # Errors
+/// [`CertificateError::EndTime`] unless `t_end` is finite and >= 0.
 pub fn robot_constants<const N: usize>(
     model: &dyn RobotModel<N>,
     traj: &dyn Trajectory<N>,
     t_end: f64,
     settings: &SamplingSettings,
-) -> RobotConstants {
+) -> Result<RobotConstants, CertificateError> {
+    check_t_end(t_end)?;
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed);
     let box_q = (vec![-PI; N], vec![PI; N]);
     let uniform = |lo: &[f64], hi: &[f64], rng: &mut ChaCha8Rng| -> Vec<f64> {
@@ -360,7 +400,7 @@ pub fn robot_constants<const N: usize>(
         },
     );
     let fv = model.viscous();
-    RobotConstants {
+    Ok(RobotConstants {
         n: N,
         k_h1: k_c1.value * qd_dot_max.value,
         lambda_min_m,
@@ -371,7 +411,7 @@ pub fn robot_constants<const N: usize>(
         lambda_min_fv: fv.min(),
         lambda_max_fv: fv.max(),
         t_span: [0.0, t_end],
-    }
+    })
 }
 
 /// Per-arm SFC constants of SPEC 4 in SI units (SPEC 5 Decision), over the joints:
@@ -611,13 +651,19 @@ pub struct SensitivityReport {
 /// k_Dh of (94) for the two-link arm: sup over t in [0, t_end] and over the true arms whose
 /// m1, m2, I1, I2 deviate by at most `fraction` from `nominal` of `||Delta h(t)||` (N m).
 /// At: t.
+///
+/// # Errors
+/// [`CertificateError::EndTime`] unless `t_end` is finite and >= 0,
+/// [`CertificateError::Fraction`] unless `fraction` is in [0, 1).
 pub fn k_dh_two_link(
     nominal: &TwoLinkParams,
     traj: &dyn Trajectory<2>,
     t_end: f64,
     fraction: f64,
     settings: &SamplingSettings,
-) -> Estimate {
+) -> Result<Estimate, CertificateError> {
+    check_t_end(t_end)?;
+    check_fraction(fraction)?;
     let nom = TwoLinkArm::new(nominal.clone());
     let vertices: Vec<TwoLinkArm> = (0..16)
         .map(|v: u32| {
@@ -652,7 +698,7 @@ pub fn k_dh_two_link(
     };
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x94);
     let (lo, hi) = (vec![0.0], vec![t_end]);
-    Search {
+    Ok(Search {
         lo: &lo,
         hi: &hi,
         settings,
@@ -662,7 +708,7 @@ pub fn k_dh_two_link(
         Extremum::Max,
         |r| vec![r.gen_range(0.0..=t_end)],
         |x| dh(x[0]),
-    )
+    ))
 }
 
 fn sym2_min_max(a: f64, b: f64, d: f64) -> (f64, f64) {
@@ -672,13 +718,18 @@ fn sym2_min_max(a: f64, b: f64, d: f64) -> (f64, f64) {
 }
 
 /// The sensitivity bound (110) given Theorem 1's gamma, the constants and k_Dh.
+///
+/// # Errors
+/// [`CertificateError::Fraction`] unless `fraction` is in [0, 1) (at 1 the bound on
+/// lmax{M^-1} is infinite, beyond it negative).
 pub fn sensitivity(
     robot: &RobotConstants,
     sfc: &SfcConstants,
     theorem: &TheoremReport,
     fraction: f64,
     k_dh: Estimate,
-) -> SensitivityReport {
+) -> Result<SensitivityReport, CertificateError> {
+    check_fraction(fraction)?;
     let assumptions = vec![
         "Q1D, Q2D, Q3D reconstructed from the Lyapunov function of Theorem 1 in w = [||q~||, ||q~'||] \
          with eps = tanh(r)/r (plant::certificate module notes)"
@@ -712,7 +763,7 @@ pub fn sensitivity(
         } else {
             "lambda_max(R) (rho) not given".into()
         };
-        return out;
+        return Ok(out);
     };
     let k2 = robot.k_h2.value;
     let kdh = out.k_dh.value;
@@ -764,13 +815,13 @@ pub fn sensitivity(
         out.note = "ultimate bound valid for initial errors inside the ball of radius r; gamma \
                     chosen to minimise k_sup"
             .into();
-        return out;
+        return Ok(out);
     }
     out.note = match best_unconsistent {
         None => "Q1D or Q2D is not positive definite for any radius (Theorem 1 fails)".into(),
         Some(k) => format!("no radius r with k_sup(r) <= r; smallest k_sup found {k:.4}"),
     };
-    out
+    Ok(out)
 }
 
 impl SfcConstants {
@@ -807,6 +858,10 @@ pub struct CertificateReport {
 
 /// The full certificate of the two-link arm with nominal parameters `nominal` along `traj`
 /// over [0, t_end] s; `uncertainty` is the fractional bound on masses and inertias for (110).
+///
+/// # Errors
+/// [`CertificateError::EndTime`] unless `t_end` is finite and >= 0,
+/// [`CertificateError::Fraction`] unless `uncertainty` is None or in [0, 1).
 pub fn certify_two_link(
     nominal: &TwoLinkParams,
     traj: &dyn Trajectory<2>,
@@ -814,21 +869,24 @@ pub fn certify_two_link(
     sfc: &SfcConstants,
     uncertainty: Option<f64>,
     settings: &SamplingSettings,
-) -> CertificateReport {
+) -> Result<CertificateReport, CertificateError> {
     let arm = TwoLinkArm::new(nominal.clone());
-    let robot = robot_constants(&arm, traj, t_end, settings);
+    let robot = robot_constants(&arm, traj, t_end, settings)?;
     let theorem = theorem1(&robot, sfc);
-    let sensitivity = uncertainty.map(|f| {
-        let k_dh = k_dh_two_link(nominal, traj, t_end, f, settings);
-        sensitivity(&robot, sfc, &theorem, f, k_dh)
-    });
-    CertificateReport {
+    let sensitivity = match uncertainty {
+        None => None,
+        Some(f) => {
+            let k_dh = k_dh_two_link(nominal, traj, t_end, f, settings)?;
+            Some(sensitivity(&robot, sfc, &theorem, f, k_dh)?)
+        }
+    };
+    Ok(CertificateReport {
         robot,
         sfc: sfc.clone(),
         theorem,
         sensitivity,
         settings: settings.clone(),
-    }
+    })
 }
 
 /// The 2n unit directions of (94) for a serial chain: for every link, the chain with that
@@ -860,13 +918,19 @@ fn chain_directions<const N: usize>(
 /// `chain_directions`), gives an upper bound of the sup over the parameter box (exact when
 /// the directions are aligned; the 2^(2n) vertices are not enumerated); the sup over t in
 /// [0, t_end] is, as everywhere here, an estimate by sampling plus local search. At: t.
+///
+/// # Errors
+/// [`CertificateError::EndTime`], [`CertificateError::Fraction`] as [`k_dh_two_link`];
+/// [`CertificateError::Chain`] if `nominal` is not a valid chain.
 pub fn k_dh_chain<const N: usize>(
     nominal: &ChainParams,
     traj: &dyn Trajectory<N>,
     t_end: f64,
     fraction: f64,
     settings: &SamplingSettings,
-) -> Result<Estimate, ChainError> {
+) -> Result<Estimate, CertificateError> {
+    check_t_end(t_end)?;
+    check_fraction(fraction)?;
     let (nom, dirs) = chain_directions::<N>(nominal)?;
     let dh = |t: f64| {
         let p = traj.eval(t);
@@ -895,6 +959,9 @@ pub fn k_dh_chain<const N: usize>(
 /// The full certificate of a serial chain with nominal parameters `nominal` along `traj`
 /// over [0, t_end] s (robot constants, Theorem 1, and (110) with [`k_dh_chain`] when
 /// `uncertainty` is given).
+///
+/// # Errors
+/// As [`certify_two_link`], and [`CertificateError::Chain`] if `nominal` is not a valid chain.
 pub fn certify_chain<const N: usize>(
     nominal: &ChainParams,
     traj: &dyn Trajectory<N>,
@@ -902,15 +969,15 @@ pub fn certify_chain<const N: usize>(
     sfc: &SfcConstants,
     uncertainty: Option<f64>,
     settings: &SamplingSettings,
-) -> Result<CertificateReport, ChainError> {
+) -> Result<CertificateReport, CertificateError> {
     let arm = SerialChain::<N>::new(nominal.clone())?;
-    let robot = robot_constants(&arm, traj, t_end, settings);
+    let robot = robot_constants(&arm, traj, t_end, settings)?;
     let theorem = theorem1(&robot, sfc);
     let sensitivity = match uncertainty {
         None => None,
         Some(f) => {
             let k_dh = k_dh_chain(nominal, traj, t_end, f, settings)?;
-            let mut s = sensitivity(&robot, sfc, &theorem, f, k_dh);
+            let mut s = sensitivity(&robot, sfc, &theorem, f, k_dh)?;
             if let Some(a) = s.assumptions.get_mut(1) {
                 *a = "Delta h of (94): feedforward mismatch along the desired trajectory, every \
                       link's mass and COM inertia tensor within the fraction (centres of mass, \

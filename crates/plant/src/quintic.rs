@@ -10,7 +10,30 @@ use crate::trajectory::{TrajPoint, Trajectory};
 use crate::Vector;
 use serde::{Deserialize, Serialize};
 
+/// A bad argument of [`QuinticJoint::new`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum QuinticError {
+    /// A position or time is NaN or infinite.
+    #[error("{argument} = {value}: must be finite")]
+    NonFinite {
+        /// `"q0"`, `"qf"`, `"t0"` or `"tf"`.
+        argument: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The move does not end after it starts.
+    #[error("tf = {tf}: the move must end after it starts (tf > t0 = {t0})")]
+    EmptyMove {
+        /// Start time, s.
+        t0: f64,
+        /// End time, s.
+        tf: f64,
+    },
+}
+
 /// One joint's move: from `q0` (rad) at `t0` (s) to `qf` (rad) at `tf` (s), `tf > t0`.
+/// [`QuinticJoint::new`] checks this; a struct literal with `tf <= t0` is a step from q0 to
+/// qf at t0 (no blend), with NaN fields the derivatives are NaN.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct QuinticJoint {
     /// Start position, rad.
@@ -24,6 +47,23 @@ pub struct QuinticJoint {
 }
 
 impl QuinticJoint {
+    /// The move q0 -> qf over [t0, tf].
+    ///
+    /// # Errors
+    /// [`QuinticError::NonFinite`] if an argument is NaN or infinite,
+    /// [`QuinticError::EmptyMove`] if `tf <= t0`.
+    pub fn new(q0: f64, qf: f64, t0: f64, tf: f64) -> Result<QuinticJoint, QuinticError> {
+        for (argument, value) in [("q0", q0), ("qf", qf), ("t0", t0), ("tf", tf)] {
+            if !value.is_finite() {
+                return Err(QuinticError::NonFinite { argument, value });
+            }
+        }
+        if tf <= t0 {
+            return Err(QuinticError::EmptyMove { t0, tf });
+        }
+        Ok(QuinticJoint { q0, qf, t0, tf })
+    }
+
     /// `[q, q', q'', q''']` at `t` (rad, rad/s, rad/s^2, rad/s^3), in closed form.
     pub fn derivatives(&self, t: f64) -> [f64; 4] {
         let QuinticJoint { q0, qf, t0, tf } = *self;
@@ -157,6 +197,31 @@ mod tests {
             s += w * MOVE.derivatives(MOVE.t0 + h * f64::from(k))[1];
         }
         assert!((s * h / 3.0 - (MOVE.qf - MOVE.q0)).abs() < 1e-10);
+    }
+
+    #[test]
+    fn new_refuses_empty_moves_and_non_finite_values() {
+        assert_eq!(QuinticJoint::new(-0.4, 1.1, 0.5, 2.5), Ok(MOVE));
+        for (t0, tf) in [(1.0, 1.0), (2.0, 1.0), (0.0, -1e-12)] {
+            let e = QuinticJoint::new(0.0, 1.0, t0, tf).unwrap_err();
+            assert_eq!(e, QuinticError::EmptyMove { t0, tf });
+            assert_eq!(
+                e.to_string(),
+                format!("tf = {tf}: the move must end after it starts (tf > t0 = {t0})")
+            );
+        }
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for (k, name) in ["q0", "qf", "t0", "tf"].into_iter().enumerate() {
+                let mut a = [0.0, 1.0, 0.0, 1.0];
+                a[k] = bad;
+                let e = QuinticJoint::new(a[0], a[1], a[2], a[3]).unwrap_err();
+                assert!(
+                    matches!(e, QuinticError::NonFinite { argument, .. } if argument == name),
+                    "{e:?}"
+                );
+                assert!(e.to_string().starts_with(&format!("{name} = ")), "{e}");
+            }
+        }
     }
 
     #[test]

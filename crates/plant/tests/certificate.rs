@@ -19,7 +19,7 @@ fn settings() -> SamplingSettings {
 
 fn paper_constants() -> RobotConstants {
     let arm = TwoLinkArm::new(TwoLinkParams::paper());
-    robot_constants(&arm, &ExpSine::paper(), 10.0, &settings())
+    robot_constants(&arm, &ExpSine::paper(), 10.0, &settings()).unwrap()
 }
 
 #[test]
@@ -233,7 +233,7 @@ fn theorem1_reports_failing_premises() {
         },
     );
     assert!(none.gamma.is_none() && none.failures[0].starts_with("(72)"));
-    let s = sensitivity(&robot, &sfc, &r, 0.1, est(1.0));
+    let s = sensitivity(&robot, &sfc, &r, 0.1, est(1.0)).unwrap();
     assert!(s.k_sup.is_none());
 }
 
@@ -247,7 +247,7 @@ fn sensitivity_bound_by_hand() {
         lambda_max_r: Some(50.0),
     };
     let th = theorem1(&robot, &sfc);
-    let s = sensitivity(&robot, &sfc, &th, 0.1, est(1e-4));
+    let s = sensitivity(&robot, &sfc, &th, 0.1, est(1e-4)).unwrap();
     let (r, k) = (s.radius.unwrap(), s.k_sup.unwrap());
     assert!(k <= r);
     // Recompute (110) at the reported radius and gamma from the matrices written out.
@@ -271,9 +271,9 @@ fn k_dh_is_zero_without_deviation_and_linear_in_it() {
     let p = TwoLinkParams::paper();
     let traj = ExpSine::paper();
     let s = settings();
-    assert!(k_dh_two_link(&p, &traj, 10.0, 0.0, &s).value < 1e-12);
-    let a = k_dh_two_link(&p, &traj, 10.0, 0.1, &s);
-    let b = k_dh_two_link(&p, &traj, 10.0, 0.2, &s);
+    assert!(k_dh_two_link(&p, &traj, 10.0, 0.0, &s).unwrap().value < 1e-12);
+    let a = k_dh_two_link(&p, &traj, 10.0, 0.1, &s).unwrap();
+    let b = k_dh_two_link(&p, &traj, 10.0, 0.2, &s).unwrap();
     assert!(
         (b.value / a.value - 2.0).abs() < 1e-6,
         "{} {}",
@@ -307,7 +307,8 @@ fn paper_arm_verdict() {
         &sfc,
         Some(0.1),
         &settings(),
-    );
+    )
+    .unwrap();
     assert!(!rep.theorem.certified);
     // (71) can never hold: the arm's smallest viscous coefficient 0.175 is below k_h1.
     assert!(rep.robot.k_h1 > 0.175);
@@ -323,4 +324,57 @@ fn paper_arm_verdict() {
         serde_json::from_str::<plant::certificate::CertificateReport>(&json).unwrap(),
         rep
     );
+}
+
+#[test]
+fn bad_end_times_and_fractions_are_errors_not_panics() {
+    use plant::certificate::{certify_two_link, CertificateError};
+    let arm = TwoLinkArm::new(TwoLinkParams::paper());
+    let few = SamplingSettings {
+        samples: 20,
+        seed: 1,
+        refine_starts: 1,
+        refine_iters: 2,
+    };
+    for t_end in [-1.0, -1e-300, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let e = robot_constants(&arm, &ExpSine::paper(), t_end, &few).unwrap_err();
+        assert!(matches!(e, CertificateError::EndTime { .. }), "{e:?}");
+        assert!(
+            e.to_string().starts_with(&format!("t_end = {t_end}: ")),
+            "{e}"
+        );
+        assert!(e.to_string().contains("finite and >= 0"), "{e}");
+        let e = k_dh_two_link(&TwoLinkParams::paper(), &ExpSine::paper(), t_end, 0.1, &few)
+            .unwrap_err();
+        assert!(matches!(e, CertificateError::EndTime { .. }), "{e:?}");
+    }
+    // t_end = 0 is a (degenerate) valid range [0, 0].
+    assert!(robot_constants(&arm, &ExpSine::paper(), 0.0, &few).is_ok());
+    let robot = robot_constants(&arm, &ExpSine::paper(), 1.0, &few).unwrap();
+    let sfc = SfcConstants {
+        lambda_min_a: 15.0,
+        lambda_min_b: 24.0,
+        lambda_max_z: 61.0,
+        lambda_max_r: Some(1600.0),
+    };
+    let th = theorem1(&robot, &sfc);
+    for f in [-0.1, 1.0, 1.5, f64::NAN, f64::INFINITY] {
+        let e = sensitivity(&robot, &sfc, &th, f, est(1.0)).unwrap_err();
+        assert!(matches!(e, CertificateError::Fraction { .. }), "{e:?}");
+        assert!(e.to_string().contains("must be in [0, 1)"), "{e}");
+        let e =
+            k_dh_two_link(&TwoLinkParams::paper(), &ExpSine::paper(), 1.0, f, &few).unwrap_err();
+        assert!(matches!(e, CertificateError::Fraction { .. }), "{e:?}");
+        let e = certify_two_link(
+            &TwoLinkParams::paper(),
+            &ExpSine::paper(),
+            1.0,
+            &sfc,
+            Some(f),
+            &few,
+        )
+        .unwrap_err();
+        assert!(matches!(e, CertificateError::Fraction { .. }), "{e:?}");
+    }
+    assert!(sensitivity(&robot, &sfc, &th, 0.0, est(1.0)).is_ok());
 }

@@ -71,7 +71,9 @@ fn paper_dh_chain_equals_the_closed_form_triangle_sum_and_bounds_the_vertices() 
             f * sum
         );
         // The exact worst vertex (16 closed-form arms) is below the bound.
-        let vertex = k_dh_two_link(&nominal, &Fixed(x), 1.0, f, &settings()).value;
+        let vertex = k_dh_two_link(&nominal, &Fixed(x), 1.0, f, &settings())
+            .unwrap()
+            .value;
         assert!(vertex <= got + 1e-12, "vertex {vertex} > bound {got}");
         if qdd != [0.0, 0.0] {
             assert!(vertex > 0.0);
