@@ -187,6 +187,35 @@ fn search_rules_refuses_one_singleton_and_minimum_inference() {
 }
 
 #[test]
+fn tune_refuses_to_ship_a_design_that_fails_check() {
+    // A fixed 3 x 3 table whose rows are all [-1, 0, 1]: it meets every sectorial condition
+    // (Sfc::new accepts it) but phi does not depend on q~', so (22) of P3 fails everywhere.
+    let mut doc = LoadedTuning::default_doc().doc;
+    doc.sfc.rules = vec![vec![-1, 0, 1]; 3];
+    for jt in &mut doc.sfc.joints {
+        jt.position_error_increments_deg.truncate(1);
+        jt.velocity_error_increments_deg_s.truncate(1);
+    }
+    let text = serde_json::to_string(&doc).unwrap();
+    let tuning = LoadedTuning::parse(&text, "t.json").unwrap();
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let o = Overrides {
+        population: Some(4),
+        generations: Some(1),
+        ..Default::default()
+    };
+    let run = TuneRun::new(&scenario, &tuning, ControllerKind::Sfc, &o).unwrap();
+    match run.run(&scenario, None, None, None, Vec::new()) {
+        Err(TuneError::Unverified { joint, message }) => {
+            assert_eq!(joint, 1);
+            assert!(message.starts_with("property P3 (22)"), "{message}");
+        }
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("tune shipped a design that fails check"),
+    }
+}
+
+#[test]
 fn search_rules_decodes_pass_every_check_of_sfc_tune_check() {
     // Seeded random genomes of the default space in rule-search mode (2 and 3 singletons),
     // on both gene scales: every decoded joint must pass what `sfc-tune check` tests (the
