@@ -221,15 +221,14 @@ fn search_rules_decodes_pass_every_check_of_sfc_tune_check() {
     // on both gene scales: every decoded joint must pass what `sfc-tune check` tests (the
     // sectorial conditions, then `analyse` with every property P1..P6 holding).
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
-    for (scale, inference, extra) in [
-        (GeneScale::Linear, sfc::Inference::Product, false),
-        (GeneScale::Log, sfc::Inference::Product, true),
-        (GeneScale::Linear, sfc::Inference::Product, true),
+    for (scale, extra) in [
+        (GeneScale::Linear, false),
+        (GeneScale::Log, true),
+        (GeneScale::Linear, true),
     ] {
         let mut doc = LoadedTuning::default_doc().doc;
         doc.sfc.search_rules = true;
         doc.sfc.gene_scale = scale;
-        doc.sfc.inference = inference;
         if extra {
             // A third singleton: many tables instead of Table 1 alone.
             for jt in &mut doc.sfc.joints {
@@ -249,9 +248,9 @@ fn search_rules_decodes_pass_every_check_of_sfc_tune_check() {
             for (j, s) in enc.specs(&g).into_iter().enumerate() {
                 assert!(sfc::check_spec(&s).is_empty(), "joint {j}: {:?}", s.rules);
                 let a = sfc::analysis::analyse(&Sfc::new(s.clone()).unwrap());
-                for c in a.properties.iter().filter(|c| !c.passed) {
+                if let Some(c) = a.properties.iter().find(|c| !c.passed) {
                     panic!(
-                        "joint {j}, {scale:?}, {inference:?}: {:?} {} fails (worst {} at {:?}) for {:?}",
+                        "joint {j}, {scale:?}, extra singleton {extra}: {:?} {} fails (worst {} at {:?}) for {:?}",
                         c.property, c.clause, c.worst, c.at, s.rules
                     );
                 }
