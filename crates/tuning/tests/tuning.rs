@@ -135,9 +135,16 @@ fn search_rules_mode_only_yields_valid_controllers() {
     let mut doc = LoadedTuning::default_doc().doc;
     doc.sfc.search_rules = true;
     doc.sfc.gene_scale = GeneScale::Linear;
+    // With m' = 2 singletons Table 1 is the only 5 x 5 table that passes P3 (every column
+    // must step up from row 0 into row 1), so give the search a third singleton.
+    for jt in &mut doc.sfc.joints {
+        jt.singleton_increments_nm.push([1.0, 50.0]);
+        jt.singleton_max_nm += 50.0;
+    }
+    doc.validate("t.json").unwrap();
     let enc = SfcEncoding::new(&doc.sfc);
     // Every support and singleton is searched, plus 12 rule genes per joint.
-    assert_eq!(enc.bounds().dim(), 2 * (3 + 3 + 2 + 12));
+    assert_eq!(enc.bounds().dim(), 2 * (3 + 3 + 3 + 12));
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let mut tables = std::collections::BTreeSet::new();
     for _ in 0..500 {
@@ -156,6 +163,100 @@ fn search_rules_mode_only_yields_valid_controllers() {
     }
     // The mode explores many different tables, not one.
     assert!(tables.len() > 50, "{} tables", tables.len());
+}
+
+#[test]
+fn search_rules_refuses_one_singleton_and_minimum_inference() {
+    let mut doc = LoadedTuning::default_doc().doc;
+    doc.sfc.search_rules = true;
+    doc.validate("t.json").unwrap();
+    let mut one = doc.clone();
+    one.sfc.joints[1].singleton_increments_nm.truncate(1);
+    let e = one.validate("t.json").unwrap_err().to_string();
+    assert!(
+        e.starts_with("t.json: sfc.joints[1].singleton_increments_nm: search_rules needs at least 2 singletons, got 1"),
+        "{e}"
+    );
+    let mut min = doc.clone();
+    min.sfc.inference = sfc::Inference::Minimum;
+    let e = min.validate("t.json").unwrap_err().to_string();
+    assert!(
+        e.starts_with("t.json: sfc.inference: search_rules needs product inference"),
+        "{e}"
+    );
+}
+
+#[test]
+fn tune_refuses_to_ship_a_design_that_fails_check() {
+    // A fixed 3 x 3 table whose rows are all [-1, 0, 1]: it meets every sectorial condition
+    // (Sfc::new accepts it) but phi does not depend on q~', so (22) of P3 fails everywhere.
+    let mut doc = LoadedTuning::default_doc().doc;
+    doc.sfc.rules = vec![vec![-1, 0, 1]; 3];
+    for jt in &mut doc.sfc.joints {
+        jt.position_error_increments_deg.truncate(1);
+        jt.velocity_error_increments_deg_s.truncate(1);
+    }
+    let text = serde_json::to_string(&doc).unwrap();
+    let tuning = LoadedTuning::parse(&text, "t.json").unwrap();
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let o = Overrides {
+        population: Some(4),
+        generations: Some(1),
+        ..Default::default()
+    };
+    let run = TuneRun::new(&scenario, &tuning, ControllerKind::Sfc, &o).unwrap();
+    match run.run(&scenario, None, None, None, Vec::new()) {
+        Err(TuneError::Unverified { joint, message }) => {
+            assert_eq!(joint, 1);
+            assert!(message.starts_with("property P3 (22)"), "{message}");
+        }
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("tune shipped a design that fails check"),
+    }
+}
+
+#[test]
+fn search_rules_decodes_pass_every_check_of_sfc_tune_check() {
+    // Seeded random genomes of the default space in rule-search mode (2 and 3 singletons),
+    // on both gene scales: every decoded joint must pass what `sfc-tune check` tests (the
+    // sectorial conditions, then `analyse` with every property P1..P6 holding).
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    for (scale, extra) in [
+        (GeneScale::Linear, false),
+        (GeneScale::Log, true),
+        (GeneScale::Linear, true),
+    ] {
+        let mut doc = LoadedTuning::default_doc().doc;
+        doc.sfc.search_rules = true;
+        doc.sfc.gene_scale = scale;
+        if extra {
+            // A third singleton: many tables instead of Table 1 alone.
+            for jt in &mut doc.sfc.joints {
+                jt.singleton_increments_nm.push([1.0, 50.0]);
+                jt.singleton_max_nm += 50.0;
+            }
+        }
+        let enc = SfcEncoding::new(&doc.sfc);
+        for _ in 0..40 {
+            let g: Vec<f64> = enc
+                .bounds()
+                .lo()
+                .iter()
+                .zip(enc.bounds().hi())
+                .map(|(l, h)| rng.gen_range(*l..=*h))
+                .collect();
+            for (j, s) in enc.specs(&g).into_iter().enumerate() {
+                assert!(sfc::check_spec(&s).is_empty(), "joint {j}: {:?}", s.rules);
+                let a = sfc::analysis::analyse(&Sfc::new(s.clone()).unwrap());
+                if let Some(c) = a.properties.iter().find(|c| !c.passed) {
+                    panic!(
+                        "joint {j}, {scale:?}, extra singleton {extra}: {:?} {} fails (worst {} at {:?}) for {:?}",
+                        c.property, c.clause, c.worst, c.at, s.rules
+                    );
+                }
+            }
+        }
+    }
 }
 
 proptest! {
