@@ -2,7 +2,7 @@
 //! report of divergence, metric tables, writing outputs to files or standard output.
 
 use anyhow::{anyhow, bail, Context, Result};
-use plant::{JointMetrics, Metrics, RobotModel, SimError, SimLog, SimOutput, SimPlan};
+use plant::{RobotModel, SimError, SimLog, SimOutput, SimPlan};
 use serde::Serialize;
 use sfc::{Sfc, SfcSpec};
 use sfc_docs::{AnyController, ControllerBody, ControllerDoc, LoadedScenario};
@@ -56,16 +56,6 @@ impl SfcJoints {
     /// The SFC of joint `j` (numbered from 1, checked with [`SfcJoints::check_joint`]).
     pub fn sfc(&self, j: usize) -> Result<Sfc> {
         Sfc::new(self.specs[j - 1].clone()).map_err(|e| anyhow!("{}: joint {j}: {e}", self.source))
-    }
-}
-
-/// Maps a field of `sfc::SfcSpec` to the name it has in controller documents.
-pub fn doc_field(sfc_field: &str) -> &str {
-    match sfc_field {
-        "x1_supports" => "position_error_supports_deg",
-        "x2_supports" => "velocity_error_supports_deg_s",
-        "singletons" => "output_singletons_nm",
-        other => other,
     }
 }
 
@@ -159,164 +149,6 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
     Ok(())
-}
-
-/// One quantity of SPEC 7 as the metric tables show it (text for `simulate` and `compare`,
-/// HTML for `report`): a section titled `title`, one row `{sym}{joint}` per joint.
-pub struct MetricRow {
-    /// Section title.
-    pub title: String,
-    /// Row label before the joint number.
-    pub sym: &'static str,
-    /// The value of one joint; `None` for a time that was never reached.
-    pub get: fn(&JointMetrics) -> Option<f64>,
-    /// Decimals shown.
-    pub decimals: usize,
-    /// An RMS quantity, where lower is better (the report marks the best controller).
-    pub rms: bool,
-}
-
-impl MetricRow {
-    /// A value as its table cell shows it ("never" for a time never reached).
-    pub fn cell(&self, value: Option<f64>) -> String {
-        match value {
-            Some(v) => {
-                let decimals = self.decimals;
-                format!("{v:.decimals$}")
-            }
-            None => "never".to_string(),
-        }
-    }
-}
-
-/// The quantities of SPEC 7 in the order of the paper's Tables 2-7; `duration` and
-/// `ss_start` (seconds) are formatted by the caller for the section titles.
-pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
-    fn row(
-        title: String,
-        sym: &'static str,
-        get: fn(&JointMetrics) -> Option<f64>,
-        decimals: usize,
-        rms: bool,
-    ) -> MetricRow {
-        MetricRow {
-            title,
-            sym,
-            get,
-            decimals,
-            rms,
-        }
-    }
-    [
-        row(
-            format!("RMS position error [deg], t in [0, {duration}] s"),
-            "q~",
-            |m| Some(m.rms_error_deg),
-            4,
-            true,
-        ),
-        row(
-            format!("RMS position error [deg], t >= {ss_start} s"),
-            "q~",
-            |m| Some(m.rms_error_ss_deg),
-            4,
-            true,
-        ),
-        row(
-            format!("RMS torque [N m], t in [0, {duration}] s"),
-            "tau",
-            |m| Some(m.rms_torque),
-            4,
-            true,
-        ),
-        row(
-            format!("RMS torque [N m], t >= {ss_start} s"),
-            "tau",
-            |m| Some(m.rms_torque_ss),
-            4,
-            true,
-        ),
-        row(
-            "Max |torque| [N m]".to_string(),
-            "tau",
-            |m| Some(m.max_abs_torque),
-            4,
-            false,
-        ),
-        row(
-            "Time saturated [%]".to_string(),
-            "tau",
-            |m| Some(100.0 * m.saturated_fraction),
-            2,
-            false,
-        ),
-        row(
-            "Overshoot Mp [%]".to_string(),
-            "q~",
-            |m| Some(m.overshoot_pct),
-            2,
-            false,
-        ),
-        row(
-            "Rise time t_r (0-100 %) [s]".to_string(),
-            "q~",
-            |m| m.rise_time_s,
-            4,
-            false,
-        ),
-        row(
-            "Settling time t_s (2 %) [s]".to_string(),
-            "q~",
-            |m| m.settling_time_s,
-            4,
-            false,
-        ),
-    ]
-}
-
-/// The metric rows of SPEC 7 for a set of controllers, laid out like the paper's Tables 2-7:
-/// one row per quantity and joint, one column per controller (a failed run shows "diverged").
-pub fn metrics_table<const N: usize>(
-    names: &[String],
-    metrics: &[Option<&Metrics<N>>],
-    ss_start: f64,
-    duration: f64,
-) -> String {
-    let n_joints = metrics
-        .iter()
-        .flatten()
-        .map(|m| m.joints.len())
-        .next()
-        .unwrap_or(0);
-    let width = names
-        .iter()
-        .map(|n| n.chars().count())
-        .max()
-        .unwrap_or(8)
-        .max(10);
-    let label_w = 10;
-    let mut out = String::new();
-    out.push_str(&format!("{:<label_w$}", ""));
-    for n in names {
-        out.push_str(&format!("  {n:>width$}"));
-    }
-    out.push('\n');
-    for row in metric_rows(&duration.to_string(), &ss_start.to_string()) {
-        out.push_str(&row.title);
-        out.push('\n');
-        for j in 0..n_joints {
-            out.push_str(&format!("{:<label_w$}", format!("  {}{}", row.sym, j + 1)));
-            for m in metrics {
-                let cell = match m {
-                    Some(m) => row.cell((row.get)(&m.joints[j])),
-                    None => "diverged".to_string(),
-                };
-                out.push_str(&format!("  {cell:>width$}"));
-            }
-            out.push('\n');
-        }
-    }
-    out
 }
 
 /// The time series of a simulation as CSV: t, then per joint qd, q, error (deg) and applied

@@ -4,8 +4,7 @@
 use crate::common;
 use anyhow::Result;
 use plant::{RobotModel, SimPlan};
-use serde::Serialize;
-use sfc_docs::LoadedScenario;
+use sfc_docs::{ComparisonDoc, ComparisonEntry, LoadedScenario};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -25,15 +24,6 @@ pub struct Args {
     /// into DIR.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
-}
-
-#[derive(Serialize)]
-struct Entry {
-    controller: String,
-    file: String,
-    /// `null` when the simulation failed.
-    joints: Option<Vec<plant::JointMetrics>>,
-    error: Option<String>,
 }
 
 /// Runs `sfc-tune compare`.
@@ -84,7 +74,7 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         let ms: Vec<_> = results.iter().map(|r| r.as_ref().ok()).collect();
         print!(
             "{}",
-            common::metrics_table(&names, &ms, cfg.steady_state_start, cfg.duration)
+            sfc_docs::metrics_table(&names, &ms, cfg.steady_state_start, cfg.duration)
         );
     }
     if let Some(dir) = &args.plot {
@@ -93,25 +83,18 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         common::write_tracking_figures(dir, &runs, sc)?;
     }
     if let Some(path) = &args.json {
-        let entries: Vec<Entry> = loaded
+        let entries: Vec<ComparisonEntry> = loaded
             .iter()
             .zip(&names)
             .zip(&results)
-            .map(|(((p, _), n), r)| Entry {
+            .map(|(((p, _), n), r)| ComparisonEntry {
                 controller: n.clone(),
                 file: p.display().to_string(),
                 joints: r.as_ref().ok().map(|m| m.joints.clone()),
                 error: r.as_ref().err().map(|e| e.to_string()),
             })
             .collect();
-        common::write_json(
-            path,
-            &serde_json::json!({
-                "format": "sfc-tune/comparison@1",
-                "scenario": scenario,
-                "controllers": entries,
-            }),
-        )?;
+        common::write_json(path, &ComparisonDoc::new(scenario, entries).to_value())?;
     }
     Ok(if failed {
         ExitCode::from(1)

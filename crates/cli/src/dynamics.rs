@@ -5,9 +5,7 @@
 use crate::common;
 use anyhow::{bail, Result};
 use plant::{RobotModel, SimPlan, Vector};
-use serde::Serialize;
-use sfc_docs::LoadedScenario;
-use std::fmt::Write as _;
+use sfc_docs::{DynamicsDoc, LoadedScenario};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -41,27 +39,6 @@ pub struct Args {
     /// Write the terms as JSON to FILE, or to standard output with `-`.
     #[arg(long, value_name = "FILE|-")]
     json: Option<PathBuf>,
-}
-
-#[derive(Serialize)]
-struct Report {
-    format: &'static str,
-    scenario: String,
-    model: String,
-    joints: usize,
-    q_rad: Vec<f64>,
-    qd_rad_s: Vec<f64>,
-    qdd_rad_s2: Vec<f64>,
-    /// Rows of M(q), kg m^2.
-    mass_matrix: Vec<Vec<f64>>,
-    /// C(q,q') q', N m.
-    coriolis_times_qd_nm: Vec<f64>,
-    /// g(q), N m.
-    gravity_nm: Vec<f64>,
-    /// Fv q', N m.
-    viscous_friction_nm: Vec<f64>,
-    /// M(q) q'' + C(q,q') q' + g(q) + Fv q', N m (the feedforward of (11)/(16)).
-    inverse_dynamics_nm: Vec<f64>,
 }
 
 /// Parses `n` finite numbers separated by commas and/or whitespace.
@@ -121,8 +98,8 @@ fn run_on<P: RobotModel<N>, const N: usize>(
     let fv = model.viscous().component_mul(&qdv);
     let tau = model.feedforward(&qv, &qdv, &qddv);
     let col = |v: &Vector<N>| v.as_slice().to_vec();
-    let report = Report {
-        format: "sfc-tune/dynamics@1",
+    let report = DynamicsDoc {
+        format: sfc_docs::DYNAMICS_FORMAT,
         scenario: sc.display_name(),
         model: kind,
         joints: N,
@@ -138,45 +115,10 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         inverse_dynamics_nm: col(&tau),
     };
     if !common::json_to_stdout(args.json.as_deref()) {
-        print!("{}", text(&report));
+        print!("{}", report.text());
     }
     if let Some(path) = &args.json {
         common::write_json(path, &report)?;
     }
     Ok(ExitCode::SUCCESS)
-}
-
-fn text(r: &Report) -> String {
-    let row = |v: &[f64]| {
-        v.iter()
-            .map(|x| format!("{x:>14.6}"))
-            .collect::<Vec<_>>()
-            .join(" ")
-    };
-    let mut s = String::new();
-    let _ = writeln!(s, "{}: {}, {} joints", r.scenario, r.model, r.joints);
-    let _ = writeln!(s, "q [rad]                        {}", row(&r.q_rad));
-    let _ = writeln!(s, "q' [rad/s]                     {}", row(&r.qd_rad_s));
-    let _ = writeln!(s, "q'' [rad/s^2]                  {}", row(&r.qdd_rad_s2));
-    let _ = writeln!(s, "M(q) [kg m^2]");
-    for m in &r.mass_matrix {
-        let _ = writeln!(s, "                               {}", row(m));
-    }
-    let _ = writeln!(
-        s,
-        "C(q,q')q' [N m]                {}",
-        row(&r.coriolis_times_qd_nm)
-    );
-    let _ = writeln!(s, "g(q) [N m]                     {}", row(&r.gravity_nm));
-    let _ = writeln!(
-        s,
-        "Fv q' [N m]                    {}",
-        row(&r.viscous_friction_nm)
-    );
-    let _ = writeln!(
-        s,
-        "tau = M q'' + C q' + g + Fv q' {}",
-        row(&r.inverse_dynamics_nm)
-    );
-    s
 }

@@ -12,6 +12,14 @@ pub enum Which {
     Scenario,
     /// Tuning document, sfc-tune/tuning@1.
     Tuning,
+    /// Metrics of one controller (`simulate --json`), sfc-tune/metrics@1.
+    Metrics,
+    /// Metrics of several controllers (`compare --json`), sfc-tune/comparison@1.
+    Comparison,
+    /// Design report of a controller (`check --json`), sfc-tune/check@1.
+    Check,
+    /// Rigid-body terms at one state (`dynamics --json`), sfc-tune/dynamics@1.
+    Dynamics,
 }
 
 /// Arguments of `sfc-tune schema`.
@@ -28,6 +36,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Which::Controller => sfc_docs::controller_schema(),
         Which::Scenario => sfc_docs::scenario_schema(),
         Which::Tuning => ga_tuner::tuning::tuning_schema(),
+        Which::Metrics => sfc_docs::metrics_schema(),
+        Which::Comparison => sfc_docs::comparison_schema(),
+        Which::Check => sfc_docs::check_schema(),
+        Which::Dynamics => sfc_docs::dynamics_schema(),
     };
     println!("{}", serde_json::to_string_pretty(&v)?);
     Ok(ExitCode::SUCCESS)

@@ -4,8 +4,7 @@
 use crate::common;
 use anyhow::Result;
 use plant::{RobotModel, SimPlan};
-use serde::Serialize;
-use sfc_docs::LoadedScenario;
+use sfc_docs::{LoadedScenario, MetricsDoc};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -28,19 +27,6 @@ pub struct Args {
     /// zoom, applied torque with the actuator limits) into DIR.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
-}
-
-/// The JSON report of `simulate`.
-#[derive(Serialize)]
-pub struct Report<'a> {
-    /// Format tag.
-    pub format: &'static str,
-    /// Controller name.
-    pub controller: String,
-    /// Scenario name or source.
-    pub scenario: String,
-    /// Per-joint metrics.
-    pub joints: &'a [plant::JointMetrics],
 }
 
 /// Runs `sfc-tune simulate`.
@@ -69,7 +55,7 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         println!("{name} on {scenario}");
         print!(
             "{}",
-            common::metrics_table(
+            sfc_docs::metrics_table(
                 std::slice::from_ref(&name),
                 &[Some(&out.metrics)],
                 cfg.steady_state_start,
@@ -84,13 +70,8 @@ fn run_on<P: RobotModel<N>, const N: usize>(
         common::write_file(path, common::log_csv(&out).as_bytes())?;
     }
     if let Some(path) = &args.json {
-        let report = Report {
-            format: "sfc-tune/metrics@1",
-            controller: name,
-            scenario,
-            joints: &out.metrics.joints,
-        };
-        common::write_json(path, &report)?;
+        let doc = MetricsDoc::new(name, scenario, out.metrics.joints.clone());
+        common::write_json(path, &doc)?;
     }
     Ok(ExitCode::SUCCESS)
 }

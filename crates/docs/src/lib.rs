@@ -1,24 +1,49 @@
-//! The versioned JSON documents of sfc-tune (controller definitions, scenarios): parsing with
-//! unknown fields rejected, validation that names the file, the field and the violated rule,
-//! and construction of the library objects (`sfc::Sfc`, `plant::SimPlan`) they describe.
+//! The versioned JSON documents of sfc-tune. Inputs (controller definitions, scenarios):
+//! parsing with unknown fields rejected, validation that names the file, the field and the
+//! violated rule, and construction of the library objects (`sfc::Sfc`, `plant::SimPlan`) they
+//! describe. Outputs (`metrics@1`, `comparison@1`, `check@1`, `dynamics@1`): the one type
+//! each command serialises, with its JSON Schema and its text form where it has one.
 
 mod anyplan;
+mod check;
 mod controller;
+mod dynamics;
 mod error;
 pub mod fixtures;
+mod metrics;
 mod parse;
 mod scenario;
 mod schema;
 
 pub use anyplan::{AnyPlan, PlanVisitor, MAX_DOF};
+pub use check::{unsupported_text, CheckDoc, JointCheck, Violation, CHECK_FORMAT};
 pub use controller::{
     load_controller, AnyController, ControllerBody, ControllerDoc, CONTROLLER_FORMAT,
 };
+pub use dynamics::{DynamicsDoc, DYNAMICS_FORMAT};
 pub use error::DocError;
+pub use metrics::{
+    metric_rows, metrics_table, ComparisonDoc, ComparisonEntry, MetricRow, MetricsDoc,
+    COMPARISON_FORMAT, METRICS_FORMAT,
+};
 pub use parse::canonical_digest;
 pub use scenario::{
     load_scenario, ArmParamsDoc, ChainDoc, ConventionDoc, InitialStateDoc, IntegratorDoc, LinkDoc,
     LoadedScenario, ModeDoc, ModelDoc, ModelParams, PaperPlan, PlantDoc, QuinticJointDoc,
     ScenarioDoc, SimulationDoc, TrajectoryDoc, TrajectoryJointDoc, SCENARIO_FORMAT,
 };
-pub use schema::{controller_schema, scenario_schema};
+pub use schema::{
+    check_schema, comparison_schema, controller_schema, dynamics_schema, metrics_schema,
+    scenario_schema,
+};
+
+/// Maps a field of `sfc::SfcSpec` to the name it has in controller documents
+/// (`x1_supports` is `position_error_supports_deg`, ...); other names are returned as given.
+pub fn doc_field(sfc_field: &str) -> &str {
+    match sfc_field {
+        "x1_supports" => "position_error_supports_deg",
+        "x2_supports" => "velocity_error_supports_deg_s",
+        "singletons" => "output_singletons_nm",
+        other => other,
+    }
+}

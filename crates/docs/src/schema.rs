@@ -129,6 +129,35 @@ pub fn scenario_schema() -> serde_json::Value {
     s.to_value()
 }
 
+/// A schema generated from `T` with its `title`.
+fn titled<T: JsonSchema>(title: &str) -> serde_json::Value {
+    let mut s = schemars::schema_for!(T);
+    s.insert("title".into(), title.into());
+    s.to_value()
+}
+
+/// The JSON Schema of `simulate --json` output.
+pub fn metrics_schema() -> serde_json::Value {
+    titled::<crate::MetricsDoc>("sfc-tune metrics of one controller (sfc-tune/metrics@1)")
+}
+
+/// The JSON Schema of `compare --json` output.
+pub fn comparison_schema() -> serde_json::Value {
+    titled::<crate::ComparisonDoc>(
+        "sfc-tune metrics of several controllers (sfc-tune/comparison@1)",
+    )
+}
+
+/// The JSON Schema of `check --json` output.
+pub fn check_schema() -> serde_json::Value {
+    titled::<crate::CheckDoc>("sfc-tune design report of a controller (sfc-tune/check@1)")
+}
+
+/// The JSON Schema of `dynamics --json` output.
+pub fn dynamics_schema() -> serde_json::Value {
+    titled::<crate::DynamicsDoc>("sfc-tune rigid-body terms at one state (sfc-tune/dynamics@1)")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

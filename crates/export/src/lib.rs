@@ -24,16 +24,9 @@ pub use shapes::{input_sets, set_labels, Shape};
 use sfc::{Sfc, SfcSpec};
 use sfc_docs::{ControllerBody, ControllerDoc};
 
-/// Formats an `f64` in its shortest round-trip form with a decimal point or an exponent
+/// Numbers of every export: the shortest round-trip form with a decimal point or an exponent
 /// (`15.0`, `6.518`, `1e-7`), accepted by C, fuzzylite and MATLAB alike.
-pub(crate) fn num(x: f64) -> String {
-    let s = format!("{x:?}");
-    if s == "-0.0" {
-        "0.0".to_string()
-    } else {
-        s
-    }
-}
+pub(crate) use sfc::numfmt::shortest as num;
 
 /// The validated SFC of joint `joint` (1-based) of an `sfc_ff` definition.
 pub(crate) fn joint_spec(doc: &ControllerDoc, joint: usize) -> Result<&SfcSpec, ExportError> {

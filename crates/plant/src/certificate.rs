@@ -930,3 +930,73 @@ pub fn certify_chain<const N: usize>(
         settings: settings.clone(),
     })
 }
+
+/// The nominal arm a certificate is computed for (the controller model of a scenario).
+#[derive(Clone, Copy, Debug)]
+pub enum NominalArm<'a> {
+    /// The two-link arm of SPEC 3 with these parameters; needs a 2-joint trajectory.
+    TwoLink(&'a TwoLinkParams),
+    /// A serial chain with these parameters.
+    Chain(&'a ChainParams),
+}
+
+/// Why [`certify`] produced no certificate.
+#[derive(Debug, thiserror::Error)]
+pub enum CertifyError {
+    /// The nominal chain is not a valid chain of the trajectory's joint count.
+    #[error(transparent)]
+    Chain(#[from] ChainError),
+    /// A two-link nominal arm with a trajectory of another joint count.
+    #[error("a two-link nominal arm needs a 2-joint trajectory, this one has {joints} joints")]
+    TwoLinkJoints {
+        /// Joints of the trajectory.
+        joints: usize,
+    },
+}
+
+/// A trajectory of `N = 2` joints seen as a `Trajectory<2>`.
+struct TwoJoints<'a, const N: usize>(&'a dyn Trajectory<N>);
+
+impl<const N: usize> Trajectory<2> for TwoJoints<'_, N> {
+    fn eval(&self, t: f64) -> crate::TrajPoint<2> {
+        let p = self.0.eval(t);
+        crate::TrajPoint {
+            q: Vector::<2>::from_column_slice(p.q.as_slice()),
+            qd: Vector::<2>::from_column_slice(p.qd.as_slice()),
+            qdd: Vector::<2>::from_column_slice(p.qdd.as_slice()),
+        }
+    }
+}
+
+/// The full certificate of the nominal arm `nominal` along the `N`-joint trajectory `traj`
+/// over [0, t_end] s: [`certify_two_link`] or [`certify_chain`] as the arm requires, with
+/// the SFC constants `sfc`, the fractional mass/inertia bound `uncertainty` for (110) and
+/// the search `settings`.
+pub fn certify<const N: usize>(
+    nominal: NominalArm<'_>,
+    traj: &dyn Trajectory<N>,
+    t_end: f64,
+    sfc: &SfcConstants,
+    uncertainty: Option<f64>,
+    settings: &SamplingSettings,
+) -> Result<CertificateReport, CertifyError> {
+    match nominal {
+        NominalArm::TwoLink(params) if N == 2 => Ok(certify_two_link(
+            params,
+            &TwoJoints(traj),
+            t_end,
+            sfc,
+            uncertainty,
+            settings,
+        )),
+        NominalArm::TwoLink(_) => Err(CertifyError::TwoLinkJoints { joints: N }),
+        NominalArm::Chain(params) => Ok(certify_chain::<N>(
+            params,
+            traj,
+            t_end,
+            sfc,
+            uncertainty,
+            settings,
+        )?),
+    }
+}

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 /// SPEC 7 figures of one joint over the logged samples `t_k = k h`, k = 0..=N.
 ///
 /// Errors are `e_k = qd(t_k) - q(t_k)` in deg; torques are the applied (saturated) ones.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct JointMetrics {
     /// RMS of e over all samples k = 0..=N, deg.
     pub rms_error_deg: f64,

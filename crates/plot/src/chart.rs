@@ -2,6 +2,7 @@
 //! logarithmic axes, "nice" tick labels, line / stem series, horizontal reference lines,
 //! legends, and heat maps with a colour bar.
 
+use sfc::numfmt::trim_zeros;
 use std::fmt::Write;
 
 /// How a series is drawn.
@@ -134,7 +135,7 @@ const FONT: &str = "DejaVu Sans, Helvetica, Arial, sans-serif";
 /// Formats a pixel coordinate.
 fn px(x: f64) -> String {
     let s = format!("{x:.2}");
-    let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
+    let s = trim_zeros(&s).to_string();
     if s == "-0" {
         "0".into()
     } else {
@@ -182,11 +183,7 @@ pub fn tick_label(v: f64, step: f64) -> String {
         (-step.log10()).ceil().max(0.0) as usize + 1
     };
     let s = format!("{v:.dec$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
+    let s = trim_zeros(&s).to_string();
     if s == "-0" {
         "0".into()
     } else {

@@ -15,6 +15,7 @@
 pub mod chart;
 mod figures;
 pub mod html;
+pub mod report;
 
 pub use chart::{Figure, HLine, Heat, Panel, Series, SeriesKind};
 pub use figures::{

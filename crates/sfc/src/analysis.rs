@@ -236,7 +236,7 @@ fn all_rules_phi(spec: &SfcSpec, x1: f64, x2: f64) -> f64 {
 // ---------------------------------------------------------------------------------------
 
 /// The properties of SPEC 4.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, schemars::JsonSchema)]
 pub enum Property {
     /// phi(0,0) = 0.
     P1,
@@ -253,7 +253,7 @@ pub enum Property {
 }
 
 /// Result of the numeric verification of one property (one clause for P3).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct PropertyCheck {
     /// Which property.
     pub property: Property,
@@ -476,7 +476,7 @@ impl Worst {
 // ---------------------------------------------------------------------------------------
 
 /// Which kind of bound a constant is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum BoundKind {
     /// The infimum over all inputs (the largest valid lower-bound constant).
@@ -488,7 +488,7 @@ pub enum BoundKind {
 }
 
 /// How a constant was computed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
     /// Enumerated on the vertices of the breakpoint grid (exact for bilinear cells).
@@ -502,7 +502,7 @@ pub enum Method {
 }
 
 /// One constant of SPEC 4 "Constants" in SI units.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Constant {
     /// The value (see `unit`).
     pub value: f64,
@@ -512,7 +512,9 @@ pub struct Constant {
     pub bound: BoundKind,
     /// How it was computed.
     pub method: Method,
-    /// Where it is attained or approached: [q~ rad, q~' rad/s].
+    /// Where it is attained or approached: [q~ rad, q~' rad/s]; NaN (`null` in JSON) when no
+    /// single point applies.
+    #[schemars(with = "[Option<f64>; 2]")]
     pub at: [f64; 2],
     /// Whether `at` attains it (else it is a limit, see `limit`).
     pub attained: bool,
@@ -535,7 +537,7 @@ impl Constant {
 }
 
 /// The constants of SPEC 4 for one SFC, SI units (SPEC 5).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Constants {
     /// alpha of Lemma 3 (43)-(44): |phi(x1,x2) - phi(0,x2)| >= alpha |tanh(x1)|, N m.
     pub alpha: Constant,
@@ -901,7 +903,7 @@ pub fn constants(probe: &Probe) -> Constants {
 // ---------------------------------------------------------------------------------------
 
 /// A support or singleton that cannot change phi under the rule table.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct InertParameter {
     /// Spec field: "x1_supports", "x2_supports" or "singletons".
     pub field: &'static str,
@@ -1050,7 +1052,7 @@ fn moved_change(sfc: &Sfc, edit: impl FnOnce(&mut SfcSpec)) -> f64 {
 /// Equivalent PD gains of the map at the origin (SI): one-sided slopes of phi along each
 /// axis. phi is linear on the first cell along both axes (for both inferences, one input at
 /// its Z core), so the secant to the first breakpoint is the exact one-sided derivative.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct LocalGains {
     /// dphi/dq~ at (0,0) from the right, N m/rad (compare with Kp of (11)).
     pub kp: f64,
@@ -1077,7 +1079,7 @@ pub fn local_gains(probe: &Probe) -> LocalGains {
 }
 
 /// Everything [`analyse`] finds about one SFC.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct Analysis {
     /// Numeric checks of P1..P6 (P3 as two clauses).
     pub properties: Vec<PropertyCheck>,
@@ -1090,6 +1092,17 @@ pub struct Analysis {
     /// Equivalent PD gains at the origin.
     pub local_gains: LocalGains,
 }
+
+/// The six sectorial conditions of SPEC 4, condition `k` at index `k - 1`, as the design
+/// report names them (the numbers of [`crate::SfcError::condition`]).
+pub const SECTORIAL_CONDITIONS: [&str; 6] = [
+    "1 two inputs, one output; odd numbers of sets and singletons; table shape",
+    "2 sets symmetric about zero; supports strictly increasing, finite, positive",
+    "3 adjacent sets complementary, convex; triangle at zero",
+    "4 consequents non-decreasing; r(0,0) = 0; antisymmetric",
+    "5 Lemma 3 distinctness (42)",
+    "6 centre-average defuzzifier, product or minimum inference",
+];
 
 /// Number of uniform grid points per axis used by [`analyse`] for the property checks.
 pub const DENSE_POINTS: usize = 400;

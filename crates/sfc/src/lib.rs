@@ -19,6 +19,7 @@ pub mod analysis;
 mod error;
 mod lanes;
 mod map;
+pub mod numfmt;
 mod spec;
 
 pub use error::SfcError;

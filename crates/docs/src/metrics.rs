@@ -1,0 +1,252 @@
+//! The metric documents: `sfc-tune/metrics@1` (`simulate --json`, one controller) and
+//! `sfc-tune/comparison@1` (`compare --json`, several controllers on one scenario), and the
+//! rows of SPEC 7 that the text table (`simulate`, `compare`) and the HTML report share.
+
+use plant::{JointMetrics, Metrics};
+use schemars::JsonSchema;
+use serde::Serialize;
+
+/// Format tag of [`MetricsDoc`].
+pub const METRICS_FORMAT: &str = "sfc-tune/metrics@1";
+/// Format tag of [`ComparisonDoc`].
+pub const COMPARISON_FORMAT: &str = "sfc-tune/comparison@1";
+
+fn metrics_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({ "type": "string", "const": METRICS_FORMAT })
+}
+
+fn comparison_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({ "type": "string", "const": COMPARISON_FORMAT })
+}
+
+/// `sfc-tune/metrics@1`: the SPEC 7 metrics of one controller on one scenario, written by
+/// `simulate --json` in field order.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MetricsDoc {
+    /// Format tag, [`METRICS_FORMAT`].
+    #[schemars(schema_with = "metrics_format")]
+    pub format: &'static str,
+    /// Controller name (the definition's `name`, else its kind).
+    pub controller: String,
+    /// Scenario name or source.
+    pub scenario: String,
+    /// Per-joint metrics (deg, N m, s, percent as named), joint 1 first.
+    pub joints: Vec<JointMetrics>,
+}
+
+impl MetricsDoc {
+    /// The document of `controller` on `scenario` with the metrics `joints`.
+    pub fn new(controller: String, scenario: String, joints: Vec<JointMetrics>) -> MetricsDoc {
+        MetricsDoc {
+            format: METRICS_FORMAT,
+            controller,
+            scenario,
+            joints,
+        }
+    }
+}
+
+/// One controller of a [`ComparisonDoc`]: its metrics, or why its simulation failed.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ComparisonEntry {
+    /// Controller name.
+    pub controller: String,
+    /// The definition's path as given on the command line.
+    pub file: String,
+    /// Per-joint metrics; `null` when the simulation failed.
+    pub joints: Option<Vec<JointMetrics>>,
+    /// Why the simulation failed; `null` when it completed.
+    pub error: Option<String>,
+}
+
+/// `sfc-tune/comparison@1`: several controllers on one scenario, written by `compare --json`.
+/// [`ComparisonDoc::to_value`] gives the JSON as written: every object's keys sorted.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ComparisonDoc {
+    /// Format tag, [`COMPARISON_FORMAT`].
+    #[schemars(schema_with = "comparison_format")]
+    pub format: &'static str,
+    /// Scenario name or source.
+    pub scenario: String,
+    /// One entry per controller, in command-line order.
+    pub controllers: Vec<ComparisonEntry>,
+}
+
+impl ComparisonDoc {
+    /// The document of `controllers` on `scenario`.
+    pub fn new(scenario: String, controllers: Vec<ComparisonEntry>) -> ComparisonDoc {
+        ComparisonDoc {
+            format: COMPARISON_FORMAT,
+            scenario,
+            controllers,
+        }
+    }
+
+    /// The document as a JSON value with every object's keys in sorted order, the layout
+    /// `compare --json` has always written.
+    pub fn to_value(&self) -> serde_json::Value {
+        // Serialising plain strings, numbers and options into a Value cannot fail.
+        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// One quantity of SPEC 7 as the metric tables show it (text for `simulate` and `compare`,
+/// HTML for `report`): a section titled `title`, one row `{sym}{joint}` per joint.
+pub struct MetricRow {
+    /// Section title.
+    pub title: String,
+    /// Row label before the joint number.
+    pub sym: &'static str,
+    /// The value of one joint; `None` for a time that was never reached.
+    pub get: fn(&JointMetrics) -> Option<f64>,
+    /// Decimals shown.
+    pub decimals: usize,
+    /// An RMS quantity, where lower is better (the report marks the best controller).
+    pub rms: bool,
+}
+
+impl MetricRow {
+    /// A value as its table cell shows it ("never" for a time never reached).
+    pub fn cell(&self, value: Option<f64>) -> String {
+        match value {
+            Some(v) => {
+                let decimals = self.decimals;
+                format!("{v:.decimals$}")
+            }
+            None => "never".to_string(),
+        }
+    }
+}
+
+/// The quantities of SPEC 7 in the order of the paper's Tables 2-7; `duration` and
+/// `ss_start` (seconds) are formatted by the caller for the section titles.
+pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
+    fn row(
+        title: String,
+        sym: &'static str,
+        get: fn(&JointMetrics) -> Option<f64>,
+        decimals: usize,
+        rms: bool,
+    ) -> MetricRow {
+        MetricRow {
+            title,
+            sym,
+            get,
+            decimals,
+            rms,
+        }
+    }
+    [
+        row(
+            format!("RMS position error [deg], t in [0, {duration}] s"),
+            "q~",
+            |m| Some(m.rms_error_deg),
+            4,
+            true,
+        ),
+        row(
+            format!("RMS position error [deg], t >= {ss_start} s"),
+            "q~",
+            |m| Some(m.rms_error_ss_deg),
+            4,
+            true,
+        ),
+        row(
+            format!("RMS torque [N m], t in [0, {duration}] s"),
+            "tau",
+            |m| Some(m.rms_torque),
+            4,
+            true,
+        ),
+        row(
+            format!("RMS torque [N m], t >= {ss_start} s"),
+            "tau",
+            |m| Some(m.rms_torque_ss),
+            4,
+            true,
+        ),
+        row(
+            "Max |torque| [N m]".to_string(),
+            "tau",
+            |m| Some(m.max_abs_torque),
+            4,
+            false,
+        ),
+        row(
+            "Time saturated [%]".to_string(),
+            "tau",
+            |m| Some(100.0 * m.saturated_fraction),
+            2,
+            false,
+        ),
+        row(
+            "Overshoot Mp [%]".to_string(),
+            "q~",
+            |m| Some(m.overshoot_pct),
+            2,
+            false,
+        ),
+        row(
+            "Rise time t_r (0-100 %) [s]".to_string(),
+            "q~",
+            |m| m.rise_time_s,
+            4,
+            false,
+        ),
+        row(
+            "Settling time t_s (2 %) [s]".to_string(),
+            "q~",
+            |m| m.settling_time_s,
+            4,
+            false,
+        ),
+    ]
+}
+
+/// The metric rows of SPEC 7 for a set of controllers, laid out like the paper's Tables 2-7:
+/// one row per quantity and joint, one column per controller (a failed run shows "diverged").
+pub fn metrics_table<const N: usize>(
+    names: &[String],
+    metrics: &[Option<&Metrics<N>>],
+    ss_start: f64,
+    duration: f64,
+) -> String {
+    let n_joints = metrics
+        .iter()
+        .flatten()
+        .map(|m| m.joints.len())
+        .next()
+        .unwrap_or(0);
+    let width = names
+        .iter()
+        .map(|n| n.chars().count())
+        .max()
+        .unwrap_or(8)
+        .max(10);
+    let label_w = 10;
+    let mut out = String::new();
+    out.push_str(&format!("{:<label_w$}", ""));
+    for n in names {
+        out.push_str(&format!("  {n:>width$}"));
+    }
+    out.push('\n');
+    for row in metric_rows(&duration.to_string(), &ss_start.to_string()) {
+        out.push_str(&row.title);
+        out.push('\n');
+        for j in 0..n_joints {
+            out.push_str(&format!("{:<label_w$}", format!("  {}{}", row.sym, j + 1)));
+            for m in metrics {
+                let cell = match m {
+                    Some(m) => row.cell((row.get)(&m.joints[j])),
+                    None => "diverged".to_string(),
+                };
+                out.push_str(&format!("  {cell:>width$}"));
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
