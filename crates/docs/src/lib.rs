@@ -47,3 +47,6 @@ pub fn doc_field(sfc_field: &str) -> &str {
         other => other,
     }
 }
+
+#[cfg(test)]
+mod tests;
