@@ -58,3 +58,6 @@ pub(crate) fn plain(text: &str) -> String {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests;

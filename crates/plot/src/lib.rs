@@ -22,3 +22,6 @@ pub use figures::{
     convergence_svg, parse_history_csv, sfc_figures, tracking_figures, ConvergencePoint, PlotError,
     PALETTE,
 };
+
+#[cfg(test)]
+mod tests;
