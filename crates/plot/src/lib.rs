@@ -15,9 +15,13 @@
 pub mod chart;
 mod figures;
 pub mod html;
+pub mod report;
 
 pub use chart::{Figure, HLine, Heat, Panel, Series, SeriesKind};
 pub use figures::{
     convergence_svg, parse_history_csv, sfc_figures, tracking_figures, ConvergencePoint, PlotError,
     PALETTE,
 };
+
+#[cfg(test)]
+mod tests;
