@@ -391,6 +391,15 @@ impl ControllerDoc {
                     .unwrap_or_else(|_| unreachable!("length checked"));
                 Ok(AnyController::Sfc(SfcFf::new(arr)))
             }
+            ControllerBody::PdFf { kp, kv } if kv.len() != kp.len() => Err(DocError::new(
+                source,
+                "joints",
+                format!(
+                    "kp has {} gains and kv has {}: every joint needs both",
+                    kp.len(),
+                    kv.len()
+                ),
+            )),
             ControllerBody::PdFf { kp, kv } => Ok(AnyController::Pd(PdFf::new(
                 Vector::<N>::from_column_slice(kp),
                 Vector::<N>::from_column_slice(kv),
@@ -423,4 +432,24 @@ fn parse_typed_header(text: &str, source: &str, kind: &str) -> Result<RawHeader,
 pub fn load_controller(path: &Path) -> Result<ControllerDoc, DocError> {
     let text = read_file(path)?;
     ControllerDoc::parse(&text, &path.display().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn build_refuses_unequal_gain_counts_instead_of_panicking() {
+        // ControllerDoc::pd_ff takes kp and kv separately; a mismatch used to panic in
+        // Vector::from_column_slice.
+        let doc = ControllerDoc::pd_ff(vec![100.0, 50.0], vec![10.0], None, None);
+        let e = doc
+            .build::<2>("x.json")
+            .err()
+            .expect("an error, not a panic");
+        assert_eq!(e.field, "joints");
+        assert!(e.to_string().contains("kp has 2 gains and kv has 1"), "{e}");
+        let ok = ControllerDoc::pd_ff(vec![100.0, 50.0], vec![10.0, 5.0], None, None);
+        assert!(ok.build::<2>("x.json").is_ok());
+    }
 }
