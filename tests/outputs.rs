@@ -85,6 +85,9 @@ fn simulate_json_matches_the_metrics_schema() {
     let mut bad = doc.clone();
     bad["joints"][0]["rms_error_deg"] = "small".into();
     assert!(!v.is_valid(&bad), "a string metric accepted");
+    let mut bad = doc.clone();
+    bad["joints"][0]["peak"] = 1.into();
+    assert!(!v.is_valid(&bad), "an unknown metric accepted");
 }
 
 #[test]
@@ -166,6 +169,9 @@ fn check_json_matches_the_check_schema() {
     let mut deep = full.clone();
     deep["certificate"]["theorem"]["extra"] = true.into();
     assert!(!v.is_valid(&deep), "unknown certificate field accepted");
+    let mut deep = full.clone();
+    deep["joints"][0]["analysis"]["constants"]["alpha"]["extra"] = true.into();
+    assert!(!v.is_valid(&deep), "unknown analysis field accepted");
 }
 
 #[test]

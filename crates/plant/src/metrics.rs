@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 ///
 /// Errors are `e_k = qd(t_k) - q(t_k)` in deg; torques are the applied (saturated) ones.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct JointMetrics {
     /// RMS of e over all samples k = 0..=N, deg.
     pub rms_error_deg: f64,

@@ -254,6 +254,7 @@ pub enum Property {
 
 /// Result of the numeric verification of one property (one clause for P3).
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct PropertyCheck {
     /// Which property.
     pub property: Property,
@@ -503,6 +504,7 @@ pub enum Method {
 
 /// One constant of SPEC 4 "Constants" in SI units.
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct Constant {
     /// The value (see `unit`).
     pub value: f64,
@@ -538,6 +540,7 @@ impl Constant {
 
 /// The constants of SPEC 4 for one SFC, SI units (SPEC 5).
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct Constants {
     /// alpha of Lemma 3 (43)-(44): |phi(x1,x2) - phi(0,x2)| >= alpha |tanh(x1)|, N m.
     pub alpha: Constant,
@@ -904,6 +907,7 @@ pub fn constants(probe: &Probe) -> Constants {
 
 /// A support or singleton that cannot change phi under the rule table.
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct InertParameter {
     /// Spec field: "x1_supports", "x2_supports" or "singletons".
     pub field: &'static str,
@@ -1053,6 +1057,7 @@ fn moved_change(sfc: &Sfc, edit: impl FnOnce(&mut SfcSpec)) -> f64 {
 /// axis. phi is linear on the first cell along both axes (for both inferences, one input at
 /// its Z core), so the secant to the first breakpoint is the exact one-sided derivative.
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct LocalGains {
     /// dphi/dq~ at (0,0) from the right, N m/rad (compare with Kp of (11)).
     pub kp: f64,
@@ -1080,6 +1085,7 @@ pub fn local_gains(probe: &Probe) -> LocalGains {
 
 /// Everything [`analyse`] finds about one SFC.
 #[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+#[schemars(deny_unknown_fields)]
 pub struct Analysis {
     /// Numeric checks of P1..P6 (P3 as two clauses).
     pub properties: Vec<PropertyCheck>,
