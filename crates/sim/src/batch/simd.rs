@@ -177,6 +177,7 @@ impl<T: Isa<K>, const K: usize, const G: usize> Copy for Groups<T, K, G> {}
 
 impl<T: Isa<K>, const K: usize, const G: usize> Axpy for Groups<T, K, G> {
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
     fn axpy(&self, k: &Self, a: f64) -> Self {
         let v = self.v;
         let a = v.splat(a);
@@ -205,6 +206,7 @@ impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
     for StagesV<'_, '_, T, K, G>
 {
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
     fn slope(&mut self, i: usize, y: &Groups<T, K, G>) -> Groups<T, K, G> {
         let v = y.v;
         let mut out = y.y;
