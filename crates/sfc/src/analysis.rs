@@ -258,7 +258,7 @@ pub enum Property {
 pub struct PropertyCheck {
     /// Which property.
     pub property: Property,
-    /// The clause checked, in words with its SPEC equation.
+    /// The clause checked, in words with its equation number.
     pub clause: &'static str,
     /// Whether the property held at every probe point.
     pub passed: bool,
