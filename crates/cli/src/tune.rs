@@ -14,13 +14,15 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use ga::checkpoint::{write_atomic, CheckpointFile, FileCheckpoint, RunCheckpoint};
-use ga::{GaState, Observer, ObserverMode, Termination, TerminationReason};
-use indicatif::{ProgressBar, ProgressStyle};
-use sfc_docs::{ControllerDoc, LoadedScenario};
-use sfc_tuning::{
-    history_csv, score_doc, ControllerKind, LoadedTuning, Overrides, Score, TuneResult, TuneRun,
-};
+use ga::{Observer, ObserverMode};
+use sfc_tuning::{history_csv, ControllerKind, LoadedTuning, Overrides, TuneResult, TuneRun};
 use sim::batch::Simd;
+
+mod progress;
+mod table;
+
+use progress::Progress;
+use table::print_table;
 
 /// Which controllers to tune.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -104,59 +106,6 @@ pub struct Args {
     /// The controller definition whose other joints stay fixed with --joint.
     #[arg(long, value_name = "FILE", requires = "joint")]
     base: Option<PathBuf>,
-}
-
-/// Progress bar (generation, best cost, evaluations/s, ETA) on a terminal.
-struct Progress {
-    bar: ProgressBar,
-    label: &'static str,
-    start: Instant,
-    evals0: u64,
-}
-
-impl Progress {
-    fn new(label: &'static str) -> Progress {
-        Progress {
-            bar: ProgressBar::hidden(),
-            label,
-            start: Instant::now(),
-            evals0: 0,
-        }
-    }
-
-    fn message(&self, s: &GaState) -> String {
-        let dt = self.start.elapsed().as_secs_f64().max(1e-9);
-        format!(
-            "best {:.4}, {:.0} evals/s",
-            s.best_cost,
-            (s.evaluations - self.evals0) as f64 / dt
-        )
-    }
-}
-
-impl Observer for Progress {
-    fn observe_init(&mut self, s: &GaState, t: &Termination) {
-        self.start = Instant::now();
-        self.evals0 = s.evaluations;
-        self.bar = ProgressBar::new(t.max_generations);
-        self.bar.set_style(
-            ProgressStyle::with_template("{prefix} [{bar:25}] gen {pos}/{len}, {msg}, ETA {eta}")
-                .expect("valid template")
-                .progress_chars("=> "),
-        );
-        self.bar.set_prefix(self.label);
-        self.bar.set_position(s.generation);
-        self.bar.set_message(self.message(s));
-    }
-
-    fn observe_iter(&mut self, s: &GaState) {
-        self.bar.set_position(s.generation);
-        self.bar.set_message(self.message(s));
-    }
-
-    fn observe_final(&mut self, _s: &GaState, _r: TerminationReason) {
-        self.bar.finish_and_clear();
-    }
 }
 
 fn kinds(w: Which) -> Vec<ControllerKind> {
@@ -339,146 +288,4 @@ pub fn run(args: Args) -> Result<ExitCode> {
 
 fn write_out(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
-}
-
-fn row(name: &str, s: &Score) -> String {
-    match &s.metrics {
-        Some(j) => {
-            let mut r = format!("{name:<34} {:>10.4}", s.cost.total);
-            for m in j {
-                r.push_str(&format!(" {:>9.4}", m.rms_error_deg));
-            }
-            for m in j {
-                r.push_str(&format!(" {:>9.4}", m.rms_error_ss_deg));
-            }
-            for m in j {
-                r.push_str(&format!(" {:>7.3}", 100.0 * m.saturated_fraction));
-            }
-            r
-        }
-        None => format!(
-            "{name:<34} {:>10.4}  (simulation failed{})",
-            s.cost.total,
-            s.error
-                .as_ref()
-                .map(|e| format!(": {e}"))
-                .unwrap_or_default()
-        ),
-    }
-}
-
-fn print_table(
-    scenario: &LoadedScenario,
-    tuning: &LoadedTuning,
-    results: &[TuneResult],
-) -> Result<()> {
-    let cost = &tuning.doc.cost;
-    println!(
-        "Scenario: {}",
-        scenario
-            .doc
-            .name
-            .clone()
-            .unwrap_or_else(|| scenario.source.clone())
-    );
-    println!(
-        "Cost: {} ({})",
-        tuning.doc.name.clone().unwrap_or_default(),
-        tuning.source
-    );
-    let n = scenario.dof();
-    let mut head = format!("{:<34} {:>10}", "controller", "cost");
-    let mut units = format!("{:<34} {:>10}", "", "");
-    for j in 1..=n {
-        head.push_str(&format!(" {:>9}", format!("rms e{j}")));
-        units.push_str(&format!(" {:>9}", "deg"));
-    }
-    for j in 1..=n {
-        head.push_str(&format!(" {:>9}", format!("ss e{j}")));
-        units.push_str(&format!(" {:>9}", "deg"));
-    }
-    for j in 1..=n {
-        head.push_str(&format!(" {:>7}", format!("sat{j} %")));
-    }
-    println!("{head}");
-    println!("{units}");
-    for r in results {
-        let name = match r.kind {
-            ControllerKind::Sfc => "tuned SFC+ff",
-            ControllerKind::Pd => "tuned PD+ff",
-        };
-        println!("{}", row(name, &r.score));
-    }
-    if scenario.plan.two_link().is_none() {
-        // The paper's controllers are for its 2-DOF arm: nothing to compare with.
-        for r in results {
-            print_inert(r);
-        }
-        return Ok(());
-    }
-    let paper: [(&str, ControllerDoc); 3] = [
-        (
-            "paper SFC+ff (GA, Section 5.2)",
-            sfc_docs::fixtures::paper_sfc(),
-        ),
-        (
-            "paper PD+ff (GA, Section 5.2)",
-            sfc_docs::fixtures::paper_pd_ga(),
-        ),
-        (
-            "paper PD+ff (retuned on the arm)",
-            sfc_docs::fixtures::paper_pd_retuned(),
-        ),
-    ];
-    for (name, doc) in &paper {
-        let s = score_doc(scenario, cost, doc)?;
-        println!("{}", row(name, &s));
-    }
-    for r in results {
-        let paper_doc = match r.kind {
-            ControllerKind::Sfc => &paper[0].1,
-            ControllerKind::Pd => &paper[1].1,
-        };
-        let p = score_doc(scenario, cost, paper_doc)?;
-        let verdict = if r.score.cost.total <= p.cost.total {
-            "<="
-        } else {
-            ">"
-        };
-        println!(
-            "tuned {} cost {:.4} {verdict} paper {:.4}",
-            r.kind.name(),
-            r.score.cost.total,
-            p.cost.total
-        );
-        print_inert(r);
-    }
-    Ok(())
-}
-
-fn print_inert(r: &TuneResult) {
-    {
-        if !r.inert.is_empty() {
-            let list: Vec<String> = r
-                .inert
-                .iter()
-                .map(|i| {
-                    // `index` is 1-based: P_k of a supports field, Y_k of the singletons.
-                    let sym = if i.field.contains("singletons") {
-                        "Y"
-                    } else {
-                        "P"
-                    };
-                    format!(
-                        "joint {} {sym}{} of {} = {}",
-                        i.joint, i.index, i.field, i.value
-                    )
-                })
-                .collect();
-            println!(
-                "  inert parameters (cannot change phi): {}",
-                list.join("; ")
-            );
-        }
-    }
 }

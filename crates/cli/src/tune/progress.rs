@@ -1,0 +1,60 @@
+//! The progress bar of `sfc-tune tune` (generation, best cost, evaluations/s, ETA), shown on
+//! a terminal only: a GA observer, so the run itself never depends on it.
+
+use std::time::Instant;
+
+use ga::{GaState, Observer, Termination, TerminationReason};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Progress bar (generation, best cost, evaluations/s, ETA) on a terminal.
+pub(super) struct Progress {
+    bar: ProgressBar,
+    label: &'static str,
+    start: Instant,
+    evals0: u64,
+}
+
+impl Progress {
+    pub(super) fn new(label: &'static str) -> Progress {
+        Progress {
+            bar: ProgressBar::hidden(),
+            label,
+            start: Instant::now(),
+            evals0: 0,
+        }
+    }
+
+    fn message(&self, s: &GaState) -> String {
+        let dt = self.start.elapsed().as_secs_f64().max(1e-9);
+        format!(
+            "best {:.4}, {:.0} evals/s",
+            s.best_cost,
+            (s.evaluations - self.evals0) as f64 / dt
+        )
+    }
+}
+
+impl Observer for Progress {
+    fn observe_init(&mut self, s: &GaState, t: &Termination) {
+        self.start = Instant::now();
+        self.evals0 = s.evaluations;
+        self.bar = ProgressBar::new(t.max_generations);
+        self.bar.set_style(
+            ProgressStyle::with_template("{prefix} [{bar:25}] gen {pos}/{len}, {msg}, ETA {eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        self.bar.set_prefix(self.label);
+        self.bar.set_position(s.generation);
+        self.bar.set_message(self.message(s));
+    }
+
+    fn observe_iter(&mut self, s: &GaState) {
+        self.bar.set_position(s.generation);
+        self.bar.set_message(self.message(s));
+    }
+
+    fn observe_final(&mut self, _s: &GaState, _r: TerminationReason) {
+        self.bar.finish_and_clear();
+    }
+}
