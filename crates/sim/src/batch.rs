@@ -16,7 +16,7 @@
 //! A [`BatchPlan`] borrows the plan's precomputed stage references (no rebuild), so it is
 //! cheap to create; it is `Send + Sync` and can be shared between threads.
 
-use crate::integrator::{dp5_step, Dp5Weights, OdeState, State};
+use crate::integrator::{dp5_step, Dp5Weights, OdeState, Slopes, State};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::sim::{
     clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan, SATURATION_TOLERANCE,
@@ -297,9 +297,13 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         let q0 = [y[0], y[1]];
         let sc0 = sin_cos_lanes(y);
         let (k1, tau, u) = stage(arm, cs, lim, &r[0], y, &sc0);
-        let mut st = |i: usize, yi: &Lanes<K>| {
-            let sc = sin_cos2_near_lanes(&[yi[0], yi[1]], &q0, &sc0);
-            stage(arm, cs, lim, &r[i], yi, &sc).0
+        let mut st = StagesLanes {
+            arm,
+            cs,
+            lim,
+            r,
+            q0,
+            sc0,
         };
         (dp5_step(w, y, &k1, &mut st), tau, u)
     }
@@ -328,6 +332,26 @@ impl<P: RobotModel<2>> SimPlan<P, 2> {
 
 /// `[q1, q2, q1', q2']`, each component for K lanes.
 type Lanes<const K: usize> = [[f64; K]; 4];
+
+/// Stages 2..=6 of one step of all lanes (angles rotated from the step's start): a struct
+/// rather than a closure, so that every stage is inlined into the step.
+struct StagesLanes<'a, F, const K: usize> {
+    arm: &'a TwoLinkArm,
+    cs: &'a F,
+    lim: [f64; 2],
+    /// The step's six stage references.
+    r: &'a [Ref],
+    q0: [[f64; K]; 2],
+    sc0: SinCosLanes<K>,
+}
+
+impl<F: LaneFeedback<K>, const K: usize> Slopes<Lanes<K>> for StagesLanes<'_, F, K> {
+    #[inline(always)]
+    fn slope(&mut self, i: usize, y: &Lanes<K>) -> Lanes<K> {
+        let sc = sin_cos2_near_lanes(&[y[0], y[1]], &self.q0, &self.sc0);
+        stage(self.arm, self.cs, self.lim, &self.r[i], y, &sc).0
+    }
+}
 
 /// One stage of all lanes: slopes, applied torques and commands (as the scalar `stage2`).
 #[inline(always)]

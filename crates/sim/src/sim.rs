@@ -7,7 +7,8 @@
 //! the controller's feedback, the saturation and the plant's forward dynamics per stage.
 
 use crate::integrator::{
-    advance_adaptive, dp5_step, rk4_step, AdaptiveStats, Dp5Weights, OdeState, State, Tolerances,
+    advance_adaptive, dp5_step, rk4_step, AdaptiveStats, Dp5Weights, OdeState, Slopes, State,
+    Tolerances,
 };
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::tableau::{Tableau, DP45, DP5, RK4};
@@ -732,11 +733,16 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         let q0 = [y[0], y[1]];
         let sc0 = sin_cos2(q0);
         let (k1, tau, u) = self.stage2(arm, c, lim, &r[0], y, sc0);
-        let mut stage = |i: usize, yi: &[f64; 4]| {
-            let sc = sin_cos2_near([yi[0], yi[1]], q0, sc0);
-            self.stage2(arm, c, lim, &r[i], yi, sc).0
+        let mut stages = Stages2 {
+            plan: self,
+            arm,
+            c,
+            lim,
+            r,
+            q0,
+            sc0,
         };
-        (dp5_step(&self.dp5, y, &k1, &mut stage), tau, u)
+        (dp5_step(&self.dp5, y, &k1, &mut stages), tau, u)
     }
 
     /// One stage of [`SimPlan::simulate_dp5_two_link`]: slope `[q1', q2', q1'', q2'']`,
@@ -849,6 +855,31 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             }
         }
         Ok(())
+    }
+}
+
+/// Stages 2..=6 of one step of the 2-DOF fast path (angles rotated from the step's start):
+/// a struct rather than a closure, so that every stage is inlined into the step.
+struct Stages2<'a, P: RobotModel<N>, C: Controller<N> + ?Sized, const N: usize> {
+    plan: &'a SimPlan<P, N>,
+    arm: &'a TwoLinkArm,
+    c: &'a C,
+    lim: [f64; 2],
+    /// The step's six stage references.
+    r: &'a [Reference<N>],
+    q0: [f64; 2],
+    sc0: ([f64; 2], [f64; 2]),
+}
+
+impl<P: RobotModel<N>, C: Controller<N> + ?Sized, const N: usize> Slopes<[f64; 4]>
+    for Stages2<'_, P, C, N>
+{
+    #[inline(always)]
+    fn slope(&mut self, i: usize, y: &[f64; 4]) -> [f64; 4] {
+        let sc = sin_cos2_near([y[0], y[1]], self.q0, self.sc0);
+        self.plan
+            .stage2(self.arm, self.c, self.lim, &self.r[i], y, sc)
+            .0
     }
 }
 
