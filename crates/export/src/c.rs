@@ -168,6 +168,16 @@ fn is_c_identifier(s: &str) -> bool {
         && s.len() <= 40
 }
 
+/// Appends `template` to `w` with every `{name}` of `vars` replaced by its value (the C text
+/// itself has no such braces, so they stand only for the generator's names and literals).
+fn emit(w: &mut String, template: &str, vars: &[(&str, &str)]) {
+    let mut text = template.to_string();
+    for (name, value) in vars {
+        text = text.replace(&format!("{{{name}}}"), value);
+    }
+    w.push_str(&text);
+}
+
 /// Generates `NAME.h` and `NAME.c` for every joint of `doc` (SFC+ff or PD+ff).
 pub fn c_source(doc: &ControllerDoc, opts: &COptions) -> Result<CFiles, ExportError> {
     if !is_c_identifier(&opts.name) {
@@ -249,33 +259,26 @@ impl Gen {
             "/* {p}.h: controller \"{}\" exported by sfc-tune (C99).",
             plain(&doc.display_name())
         );
-        let _ = writeln!(
-            w,
-            " * Generated from the controller definition; do not edit. Units: rad, rad/s, N m;"
+        emit(
+            &mut w,
+            r#" * Generated from the controller definition; do not edit. Units: rad, rad/s, N m;
+ * the SFC inputs are in deg and deg/s (docs/control-laws.md §3). No malloc, no recursion, no
+ * mutable state: every function is reentrant. The feedback needs no libm;
+ * the feedforward (if present) calls sin and cos from <math.h> (link -lm). */
+#ifndef {up}_H
+#define {up}_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Real type of every quantity. */
+typedef {real} {p}_real;
+
+/* Number of joints. */
+"#,
+            &[("p", p), ("up", up), ("real", real)],
         );
-        let _ = writeln!(
-            w,
-            " * the SFC inputs are in deg and deg/s (docs/control-laws.md §3). No malloc, no recursion, no"
-        );
-        let _ = writeln!(
-            w,
-            " * mutable state: every function is reentrant. The feedback needs no libm;"
-        );
-        let _ = writeln!(
-            w,
-            " * the feedforward (if present) calls sin and cos from <math.h> (link -lm). */"
-        );
-        let _ = writeln!(w, "#ifndef {up}_H");
-        let _ = writeln!(w, "#define {up}_H");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "#ifdef __cplusplus");
-        let _ = writeln!(w, "extern \"C\" {{");
-        let _ = writeln!(w, "#endif");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "/* Real type of every quantity. */");
-        let _ = writeln!(w, "typedef {real} {p}_real;");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "/* Number of joints. */");
         let _ = writeln!(w, "#define {up}_JOINTS {}", doc.joints());
         let _ = writeln!(w, "/* 1 for SFC+ff (16), 0 for PD+ff (11). */");
         let _ = writeln!(w, "#define {up}_IS_SFC {}", i32::from(sfc));
@@ -290,22 +293,23 @@ impl Gen {
         );
         let _ = writeln!(w);
         if sfc {
-            let _ = writeln!(w, "/* phi of joint `joint` (0-based): the sectorial fuzzy map of docs/sfc.md §4 at x1 = q~ (deg),");
-            let _ = writeln!(
-                w,
-                " * x2 = q~' (deg/s), in N m. NaN in gives NaN out; 0 for a joint out of range. */"
-            );
-            let _ = writeln!(
-                w,
-                "{p}_real {p}_phi(int joint, {p}_real x1_deg, {p}_real x2_deg_s);"
+            emit(
+                &mut w,
+                r#"/* phi of joint `joint` (0-based): the sectorial fuzzy map of docs/sfc.md §4 at x1 = q~ (deg),
+ * x2 = q~' (deg/s), in N m. NaN in gives NaN out; 0 for a joint out of range. */
+{p}_real {p}_phi(int joint, {p}_real x1_deg, {p}_real x2_deg_s);
+"#,
+                &[("p", p)],
             );
         } else {
-            let _ = writeln!(
-                w,
-                "/* PD gains of (11): Kp in N m/rad, Kv in N m s/rad, per joint. */"
+            emit(
+                &mut w,
+                r#"/* PD gains of (11): Kp in N m/rad, Kv in N m s/rad, per joint. */
+extern const {p}_real {p}_kp[{up}_JOINTS];
+extern const {p}_real {p}_kv[{up}_JOINTS];
+"#,
+                &[("p", p), ("up", up)],
             );
-            let _ = writeln!(w, "extern const {p}_real {p}_kp[{up}_JOINTS];");
-            let _ = writeln!(w, "extern const {p}_real {p}_kv[{up}_JOINTS];");
         }
         let _ = writeln!(w);
         let _ = writeln!(
@@ -317,9 +321,14 @@ impl Gen {
                 "kp[i] e[i] + kv[i] ed[i]"
             }
         );
-        let _ = writeln!(w, " * ed = qd' - q' (rad/s), tau in N m. */");
-        let _ = writeln!(w, "void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],");
-        let _ = writeln!(w, "    {p}_real tau_nm[{up}_JOINTS]);");
+        emit(
+            &mut w,
+            r#" * ed = qd' - q' (rad/s), tau in N m. */
+void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],
+    {p}_real tau_nm[{up}_JOINTS]);
+"#,
+            &[("p", p), ("up", up)],
+        );
         if let Some(ff) = &opts.feedforward {
             let _ = writeln!(w);
             let _ = writeln!(
@@ -328,32 +337,33 @@ impl Gen {
                 num(ff.torque_limits[0]),
                 num(ff.torque_limits[1])
             );
-            let _ = writeln!(w, "extern const {p}_real {p}_torque_limits[2];");
-            let _ = writeln!(w);
-            let _ = writeln!(
-                w,
-                "/* Feedforward of (11)/(16) with the scenario's controller model:"
-            );
-            let _ = writeln!(w, " * tau = M(qd) qd'' + C(qd, qd') qd' + g(qd) + Fv qd' (rad, rad/s, rad/s^2 -> N m). */");
-            let _ = writeln!(
-                w,
-                "void {p}_feedforward(const {p}_real qd[2], const {p}_real qd_dot[2],"
-            );
-            let _ = writeln!(w, "    const {p}_real qd_ddot[2], {p}_real tau_nm[2]);");
-            let _ = writeln!(w);
-            let _ = writeln!(w, "/* The full law: feedback(qd - q, qd' - q') + feedforward, saturated to the limits. */");
-            let _ = writeln!(w, "void {p}_control(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real qd_ddot[2],");
-            let _ = writeln!(
-                w,
-                "    const {p}_real q[2], const {p}_real q_dot[2], {p}_real tau_nm[2]);"
+            emit(
+                &mut w,
+                r#"extern const {p}_real {p}_torque_limits[2];
+
+/* Feedforward of (11)/(16) with the scenario's controller model:
+ * tau = M(qd) qd'' + C(qd, qd') qd' + g(qd) + Fv qd' (rad, rad/s, rad/s^2 -> N m). */
+void {p}_feedforward(const {p}_real qd[2], const {p}_real qd_dot[2],
+    const {p}_real qd_ddot[2], {p}_real tau_nm[2]);
+
+/* The full law: feedback(qd - q, qd' - q') + feedforward, saturated to the limits. */
+void {p}_control(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real qd_ddot[2],
+    const {p}_real q[2], const {p}_real q_dot[2], {p}_real tau_nm[2]);
+"#,
+                &[("p", p)],
             );
         }
-        let _ = writeln!(w);
-        let _ = writeln!(w, "#ifdef __cplusplus");
-        let _ = writeln!(w, "}}");
-        let _ = writeln!(w, "#endif");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "#endif /* {up}_H */");
+        emit(
+            &mut w,
+            r#"
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* {up}_H */
+"#,
+            &[("up", up)],
+        );
         w
     }
 
@@ -396,18 +406,20 @@ impl Gen {
                     "const {p}_real {p}_kv[{up}_JOINTS] = {{ {} }};",
                     body(kv)
                 );
-                let _ = writeln!(w);
-                let _ = writeln!(w, "void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],");
-                let _ = writeln!(w, "    {p}_real tau_nm[{up}_JOINTS])");
-                let _ = writeln!(w, "{{");
-                let _ = writeln!(w, "    int i;");
-                let _ = writeln!(w, "    for (i = 0; i < {up}_JOINTS; ++i) {{");
-                let _ = writeln!(
-                    w,
-                    "        tau_nm[i] = {p}_kp[i] * e_rad[i] + {p}_kv[i] * ed_rad_s[i];"
+                emit(
+                    &mut w,
+                    r#"
+void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],
+    {p}_real tau_nm[{up}_JOINTS])
+{
+    int i;
+    for (i = 0; i < {up}_JOINTS; ++i) {
+        tau_nm[i] = {p}_kp[i] * e_rad[i] + {p}_kv[i] * ed_rad_s[i];
+    }
+}
+"#,
+                    &[("p", p), ("up", up)],
                 );
-                let _ = writeln!(w, "    }}");
-                let _ = writeln!(w, "}}");
             }
         }
         if let Some(ff) = &opts.feedforward {
@@ -419,36 +431,32 @@ impl Gen {
     fn sfc_part(&self, w: &mut String, specs: &[SfcSpec]) {
         let (p, up) = (&self.p, &self.up);
         let one = self.lit(1.0);
-        let _ = writeln!(w, "/* One input: cells [b_j, b_(j+1)) of |x| (b_0 = 0, the last cell unbounded); in cell j the");
-        let _ = writeln!(
+        emit(
             w,
-            " * sets lower[j] and lower[j] + 1 are active and set lower[j] + 1 has membership"
+            r#"/* One input: cells [b_j, b_(j+1)) of |x| (b_0 = 0, the last cell unbounded); in cell j the
+ * sets lower[j] and lower[j] + 1 are active and set lower[j] + 1 has membership
+ * c[j] + (|x| - start[j]) k[j] (k = 1 / width). */
+typedef struct {
+    int m;                 /* 2m+1 sets */
+    int n;                 /* positive breakpoints (supports) */
+    const {p}_real *breaks; /* n values */
+    const {p}_real *start;  /* n + 1 values */
+    const {p}_real *c;
+    const {p}_real *k;
+    const int *lower;
+} {p}_axis;
+
+/* One SFC: both inputs and the consequents ybar at (l2 + m2) * cols + (l1 + m1), N m. */
+typedef struct {
+    {p}_axis x1;
+    {p}_axis x2;
+    int cols;
+    int minimum;           /* 1: minimum inference (20); 0: product (19) */
+    const {p}_real *ybar;
+} {p}_map;
+"#,
+            &[("p", p)],
         );
-        let _ = writeln!(w, " * c[j] + (|x| - start[j]) k[j] (k = 1 / width). */");
-        let _ = writeln!(w, "typedef struct {{");
-        let _ = writeln!(w, "    int m;                 /* 2m+1 sets */");
-        let _ = writeln!(
-            w,
-            "    int n;                 /* positive breakpoints (supports) */"
-        );
-        let _ = writeln!(w, "    const {p}_real *breaks; /* n values */");
-        let _ = writeln!(w, "    const {p}_real *start;  /* n + 1 values */");
-        let _ = writeln!(w, "    const {p}_real *c;");
-        let _ = writeln!(w, "    const {p}_real *k;");
-        let _ = writeln!(w, "    const int *lower;");
-        let _ = writeln!(w, "}} {p}_axis;");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "/* One SFC: both inputs and the consequents ybar at (l2 + m2) * cols + (l1 + m1), N m. */");
-        let _ = writeln!(w, "typedef struct {{");
-        let _ = writeln!(w, "    {p}_axis x1;");
-        let _ = writeln!(w, "    {p}_axis x2;");
-        let _ = writeln!(w, "    int cols;");
-        let _ = writeln!(
-            w,
-            "    int minimum;           /* 1: minimum inference (20); 0: product (19) */"
-        );
-        let _ = writeln!(w, "    const {p}_real *ybar;");
-        let _ = writeln!(w, "}} {p}_map;");
         let mut maps = Vec::new();
         for (i, spec) in specs.iter().enumerate() {
             let j = i + 1;
@@ -512,99 +520,86 @@ impl Gen {
         let _ = writeln!(w);
         let _ = writeln!(w, "static const {p}_map {p}_maps[{up}_JOINTS] = {{");
         let _ = writeln!(w, "{}", maps.join(",\n"));
-        let _ = writeln!(w, "}};");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "/* Positions lo, hi (0..2m) of the two active sets at x and the membership t of set hi. */");
-        let _ = writeln!(
+        emit(
             w,
-            "static void {p}_locate(const {p}_axis *a, {p}_real x, int *lo, int *hi, {p}_real *t)"
+            r#"};
+
+/* Positions lo, hi (0..2m) of the two active sets at x and the membership t of set hi. */
+static void {p}_locate(const {p}_axis *a, {p}_real x, int *lo, int *hi, {p}_real *t)
+{
+    {p}_real ax = x < 0 ? -x : x;
+    {p}_real top = a->breaks[a->n - 1];
+    {p}_real u;
+    int i, j = 0;
+    if (ax > top) {
+        ax = top; /* beyond the outermost support nothing changes (also for inf) */
+    }
+    for (i = 0; i < a->n; ++i) {
+        if (ax >= a->breaks[i]) {
+            ++j;
+        }
+    }
+    u = a->c[j] + (ax - a->start[j]) * a->k[j];
+    if (u > {one}) {
+        u = {one}; /* 1/width may round a hair above 1 */
+    }
+    if (x < 0) {
+        *lo = a->m - a->lower[j];
+        *hi = *lo - 1;
+    } else {
+        *lo = a->m + a->lower[j];
+        *hi = *lo + 1;
+    }
+    *t = u;
+}
+
+{p}_real {p}_phi(int joint, {p}_real x1_deg, {p}_real x2_deg_s)
+{
+    const {p}_map *mp;
+    const {p}_real *y;
+    int a1, b1, a2, b2, ra, rb;
+    {p}_real t1, t2, s1, s2, waa, wab, wba, wbb, num, den;
+    if (joint < 0 || joint >= {up}_JOINTS) {
+        return 0;
+    }
+    if (x1_deg != x1_deg || x2_deg_s != x2_deg_s) {
+        return x1_deg + x2_deg_s; /* NaN */
+    }
+    mp = &{p}_maps[joint];
+    {p}_locate(&mp->x1, x1_deg, &a1, &b1, &t1);
+    {p}_locate(&mp->x2, x2_deg_s, &a2, &b2, &t2);
+    s1 = {one} - t1;
+    s2 = {one} - t2;
+    if (mp->minimum) {
+        waa = s1 < s2 ? s1 : s2;
+        wab = t1 < s2 ? t1 : s2;
+        wba = s1 < t2 ? s1 : t2;
+        wbb = t1 < t2 ? t1 : t2;
+    } else {
+        waa = s1 * s2;
+        wab = t1 * s2;
+        wba = s1 * t2;
+        wbb = t1 * t2;
+    }
+    y = mp->ybar;
+    ra = a2 * mp->cols;
+    rb = b2 * mp->cols;
+    num = waa * y[ra + a1] + wab * y[ra + b1] + wba * y[rb + a1] + wbb * y[rb + b1];
+    den = waa + wab + wba + wbb; /* 1 for complementary sets; computed anyway (docs/sfc.md §4) */
+    return num / den;
+}
+
+void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],
+    {p}_real tau_nm[{up}_JOINTS])
+{
+    int i;
+    for (i = 0; i < {up}_JOINTS; ++i) {
+        tau_nm[i] = {p}_phi(i, e_rad[i] * {up}_DEG_PER_RAD, ed_rad_s[i] * {up}_DEG_PER_RAD);
+    }
+}
+"#,
+            &[("p", p), ("up", up), ("one", &one)],
         );
-        let _ = writeln!(w, "{{");
-        let _ = writeln!(w, "    {p}_real ax = x < 0 ? -x : x;");
-        let _ = writeln!(w, "    {p}_real top = a->breaks[a->n - 1];");
-        let _ = writeln!(w, "    {p}_real u;");
-        let _ = writeln!(w, "    int i, j = 0;");
-        let _ = writeln!(w, "    if (ax > top) {{");
-        let _ = writeln!(
-            w,
-            "        ax = top; /* beyond the outermost support nothing changes (also for inf) */"
-        );
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    for (i = 0; i < a->n; ++i) {{");
-        let _ = writeln!(w, "        if (ax >= a->breaks[i]) {{");
-        let _ = writeln!(w, "            ++j;");
-        let _ = writeln!(w, "        }}");
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    u = a->c[j] + (ax - a->start[j]) * a->k[j];");
-        let _ = writeln!(w, "    if (u > {one}) {{");
-        let _ = writeln!(
-            w,
-            "        u = {one}; /* 1/width may round a hair above 1 */"
-        );
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    if (x < 0) {{");
-        let _ = writeln!(w, "        *lo = a->m - a->lower[j];");
-        let _ = writeln!(w, "        *hi = *lo - 1;");
-        let _ = writeln!(w, "    }} else {{");
-        let _ = writeln!(w, "        *lo = a->m + a->lower[j];");
-        let _ = writeln!(w, "        *hi = *lo + 1;");
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    *t = u;");
-        let _ = writeln!(w, "}}");
-        let _ = writeln!(w);
-        let _ = writeln!(
-            w,
-            "{p}_real {p}_phi(int joint, {p}_real x1_deg, {p}_real x2_deg_s)"
-        );
-        let _ = writeln!(w, "{{");
-        let _ = writeln!(w, "    const {p}_map *mp;");
-        let _ = writeln!(w, "    const {p}_real *y;");
-        let _ = writeln!(w, "    int a1, b1, a2, b2, ra, rb;");
-        let _ = writeln!(
-            w,
-            "    {p}_real t1, t2, s1, s2, waa, wab, wba, wbb, num, den;"
-        );
-        let _ = writeln!(w, "    if (joint < 0 || joint >= {up}_JOINTS) {{");
-        let _ = writeln!(w, "        return 0;");
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    if (x1_deg != x1_deg || x2_deg_s != x2_deg_s) {{");
-        let _ = writeln!(w, "        return x1_deg + x2_deg_s; /* NaN */");
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    mp = &{p}_maps[joint];");
-        let _ = writeln!(w, "    {p}_locate(&mp->x1, x1_deg, &a1, &b1, &t1);");
-        let _ = writeln!(w, "    {p}_locate(&mp->x2, x2_deg_s, &a2, &b2, &t2);");
-        let _ = writeln!(w, "    s1 = {one} - t1;");
-        let _ = writeln!(w, "    s2 = {one} - t2;");
-        let _ = writeln!(w, "    if (mp->minimum) {{");
-        let _ = writeln!(w, "        waa = s1 < s2 ? s1 : s2;");
-        let _ = writeln!(w, "        wab = t1 < s2 ? t1 : s2;");
-        let _ = writeln!(w, "        wba = s1 < t2 ? s1 : t2;");
-        let _ = writeln!(w, "        wbb = t1 < t2 ? t1 : t2;");
-        let _ = writeln!(w, "    }} else {{");
-        let _ = writeln!(w, "        waa = s1 * s2;");
-        let _ = writeln!(w, "        wab = t1 * s2;");
-        let _ = writeln!(w, "        wba = s1 * t2;");
-        let _ = writeln!(w, "        wbb = t1 * t2;");
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    y = mp->ybar;");
-        let _ = writeln!(w, "    ra = a2 * mp->cols;");
-        let _ = writeln!(w, "    rb = b2 * mp->cols;");
-        let _ = writeln!(
-            w,
-            "    num = waa * y[ra + a1] + wab * y[ra + b1] + wba * y[rb + a1] + wbb * y[rb + b1];"
-        );
-        let _ = writeln!(w, "    den = waa + wab + wba + wbb; /* 1 for complementary sets; computed anyway (docs/sfc.md §4) */");
-        let _ = writeln!(w, "    return num / den;");
-        let _ = writeln!(w, "}}");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],");
-        let _ = writeln!(w, "    {p}_real tau_nm[{up}_JOINTS])");
-        let _ = writeln!(w, "{{");
-        let _ = writeln!(w, "    int i;");
-        let _ = writeln!(w, "    for (i = 0; i < {up}_JOINTS; ++i) {{");
-        let _ = writeln!(w, "        tau_nm[i] = {p}_phi(i, e_rad[i] * {up}_DEG_PER_RAD, ed_rad_s[i] * {up}_DEG_PER_RAD);");
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "}}");
     }
 
     fn ff_part(&self, w: &mut String, ff: &Feedforward) {
@@ -622,12 +617,14 @@ impl Gen {
             self.lit(ff.torque_limits[0]),
             self.lit(ff.torque_limits[1])
         );
-        let _ = writeln!(w);
-        let _ = writeln!(
+        emit(
             w,
-            "/* Controller model (docs/model.md §1.1): M11 = A + 2 B cos q2, M12 = D + B cos q2, M22 = D,"
+            r#"
+/* Controller model (docs/model.md §1.1): M11 = A + 2 B cos q2, M12 = D + B cos q2, M22 = D,
+ * h = B sin q2, g1 = GA sin q1 + GB sin(q1 + q2), g2 = GB sin(q1 + q2), Fv = FV1, FV2. */
+"#,
+            &[],
         );
-        let _ = writeln!(w, " * h = B sin q2, g1 = GA sin q1 + GB sin(q1 + q2), g2 = GB sin(q1 + q2), Fv = FV1, FV2. */");
         for (n, v) in [
             ("A", ff.a),
             ("B", ff.b),
@@ -639,51 +636,50 @@ impl Gen {
         ] {
             let _ = writeln!(w, "#define {up}_{n} {}", self.lit(v));
         }
-        let _ = writeln!(w);
-        let _ = writeln!(
+        emit(
             w,
-            "void {p}_feedforward(const {p}_real qd[2], const {p}_real qd_dot[2],"
+            r#"
+void {p}_feedforward(const {p}_real qd[2], const {p}_real qd_dot[2],
+    const {p}_real qd_ddot[2], {p}_real tau_nm[2])
+{
+    {p}_real s1 = {sin}(qd[0]), c1 = {cos}(qd[0]);
+    {p}_real s2 = {sin}(qd[1]), c2 = {cos}(qd[1]);
+    {p}_real s12 = s1 * c2 + c1 * s2;
+    {p}_real h = {up}_B * s2;
+    {p}_real m11 = {up}_A + {two} * {up}_B * c2;
+    {p}_real m12 = {up}_D + {up}_B * c2;
+    tau_nm[0] = m11 * qd_ddot[0] + m12 * qd_ddot[1] - h * qd_dot[1] * ({two} * qd_dot[0] + qd_dot[1])
+        + {up}_GA * s1 + {up}_GB * s12 + {up}_FV1 * qd_dot[0];
+    tau_nm[1] = m12 * qd_ddot[0] + {up}_D * qd_ddot[1] + h * qd_dot[0] * qd_dot[0] + {up}_GB * s12
+        + {up}_FV2 * qd_dot[1];
+}
+
+void {p}_control(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real qd_ddot[2],
+    const {p}_real q[2], const {p}_real q_dot[2], {p}_real tau_nm[2])
+{
+    {p}_real e[2], ed[2], fb[2], ffw[2];
+    int i;
+    for (i = 0; i < 2; ++i) {
+        e[i] = qd[i] - q[i];
+        ed[i] = qd_dot[i] - q_dot[i];
+    }
+    {p}_feedback(e, ed, fb);
+    {p}_feedforward(qd, qd_dot, qd_ddot, ffw);
+    for (i = 0; i < 2; ++i) {
+        {p}_real u = fb[i] + ffw[i];
+        {p}_real lim = {p}_torque_limits[i];
+        tau_nm[i] = u > lim ? lim : (u < -lim ? -lim : u);
+    }
+}
+"#,
+            &[
+                ("p", p),
+                ("up", up),
+                ("two", &two),
+                ("sin", sin),
+                ("cos", cos),
+            ],
         );
-        let _ = writeln!(w, "    const {p}_real qd_ddot[2], {p}_real tau_nm[2])");
-        let _ = writeln!(w, "{{");
-        let _ = writeln!(w, "    {p}_real s1 = {sin}(qd[0]), c1 = {cos}(qd[0]);");
-        let _ = writeln!(w, "    {p}_real s2 = {sin}(qd[1]), c2 = {cos}(qd[1]);");
-        let _ = writeln!(w, "    {p}_real s12 = s1 * c2 + c1 * s2;");
-        let _ = writeln!(w, "    {p}_real h = {up}_B * s2;");
-        let _ = writeln!(w, "    {p}_real m11 = {up}_A + {two} * {up}_B * c2;");
-        let _ = writeln!(w, "    {p}_real m12 = {up}_D + {up}_B * c2;");
-        let _ = writeln!(w, "    tau_nm[0] = m11 * qd_ddot[0] + m12 * qd_ddot[1] - h * qd_dot[1] * ({two} * qd_dot[0] + qd_dot[1])");
-        let _ = writeln!(
-            w,
-            "        + {up}_GA * s1 + {up}_GB * s12 + {up}_FV1 * qd_dot[0];"
-        );
-        let _ = writeln!(w, "    tau_nm[1] = m12 * qd_ddot[0] + {up}_D * qd_ddot[1] + h * qd_dot[0] * qd_dot[0] + {up}_GB * s12");
-        let _ = writeln!(w, "        + {up}_FV2 * qd_dot[1];");
-        let _ = writeln!(w, "}}");
-        let _ = writeln!(w);
-        let _ = writeln!(w, "void {p}_control(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real qd_ddot[2],");
-        let _ = writeln!(
-            w,
-            "    const {p}_real q[2], const {p}_real q_dot[2], {p}_real tau_nm[2])"
-        );
-        let _ = writeln!(w, "{{");
-        let _ = writeln!(w, "    {p}_real e[2], ed[2], fb[2], ffw[2];");
-        let _ = writeln!(w, "    int i;");
-        let _ = writeln!(w, "    for (i = 0; i < 2; ++i) {{");
-        let _ = writeln!(w, "        e[i] = qd[i] - q[i];");
-        let _ = writeln!(w, "        ed[i] = qd_dot[i] - q_dot[i];");
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "    {p}_feedback(e, ed, fb);");
-        let _ = writeln!(w, "    {p}_feedforward(qd, qd_dot, qd_ddot, ffw);");
-        let _ = writeln!(w, "    for (i = 0; i < 2; ++i) {{");
-        let _ = writeln!(w, "        {p}_real u = fb[i] + ffw[i];");
-        let _ = writeln!(w, "        {p}_real lim = {p}_torque_limits[i];");
-        let _ = writeln!(
-            w,
-            "        tau_nm[i] = u > lim ? lim : (u < -lim ? -lim : u);"
-        );
-        let _ = writeln!(w, "    }}");
-        let _ = writeln!(w, "}}");
     }
 }
 
