@@ -115,6 +115,36 @@ pub trait Mask: Copy {
     fn and_not(self, o: Self) -> Self;
 }
 
+/// The lane-wise arithmetic (`add`, `sub`, `mul`, `div`: `$v($op(self.0, o.0))`) and the
+/// comparisons (`ge`, `gt`, `lt`, `eq`: ordered, quiet, so false when either side is NaN:
+/// `$m($cmp::<_CMP_.._OQ>(self.0, o.0))`) of an x86 vector type, inside its `Vf64` impl.
+/// Shared by the AVX2 and AVX-512 impls, which differ only in the intrinsics named.
+#[cfg(target_arch = "x86_64")]
+macro_rules! x86_lane_ops {
+    ($v:ident, $m:ident, $cmp:ident, $add:ident, $sub:ident, $mul:ident, $div:ident) => {
+        x86_lane_ops!(@binary $v: add $add, sub $sub, mul $mul, div $div);
+        x86_lane_ops!(@compare $v, $m, $cmp: ge _CMP_GE_OQ, gt _CMP_GT_OQ, lt _CMP_LT_OQ, eq _CMP_EQ_OQ);
+    };
+    (@binary $v:ident: $($name:ident $intr:ident),*) => {
+        $(
+            #[inline(always)]
+            fn $name(self, o: $v) -> $v {
+                // SAFETY: the token's features are present (a vector exists only through a token).
+                $v(unsafe { $intr(self.0, o.0) })
+            }
+        )*
+    };
+    (@compare $v:ident, $m:ident, $cmp:ident: $($name:ident $pred:ident),*) => {
+        $(
+            #[inline(always)]
+            fn $name(self, o: $v) -> $m {
+                // SAFETY: the token's features are present (a vector exists only through a token).
+                $m(unsafe { $cmp::<$pred>(self.0, o.0) })
+            }
+        )*
+    };
+}
+
 #[cfg(target_arch = "x86_64")]
 mod x86;
 #[cfg(target_arch = "x86_64")]

@@ -82,48 +82,10 @@ pub(crate) fn transpose4(_: Avx2, rows: [&[f64; 4]; 4]) -> [F64x4; 4] {
     }
 }
 
-/// Lane-wise binary operations.
-macro_rules! binary {
-    ($($name:ident => $intr:ident;)*) => {
-        $(
-            #[inline(always)]
-            fn $name(self, o: F64x4) -> F64x4 {
-                // SAFETY: AVX2 is present (a vector exists only through a token).
-                F64x4(unsafe { $intr(self.0, o.0) })
-            }
-        )*
-    };
-}
-
-/// Lane-wise comparisons (ordered, quiet: false when either side is NaN).
-macro_rules! compare {
-    ($($name:ident => $pred:ident;)*) => {
-        $(
-            #[inline(always)]
-            fn $name(self, o: F64x4) -> M64x4 {
-                // SAFETY: AVX2 is present (a vector exists only through a token).
-                M64x4(unsafe { _mm256_cmp_pd::<$pred>(self.0, o.0) })
-            }
-        )*
-    };
-}
-
 impl Vf64<4> for F64x4 {
     type M = M64x4;
 
-    binary! {
-        add => _mm256_add_pd;
-        sub => _mm256_sub_pd;
-        mul => _mm256_mul_pd;
-        div => _mm256_div_pd;
-    }
-
-    compare! {
-        ge => _CMP_GE_OQ;
-        gt => _CMP_GT_OQ;
-        lt => _CMP_LT_OQ;
-        eq => _CMP_EQ_OQ;
-    }
+    x86_lane_ops! { F64x4, M64x4, _mm256_cmp_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd }
 
     #[inline(always)]
     fn abs(self) -> F64x4 {

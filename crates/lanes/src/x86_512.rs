@@ -82,48 +82,10 @@ impl Isa<8> for Avx512 {
     }
 }
 
-/// Lane-wise binary operations.
-macro_rules! binary {
-    ($($name:ident => $intr:ident;)*) => {
-        $(
-            #[inline(always)]
-            fn $name(self, o: F64x8) -> F64x8 {
-                // SAFETY: AVX-512F is present (a vector exists only through a token).
-                F64x8(unsafe { $intr(self.0, o.0) })
-            }
-        )*
-    };
-}
-
-/// Lane-wise comparisons (ordered, quiet: false when either side is NaN).
-macro_rules! compare {
-    ($($name:ident => $pred:ident;)*) => {
-        $(
-            #[inline(always)]
-            fn $name(self, o: F64x8) -> M64x8 {
-                // SAFETY: AVX-512F is present (a vector exists only through a token).
-                M64x8(unsafe { _mm512_cmp_pd_mask::<$pred>(self.0, o.0) })
-            }
-        )*
-    };
-}
-
 impl Vf64<8> for F64x8 {
     type M = M64x8;
 
-    binary! {
-        add => _mm512_add_pd;
-        sub => _mm512_sub_pd;
-        mul => _mm512_mul_pd;
-        div => _mm512_div_pd;
-    }
-
-    compare! {
-        ge => _CMP_GE_OQ;
-        gt => _CMP_GT_OQ;
-        lt => _CMP_LT_OQ;
-        eq => _CMP_EQ_OQ;
-    }
+    x86_lane_ops! { F64x8, M64x8, _mm512_cmp_pd_mask, _mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd }
 
     #[inline(always)]
     fn abs(self) -> F64x8 {
