@@ -15,6 +15,20 @@ pub fn scenario(path: Option<&PathBuf>) -> Result<LoadedScenario> {
     Ok(sfc_docs::load_scenario(path.map(|p| p.as_path()))?)
 }
 
+/// Runs a subcommand on the concrete plan of its `--scenario`: `on_plan!(module, args)` loads
+/// the scenario and calls `module::run_on(plan, &scenario, &args)`, generic over the plan's
+/// model and DOF.
+macro_rules! on_plan {
+    ($module:ident, $args:expr) => {
+        (|| -> anyhow::Result<std::process::ExitCode> {
+            let args = $args;
+            let sc = common::scenario(args.scenario.as_ref())?;
+            sfc_docs::with_plan!(&sc.plan, |p| $module::run_on(p, &sc, &args))
+        })()
+    };
+}
+pub(crate) use on_plan;
+
 /// Loads a controller definition and builds it for an `N`-joint arm.
 pub fn controller<const N: usize>(path: &Path) -> Result<(ControllerDoc, AnyController<N>)> {
     let doc = sfc_docs::load_controller(path)?;

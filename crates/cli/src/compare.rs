@@ -17,7 +17,7 @@ pub struct Args {
     controllers: Vec<PathBuf>,
     /// Scenario; default: the embedded paper scenario with Coulomb friction.
     #[arg(long, value_name = "FILE")]
-    scenario: Option<PathBuf>,
+    pub(crate) scenario: Option<PathBuf>,
     /// Write the metrics of every controller as JSON to FILE, or to standard output with `-`.
     #[arg(long, value_name = "FILE|-")]
     json: Option<PathBuf>,
@@ -27,13 +27,8 @@ pub struct Args {
     plot: Option<PathBuf>,
 }
 
-/// Runs `sfc-tune compare`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    let sc = common::scenario(args.scenario.as_ref())?;
-    sfc_docs::with_plan!(&sc.plan, |p| run_on(p, &sc, &args))
-}
-
-fn run_on<P: RobotModel<N>, const N: usize>(
+/// Runs `sfc-tune compare` on the scenario's plan (`common::on_plan!`).
+pub fn run_on<P: RobotModel<N>, const N: usize>(
     plan: &SimPlan<P, N>,
     sc: &LoadedScenario,
     args: &Args,

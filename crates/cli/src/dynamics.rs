@@ -24,7 +24,7 @@ pub enum Which {
 pub struct Args {
     /// Scenario (sfc-tune/scenario@1); default: the embedded paper scenario.
     #[arg(long, value_name = "FILE")]
-    scenario: Option<PathBuf>,
+    pub(crate) scenario: Option<PathBuf>,
     /// Joint angles q, rad: n values separated by commas and/or spaces.
     #[arg(long, value_name = "VALUES", allow_hyphen_values = true)]
     q: String,
@@ -64,13 +64,8 @@ fn values(flag: &str, text: &str, n: usize) -> Result<Vec<f64>> {
     Ok(v)
 }
 
-/// Runs `sfc-tune dynamics`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    let sc = common::scenario(args.scenario.as_ref())?;
-    sfc_docs::with_plan!(&sc.plan, |p| run_on(p, &sc, &args))
-}
-
-fn run_on<P: RobotModel<N>, const N: usize>(
+/// Runs `sfc-tune dynamics` on the scenario's plan (`common::on_plan!`).
+pub fn run_on<P: RobotModel<N>, const N: usize>(
     plan: &SimPlan<P, N>,
     sc: &LoadedScenario,
     args: &Args,

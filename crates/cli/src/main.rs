@@ -59,15 +59,15 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Simulate(a) => simulate::run(a),
-        Command::Compare(a) => compare::run(a),
+        Command::Simulate(a) => common::on_plan!(simulate, a),
+        Command::Compare(a) => common::on_plan!(compare, a),
         Command::Eval(a) => eval::run(a),
         Command::Check(a) => check::run(a),
         Command::Tune(a) => tune::run(a),
-        Command::Dynamics(a) => dynamics::run(a),
+        Command::Dynamics(a) => common::on_plan!(dynamics, a),
         Command::Export(a) => export::run(a),
         Command::Plot(a) => plot::run(a),
-        Command::Report(a) => report::run(a),
+        Command::Report(a) => common::on_plan!(report, a),
         Command::Schema(a) => schema::run(a),
     };
     match result {

@@ -21,7 +21,7 @@ pub struct Args {
     controller: Vec<PathBuf>,
     /// Scenario (default: the embedded paper scenario, with Coulomb friction).
     #[arg(long, value_name = "FILE")]
-    scenario: Option<PathBuf>,
+    pub(crate) scenario: Option<PathBuf>,
     /// GA history CSV files written by `sfc-tune tune` (columns generation, best, mean,
     /// median); each becomes a convergence plot.
     #[arg(long, value_name = "FILE", num_args = 1..)]
@@ -34,15 +34,10 @@ pub struct Args {
     out: PathBuf,
 }
 
-/// Runs `sfc-tune report`. Exit 0 when every controller is valid, simulates and passes its
-/// property checks; 1 when the report shows a problem (the report is written either way);
-/// 2 for unreadable input.
-pub fn run(args: Args) -> Result<ExitCode> {
-    let sc = common::scenario(args.scenario.as_ref())?;
-    sfc_docs::with_plan!(&sc.plan, |p| run_on(p, &sc, &args))
-}
-
-fn run_on<P: RobotModel<N>, const N: usize>(
+/// Runs `sfc-tune report` on the scenario's plan (`common::on_plan!`). Exit 0 when every
+/// controller is valid, simulates and passes its property checks; 1 when the report shows a
+/// problem (the report is written either way); 2 for unreadable input.
+pub fn run_on<P: RobotModel<N>, const N: usize>(
     plan: &SimPlan<P, N>,
     sc: &LoadedScenario,
     args: &Args,

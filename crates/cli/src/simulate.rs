@@ -17,7 +17,7 @@ pub struct Args {
     controller: PathBuf,
     /// Scenario (sfc-tune/scenario@1); default: the embedded paper scenario with Coulomb friction.
     #[arg(long, value_name = "FILE")]
-    scenario: Option<PathBuf>,
+    pub(crate) scenario: Option<PathBuf>,
     /// Write the time series (t, per joint qd, q, error in deg, applied torque in N m) as CSV.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
@@ -30,13 +30,8 @@ pub struct Args {
     plot: Option<PathBuf>,
 }
 
-/// Runs `sfc-tune simulate`.
-pub fn run(args: Args) -> Result<ExitCode> {
-    let sc = common::scenario(args.scenario.as_ref())?;
-    sfc_docs::with_plan!(&sc.plan, |p| run_on(p, &sc, &args))
-}
-
-fn run_on<P: RobotModel<N>, const N: usize>(
+/// Runs `sfc-tune simulate` on the scenario's plan (`common::on_plan!`).
+pub fn run_on<P: RobotModel<N>, const N: usize>(
     plan: &SimPlan<P, N>,
     sc: &LoadedScenario,
     args: &Args,
