@@ -1,50 +1,13 @@
 //! Integration tests of the sfc-tune binary: `simulate`, `compare`, `eval` and `check` run as a
 //! user would, in temporary directories, with exit codes and messages asserted.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sfc-tune"))
-}
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/paper")
-        .join(name)
-}
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
+mod support;
+use support::{fixture, read_json, Out};
 
 fn run(args: &[&str], stdin: Option<&str>) -> Out {
-    let mut cmd = bin();
-    cmd.args(args)
-        .stdin(if stdin.is_some() {
-            Stdio::piped()
-        } else {
-            Stdio::null()
-        })
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = cmd.spawn().expect("binary runs");
-    if let Some(s) = stdin {
-        // The binary may exit before reading (e.g. a bad --joint): a broken pipe is fine.
-        let _ = child.stdin.take().unwrap().write_all(s.as_bytes());
-    }
-    let o = child.wait_with_output().unwrap();
-    Out {
-        code: o
-            .status
-            .code()
-            .expect("exited normally, not by a signal (no panic abort)"),
-        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
-    }
+    support::run_bin(args, stdin)
 }
 
 /// Runs `simulate --controller CONTROLLER` followed by `extra`.
@@ -73,15 +36,9 @@ fn eval(controller: &Path, joint: &str, input: &str) -> Out {
     run(&args, Some(input))
 }
 
-fn read_json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
 /// Writes `value` into a temp dir as `name` and returns its path (the dir lives as long as the guard).
 fn write_doc(dir: &tempfile::TempDir, name: &str, value: &serde_json::Value) -> PathBuf {
-    let p = dir.path().join(name);
-    std::fs::write(&p, serde_json::to_string_pretty(value).unwrap()).unwrap();
-    p
+    support::write_json(dir.path(), name, value)
 }
 
 fn assert_no_panic(o: &Out) {

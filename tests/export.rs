@@ -10,52 +10,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sfc-tune"))
-}
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures/paper")
-        .join(name)
-}
-
-fn support(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../tests/support")
-        .join(name)
-}
-
-struct Out {
-    code: i32,
-    stdout: String,
-    stderr: String,
-}
-
-fn run_cmd(mut cmd: Command, stdin: Option<&str>) -> Out {
-    cmd.stdin(if stdin.is_some() {
-        Stdio::piped()
-    } else {
-        Stdio::null()
-    })
-    .stdout(Stdio::piped())
-    .stderr(Stdio::piped());
-    let mut child = cmd.spawn().expect("command runs");
-    if let Some(s) = stdin {
-        let mut pipe = child.stdin.take().unwrap();
-        let s = s.to_string();
-        // Write from a thread so a child that fills its stdout pipe cannot deadlock us.
-        std::thread::spawn(move || {
-            let _ = pipe.write_all(s.as_bytes());
-        });
-    }
-    let o = child.wait_with_output().unwrap();
-    Out {
-        code: o.status.code().expect("exited normally, not by a signal"),
-        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
-        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
-    }
-}
+mod support;
+use support::{bin, fixture, run_cmd, support, Out};
 
 fn run(args: &[&str], stdin: Option<&str>) -> Out {
     let mut cmd = bin();

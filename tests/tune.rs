@@ -2,14 +2,13 @@
 //! each in its own temporary directory, on reduced budgets.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
 use sfc_tuning::{score_doc, LoadedTuning};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sfc-tune"))
-}
+mod support;
+use support::bin;
 
 fn tune(dir: &Path, args: &[&str]) -> Output {
     bin()

@@ -1,0 +1,81 @@
+//! Support shared by the integration tests at the repository root (`mod support;`): running
+//! the real binary and finding the fixtures. Each test file uses only part of it.
+#![allow(dead_code)]
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+/// The release binary under test.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sfc-tune"))
+}
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A file of the paper's fixtures (`fixtures/paper/NAME`).
+pub fn fixture(name: &str) -> PathBuf {
+    root().join("fixtures/paper").join(name)
+}
+
+/// A file of this folder (`tests/support/NAME`).
+pub fn support(name: &str) -> PathBuf {
+    root().join("tests/support").join(name)
+}
+
+/// What a command printed and how it exited.
+pub struct Out {
+    pub code: i32,
+    pub stdout: String,
+    pub stderr: String,
+}
+
+/// Runs `cmd` with `stdin` (none: /dev/null) and captures its output; a signal (a panic
+/// abort) fails the test.
+pub fn run_cmd(mut cmd: Command, stdin: Option<&str>) -> Out {
+    cmd.stdin(if stdin.is_some() {
+        Stdio::piped()
+    } else {
+        Stdio::null()
+    })
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
+    let mut child = cmd.spawn().expect("command runs");
+    if let Some(s) = stdin {
+        let mut pipe = child.stdin.take().unwrap();
+        let s = s.to_string();
+        // Write from a thread so a child that fills its stdout pipe cannot deadlock us; the
+        // child may exit before reading (e.g. a bad --joint): a broken pipe is fine.
+        std::thread::spawn(move || {
+            let _ = pipe.write_all(s.as_bytes());
+        });
+    }
+    let o = child.wait_with_output().unwrap();
+    Out {
+        code: o.status.code().expect("exited normally, not by a signal"),
+        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+    }
+}
+
+/// Runs the binary with `args` and `stdin`.
+pub fn run_bin(args: &[&str], stdin: Option<&str>) -> Out {
+    let mut cmd = bin();
+    cmd.args(args);
+    run_cmd(cmd, stdin)
+}
+
+/// The JSON document at `path`.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Writes `value` (pretty JSON) as `dir/name` and returns its path.
+pub fn write_json(dir: &Path, name: &str, value: &serde_json::Value) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_string_pretty(value).unwrap()).unwrap();
+    p
+}
