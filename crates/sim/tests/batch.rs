@@ -1,37 +1,18 @@
 //! The lockstep batch path equals the scalar `SimPlan::metrics` per candidate.
 
-use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
+use robot::{TwoLinkArm, Vector};
 use sim::batch::{BatchPlan, Simd, LANES};
 use sim::{
     Controller, ControllerMode, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError, SimPlan,
 };
 
-fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> SimPlan<TwoLinkArm, 2> {
-    let p = TwoLinkParams::paper();
-    let plant = TwoLinkArm::new(if coulomb {
-        p.clone()
-    } else {
-        p.clone().without_coulomb()
-    });
-    SimPlan::new(
-        plant,
-        Box::new(TwoLinkArm::new(p)),
-        Box::new(ExpSine::paper()),
-        cfg,
-    )
-    .unwrap()
-}
+#[path = "../benches/common/mod.rs"]
+#[allow(dead_code)]
+mod common;
+use common::sfc;
 
-fn sfc(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
-    sfc::Sfc::new(sfc::SfcSpec {
-        family: sfc::Family::Trapezoidal,
-        inference: sfc::Inference::Product,
-        x1_supports: x1.to_vec(),
-        x2_supports: x2.to_vec(),
-        singletons: y.to_vec(),
-        rules: sfc::paper_rule_table(),
-    })
-    .unwrap()
+fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> SimPlan<TwoLinkArm, 2> {
+    common::plan_with(coulomb, cfg).unwrap()
 }
 
 /// The paper's SFC+ff scaled: `s` scales supports and singletons (s = 1: docs/paper-values.md §6).

@@ -4,27 +4,10 @@
 use robot::{ExpSine, Matrix, RobotModel, TwoLinkArm, TwoLinkParams, Vector};
 use sim::{Controller, ControllerMode, IntegratorKind, PdFf, SimConfig, SimError, SimPlan, State};
 
-fn pd() -> PdFf<2> {
-    PdFf::new(
-        Vector::<2>::new(70.7137, 9.5283),
-        Vector::<2>::new(16.1162, 4.377),
-    )
-}
-
-fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> Result<SimPlan<TwoLinkArm, 2>, SimError> {
-    let p = TwoLinkParams::paper();
-    let plant = TwoLinkArm::new(if coulomb {
-        p.clone()
-    } else {
-        p.clone().without_coulomb()
-    });
-    SimPlan::new(
-        plant,
-        Box::new(TwoLinkArm::new(p)),
-        Box::new(ExpSine::paper()),
-        cfg,
-    )
-}
+#[path = "../benches/common/mod.rs"]
+#[allow(dead_code)]
+mod common;
+use common::{paper_pd as pd, plan_with};
 
 fn field_of(r: Result<SimPlan<TwoLinkArm, 2>, SimError>) -> &'static str {
     match r {

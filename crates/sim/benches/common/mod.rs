@@ -1,10 +1,16 @@
 //! Shared setup of the benches: the paper's scenario and controllers (docs/model.md §1.1, docs/trajectory.md §2, docs/paper-values.md §6, docs/simulation.md §7).
 
 use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
-use sim::{PdFf, SfcFf, SimConfig, SimPlan};
+use sim::{PdFf, SfcFf, SimConfig, SimError, SimPlan};
 
 /// The paper's scenario; `coulomb` switches Coulomb friction in the plant.
 pub fn paper_plan(coulomb: bool) -> SimPlan<TwoLinkArm, 2> {
+    plan_with(coulomb, SimConfig::paper()).expect("paper scenario")
+}
+
+/// The paper's arm and trajectory under `cfg`; `coulomb` switches Coulomb friction in the
+/// plant (the controller model is the paper's arm either way).
+pub fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> Result<SimPlan<TwoLinkArm, 2>, SimError> {
     let p = TwoLinkParams::paper();
     let plant = TwoLinkArm::new(if coulomb {
         p.clone()
@@ -15,12 +21,13 @@ pub fn paper_plan(coulomb: bool) -> SimPlan<TwoLinkArm, 2> {
         plant,
         Box::new(TwoLinkArm::new(p)),
         Box::new(ExpSine::paper()),
-        SimConfig::paper(),
+        cfg,
     )
-    .expect("paper scenario")
 }
 
-fn sfc(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
+/// A trapezoidal product SFC with the paper's rule table, supports `x1`, `x2` and
+/// singletons `y`.
+pub fn sfc(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
     sfc::Sfc::new(sfc::SfcSpec {
         family: sfc::Family::Trapezoidal,
         inference: sfc::Inference::Product,
