@@ -696,9 +696,14 @@ pub fn k_dh_two_link(
             })
             .fold(0.0, f64::max)
     };
+    Ok(sup_over_time(t_end, settings, dh))
+}
+
+/// The sup of `dh` over t in [0, t_end] (sampling plus local search), as the k_Dh of (94).
+fn sup_over_time(t_end: f64, settings: &SamplingSettings, dh: impl Fn(f64) -> f64) -> Estimate {
     let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x94);
     let (lo, hi) = (vec![0.0], vec![t_end]);
-    Ok(Search {
+    Search {
         lo: &lo,
         hi: &hi,
         settings,
@@ -708,7 +713,7 @@ pub fn k_dh_two_link(
         Extremum::Max,
         |r| vec![r.gen_range(0.0..=t_end)],
         |x| dh(x[0]),
-    ))
+    )
 }
 
 fn sym2_min_max(a: f64, b: f64, d: f64) -> (f64, f64) {
@@ -871,12 +876,27 @@ pub fn certify_two_link(
     settings: &SamplingSettings,
 ) -> Result<CertificateReport, CertificateError> {
     let arm = TwoLinkArm::new(nominal.clone());
-    let robot = robot_constants(&arm, traj, t_end, settings)?;
+    certificate(&arm, traj, t_end, sfc, uncertainty, settings, |f| {
+        k_dh_two_link(nominal, traj, t_end, f, settings)
+    })
+}
+
+/// Robot constants of `arm`, Theorem 1, and with `uncertainty` (110) with `k_dh(fraction)`.
+fn certificate<const N: usize>(
+    arm: &dyn RobotModel<N>,
+    traj: &dyn Trajectory<N>,
+    t_end: f64,
+    sfc: &SfcConstants,
+    uncertainty: Option<f64>,
+    settings: &SamplingSettings,
+    k_dh: impl FnOnce(f64) -> Result<Estimate, CertificateError>,
+) -> Result<CertificateReport, CertificateError> {
+    let robot = robot_constants(arm, traj, t_end, settings)?;
     let theorem = theorem1(&robot, sfc);
     let sensitivity = match uncertainty {
         None => None,
         Some(f) => {
-            let k_dh = k_dh_two_link(nominal, traj, t_end, f, settings)?;
+            let k_dh = k_dh(f)?;
             Some(sensitivity(&robot, sfc, &theorem, f, k_dh)?)
         }
     };
@@ -941,19 +961,7 @@ pub fn k_dh_chain<const N: usize>(
                 .map(|a| (a.rnea(&p.q, &p.qd, &p.qdd, true) - h0).norm())
                 .sum::<f64>()
     };
-    let mut rng = ChaCha8Rng::seed_from_u64(settings.seed ^ 0x94);
-    let (lo, hi) = (vec![0.0], vec![t_end]);
-    Ok(Search {
-        lo: &lo,
-        hi: &hi,
-        settings,
-    }
-    .maximise(
-        &mut rng,
-        Extremum::Max,
-        |r| vec![r.gen_range(0.0..=t_end)],
-        |x| dh(x[0]),
-    ))
+    Ok(sup_over_time(t_end, settings, dh))
 }
 
 /// The full certificate of a serial chain with nominal parameters `nominal` along `traj`
@@ -971,31 +979,22 @@ pub fn certify_chain<const N: usize>(
     settings: &SamplingSettings,
 ) -> Result<CertificateReport, CertificateError> {
     let arm = SerialChain::<N>::new(nominal.clone())?;
-    let robot = robot_constants(&arm, traj, t_end, settings)?;
-    let theorem = theorem1(&robot, sfc);
-    let sensitivity = match uncertainty {
-        None => None,
-        Some(f) => {
-            let k_dh = k_dh_chain(nominal, traj, t_end, f, settings)?;
-            let mut s = sensitivity(&robot, sfc, &theorem, f, k_dh)?;
-            if let Some(a) = s.assumptions.get_mut(1) {
-                *a = "Delta h of (94): feedforward mismatch along the desired trajectory, every \
-                      link's mass and COM inertia tensor within the fraction (centres of mass, \
-                      geometry, armature, g and friction exact); bounded at each time by the \
-                      triangle inequality over the 2n parameter directions (Delta h is linear \
-                      in them), an upper bound of the worst vertex"
-                    .to_string();
-            }
-            Some(s)
-        }
-    };
-    Ok(CertificateReport {
-        robot,
-        sfc: sfc.clone(),
-        theorem,
-        sensitivity,
-        settings: settings.clone(),
-    })
+    let mut report = certificate(&arm, traj, t_end, sfc, uncertainty, settings, |f| {
+        k_dh_chain(nominal, traj, t_end, f, settings)
+    })?;
+    if let Some(a) = report
+        .sensitivity
+        .as_mut()
+        .and_then(|s| s.assumptions.get_mut(1))
+    {
+        *a = "Delta h of (94): feedforward mismatch along the desired trajectory, every \
+              link's mass and COM inertia tensor within the fraction (centres of mass, \
+              geometry, armature, g and friction exact); bounded at each time by the \
+              triangle inequality over the 2n parameter directions (Delta h is linear \
+              in them), an upper bound of the worst vertex"
+            .to_string();
+    }
+    Ok(report)
 }
 
 /// The nominal arm a certificate is computed for (the controller model of a scenario).
