@@ -38,32 +38,38 @@ fn the_default_document_is_valid_and_digested_canonically() {
 #[test]
 fn validation_messages_name_the_field() {
     let t = default_tuning_text();
-    let e = parse_err(&t.replace(
-        "\"checkpoint_every\": 10",
-        "\"checkpoint_every\": 10, \"colour\": 1",
-    ));
-    assert!(e.contains("colour"), "{e}");
-    let e = parse_err(&t.replace("\"population\": 40", "\"population\": 1"));
-    assert!(e.contains("ga.population"), "{e}");
-    let e = parse_err(&t.replace("\"eta\": 10.0", "\"eta\": -1.0"));
-    assert!(e.contains("ga.crossover.eta"), "{e}");
-    let e = parse_err(&t.replace("[[0.5, 60.0], [1.0, 300.0]]", "[[60.0, 0.5], [1.0, 300.0]]"));
-    assert!(
-        e.contains("sfc.joints[1].singleton_increments_nm[0]"),
-        "{e}"
-    );
-    let e = parse_err(&t.replace(
-        "\"kp\": [1.0, 1000.0], \"kv\": [0.1, 200.0] },\n      { \"kp\"",
-        "\"kp\": [0.0, 1000.0], \"kv\": [0.1, 200.0] },\n      { \"kp\"",
-    ));
-    assert!(e.contains("pd.joints[0].kp"), "{e}");
-    // A rule table violating Lemma 3 (row 0 = -1 -1 0 0 1 1... here r(1,0) = r(0,0) = 0).
-    let e = parse_err(&t.replace("[-1, -1, 0, 1, 1]", "[-1, 0, 0, 0, 1]"));
-    assert!(e.contains("sfc.rules"), "{e}");
-    let e = parse_err(&t.replace("sfc-tune/tuning@1", "sfc-tune/tuning@9"));
-    assert!(e.contains("format"), "{e}");
-    let e = parse_err(&t.replace("\"diverged_cost\": 10000.0", "\"diverged_cost\": -1"));
-    assert!(e.contains("cost.diverged_cost"), "{e}");
+    // (text replaced, replacement, field the message must name); every occurrence replaced.
+    let cases = [
+        (
+            "\"checkpoint_every\": 10",
+            "\"checkpoint_every\": 10, \"colour\": 1",
+            "colour",
+        ),
+        ("\"population\": 40", "\"population\": 1", "ga.population"),
+        ("\"eta\": 10.0", "\"eta\": -1.0", "ga.crossover.eta"),
+        (
+            "[[0.5, 60.0], [1.0, 300.0]]",
+            "[[60.0, 0.5], [1.0, 300.0]]",
+            "sfc.joints[1].singleton_increments_nm[0]",
+        ),
+        (
+            "\"kp\": [1.0, 1000.0], \"kv\": [0.1, 200.0] },\n      { \"kp\"",
+            "\"kp\": [0.0, 1000.0], \"kv\": [0.1, 200.0] },\n      { \"kp\"",
+            "pd.joints[0].kp",
+        ),
+        // A rule table violating Lemma 3 (row 0 = -1 -1 0 0 1 1... here r(1,0) = r(0,0) = 0).
+        ("[-1, -1, 0, 1, 1]", "[-1, 0, 0, 0, 1]", "sfc.rules"),
+        ("sfc-tune/tuning@1", "sfc-tune/tuning@9", "format"),
+        (
+            "\"diverged_cost\": 10000.0",
+            "\"diverged_cost\": -1",
+            "cost.diverged_cost",
+        ),
+    ];
+    for (from, to, field) in cases {
+        let e = parse_err(&t.replace(from, to));
+        assert!(e.contains(field), "{field}: {e}");
+    }
     // Three increments for the q~ input are what the trapezoidal family needs with m1 = 2.
     let e = parse_err(&t.replacen(
         "[[0.5, 45.0], [1.0, 120.0], [1.0, 240.0]]",
