@@ -76,9 +76,11 @@ struct RawHeader {
     joints: serde_json::Value,
 }
 
+/// A whole document as written on disk with joints of type `J` (the header was read as
+/// [`RawHeader`]).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawSfcDoc {
+struct RawDoc<J> {
     #[serde(rename = "format")]
     _format: String,
     #[serde(rename = "kind")]
@@ -89,23 +91,7 @@ struct RawSfcDoc {
     _description: Option<String>,
     #[serde(rename = "provenance", default)]
     _provenance: Option<serde_json::Value>,
-    joints: Vec<SfcJointDoc>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawPdDoc {
-    #[serde(rename = "format")]
-    _format: String,
-    #[serde(rename = "kind")]
-    _kind: String,
-    #[serde(rename = "name", default)]
-    _name: Option<String>,
-    #[serde(rename = "description", default)]
-    _description: Option<String>,
-    #[serde(rename = "provenance", default)]
-    _provenance: Option<serde_json::Value>,
-    joints: Vec<PdJointDoc>,
+    joints: Vec<J>,
 }
 
 /// One joint of an `sfc_ff` document, as written on disk.
@@ -215,14 +201,7 @@ impl ControllerDoc {
         let mut problems = Vec::new();
         let body = match kind.as_str() {
             "sfc_ff" => {
-                let raw: RawSfcDoc = parse_typed(text, source)?;
-                if raw.joints.is_empty() {
-                    return Err(DocError::new(
-                        source,
-                        "joints",
-                        "must list at least one joint",
-                    ));
-                }
+                let raw: RawDoc<SfcJointDoc> = parse_joints(text, source)?;
                 let mut specs = Vec::with_capacity(raw.joints.len());
                 for (i, j) in raw.joints.into_iter().enumerate() {
                     let spec = SfcSpec {
@@ -242,14 +221,7 @@ impl ControllerDoc {
                 ControllerBody::SfcFf(specs)
             }
             "pd_ff" => {
-                let raw: RawPdDoc = parse_typed(text, source)?;
-                if raw.joints.is_empty() {
-                    return Err(DocError::new(
-                        source,
-                        "joints",
-                        "must list at least one joint",
-                    ));
-                }
+                let raw: RawDoc<PdJointDoc> = parse_joints(text, source)?;
                 let mut kp = Vec::new();
                 let mut kv = Vec::new();
                 for (i, j) in raw.joints.iter().enumerate() {
@@ -277,18 +249,27 @@ impl ControllerDoc {
         Ok((doc, problems))
     }
 
-    /// An SFC+ff definition from validated specs.
-    pub fn sfc_ff(
-        specs: Vec<SfcSpec>,
+    /// A definition with no description.
+    fn with_body(
+        body: ControllerBody,
         name: Option<String>,
         provenance: Option<serde_json::Value>,
     ) -> Self {
         ControllerDoc {
             name,
             description: None,
-            body: ControllerBody::SfcFf(specs),
+            body,
             provenance,
         }
+    }
+
+    /// An SFC+ff definition from validated specs.
+    pub fn sfc_ff(
+        specs: Vec<SfcSpec>,
+        name: Option<String>,
+        provenance: Option<serde_json::Value>,
+    ) -> Self {
+        Self::with_body(ControllerBody::SfcFf(specs), name, provenance)
     }
 
     /// A PD+ff definition from gains (N m/rad, N m s/rad).
@@ -298,12 +279,7 @@ impl ControllerDoc {
         name: Option<String>,
         provenance: Option<serde_json::Value>,
     ) -> Self {
-        ControllerDoc {
-            name,
-            description: None,
-            body: ControllerBody::PdFf { kp, kv },
-            provenance,
-        }
+        Self::with_body(ControllerBody::PdFf { kp, kv }, name, provenance)
     }
 
     /// `"sfc_ff"` or `"pd_ff"`.
@@ -416,6 +392,22 @@ fn sfc_doc_error(source: &str, i: usize, e: &sfc::SfcError) -> DocError {
         format!("joints[{i}].{}", doc_field(e.field())),
         format!("joint {}, {e}", i + 1),
     )
+}
+
+/// The document with joints of type `J`; at least one joint.
+fn parse_joints<J: serde::de::DeserializeOwned>(
+    text: &str,
+    source: &str,
+) -> Result<RawDoc<J>, DocError> {
+    let raw: RawDoc<J> = parse_typed(text, source)?;
+    if raw.joints.is_empty() {
+        return Err(DocError::new(
+            source,
+            "joints",
+            "must list at least one joint",
+        ));
+    }
+    Ok(raw)
 }
 
 fn parse_typed_header(text: &str, source: &str, kind: &str) -> Result<RawHeader, DocError> {
