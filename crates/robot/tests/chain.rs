@@ -9,18 +9,8 @@ use robot::{
     TwoLinkParams, Vector,
 };
 
-fn fixture(name: &str) -> ChainParams {
-    let path = format!(
-        "{}/../../fixtures/{name}/arm.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-fn puma() -> SerialChain<6> {
-    SerialChain::new(fixture("puma560")).expect("PUMA 560 fixture")
-}
+mod common;
+use common::{fixture, puma};
 
 fn paper_dh() -> SerialChain<2> {
     SerialChain::new(fixture("paper-dh")).expect("paper-dh fixture")

@@ -2,21 +2,12 @@
 //! simulator tracks an exp-sine trajectory under PD+ff to integrator round-off without
 //! Coulomb friction, and to about the static offset Fc / kp with it.
 
-use robot::{ChainParams, ExpSine, ExpSineJoint, RobotModel, SerialChain, Vector};
+use robot::{ExpSine, ExpSineJoint, RobotModel, SerialChain, Vector};
 use sim::{IntegratorKind, PdFf, SimConfig, SimPlan};
 
-fn fixture(name: &str) -> ChainParams {
-    let path = format!(
-        "{}/../../fixtures/{name}/arm.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
-fn puma() -> SerialChain<6> {
-    SerialChain::new(fixture("puma560")).unwrap()
-}
+#[path = "../../robot/tests/common/mod.rs"]
+mod common;
+use common::{fixture, puma};
 
 #[test]
 fn puma_tracks_an_exp_sine_trajectory_under_pd_ff_in_the_simulator() {

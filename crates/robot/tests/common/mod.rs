@@ -1,0 +1,19 @@
+//! The arm fixtures of the repository (`fixtures/NAME/arm.json`), shared by the chain tests
+//! of this crate and of `sim` (which includes this file by path).
+
+use robot::{ChainParams, SerialChain};
+
+/// The chain parameters of `fixtures/NAME/arm.json`.
+pub fn fixture(name: &str) -> ChainParams {
+    let path = format!(
+        "{}/../../fixtures/{name}/arm.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The PUMA 560 of `fixtures/puma560`.
+pub fn puma() -> SerialChain<6> {
+    SerialChain::new(fixture("puma560")).expect("PUMA 560 fixture")
+}
