@@ -264,18 +264,35 @@ mod tests {
         v
     }
 
+    /// A rule table decoded from random genes, its family, m1, m2 and mp (m1, m2 in 1..4,
+    /// mp in 2..5).
+    fn decoded() -> impl Strategy<Value = (Vec<Vec<i32>>, Family, usize, usize, usize)> {
+        (
+            1usize..4,
+            1usize..4,
+            2usize..5,
+            proptest::collection::vec(0.0f64..=1.0, 40),
+            any::<bool>(),
+        )
+            .prop_map(|(m1, m2, mp, seed, tri)| {
+                let n = rule_genes(m1, m2);
+                let t = decode_rules(&seed[..n], m1, m2, mp);
+                let family = if tri {
+                    Family::Triangular
+                } else {
+                    Family::Trapezoidal
+                };
+                (t, family, m1, m2, mp)
+            })
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(200))]
 
         #[test]
         fn decoded_tables_are_always_valid(
-            m1 in 1usize..4, m2 in 1usize..4, mp in 2usize..5,
-            seed in proptest::collection::vec(0.0f64..=1.0, 40),
-            tri in any::<bool>(),
+            (t, family, m1, m2, mp) in decoded(),
         ) {
-            let n = rule_genes(m1, m2);
-            let t = decode_rules(&seed[..n], m1, m2, mp);
-            let family = if tri { Family::Triangular } else { Family::Trapezoidal };
             let s = spec(t.clone(), family, mp);
             prop_assert!(Sfc::new(s).is_ok(), "invalid table {:?}", t);
             let g = encode_rules(&t, mp);
@@ -285,15 +302,10 @@ mod tests {
 
         #[test]
         fn decoded_tables_pass_every_property_check(
-            m1 in 1usize..4, m2 in 1usize..4, mp in 2usize..5,
-            seed in proptest::collection::vec(0.0f64..=1.0, 40),
-            tri in any::<bool>(),
+            (t, family, _, _, mp) in decoded(),
         ) {
             // What `sfc-tune check` requires of a design: the sectorial conditions and every
             // numeric property P1..P6 (P3 as both clauses (21), (22)).
-            let n = rule_genes(m1, m2);
-            let t = decode_rules(&seed[..n], m1, m2, mp);
-            let family = if tri { Family::Triangular } else { Family::Trapezoidal };
             // Product inference: rule search refuses minimum inference, under which P3 also
             // depends on the supports and singletons.
             let s = spec(t.clone(), family, mp);
@@ -307,14 +319,9 @@ mod tests {
 
         #[test]
         fn inert_parameters_do_not_change_phi(
-            m1 in 1usize..4, m2 in 1usize..4, mp in 2usize..5,
-            seed in proptest::collection::vec(0.0f64..=1.0, 40),
-            tri in any::<bool>(),
+            (t, family, _, _, mp) in decoded(),
             factor in 1.05f64..1.6,
         ) {
-            let n = rule_genes(m1, m2);
-            let t = decode_rules(&seed[..n], m1, m2, mp);
-            let family = if tri { Family::Triangular } else { Family::Trapezoidal };
             let base = spec(t.clone(), family, mp);
             let phi0 = phi_grid(&Sfc::new(base.clone()).unwrap());
             // Moving one inert support within its admissible interval leaves phi unchanged;

@@ -15,28 +15,26 @@ pub fn table1() -> Vec<Vec<i32>> {
     ]
 }
 
-/// The paper's joint-1 SFC (docs/paper-values.md §6).
-pub fn paper_joint1() -> SfcSpec {
+/// A trapezoidal product SFC with Table 1: supports `x1`, `x2`, singletons `y`.
+fn trapezoidal_product(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> SfcSpec {
     SfcSpec {
         family: Family::Trapezoidal,
         inference: Inference::Product,
-        x1_supports: vec![6.518, 53.77, 125.5],
-        x2_supports: vec![122.2, 138.5, 871.8],
-        singletons: vec![82.29, 204.5],
+        x1_supports: x1.to_vec(),
+        x2_supports: x2.to_vec(),
+        singletons: y.to_vec(),
         rules: table1(),
     }
 }
 
+/// The paper's joint-1 SFC (docs/paper-values.md §6).
+pub fn paper_joint1() -> SfcSpec {
+    trapezoidal_product([6.518, 53.77, 125.5], [122.2, 138.5, 871.8], [82.29, 204.5])
+}
+
 /// The paper's joint-2 SFC (docs/paper-values.md §6).
 pub fn paper_joint2() -> SfcSpec {
-    SfcSpec {
-        family: Family::Trapezoidal,
-        inference: Inference::Product,
-        x1_supports: vec![5.982, 36.67, 163.5],
-        x2_supports: vec![153.8, 318.7, 1016.0],
-        singletons: vec![15.0, 180.0],
-        rules: table1(),
-    }
+    trapezoidal_product([5.982, 36.67, 163.5], [153.8, 318.7, 1016.0], [15.0, 180.0])
 }
 
 fn trapezoid(a: f64, b: f64, c: f64, d: f64, x: f64) -> f64 {
@@ -48,6 +46,17 @@ fn trapezoid(a: f64, b: f64, c: f64, d: f64, x: f64) -> f64 {
         1.0
     } else {
         (d - x) / (d - c)
+    }
+}
+
+/// The outermost set's rise: 0 up to a, 1 from b on, linear between.
+fn ramp(a: f64, b: f64, x: f64) -> f64 {
+    if x <= a {
+        0.0
+    } else if x >= b {
+        1.0
+    } else {
+        (x - a) / (b - a)
     }
 }
 
@@ -68,28 +77,14 @@ pub fn reference_membership(family: Family, supports: &[f64], m: usize, l: i64, 
             if l < m {
                 trapezoid(p(2 * l - 2), p(2 * l - 1), p(2 * l), p(2 * l + 1), x)
             } else {
-                let (a, b) = (p(2 * m - 2), p(2 * m - 1));
-                if x <= a {
-                    0.0
-                } else if x >= b {
-                    1.0
-                } else {
-                    (x - a) / (b - a)
-                }
+                ramp(p(2 * m - 2), p(2 * m - 1), x)
             }
         }
         Family::Triangular => {
             if l < m {
                 trapezoid(p(l - 1), p(l), p(l), p(l + 1), x)
             } else {
-                let (a, b) = (p(m - 1), p(m));
-                if x <= a {
-                    0.0
-                } else if x >= b {
-                    1.0
-                } else {
-                    (x - a) / (b - a)
-                }
+                ramp(p(m - 1), p(m), x)
             }
         }
     }
