@@ -28,9 +28,9 @@ pub use metrics::{
 };
 pub use parse::canonical_digest;
 pub use scenario::{
-    load_scenario, ArmParamsDoc, ChainDoc, ConventionDoc, InitialStateDoc, IntegratorDoc, LinkDoc,
-    LoadedScenario, ModeDoc, ModelDoc, ModelParams, PaperPlan, PlantDoc, QuinticJointDoc,
-    ScenarioDoc, SimulationDoc, TrajectoryDoc, TrajectoryJointDoc, SCENARIO_FORMAT,
+    load_scenario, ArmParamsDoc, ChainDoc, InitialStateDoc, IntegratorDoc, LoadedScenario, ModeDoc,
+    ModelDoc, ModelParams, PlantDoc, QuinticJointDoc, ScenarioDoc, SimulationDoc, TrajectoryDoc,
+    TrajectoryJointDoc, SCENARIO_FORMAT,
 };
 pub use schema::{
     check_schema, comparison_schema, controller_schema, dynamics_schema, metrics_schema,

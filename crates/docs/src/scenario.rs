@@ -9,8 +9,8 @@ use crate::parse::{
 use crate::DocError;
 use robot::quintic::{Quintic, QuinticJoint};
 use robot::{
-    ChainParams, DhConvention, ExpSine, ExpSineJoint, LinkParams, RobotModel, SerialChain,
-    Trajectory, TwoLinkArm, TwoLinkParams, Vector,
+    ChainParams, ExpSine, ExpSineJoint, RobotModel, SerialChain, Trajectory, TwoLinkArm,
+    TwoLinkParams, Vector,
 };
 use serde::{Deserialize, Serialize};
 use sim::{ControllerMode, IntegratorKind, SimConfig, SimError, SimPlan};
@@ -18,9 +18,6 @@ use std::path::Path;
 
 /// Format tag of scenario documents.
 pub const SCENARIO_FORMAT: &str = "sfc-tune/scenario@1";
-
-/// The simulation plan of a scenario on the paper's 2-DOF arm model.
-pub type PaperPlan = SimPlan<TwoLinkArm, 2>;
 
 use crate::anyplan::{AnyPlan, MAX_DOF};
 
@@ -85,10 +82,6 @@ pub struct ModelDoc {
 /// A serial chain of revolute joints in a scenario: exactly `robot::ChainParams` (the format
 /// of `fixtures/puma560/arm.json`), so the document and the model cannot drift apart.
 pub type ChainDoc = ChainParams;
-/// One link of a [`ChainDoc`] (`robot::LinkParams`).
-pub type LinkDoc = LinkParams;
-/// Denavit-Hartenberg convention of a [`ChainDoc`] (`robot::DhConvention`).
-pub type ConventionDoc = DhConvention;
 
 /// Parameters of the 2-DOF arm of docs/model.md §1.1, with units in the names.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]

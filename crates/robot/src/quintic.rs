@@ -107,18 +107,7 @@ impl<const N: usize> Quintic<N> {
 
 impl<const N: usize> Trajectory<N> for Quintic<N> {
     fn eval(&self, t: f64) -> TrajPoint<N> {
-        let mut p = TrajPoint {
-            q: Vector::<N>::zeros(),
-            qd: Vector::<N>::zeros(),
-            qdd: Vector::<N>::zeros(),
-        };
-        for (i, j) in self.joints.iter().enumerate() {
-            let [q, qd, qdd, _] = j.derivatives(t);
-            p.q[i] = q;
-            p.qd[i] = qd;
-            p.qdd[i] = qdd;
-        }
-        p
+        TrajPoint::from_joints(|i| self.joints[i].derivatives(t))
     }
 }
 

@@ -117,20 +117,29 @@ impl ExpSine<2> {
     }
 }
 
-impl<const N: usize> Trajectory<N> for ExpSine<N> {
-    fn eval(&self, t: f64) -> TrajPoint<N> {
+impl<const N: usize> TrajPoint<N> {
+    /// The point whose joint i has `[q, q', q'', jerk] = derivatives(i)` (rad, rad/s,
+    /// rad/s^2; the jerk is dropped).
+    #[inline]
+    pub fn from_joints(derivatives: impl Fn(usize) -> [f64; 4]) -> Self {
         let mut p = TrajPoint {
             q: Vector::<N>::zeros(),
             qd: Vector::<N>::zeros(),
             qdd: Vector::<N>::zeros(),
         };
-        for (i, j) in self.joints.iter().enumerate() {
-            let [q, qd, qdd, _] = j.derivatives(t);
+        for i in 0..N {
+            let [q, qd, qdd, _] = derivatives(i);
             p.q[i] = q;
             p.qd[i] = qd;
             p.qdd[i] = qdd;
         }
         p
+    }
+}
+
+impl<const N: usize> Trajectory<N> for ExpSine<N> {
+    fn eval(&self, t: f64) -> TrajPoint<N> {
+        TrajPoint::from_joints(|i| self.joints[i].derivatives(t))
     }
 }
 

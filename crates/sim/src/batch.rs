@@ -322,12 +322,6 @@ impl<P: RobotModel<2>> SimPlan<P, 2> {
         }
         BatchPlan::new(self).metrics_batch(cs)
     }
-
-    /// [`SimPlan::metrics_batch`] for SFC+ff controllers: the concrete type, so every
-    /// lane's phi is inlined into the lockstep loop.
-    pub fn metrics_batch_sfc(&self, cs: &[&SfcFf<2>]) -> Vec<Result<Metrics<2>, SimError>> {
-        self.metrics_batch::<SfcFf<2>>(cs)
-    }
 }
 
 /// `[q1, q2, q1', q2']`, each component for K lanes.

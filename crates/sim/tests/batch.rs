@@ -54,7 +54,7 @@ fn sfc_batches_equal_scalar_metrics_for_every_length() {
     for len in 0..=cands.len() {
         let refs: Vec<&SfcFf<2>> = cands[..len].iter().collect();
         same(&plan.metrics_batch(&refs), &scalar[..len]);
-        same(&plan.metrics_batch_sfc(&refs), &scalar[..len]);
+        same(&plan.metrics_batch::<SfcFf<2>>(&refs), &scalar[..len]);
         same(&bp.metrics_lanes::<2, _>(&refs), &scalar[..len]);
         same(&bp.metrics_lanes::<4, _>(&refs), &scalar[..len]);
         same(&bp.metrics_lanes::<8, _>(&refs), &scalar[..len]);

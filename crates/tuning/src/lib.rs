@@ -747,14 +747,3 @@ pub fn history_csv(state: &GaState) -> String {
     }
     s
 }
-
-/// Metrics of one joint as a compact table row (for reports).
-pub fn joint_summary(m: &JointMetrics) -> String {
-    format!(
-        "rms {:.4} deg, ss {:.4} deg, rms tau {:.3} N m, sat {:.2} %",
-        m.rms_error_deg,
-        m.rms_error_ss_deg,
-        m.rms_torque,
-        100.0 * m.saturated_fraction
-    )
-}
