@@ -90,6 +90,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         let k_ss = plan.k_ss();
         let applies = cfg.integrator == IntegratorKind::Dp5
             && cfg.mode == ControllerMode::Continuous
+            && !plan.has_rig()
             && plan.plant().as_two_link().is_some();
         let (all, slots) = plan.refs();
         let refs: &'a [Ref] = if applies && slots == 5 && all.len() == plan.n_steps() * 5 + 1 {

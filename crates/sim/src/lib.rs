@@ -10,6 +10,8 @@
 //! - [`sim`]: [`SimPlan`], the precomputed, shareable simulation of one scenario.
 //! - [`batch`]: several controllers of one plan simulated in lockstep (GA fitness).
 //! - [`metrics`]: the per-joint figures of docs/simulation.md.
+//! - [`rig`]: sensing, actuation and friction between the sampled law and the arm
+//!   (docs/rig.md §9.3).
 
 #![warn(missing_docs)]
 
@@ -17,10 +19,12 @@ pub mod batch;
 pub mod controller;
 pub mod integrator;
 pub mod metrics;
+pub mod rig;
 pub mod sim;
 pub mod tableau;
 
 pub use controller::{Controller, PdFf, SfcFf};
 pub use integrator::State;
 pub use metrics::{JointMetrics, Metrics};
+pub use rig::{JointRig, Rig};
 pub use sim::{ControllerMode, IntegratorKind, SimConfig, SimError, SimLog, SimOutput, SimPlan};

@@ -32,6 +32,12 @@ pub struct JointMetrics {
     /// linearly interpolated between the last sample outside the band and the next, at which
     /// e crosses the band edge. `None` if the last sample is outside the band, or e0 = 0.
     pub settling_time_s: Option<f64>,
+    /// RMS of the applied torque's increment between consecutive controller samples,
+    /// `sqrt(mean_j (tau(t_j) - tau(t_{j-1}))^2)` over the samples j >= 1 of a sampled
+    /// controller, N m: the chatter a rig's amplifier sees (docs/rig.md §9.3). Present only
+    /// for runs with a rig.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rms_torque_increment_nm: Option<f64>,
 }
 
 /// docs/simulation.md §7 figures of every joint (`joints.len() == N`).
@@ -146,6 +152,7 @@ impl JointAcc {
             overshoot_pct: overshoot,
             rise_time_s: rise,
             settling_time_s: settle,
+            rms_torque_increment_nm: None,
         }
     }
 }
@@ -163,6 +170,12 @@ pub(crate) struct MetricsAcc<const N: usize> {
     k_ss: u64,
     n: u64,
     n_ss: u64,
+    /// Controller samples every this many logged samples (0: no increment figure).
+    every: u64,
+    /// Torque at the last controller sample, the sum of squared increments, their count.
+    last_tau: [f64; N],
+    sum_d2: [f64; N],
+    n_d: u64,
 }
 
 impl<const N: usize> MetricsAcc<N> {
@@ -174,7 +187,18 @@ impl<const N: usize> MetricsAcc<N> {
             k_ss,
             n: 0,
             n_ss: 0,
+            every: 0,
+            last_tau: [0.0; N],
+            sum_d2: [0.0; N],
+            n_d: 0,
         }
+    }
+
+    /// Also accumulates the torque increment between controller samples, which fall every
+    /// `every` (>= 1) logged samples ([`JointMetrics::rms_torque_increment_nm`]).
+    pub(crate) fn with_increments(mut self, every: u64) -> Self {
+        self.every = every.max(1);
+        self
     }
 
     /// Sample k (= number of samples pushed so far): error in deg, applied torque in N m,
@@ -187,6 +211,16 @@ impl<const N: usize> MetricsAcc<N> {
         for i in 0..N {
             self.joints[i].push(k == 0, ss, t, self.h, e_deg[i], tau[i], sat[i]);
         }
+        if self.every > 0 && k % self.every == 0 {
+            if k > 0 {
+                for i in 0..N {
+                    let d = tau[i] - self.last_tau[i];
+                    self.sum_d2[i] += d * d;
+                }
+                self.n_d += 1;
+            }
+            self.last_tau = *tau;
+        }
         self.n += 1;
         self.n_ss += u64::from(ss);
     }
@@ -196,7 +230,18 @@ impl<const N: usize> MetricsAcc<N> {
             joints: self
                 .joints
                 .iter()
-                .map(|j| j.finish(self.n, self.n_ss))
+                .enumerate()
+                .map(|(i, j)| {
+                    let mut m = j.finish(self.n, self.n_ss);
+                    if self.every > 0 {
+                        m.rms_torque_increment_nm = Some(if self.n_d == 0 {
+                            0.0
+                        } else {
+                            (self.sum_d2[i] / self.n_d as f64).sqrt()
+                        });
+                    }
+                    m
+                })
                 .collect(),
         }
     }

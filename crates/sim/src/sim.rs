@@ -11,6 +11,7 @@ use crate::integrator::{
     Tolerances,
 };
 use crate::metrics::{Metrics, MetricsAcc};
+use crate::rig::{Friction, Rig};
 use crate::tableau::{Tableau, DP45, DP5, RK4};
 use crate::Controller;
 use robot::fastmath::{sin_cos2, sin_cos2_near};
@@ -215,7 +216,13 @@ pub struct SimPlan<P: RobotModel<N>, const N: usize> {
     slot: [usize; 8],
     /// The DP5 weights `h a_ij`, `h b_i` at the configured step.
     dp5: Dp5Weights,
+    /// Sensing and actuation between the law and the arm ([`SimPlan::with_rig`]).
+    rig: Option<rig_loop::RigPlan<N>>,
+    /// The rig's friction laws, added to the plant's wherever its slope is computed.
+    friction: Option<[Option<Friction>; N]>,
 }
+
+mod rig_loop;
 
 impl<P: RobotModel<N>, const N: usize> std::fmt::Debug for SimPlan<P, N> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -413,7 +420,32 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             refs,
             slots_per_step: nodes.len(),
             slot,
+            rig: None,
+            friction: None,
         })
+    }
+
+    /// This plan with the sensing, actuation and friction of `rig` between the control law
+    /// and the arm (docs/rig.md §9.3). Sensing, delay, quantisation, gains and lag need a
+    /// sampled controller and a fixed-step integrator; friction laws alone work in every
+    /// mode. A rig with nothing in it leaves the plan as it was.
+    pub fn with_rig(mut self, rig: Rig<N>) -> Result<Self, SimError> {
+        if let Some(f) = rig_loop::friction_of(&rig) {
+            self.friction = Some(f);
+        }
+        self.rig = rig_loop::RigPlan::new(&self, rig)?;
+        Ok(self)
+    }
+
+    /// The rig the plan simulates, if any.
+    pub fn rig(&self) -> Option<&Rig<N>> {
+        self.rig.as_ref().map(|r| &r.rig)
+    }
+
+    /// Whether the plan simulates anything besides the plain plant and law (a rig or friction
+    /// laws): then no specialised or lockstep path applies.
+    pub fn has_rig(&self) -> bool {
+        self.rig.is_some() || self.friction.is_some()
     }
 
     /// The DP5 weights at the configured step (the lockstep loops share them).
@@ -457,10 +489,19 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         self.n_steps
     }
 
+    /// The metrics accumulator of this plan (with the torque increments when it has a rig).
+    fn metrics_acc(&self) -> MetricsAcc<N> {
+        let acc = MetricsAcc::<N>::new(self.config.step, self.k_ss);
+        match &self.rig {
+            Some(_) => acc.with_increments(self.hold.max(1) as u64),
+            None => acc,
+        }
+    }
+
     /// Metrics of the closed loop with controller `c`, streaming: no log, no allocation
     /// besides the returned `Vec` of N joints.
     pub fn metrics<C: Controller<N> + ?Sized>(&self, c: &C) -> Result<Metrics<N>, SimError> {
-        let mut acc = MetricsAcc::<N>::new(self.config.step, self.k_ss);
+        let mut acc = self.metrics_acc();
         self.simulate(c, |_, qd, y, tau, sat| {
             let e = std::array::from_fn(|i| (qd[i] - y.q[i]).to_degrees());
             acc.push(&e, &tau.data.0[0], sat);
@@ -470,7 +511,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
 
     /// Metrics and the full log of samples k = 0..=N.
     pub fn run<C: Controller<N> + ?Sized>(&self, c: &C) -> Result<SimOutput<N>, SimError> {
-        let mut acc = MetricsAcc::<N>::new(self.config.step, self.k_ss);
+        let mut acc = self.metrics_acc();
         let n = self.n_steps + 1;
         let mut log = SimLog {
             t: Vec::with_capacity(n),
@@ -508,7 +549,17 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 format!("sample {k} has no step (N = {})", self.n_steps),
             ));
         }
-        if N == 2 && self.config.integrator == IntegratorKind::Dp5 && self.hold == 0 {
+        if self.rig.is_some() {
+            return Err(invalid(
+                "rig",
+                "step_from does not model the rig's sensing and actuation".into(),
+            ));
+        }
+        if N == 2
+            && self.config.integrator == IntegratorKind::Dp5
+            && self.hold == 0
+            && self.friction.is_none()
+        {
             if let Some(arm) = self.plant.as_two_link() {
                 let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
                 let y2 = [y.q[0], y.q[1], y.v[0], y.v[1]];
@@ -552,10 +603,16 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
 
     #[inline(always)]
     fn slope(&self, y: &State<N>, tau: &Vector<N>) -> State<N> {
-        State {
-            q: y.v,
-            v: self.plant.forward_dynamics(&y.q, &y.v, tau),
-        }
+        let v = match &self.friction {
+            None => self.plant.forward_dynamics(&y.q, &y.v, tau),
+            Some(f) => {
+                let t = Vector::<N>::from_fn(|i, _| {
+                    tau[i] - f[i].as_ref().map_or(0.0, |f| f.torque(y.v[i]))
+                });
+                self.plant.forward_dynamics(&y.q, &y.v, &t)
+            }
+        };
+        State { q: y.v, v }
     }
 
     /// Step k of a fixed-step method; `held` is the torque in sampled mode.
@@ -623,7 +680,10 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         C: Controller<N> + ?Sized,
         O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
     {
-        if N == 2 && method == Fixed::Dp5 && self.hold == 0 {
+        if self.rig.is_some() {
+            return self.simulate_rig(method, c, observe);
+        }
+        if N == 2 && method == Fixed::Dp5 && self.hold == 0 && self.friction.is_none() {
             if let Some(arm) = self.plant.as_two_link() {
                 return self.simulate_dp5_two_link(arm, c, observe);
             }

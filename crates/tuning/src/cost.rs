@@ -203,6 +203,7 @@ mod tests {
             overshoot_pct: 0.0,
             rise_time_s: None,
             settling_time_s: None,
+            rms_torque_increment_nm: None,
         }
     }
 
