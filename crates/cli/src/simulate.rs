@@ -66,7 +66,8 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         common::write_file(path, common::log_csv(&out).as_bytes())?;
     }
     if let Some(path) = &args.json {
-        let doc = MetricsDoc::new(name, scenario, out.metrics.joints.clone());
+        let doc = MetricsDoc::new(name, scenario, out.metrics.joints.clone())
+            .with_positions(sc.doc.rig.as_ref().map(|r| r.metrics_from));
         common::write_json(path, &doc)?;
     }
     Ok(ExitCode::SUCCESS)

@@ -14,6 +14,7 @@ mod metrics;
 mod parse;
 mod scenario;
 mod schema;
+pub mod variants;
 
 pub use anyplan::{AnyPlan, PlanVisitor, MAX_DOF};
 pub use check::{unsupported_text, CheckDoc, JointCheck, Violation, CHECK_FORMAT};
@@ -23,8 +24,8 @@ pub use controller::{
 pub use dynamics::{DynamicsDoc, DYNAMICS_FORMAT};
 pub use error::DocError;
 pub use metrics::{
-    metric_rows, metrics_table, ComparisonDoc, ComparisonEntry, MetricRow, MetricsDoc,
-    COMPARISON_FORMAT, METRICS_FORMAT,
+    has_increments, metric_rows, metrics_table, ComparisonDoc, ComparisonEntry, MetricRow,
+    MetricsDoc, COMPARISON_FORMAT, METRICS_FORMAT,
 };
 pub use parse::canonical_digest;
 pub use scenario::{

@@ -33,6 +33,10 @@ pub struct MetricsDoc {
     pub scenario: String,
     /// Per-joint metrics (deg, N m, s, percent as named), joint 1 first.
     pub joints: Vec<JointMetrics>,
+    /// With a rig (docs/rig.md §9.3): whether the position errors are of the `measured`
+    /// positions (as the rig logs them) or the `true` ones; absent without a rig.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub positions_from: Option<sim::rig::PositionSource>,
 }
 
 impl MetricsDoc {
@@ -43,7 +47,14 @@ impl MetricsDoc {
             controller,
             scenario,
             joints,
+            positions_from: None,
         }
+    }
+
+    /// The document with the rig's position source recorded.
+    pub fn with_positions(mut self, from: Option<sim::rig::PositionSource>) -> MetricsDoc {
+        self.positions_from = from;
+        self
     }
 }
 
@@ -122,8 +133,10 @@ impl MetricRow {
 }
 
 /// The quantities of docs/simulation.md §7 in the order of the paper's Tables 2-7; `duration` and
-/// `ss_start` (seconds) are formatted by the caller for the section titles.
-pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
+/// `ss_start` (seconds) are formatted by the caller for the section titles. With `increments`
+/// (runs with a rig, docs/rig.md §9.3) a last row gives the RMS torque increment between
+/// controller samples.
+pub fn metric_rows(duration: &str, ss_start: &str, increments: bool) -> Vec<MetricRow> {
     fn row(
         title: String,
         sym: &'static str,
@@ -139,7 +152,7 @@ pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
             rms,
         }
     }
-    [
+    let rows = [
         row(
             format!("RMS position error [deg], t in [0, {duration}] s"),
             "q~",
@@ -203,7 +216,23 @@ pub fn metric_rows(duration: &str, ss_start: &str) -> [MetricRow; 9] {
             4,
             false,
         ),
-    ]
+    ];
+    let mut rows = Vec::from(rows);
+    if increments {
+        rows.push(row(
+            "RMS torque increment between samples [N m]".to_string(),
+            "tau",
+            |m| m.rms_torque_increment_nm,
+            4,
+            true,
+        ));
+    }
+    rows
+}
+
+/// Whether any of `joints` carries the rig's torque-increment figure.
+pub fn has_increments<'a>(mut joints: impl Iterator<Item = &'a JointMetrics>) -> bool {
+    joints.any(|j| j.rms_torque_increment_nm.is_some())
 }
 
 /// The metric rows of docs/simulation.md §7 for a set of controllers, laid out like the paper's Tables 2-7:
@@ -233,7 +262,8 @@ pub fn metrics_table<const N: usize>(
         out.push_str(&format!("  {n:>width$}"));
     }
     out.push('\n');
-    for row in metric_rows(&duration.to_string(), &ss_start.to_string()) {
+    let inc = has_increments(metrics.iter().flatten().flat_map(|m| m.joints.iter()));
+    for row in metric_rows(&duration.to_string(), &ss_start.to_string(), inc) {
         out.push_str(&row.title);
         out.push('\n');
         for j in 0..n_joints {

@@ -13,7 +13,8 @@ use robot::{
     TwoLinkParams, Vector,
 };
 use serde::{Deserialize, Serialize};
-use sim::{ControllerMode, IntegratorKind, SimConfig, SimError, SimPlan};
+use sim::rig::PositionSource;
+use sim::{ControllerMode, IntegratorKind, JointRig, Rig, SimConfig, SimError, SimPlan};
 use std::path::Path;
 
 /// Format tag of scenario documents.
@@ -46,6 +47,32 @@ pub struct ScenarioDoc {
     pub initial_state: InitialStateDoc,
     /// Simulation protocol.
     pub simulation: SimulationDoc,
+    /// Sensing, actuation and friction between the sampled law and the arm
+    /// (docs/rig.md §9.3); absent: an ideal rig (the law reads the true state, the arm gets
+    /// the saturated command).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig: Option<RigDoc>,
+}
+
+/// The `rig` section of a scenario (docs/rig.md §9.3); every field optional.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RigDoc {
+    /// Delay between sampling and applying a command, in controller samples (default 0);
+    /// `delay_samples x period_s` must be a whole number of integration steps.
+    #[serde(default)]
+    pub delay_samples: f64,
+    /// Seed of the position-noise generator (default 0).
+    #[serde(default)]
+    pub noise_seed: u64,
+    /// Positions the metrics use: `"measured"` (the default, as the rig logs them) or
+    /// `"true"`.
+    #[serde(default)]
+    pub metrics_from: PositionSource,
+    /// One entry per joint (all fields optional: encoder, offset_rad, noise_std_rad,
+    /// velocity, dac_bits, amplifier_gain, lag_time_constant_s, friction). A joint with a
+    /// `friction` law loses the plant's own Coulomb level: the law replaces it.
+    pub joints: Vec<JointRig>,
 }
 
 /// The plant: a model plus the Coulomb on/off switch.
@@ -618,7 +645,16 @@ fn plan<P: RobotModel<N>, const N: usize>(
     let (ctrl, ctrl_params) = controller_model::<N>(source, &doc.controller_model)?;
     let traj = trajectory::<N>(source, &doc.trajectory)?;
     let config = sim_config::<N>(source, doc)?;
-    let plan = SimPlan::new(plant, ctrl, traj, config).map_err(|e| sim_error(source, e))?;
+    let mut plan = SimPlan::new(plant, ctrl, traj, config).map_err(|e| sim_error(source, e))?;
+    if let Some(r) = &doc.rig {
+        let rig = Rig {
+            delay_samples: r.delay_samples,
+            noise_seed: r.noise_seed,
+            joints: std::array::from_fn(|i| r.joints[i]),
+            metrics_from: r.metrics_from,
+        };
+        plan = plan.with_rig(rig).map_err(|e| sim_error(source, e))?;
+    }
     Ok((plan, ctrl_params))
 }
 
@@ -642,6 +678,8 @@ impl LoadedScenario {
         check_format(&value, SCENARIO_FORMAT, source)?;
         let doc: ScenarioDoc = parse_typed(text, source)?;
         let digest = canonical_digest(&value);
+        let original = doc.clone();
+        let doc = without_replaced_coulomb(doc);
 
         let plant_part = model_part(
             source,
@@ -691,6 +729,9 @@ impl LoadedScenario {
             n,
             "value",
         )?;
+        if let Some(r) = &doc.rig {
+            check_len(source, "rig.joints", r.joints.len(), n, "entry")?;
+        }
 
         let (plan, plant_params, controller_params) = match plant_part {
             Ok(p) => {
@@ -720,7 +761,7 @@ impl LoadedScenario {
             }
         };
         Ok(LoadedScenario {
-            doc,
+            doc: original,
             source: source.to_string(),
             digest,
             plant_params,
@@ -730,9 +771,53 @@ impl LoadedScenario {
     }
 }
 
+/// The document with the plant's Coulomb level zeroed on every joint that has a rig friction
+/// law (the law replaces it, docs/rig.md §9.3). Joint counts are checked later; entries
+/// beyond the plant's joints are left alone.
+fn without_replaced_coulomb(mut doc: ScenarioDoc) -> ScenarioDoc {
+    let Some(rig) = &doc.rig else {
+        return doc;
+    };
+    for (j, r) in rig.joints.iter().enumerate() {
+        if r.friction.is_none() {
+            continue;
+        }
+        if let Some(fc) = doc
+            .plant
+            .params
+            .as_mut()
+            .and_then(|p| p.coulomb_friction_nm.as_mut())
+        {
+            if let Some(x) = fc.get_mut(j) {
+                *x = 0.0;
+            }
+        }
+        if let Some(l) = doc.plant.chain.as_mut().and_then(|c| c.links.get_mut(j)) {
+            l.coulomb_friction_nm = 0.0;
+        }
+    }
+    doc
+}
+
 /// Maps a configuration error of the simulator to the document field it came from.
 fn sim_error(source: &str, e: SimError) -> DocError {
     match e {
+        SimError::InvalidConfig { field, message } if field.starts_with("rig") => {
+            // "joint 2: ..." of a per-joint setting names rig.joints[1].<setting>.
+            let rest = field.strip_prefix("rig.").unwrap_or("");
+            match message
+                .strip_prefix("joint ")
+                .and_then(|m| m.split_once(": "))
+                .and_then(|(j, m)| Some((j.parse::<usize>().ok()?, m)))
+            {
+                Some((j, m)) if j >= 1 && rest != "delay_samples" => DocError::new(
+                    source,
+                    &format!("rig.joints[{}].{rest}", j - 1),
+                    m.to_string(),
+                ),
+                _ => DocError::new(source, field, message),
+            }
+        }
         SimError::InvalidConfig { field, message } => {
             let doc_field = match field {
                 "duration" => "simulation.duration_s",

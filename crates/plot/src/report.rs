@@ -426,7 +426,12 @@ pub fn metrics_section<const N: usize>(
     let mut header = vec!["quantity".to_string()];
     header.extend(entries.iter().map(|e| e.name.clone()));
     let mut rows = Vec::new();
-    for metric in sfc_docs::metric_rows(&f(duration), &f(ss)) {
+    let inc = sfc_docs::has_increments(
+        runs(entries)
+            .into_iter()
+            .flat_map(|(_, o)| o.metrics.joints.iter()),
+    );
+    for metric in sfc_docs::metric_rows(&f(duration), &f(ss), inc) {
         rows.push(vec![Cell::text(metric.title.clone())
             .class("group")
             .span(entries.len() + 1)]);

@@ -10,7 +10,9 @@ use robot::model::sgn;
 use serde::{Deserialize, Serialize};
 
 /// How an encoder rounds a position to its counts.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Rounding {
     /// `D floor(x / D)`: an incremental encoder counts whole increments (the default).
@@ -22,11 +24,13 @@ pub enum Rounding {
 
 /// An incremental position encoder: `counts_per_rev` counts per revolution of the joint,
 /// resolution D = 2 pi / counts rad (docs/rig.md §9.3).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Encoder {
     /// Counts per joint revolution (>= 1).
     pub counts_per_rev: u64,
-    /// Rounding to counts.
+    /// Rounding to counts (default `floor`).
+    #[serde(default)]
     pub rounding: Rounding,
 }
 
@@ -49,8 +53,8 @@ impl Encoder {
 }
 
 /// How the sampled controller's velocity is obtained (docs/rig.md §9.3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum VelocityEstimator {
     /// The true joint velocity q'(t_k) (an ideal tachometer).
     #[default]
@@ -114,20 +118,24 @@ impl VelocityState {
 ///
 /// It is added to the plant's own friction (2); the scenario loader zeroes the plant's Coulomb
 /// level when a friction law is given, so that this law replaces it.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Friction {
     /// Coulomb level for q' > 0, N m (>= 0).
     pub coulomb_positive_nm: f64,
     /// Coulomb level (magnitude) for q' < 0, N m (>= 0).
     pub coulomb_negative_nm: f64,
     /// Stribeck term: static level Fs (N m, >= 0) and Stribeck velocity vs (rad/s, > 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stribeck: Option<Stribeck>,
     /// Replace sgn(v) by tanh(v / v_smooth), v_smooth in rad/s (> 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub smooth_velocity_rad_s: Option<f64>,
 }
 
 /// The Stribeck part of a [`Friction`] law.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
 pub struct Stribeck {
     /// Static (breakaway) level Fs, N m.
     pub static_nm: f64,
@@ -168,7 +176,9 @@ pub fn dac(u: f64, limit: f64, bits: u32) -> f64 {
 }
 
 /// Where the metrics' positions come from when a rig measures them.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum PositionSource {
     /// The measured positions y_k, as the rig's platform logs them (the default).
@@ -178,8 +188,10 @@ pub enum PositionSource {
     True,
 }
 
-/// One joint's sensing and actuation (all defaults: an ideal joint).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// One joint's sensing and actuation (all defaults: an ideal joint). Also the document form
+/// of a scenario's `rig.joints[i]` (every field optional).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(default, deny_unknown_fields)]
 pub struct JointRig {
     /// Position encoder; `None`: the position is read exactly.
     pub encoder: Option<Encoder>,
@@ -227,7 +239,7 @@ impl JointRig {
 }
 
 /// The rig of a scenario (docs/rig.md §9.3).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Rig<const N: usize> {
     /// Delay between sampling and applying the command, in controller samples (>= 0); the
     /// command computed from the measurements at t_k is applied from t_k + delay Ts.
@@ -236,7 +248,6 @@ pub struct Rig<const N: usize> {
     /// Seed of the position-noise generator.
     pub noise_seed: u64,
     /// Per joint.
-    #[serde(with = "serde_arrays")]
     pub joints: [JointRig; N],
     /// Positions the metrics (and the log) use.
     pub metrics_from: PositionSource,
@@ -264,28 +275,6 @@ impl<const N: usize> Rig<N> {
         self.joints
             .iter()
             .any(|j| j.encoder.is_some() || j.offset_rad != 0.0 || j.noise_std_rad != 0.0)
-    }
-}
-
-/// `[T; N]` through serde as a sequence (serde derives arrays only up to 32 and not for
-/// const generics).
-mod serde_arrays {
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer, T: Serialize, const N: usize>(
-        a: &[T; N],
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
-        a.as_slice().serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>, T: Deserialize<'de>, const N: usize>(
-        d: D,
-    ) -> Result<[T; N], D::Error> {
-        let v = Vec::<T>::deserialize(d)?;
-        let n = v.len();
-        v.try_into()
-            .map_err(|_| serde::de::Error::custom(format!("expected {N} entries, got {n}")))
     }
 }
 
