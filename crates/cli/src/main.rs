@@ -8,6 +8,7 @@ mod eval;
 mod export;
 mod plot;
 mod report;
+mod robustness;
 mod schema;
 mod simulate;
 mod tune;
@@ -44,6 +45,8 @@ enum Command {
     Plot(plot::Args),
     /// Write a self-contained HTML report comparing controllers on a scenario.
     Report(report::Args),
+    /// Evaluate controllers over held-out plant variants: cost and metric distributions.
+    Robustness(robustness::Args),
     /// Print the JSON Schema of a document kind.
     Schema(schema::Args),
 }
@@ -68,6 +71,7 @@ fn main() -> ExitCode {
         Command::Export(a) => export::run(a),
         Command::Plot(a) => plot::run(a),
         Command::Report(a) => common::on_plan!(report, a),
+        Command::Robustness(a) => robustness::run(a),
         Command::Schema(a) => schema::run(a),
     };
     match result {

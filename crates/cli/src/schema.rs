@@ -20,6 +20,8 @@ pub enum Which {
     Check,
     /// Rigid-body terms at one state (`dynamics --json`), sfc-tune/dynamics@1.
     Dynamics,
+    /// Controllers over plant variants (`robustness --json`), sfc-tune/robustness@1.
+    Robustness,
 }
 
 /// Arguments of `sfc-tune schema`.
@@ -40,6 +42,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Which::Comparison => sfc_docs::comparison_schema(),
         Which::Check => sfc_docs::check_schema(),
         Which::Dynamics => sfc_docs::dynamics_schema(),
+        Which::Robustness => sfc_docs::robustness_schema(),
     };
     println!("{}", serde_json::to_string_pretty(&v)?);
     Ok(ExitCode::SUCCESS)

@@ -12,6 +12,7 @@ mod error;
 pub mod fixtures;
 mod metrics;
 mod parse;
+mod robustness;
 mod scenario;
 mod schema;
 pub mod variants;
@@ -28,6 +29,9 @@ pub use metrics::{
     MetricsDoc, COMPARISON_FORMAT, METRICS_FORMAT,
 };
 pub use parse::canonical_digest;
+pub use robustness::{
+    ControllerRobustness, Distribution, MetricDistribution, RobustnessDoc, ROBUSTNESS_FORMAT,
+};
 pub use scenario::{
     load_scenario, ArmParamsDoc, ChainDoc, InitialStateDoc, IntegratorDoc, LoadedScenario, ModeDoc,
     ModelDoc, ModelParams, PlantDoc, QuinticJointDoc, ScenarioDoc, SimulationDoc, TrajectoryDoc,
@@ -35,7 +39,7 @@ pub use scenario::{
 };
 pub use schema::{
     check_schema, comparison_schema, controller_schema, dynamics_schema, metrics_schema,
-    scenario_schema,
+    robustness_schema, scenario_schema,
 };
 
 /// Maps a field of `sfc::SfcSpec` to the name it has in controller documents

@@ -141,6 +141,13 @@ pub fn metrics_schema() -> serde_json::Value {
     titled::<crate::MetricsDoc>("sfc-tune metrics of one controller (sfc-tune/metrics@1)")
 }
 
+/// The JSON Schema of `robustness --json` output.
+pub fn robustness_schema() -> serde_json::Value {
+    titled::<crate::RobustnessDoc>(
+        "sfc-tune robustness of controllers over plant variants (sfc-tune/robustness@1)",
+    )
+}
+
 /// The JSON Schema of `compare --json` output.
 pub fn comparison_schema() -> serde_json::Value {
     titled::<crate::ComparisonDoc>(

@@ -185,7 +185,7 @@ fn perturb(doc: &mut ScenarioDoc, list: &[Perturbation], n: usize, rng: &mut Cha
 }
 
 fn perturb_joint(doc: &mut ScenarioDoc, p: &Perturbation, j: usize, rng: &mut ChaCha8Rng) {
-    let mut scale = |x: &mut f64, rng: &mut ChaCha8Rng| *x = draw(p, *x, rng);
+    let scale = |x: &mut f64, rng: &mut ChaCha8Rng| *x = draw(p, *x, rng);
     match p.name {
         ParameterName::AmplifierGain => {
             if let Some(r) = doc.rig.as_mut().and_then(|r| r.joints.get_mut(j)) {

@@ -490,6 +490,62 @@ pub fn convergence_svg(history: &[ConvergencePoint], title: &str) -> String {
     render(&fig)
 }
 
+/// Histograms of one quantity for several controllers on common bins (docs/tuning.md §8.6):
+/// each controller's counts drawn as a step outline, `bins` equal bins between the smallest
+/// and largest finite value of all sets.
+pub fn histogram_svg(sets: &[(&str, &[f64])], bins: usize, x_label: &str, title: &str) -> String {
+    let finite = || {
+        sets.iter()
+            .flat_map(|(_, v)| v.iter().copied())
+            .filter(|v| v.is_finite())
+    };
+    let lo = finite().fold(f64::INFINITY, f64::min);
+    let hi = finite().fold(f64::NEG_INFINITY, f64::max);
+    let bins = bins.max(1);
+    let (lo, hi) = if lo.is_finite() && hi > lo {
+        (lo, hi)
+    } else if lo.is_finite() {
+        (lo - 0.5, lo + 0.5)
+    } else {
+        (0.0, 1.0)
+    };
+    let w = (hi - lo) / bins as f64;
+    let series = sets
+        .iter()
+        .enumerate()
+        .map(|(i, (name, v))| {
+            let mut counts = vec![0.0; bins];
+            for x in v.iter().filter(|x| x.is_finite()) {
+                let b = (((x - lo) / w) as usize).min(bins - 1);
+                counts[b] += 1.0;
+            }
+            let (mut xs, mut ys) = (vec![lo], vec![0.0]);
+            for (b, c) in counts.iter().enumerate() {
+                let x0 = lo + b as f64 * w;
+                xs.extend([x0, x0 + w]);
+                ys.extend([*c, *c]);
+            }
+            xs.push(hi);
+            ys.push(0.0);
+            let mut s = Series::line(*name, xs, ys, colour(i));
+            s.width = 2.0;
+            s
+        })
+        .collect();
+    render(&Figure {
+        title: title.to_string(),
+        width: WIDTH,
+        panel_height: 300.0,
+        panels: vec![Panel {
+            x_label: x_label.to_string(),
+            y_label: "variants".into(),
+            series,
+            x_range: Some((lo, hi)),
+            ..Panel::default()
+        }],
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

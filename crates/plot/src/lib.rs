@@ -19,8 +19,8 @@ pub mod report;
 
 pub use chart::{Figure, HLine, Heat, Panel, Series, SeriesKind};
 pub use figures::{
-    convergence_svg, parse_history_csv, sfc_figures, tracking_figures, ConvergencePoint, PlotError,
-    PALETTE,
+    convergence_svg, histogram_svg, parse_history_csv, sfc_figures, tracking_figures,
+    ConvergencePoint, PlotError, PALETTE,
 };
 
 #[cfg(test)]

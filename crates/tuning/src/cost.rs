@@ -26,6 +26,20 @@
 //!   so with rho = 1 it is 0 anyway); set rho < 1 and p > 0 to demand a torque margin.
 //! - diverged_cost = 1e4: far above any completed run (which cost tens), finite so the GA's
 //!   statistics stay finite.
+//!
+//! Two optional terms for designs that must survive a rig (docs/tuning.md §8.6), both off
+//! unless given:
+//!
+//! ```text
+//!   + sum_i d_i rms_dtau_i / L_i                                      (torque_increment_weight)
+//!   + w sum_i [ max(0, Kp_i / Kp_cap_i - 1) + max(0, Kv_i / Kv_cap_i - 1) ]     (gain_cap)
+//! ```
+//! rms_dtau_i is the RMS torque increment between controller samples (a scenario with a
+//! rig); Kp_i, Kv_i are the PD gains, or the SFC's local gains at the origin (the larger
+//! one-sided slope). Suggested values: d = 10 (an increment RMS of 1 % of the limit per
+//! sample costs 0.1, as much as 0.1 deg of RMS error), and caps a few times the gains that
+//! are known to work on the arm (for the paper's arm Kp 2,000 / 200 N m/rad, Kv 300 / 30
+//! N m s/rad, about three times the paper's SFC+ff local gains), with w = 10.
 
 use serde::{Deserialize, Serialize};
 use sim::{JointMetrics, SimError};
@@ -50,6 +64,25 @@ pub struct CostSpec {
     pub peak_torque_ratio: f64,
     /// Cost of a simulation that failed (diverged) or a genome that gave no controller.
     pub diverged_cost: f64,
+    /// d_i, per unit of RMS torque increment between samples / actuator limit, per joint
+    /// (empty: off; scenarios with a rig only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub torque_increment_weight: Vec<f64>,
+    /// A penalty on gains above caps (absent: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_cap: Option<GainCap>,
+}
+
+/// Caps on the PD gains or the SFC's local gains at the origin, with the penalty weight.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct GainCap {
+    /// Kp caps, N m/rad, per joint (> 0).
+    pub kp_nm_rad: Vec<f64>,
+    /// Kv caps, N m s/rad, per joint (> 0).
+    pub kv_nm_s_rad: Vec<f64>,
+    /// w, per unit of relative excess over a cap (>= 0).
+    pub weight: f64,
 }
 
 /// The cost and its terms (summed over joints), for reports and provenance.
@@ -67,8 +100,18 @@ pub struct CostBreakdown {
     pub saturation: f64,
     /// sum p_i max(0, max|tau_i| / L_i - rho).
     pub peak_torque: f64,
+    /// sum d_i rms_dtau_i / L_i (written only when not 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub torque_increment: f64,
+    /// The gain-cap penalty (written only when not 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub gain_cap: f64,
     /// Whether the simulation failed (then `total` = `diverged_cost`, terms 0).
     pub diverged: bool,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl CostSpec {
@@ -114,6 +157,49 @@ impl CostSpec {
                 format!("must be in (0, 1], got {}", self.peak_torque_ratio),
             ));
         }
+        let w = &self.torque_increment_weight;
+        if !w.is_empty() && w.len() != n {
+            return Err(e(
+                "torque_increment_weight",
+                format!("has {} weights but rms_error_weight has {n}", w.len()),
+            ));
+        }
+        if let Some((k, x)) = w
+            .iter()
+            .enumerate()
+            .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
+        {
+            return Err(e(
+                &format!("torque_increment_weight[{k}]"),
+                format!("must be finite and >= 0, got {x}"),
+            ));
+        }
+        if let Some(g) = &self.gain_cap {
+            for (name, caps) in [("kp_nm_rad", &g.kp_nm_rad), ("kv_nm_s_rad", &g.kv_nm_s_rad)] {
+                if caps.len() != n {
+                    return Err(e(
+                        &format!("gain_cap.{name}"),
+                        format!("has {} caps but rms_error_weight has {n}", caps.len()),
+                    ));
+                }
+                if let Some((k, x)) = caps
+                    .iter()
+                    .enumerate()
+                    .find(|(_, x)| !(x.is_finite() && **x > 0.0))
+                {
+                    return Err(e(
+                        &format!("gain_cap.{name}[{k}]"),
+                        format!("must be finite and > 0, got {x}"),
+                    ));
+                }
+            }
+            if !(g.weight.is_finite() && g.weight >= 0.0) {
+                return Err(e(
+                    "gain_cap.weight",
+                    format!("must be finite and >= 0, got {}", g.weight),
+                ));
+            }
+        }
         if !(self.diverged_cost.is_finite() && self.diverged_cost > 0.0) {
             return Err(e(
                 "diverged_cost",
@@ -142,6 +228,8 @@ impl CostSpec {
             rms_torque: 0.0,
             saturation: 0.0,
             peak_torque: 0.0,
+            torque_increment: 0.0,
+            gain_cap: 0.0,
             diverged: false,
         };
         for (i, m) in joints.iter().enumerate() {
@@ -154,8 +242,19 @@ impl CostSpec {
             b.saturation += self.saturation_weight[i] * m.saturated_fraction;
             b.peak_torque += self.peak_torque_weight[i]
                 * (rel(m.max_abs_torque) - self.peak_torque_ratio).max(0.0);
+            if let (Some(d), Some(x)) = (
+                self.torque_increment_weight.get(i),
+                m.rms_torque_increment_nm,
+            ) {
+                b.torque_increment += d * rel(x);
+            }
         }
-        b.total = b.rms_error + b.rms_error_ss + b.rms_torque + b.saturation + b.peak_torque;
+        b.total = b.rms_error
+            + b.rms_error_ss
+            + b.rms_torque
+            + b.saturation
+            + b.peak_torque
+            + b.torque_increment;
         if !b.total.is_finite() {
             return self.diverged();
         }
@@ -171,8 +270,36 @@ impl CostSpec {
             rms_torque: 0.0,
             saturation: 0.0,
             peak_torque: 0.0,
+            torque_increment: 0.0,
+            gain_cap: 0.0,
             diverged: true,
         }
+    }
+
+    /// The gain-cap penalty of gains `kp` (N m/rad) and `kv` (N m s/rad), one per joint; 0
+    /// without caps.
+    pub fn gain_penalty(&self, kp: &[f64], kv: &[f64]) -> f64 {
+        let Some(g) = &self.gain_cap else {
+            return 0.0;
+        };
+        let over = |x: f64, cap: f64| (x / cap - 1.0).max(0.0);
+        let mut p = 0.0;
+        for i in 0..kp.len().min(g.kp_nm_rad.len()) {
+            p += over(kp[i], g.kp_nm_rad[i]) + over(kv[i], g.kv_nm_s_rad[i]);
+        }
+        g.weight * p
+    }
+
+    /// The breakdown with the gain-cap penalty `penalty` added (a diverged run stays as it is).
+    pub fn with_gain_penalty(&self, mut b: CostBreakdown, penalty: f64) -> CostBreakdown {
+        if !b.diverged && penalty > 0.0 {
+            b.gain_cap = penalty;
+            b.total += penalty;
+            if !b.total.is_finite() {
+                return self.diverged();
+            }
+        }
+        b
     }
 
     /// J of a simulation result: metrics, or `diverged_cost` for any [`SimError`].
@@ -216,6 +343,8 @@ mod tests {
             peak_torque_weight: vec![10.0, 10.0],
             peak_torque_ratio: 0.9,
             diverged_cost: 1e4,
+            torque_increment_weight: Vec::new(),
+            gain_cap: None,
         }
     }
 
@@ -233,6 +362,31 @@ mod tests {
         assert!(!b.diverged);
         let r: Result<sim::Metrics<2>, SimError> = Err(SimError::Diverged { t: 1.0, joint: 0 });
         assert_eq!(spec().of_result(&r, &[150.0, 15.0]), 1e4);
+    }
+
+    #[test]
+    fn rig_terms_by_hand() {
+        // d = (2, 4): joint 1 2 * 3/150 = 0.04, joint 2 4 * 0.3/15 = 0.08.
+        let mut s = spec();
+        s.torque_increment_weight = vec![2.0, 4.0];
+        let mut m = [jm(1.0, 0.0, 0.0, 0.0, 0.0), jm(1.0, 0.0, 0.0, 0.0, 0.0)];
+        m[0].rms_torque_increment_nm = Some(3.0);
+        m[1].rms_torque_increment_nm = Some(0.3);
+        let b = s.breakdown(&m, &[150.0, 15.0]);
+        assert!((b.torque_increment - 0.12).abs() < 1e-15, "{b:?}");
+        assert!((b.total - (3.0 + 0.12)).abs() < 1e-12);
+        // Caps 100 / 10 on Kp and 5 / 1 on Kv, w = 10: Kp1 = 150 exceeds by 50 %, Kv2 = 3 by
+        // 200 %: 10 * (0.5 + 2) = 25; gains under their caps cost nothing.
+        s.gain_cap = Some(GainCap {
+            kp_nm_rad: vec![100.0, 10.0],
+            kv_nm_s_rad: vec![5.0, 1.0],
+            weight: 10.0,
+        });
+        assert_eq!(s.gain_penalty(&[150.0, 9.0], &[4.0, 3.0]), 25.0);
+        assert_eq!(s.gain_penalty(&[50.0, 9.0], &[4.0, 1.0]), 0.0);
+        let with = s.with_gain_penalty(b.clone(), 25.0);
+        assert_eq!(with.total, b.total + 25.0);
+        assert_eq!(s.with_gain_penalty(s.diverged(), 25.0).total, 1e4);
     }
 
     #[test]

@@ -127,6 +127,9 @@ pub struct TuningDoc {
     pub sfc: SfcSpace,
     /// PD+ff search.
     pub pd: PdSpace,
+    /// Robust tuning over plant variants (docs/tuning.md §8.6); absent: the scenario alone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<crate::robust::RobustSpec>,
 }
 
 fn default_checkpoint_every() -> u64 {
@@ -245,6 +248,9 @@ impl TuningDoc {
     /// singleton bound, the rule table's sectorial conditions, GA settings.
     pub fn validate(&self, source: &str) -> Result<(), TuneError> {
         self.cost.validate(source)?;
+        if let Some(r) = &self.robust {
+            r.validate(source)?;
+        }
         self.ga.validate().map_err(|e| match e {
             ga::GaError::InvalidSettings { field, message } => {
                 err(source, format!("ga.{field}"), message)

@@ -9,6 +9,7 @@
 pub mod cost;
 pub mod doc;
 pub mod encoding;
+pub mod robust;
 pub mod rules;
 
 use std::any::Any;
@@ -26,9 +27,10 @@ use sfc_docs::{ControllerBody, ControllerDoc, LoadedScenario};
 use sim::batch::{BatchPlan, Simd, LANES};
 use sim::{JointMetrics, PdFf, SfcFf, SimError, SimPlan};
 
-pub use cost::{CostBreakdown, CostSpec};
+pub use cost::{CostBreakdown, CostSpec, GainCap};
 pub use doc::{tuning_schema, LoadedTuning, TuningDoc, TUNING_FORMAT};
 pub use encoding::{ControllerKind, Encoding, InertParameter, PdEncoding, SfcEncoding};
+pub use robust::{Aggregate, RobustSpec};
 
 /// Errors of the tuning layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -133,6 +135,7 @@ pub struct TuneRun {
     tuning_digest: String,
     focus: Option<Focus>,
     simd: Simd,
+    robust: Option<RobustSpec>,
 }
 
 /// The cost of one genome: decode, simulate, score. Pure, `Sync`, allocation only for the
@@ -191,15 +194,26 @@ fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
                 }
             }
             let refs: Vec<&SfcFf<2>> = cs.iter().collect();
-            for (i, r) in idx.into_iter().zip(bp.metrics_batch(&refs)) {
-                costs[i] = cost.of_result(&r, &limits);
+            for ((i, r), c) in idx.into_iter().zip(bp.metrics_batch(&refs)).zip(&cs) {
+                let penalty = if cost.gain_cap.is_some() {
+                    let (kp, kv) = sfc_gains(c.sfcs());
+                    cost.gain_penalty(&kp, &kv)
+                } else {
+                    0.0
+                };
+                costs[i] = penalized(cost, cost.of_result(&r, &limits), penalty);
             }
         }
         Encoding::Pd(e) => {
             let cs: Vec<PdFf<2>> = genomes.iter().map(|g| e.controller::<2>(g)).collect();
             let refs: Vec<&PdFf<2>> = cs.iter().collect();
-            for (c, r) in costs.iter_mut().zip(bp.metrics_batch(&refs)) {
-                *c = cost.of_result(&r, &limits);
+            for ((c, r), g) in costs.iter_mut().zip(bp.metrics_batch(&refs)).zip(genomes) {
+                let (kp, kv) = e.gains(g);
+                *c = penalized(
+                    cost,
+                    cost.of_result(&r, &limits),
+                    cost.gain_penalty(&kp, &kv),
+                );
             }
         }
     };
@@ -228,12 +242,23 @@ impl<P: RobotModel<N>, const N: usize> Problem for ControllerProblem<'_, P, N> {
     fn cost(&self, genome: &[f64]) -> f64 {
         // Simulate the concrete law (not `AnyController`) so the control law is inlined
         // into the integrator's stage loop without a per-stage dispatch.
+        let mut penalty = 0.0;
         let r = match (self.encoding, self.focus) {
             (Encoding::Sfc(e), None) => match e.controller::<N>(genome) {
-                Ok(c) => self.plan.metrics(&c),
+                Ok(c) => {
+                    if self.cost.gain_cap.is_some() {
+                        let (kp, kv) = sfc_gains(c.sfcs());
+                        penalty = self.cost.gain_penalty(&kp, &kv);
+                    }
+                    self.plan.metrics(&c)
+                }
                 Err(_) => return self.cost.diverged_cost,
             },
-            (Encoding::Pd(e), None) => self.plan.metrics(&e.controller::<N>(genome)),
+            (Encoding::Pd(e), None) => {
+                let (kp, kv) = e.gains(genome);
+                penalty = self.cost.gain_penalty(&kp, &kv);
+                self.plan.metrics(&e.controller::<N>(genome))
+            }
             (Encoding::Sfc(e), Some(f)) => {
                 let one = match e.controller::<1>(genome) {
                     Ok(c) => c,
@@ -244,6 +269,10 @@ impl<P: RobotModel<N>, const N: usize> Problem for ControllerProblem<'_, P, N> {
                 let Ok(arr) = <[Sfc; N]>::try_from(sfcs) else {
                     return self.cost.diverged_cost;
                 };
+                if self.cost.gain_cap.is_some() {
+                    let (kp, kv) = sfc_gains(&arr);
+                    penalty = self.cost.gain_penalty(&kp, &kv);
+                }
                 self.plan.metrics(&SfcFf::new(arr))
             }
             (Encoding::Pd(e), Some(f)) => {
@@ -255,10 +284,51 @@ impl<P: RobotModel<N>, const N: usize> Problem for ControllerProblem<'_, P, N> {
                 let mut kv = Vector::<N>::from_column_slice(kv);
                 kp[f.joint] = kp1[0];
                 kv[f.joint] = kv1[0];
+                penalty = self.cost.gain_penalty(kp.as_slice(), kv.as_slice());
                 self.plan.metrics(&PdFf::new(kp, kv))
             }
         };
-        self.cost.of_result(&r, &self.limits)
+        penalized(self.cost, self.cost.of_result(&r, &self.limits), penalty)
+    }
+}
+
+/// `cost` plus a gain penalty, unless the run diverged (its cost stays the documented one).
+fn penalized(spec: &CostSpec, cost: f64, penalty: f64) -> f64 {
+    if cost == spec.diverged_cost || penalty == 0.0 {
+        cost
+    } else {
+        let t = cost + penalty;
+        if t.is_finite() {
+            t
+        } else {
+            spec.diverged_cost
+        }
+    }
+}
+
+/// The SFCs' local gains at the origin (the larger one-sided slope of each), as (Kp, Kv)
+/// per joint, N m/rad and N m s/rad.
+pub fn sfc_gains(sfcs: &[Sfc]) -> (Vec<f64>, Vec<f64>) {
+    sfcs.iter()
+        .map(|s| {
+            let g = sfc::analysis::local_gains(&sfc::analysis::Probe::from_sfc(s));
+            (g.kp.max(g.kp_left), g.kv.max(g.kv_left))
+        })
+        .unzip()
+}
+
+/// (Kp, Kv) per joint of a controller definition: the PD gains, or the SFCs' local gains;
+/// `None` for an invalid SFC.
+pub fn doc_gains(doc: &ControllerDoc) -> Option<(Vec<f64>, Vec<f64>)> {
+    match &doc.body {
+        ControllerBody::PdFf { kp, kv } => Some((kp.clone(), kv.clone())),
+        ControllerBody::SfcFf(specs) => {
+            let sfcs: Vec<Sfc> = specs
+                .iter()
+                .map(|s| Sfc::new(s.clone()).ok())
+                .collect::<Option<_>>()?;
+            Some(sfc_gains(&sfcs))
+        }
     }
 }
 
@@ -310,9 +380,10 @@ pub fn score_on<P: RobotModel<N>, const N: usize>(
 ) -> Result<Score, sfc_docs::DocError> {
     let c = doc.build::<N>(&doc.display_name())?;
     let limits = torque_limits(plan);
+    let penalty = doc_gains(doc).map_or(0.0, |(kp, kv)| cost.gain_penalty(&kp, &kv));
     Ok(match plan.metrics(&c) {
         Ok(m) => Score {
-            cost: cost.breakdown(&m.joints, &limits),
+            cost: cost.with_gain_penalty(cost.breakdown(&m.joints, &limits), penalty),
             metrics: Some(m.joints),
             error: None,
         },
@@ -419,7 +490,10 @@ impl TuneRun {
                 encoding.describe(),
                 step.describe(),
                 serde_json::to_string(&doc.cost).unwrap_or_default(),
-                match &focus {
+                match &doc.robust {
+                    None => String::new(),
+                    Some(r) => format!("robust={}\n", serde_json::to_string(r).unwrap_or_default()),
+                } + &match &focus {
                     None => String::new(),
                     Some(f) => format!(
                         "joint={}\nbase={}\n",
@@ -452,6 +526,7 @@ impl TuneRun {
             tuning_digest: tuning.digest.clone(),
             focus,
             simd: overrides.simd.unwrap_or(Simd::Avx512),
+            robust: doc.robust.clone(),
         })
     }
 
@@ -539,16 +614,65 @@ impl TuneRun {
         checkpoint: Option<(u64, FileCheckpoint)>,
         observers: Vec<(Box<dyn Observer + 'o>, ObserverMode)>,
     ) -> Result<TuneResult, TuneError> {
-        let outcome = sfc_docs::with_plan!(&scenario.plan, |p| self.run_problem(
-            &self.problem(p),
-            pool,
-            resume,
-            checkpoint,
-            observers
-        ))?;
+        let outcome = match &self.robust {
+            None => sfc_docs::with_plan!(&scenario.plan, |p| self.run_problem(
+                &self.problem(p),
+                pool,
+                resume,
+                checkpoint,
+                observers
+            ))?,
+            Some(r) => {
+                let variants = self.variants(scenario, r)?;
+                let problem = RobustProblem {
+                    parts: variants
+                        .iter()
+                        .map(|v| {
+                            sfc_docs::with_plan!(&v.plan, |p| Box::new(self.problem(p))
+                                as Box<dyn Problem + '_>)
+                        })
+                        .collect(),
+                    aggregate: r.aggregate,
+                };
+                self.run_problem(&problem, pool, resume, checkpoint, observers)?
+            }
+        };
         let res = self.finish(scenario, outcome);
         verify(&res.doc)?;
         Ok(res)
+    }
+
+    /// The plant variants of a robust run (the nominal scenario first when asked).
+    pub fn variants(
+        &self,
+        scenario: &LoadedScenario,
+        r: &RobustSpec,
+    ) -> Result<Vec<LoadedScenario>, TuneError> {
+        sfc_docs::variants::variants(
+            scenario,
+            &r.parameters,
+            r.variants,
+            r.seed,
+            r.include_nominal,
+        )
+        .map_err(|e| TuneError::Tuning {
+            source_name: self.tuning_source.clone(),
+            field: if e.field.starts_with("parameters") {
+                format!("robust.{}", e.field)
+            } else {
+                "robust".into()
+            },
+            message: if e.field.starts_with("parameters") {
+                e.message
+            } else {
+                format!("a plant variant is not a valid scenario: {e}")
+            },
+        })
+    }
+
+    /// The robust section of the run, if any.
+    pub fn robust(&self) -> Option<&RobustSpec> {
+        self.robust.as_ref()
     }
 
     fn run_problem<'o, Q: Problem>(
@@ -718,6 +842,42 @@ fn focus(
         base: base.body.clone(),
         base_sfcs,
     })
+}
+
+/// A candidate's cost over several plant variants, aggregated (docs/tuning.md §8.6). Batches
+/// are passed to every variant's problem, so lockstep paths stay in use.
+struct RobustProblem<'a> {
+    parts: Vec<Box<dyn Problem + 'a>>,
+    aggregate: Aggregate,
+}
+
+impl Problem for RobustProblem<'_> {
+    fn cost(&self, genome: &[f64]) -> f64 {
+        let costs: Vec<f64> = self.parts.iter().map(|p| p.cost(genome)).collect();
+        self.aggregate.of(&costs, &mut Vec::new())
+    }
+
+    fn batch_size(&self) -> usize {
+        self.parts.first().map_or(1, |p| p.batch_size())
+    }
+
+    fn cost_batch(&self, genomes: &[Vec<f64>], costs: &mut [f64]) {
+        let k = self.parts.len();
+        let mut all = vec![0.0; k * genomes.len()];
+        for (v, p) in self.parts.iter().enumerate() {
+            p.cost_batch(
+                genomes,
+                &mut all[v * genomes.len()..(v + 1) * genomes.len()],
+            );
+        }
+        let mut one = Vec::with_capacity(k);
+        let mut scratch = Vec::new();
+        for (g, c) in costs.iter_mut().enumerate() {
+            one.clear();
+            one.extend((0..k).map(|v| all[v * genomes.len() + g]));
+            *c = self.aggregate.of(&one, &mut scratch);
+        }
+    }
 }
 
 struct BoxedObserver<'o>(Box<dyn Observer + 'o>);

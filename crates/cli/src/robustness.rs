@@ -1,0 +1,259 @@
+//! `sfc-tune robustness`: controllers over held-out plant variants (docs/tuning.md §8.6): the
+//! distribution of the tuning cost and of each metric, as a table, `sfc-tune/robustness@1`
+//! JSON and a cost histogram SVG.
+
+use crate::common;
+use anyhow::{anyhow, Result};
+use rayon::prelude::*;
+use sfc_docs::{ControllerDoc, ControllerRobustness, Distribution, MetricDistribution};
+use sfc_docs::{RobustnessDoc, ROBUSTNESS_FORMAT};
+use sfc_tuning::{LoadedTuning, Score};
+use sim::JointMetrics;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `sfc-tune robustness`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A controller definition to evaluate; repeat for several, side by side.
+    #[arg(long = "controller", value_name = "FILE", required = true)]
+    controllers: Vec<PathBuf>,
+    /// Scenario; default: the embedded paper scenario with Coulomb friction.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// Tuning document whose `cost` scores the runs and whose `robust.parameters` say what
+    /// is perturbed and how (required in practice: the embedded default has no robust
+    /// section).
+    #[arg(long, value_name = "FILE")]
+    tuning: Option<PathBuf>,
+    /// Number of variants N to draw.
+    #[arg(long, default_value_t = 200)]
+    variants: usize,
+    /// Seed of the variants; use another than the tuning's `robust.seed`, so the variants
+    /// are held out from the tuning.
+    #[arg(long)]
+    seed: u64,
+    /// Write `sfc-tune/robustness@1` to FILE, or to standard output with `-`.
+    #[arg(long, value_name = "FILE|-")]
+    json: Option<PathBuf>,
+    /// Write the cost histogram `robustness-cost.svg` into DIR.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+}
+
+/// The metrics whose distributions are reported, with their names in `metrics@1`.
+const METRICS: [(&str, fn(&JointMetrics) -> Option<f64>); 6] = [
+    ("rms_error_deg", |m| Some(m.rms_error_deg)),
+    ("rms_error_ss_deg", |m| Some(m.rms_error_ss_deg)),
+    ("rms_torque", |m| Some(m.rms_torque)),
+    ("max_abs_torque", |m| Some(m.max_abs_torque)),
+    ("saturated_fraction", |m| Some(m.saturated_fraction)),
+    ("rms_torque_increment_nm", |m| m.rms_torque_increment_nm),
+];
+
+/// Runs `sfc-tune robustness`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    let sc = common::scenario(args.scenario.as_ref())?;
+    let tuning = LoadedTuning::load(args.tuning.as_deref())?;
+    let robust = tuning.doc.robust.as_ref().ok_or_else(|| {
+        anyhow!(
+            "{}: robust: this tuning document has no robust section, so nothing says which \
+             plant parameters vary; give --tuning FILE with one (see fixtures/paper-rig/)",
+            tuning.source
+        )
+    })?;
+    let max = sfc_tuning::robust::MAX_VARIANTS;
+    if !(1..=max).contains(&args.variants) {
+        return Err(anyhow!(
+            "--variants: must be in 1..={max}, got {}",
+            args.variants
+        ));
+    }
+    if args.seed == robust.seed {
+        eprintln!(
+            "sfc-tune: warning: --seed {} is the tuning's robust.seed: these are the variants \
+             the design was tuned on, not held-out ones",
+            args.seed
+        );
+    }
+    let docs: Vec<(PathBuf, ControllerDoc)> = args
+        .controllers
+        .iter()
+        .map(|p| Ok((p.clone(), sfc_docs::load_controller(p)?)))
+        .collect::<Result<_>>()?;
+    let variants =
+        sfc_docs::variants::variants(&sc, &robust.parameters, args.variants, args.seed, false)
+            .map_err(|e| anyhow!("{}: robust.{e}", tuning.source))?;
+    eprintln!(
+        "sfc-tune: {} controller(s) on {} plant variants ({} simulations)",
+        docs.len(),
+        variants.len(),
+        docs.len() * variants.len()
+    );
+    let cost = &tuning.doc.cost;
+    // [variant][controller]; a document that does not fit the arm fails on the first variant.
+    let scores: Vec<Vec<Score>> = variants
+        .par_iter()
+        .map(|v| {
+            docs.iter()
+                .map(|(_, d)| sfc_docs::with_plan!(&v.plan, |p| sfc_tuning::score_on(p, cost, d)))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+    let entries: Vec<ControllerRobustness> = docs
+        .iter()
+        .enumerate()
+        .map(|(c, (path, doc))| summary(c, path, doc, &scores))
+        .collect();
+    let diverged = entries.iter().any(|e| e.diverged > 0);
+    let out = RobustnessDoc {
+        format: ROBUSTNESS_FORMAT,
+        scenario: sc.display_name(),
+        tuning: tuning.source.clone(),
+        variants: args.variants,
+        seed: args.seed,
+        controllers: entries,
+    };
+    if !common::json_to_stdout(args.json.as_deref()) {
+        print!("{}", table(&out));
+    }
+    if let Some(dir) = &args.plot {
+        let sets: Vec<(&str, &[f64])> = out
+            .controllers
+            .iter()
+            .map(|e| (e.controller.as_str(), e.costs.as_slice()))
+            .collect();
+        let svg = sfc_plot::histogram_svg(
+            &sets,
+            20,
+            "cost",
+            &format!(
+                "Cost over {} plant variants (seed {})",
+                out.variants, out.seed
+            ),
+        );
+        common::write_file(&dir.join("robustness-cost.svg"), svg.as_bytes())?;
+    }
+    if let Some(path) = &args.json {
+        common::write_json(path, &out)?;
+    }
+    Ok(if diverged {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Controller `c`'s costs and metric distributions over the variants.
+fn summary(
+    c: usize,
+    path: &std::path::Path,
+    doc: &ControllerDoc,
+    scores: &[Vec<Score>],
+) -> ControllerRobustness {
+    let costs: Vec<f64> = scores.iter().map(|s| s[c].cost.total).collect();
+    let done: Vec<&Vec<JointMetrics>> = scores
+        .iter()
+        .filter_map(|s| s[c].metrics.as_ref())
+        .collect();
+    let joints = done.first().map_or(0, |m| m.len());
+    let mut metrics = Vec::new();
+    for (name, get) in METRICS {
+        for j in 0..joints {
+            let v: Vec<f64> = done.iter().filter_map(|m| get(&m[j])).collect();
+            if !v.is_empty() {
+                metrics.push(MetricDistribution {
+                    joint: j + 1,
+                    metric: name.to_string(),
+                    distribution: Distribution::of(&v),
+                });
+            }
+        }
+    }
+    ControllerRobustness {
+        controller: doc.display_name(),
+        file: path.display().to_string(),
+        diverged: scores.len() - done.len(),
+        cost: Distribution::of(&costs),
+        costs,
+        metrics,
+    }
+}
+
+/// The text report: one column per controller, mean / median / p90 / worst per quantity.
+fn table(d: &RobustnessDoc) -> String {
+    let names: Vec<&str> = d
+        .controllers
+        .iter()
+        .map(|c| c.controller.as_str())
+        .collect();
+    let w = names
+        .iter()
+        .map(|n| n.chars().count())
+        .max()
+        .unwrap_or(8)
+        .max(12);
+    let mut s = format!(
+        "Robustness of {} controller(s) over {} plant variants (seed {}) of {}\ncost and perturbations: {}\n{:<12}",
+        names.len(),
+        d.variants,
+        d.seed,
+        d.scenario,
+        d.tuning,
+        ""
+    );
+    for n in &names {
+        s.push_str(&format!("  {n:>w$}"));
+    }
+    s.push('\n');
+    let stat_rows = |s: &mut String, title: &str, dists: Vec<Option<&Distribution>>, dec: usize| {
+        s.push_str(title);
+        s.push('\n');
+        for (label, get) in [
+            (
+                "mean",
+                (|x: &Distribution| x.mean) as fn(&Distribution) -> f64,
+            ),
+            ("median", |x| x.median),
+            ("p90", |x| x.p90),
+            ("worst", |x| x.worst),
+        ] {
+            s.push_str(&format!("  {label:<10}"));
+            for dist in &dists {
+                let cell = dist.map_or("-".to_string(), |x| format!("{:.dec$}", get(x)));
+                s.push_str(&format!("  {cell:>w$}"));
+            }
+            s.push('\n');
+        }
+    };
+    stat_rows(
+        &mut s,
+        "cost",
+        d.controllers.iter().map(|c| Some(&c.cost)).collect(),
+        4,
+    );
+    s.push_str(&format!("  {:<10}", "diverged"));
+    for c in &d.controllers {
+        s.push_str(&format!("  {:>w$}", c.diverged));
+    }
+    s.push('\n');
+    let first = d
+        .controllers
+        .first()
+        .map(|c| c.metrics.as_slice())
+        .unwrap_or(&[]);
+    for m in first {
+        let dists = d
+            .controllers
+            .iter()
+            .map(|c| {
+                c.metrics
+                    .iter()
+                    .find(|x| x.joint == m.joint && x.metric == m.metric)
+                    .map(|x| &x.distribution)
+            })
+            .collect();
+        stat_rows(&mut s, &format!("{} joint {}", m.metric, m.joint), dists, 4);
+    }
+    s
+}
