@@ -58,6 +58,28 @@ pub struct InertParameter {
     pub reason: String,
 }
 
+/// A searched parameter that ended close to one of its bounds (within [`NEAR_BOUND`] of the
+/// gene range): the bound, not the arm, may be what fixed it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NearBound {
+    /// Joint, 1-based.
+    pub joint: usize,
+    /// Search-space field, e.g. `"position_error_increments_deg"` or `"kp"`.
+    pub field: String,
+    /// 1-based index within the field (1 for a PD gain).
+    pub index: usize,
+    /// The parameter's value (units of the field).
+    pub value: f64,
+    /// `"lower"` or `"upper"`.
+    pub bound: String,
+    /// The bound's value (units of the field).
+    pub bound_value: f64,
+}
+
+/// Fraction of a gene's range (in gene space: log space for log-scaled genes) within which
+/// a tuned parameter counts as sitting at a bound.
+pub const NEAR_BOUND: f64 = 0.01;
+
 #[derive(Clone, Debug)]
 enum Slot {
     Gene(usize),
@@ -550,5 +572,59 @@ impl Encoding {
             Encoding::Sfc(e) => e.describe(),
             Encoding::Pd(e) => e.describe(),
         }
+    }
+
+    /// Every searched support increment, singleton increment or gain of `genome` that lies
+    /// within [`NEAR_BOUND`] of its gene range from a bound (rule genes are not reported).
+    pub fn near_bounds(&self, genome: &[f64]) -> Vec<NearBound> {
+        // (joint, field, index, range, gene) of each searched parameter.
+        let mut params: Vec<(usize, &str, usize, Range, usize)> = Vec::new();
+        let scale = match self {
+            Encoding::Sfc(e) => {
+                for (j, jt) in e.joints.iter().enumerate() {
+                    for (field, slots, ranges) in [
+                        ("position_error_increments_deg", &jt.x1, &jt.x1_ranges),
+                        ("velocity_error_increments_deg_s", &jt.x2, &jt.x2_ranges),
+                        ("singleton_increments_nm", &jt.y, &jt.y_ranges),
+                    ] {
+                        for (k, (s, r)) in slots.iter().zip(ranges).enumerate() {
+                            if let Slot::Gene(i) = s {
+                                params.push((j + 1, field, k + 1, *r, *i));
+                            }
+                        }
+                    }
+                }
+                e.scale
+            }
+            Encoding::Pd(e) => {
+                for (i, r) in e.ranges.iter().enumerate() {
+                    params.push((i / 2 + 1, if i % 2 == 0 { "kp" } else { "kv" }, 1, *r, i));
+                }
+                e.scale
+            }
+        };
+        let b = self.bounds();
+        params
+            .into_iter()
+            .filter_map(|(joint, field, index, r, i)| {
+                let (lo, hi) = (b.lo()[i], b.hi()[i]);
+                let f = (genome[i] - lo) / (hi - lo);
+                let bound = if f <= NEAR_BOUND {
+                    ("lower", r[0])
+                } else if f >= 1.0 - NEAR_BOUND {
+                    ("upper", r[1])
+                } else {
+                    return None;
+                };
+                Some(NearBound {
+                    joint,
+                    field: field.to_string(),
+                    index,
+                    value: from_gene(scale, genome[i], r),
+                    bound: bound.0.to_string(),
+                    bound_value: bound.1,
+                })
+            })
+            .collect()
     }
 }

@@ -29,7 +29,9 @@ use sim::{JointMetrics, PdFf, SfcFf, SimError, SimPlan};
 
 pub use cost::{CostBreakdown, CostSpec, GainCap};
 pub use doc::{tuning_schema, LoadedTuning, TuningDoc, TUNING_FORMAT};
-pub use encoding::{ControllerKind, Encoding, InertParameter, PdEncoding, SfcEncoding};
+pub use encoding::{
+    ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
+};
 pub use robust::{Aggregate, RobustSpec};
 
 /// Errors of the tuning layer.
@@ -354,6 +356,10 @@ pub struct TuneResult {
     pub score: Score,
     /// Parameters left out of the search (or found inert), with their values.
     pub inert: Vec<InertParameter>,
+    /// Searched parameters that ended at a search bound (`tune` warns about each).
+    pub near_bounds: Vec<NearBound>,
+    /// The design's (Kp, Kv) per joint: PD gains, or the SFCs' local gains at the origin.
+    pub gains: Option<(Vec<f64>, Vec<f64>)>,
     /// The GA outcome (final state with history, termination reason, wall time).
     pub outcome: GaOutcome,
 }
@@ -704,9 +710,13 @@ impl TuneRun {
     fn finish(&self, scenario: &LoadedScenario, outcome: GaOutcome) -> TuneResult {
         let best = &outcome.state.best_genome;
         let mut inert = self.encoding.inert(best);
+        let mut near_bounds = self.encoding.near_bounds(best);
         if let Some(f) = &self.focus {
             for i in &mut inert {
                 i.joint = f.joint + 1;
+            }
+            for b in &mut near_bounds {
+                b.joint = f.joint + 1;
             }
         }
         let mut doc = ControllerDoc {
@@ -720,6 +730,9 @@ impl TuneRun {
                 match &self.focus {
                     Some(f) => format!(", joint {} only", f.joint + 1),
                     None => String::new(),
+                } + &match &self.robust {
+                    Some(r) => format!(", robust over {} plant variants", r.variants),
+                    None => String::new(),
                 }
             )),
             description: None,
@@ -731,12 +744,22 @@ impl TuneRun {
             metrics: None,
             error: None,
         });
-        doc.provenance = Some(self.provenance(scenario, &outcome, &score, &inert));
+        let gains = doc_gains(&doc);
+        doc.provenance = Some(self.provenance(
+            scenario,
+            &outcome,
+            &score,
+            &inert,
+            &near_bounds,
+            gains.as_ref(),
+        ));
         TuneResult {
             kind: self.kind,
             doc,
             score,
             inert,
+            near_bounds,
+            gains,
             outcome,
         }
     }
@@ -747,9 +770,11 @@ impl TuneRun {
         outcome: &GaOutcome,
         score: &Score,
         inert: &[InertParameter],
+        near_bounds: &[NearBound],
+        gains: Option<&(Vec<f64>, Vec<f64>)>,
     ) -> Value {
         let _ = scenario;
-        json!({
+        let mut v = json!({
             "tool": "sfc-tune",
             "version": env!("CARGO_PKG_VERSION"),
             "command": "tune",
@@ -769,7 +794,30 @@ impl TuneRun {
             "metrics": score.metrics.clone().unwrap_or_default(),
             "inert_parameters": inert,
             "joint_only": self.focus.as_ref().map(|f| f.joint + 1),
-        })
+            "parameters_at_bounds": near_bounds,
+            "gains": gains.map(|(kp, kv)| json!({
+                "kind": match self.kind {
+                    ControllerKind::Sfc => "local gains of the SFCs at the origin",
+                    ControllerKind::Pd => "PD gains",
+                },
+                "kp_nm_rad": kp,
+                "kv_nm_s_rad": kv,
+            })),
+        });
+        if let (Some(r), Some(obj)) = (&self.robust, v.as_object_mut()) {
+            // `cost` above is the nominal scenario's; the GA minimised the aggregate.
+            obj.insert(
+                "robust".into(),
+                json!({
+                    "variants": r.variants,
+                    "seed": r.seed,
+                    "include_nominal": r.include_nominal,
+                    "aggregate": r.aggregate,
+                    "aggregate_cost": outcome.state.best_cost,
+                }),
+            );
+        }
+        v
     }
 }
 

@@ -120,7 +120,54 @@ pub(super) fn print_table(
     Ok(())
 }
 
+/// `(a, b, ...)` with at most four decimals.
+fn list(v: &[f64]) -> String {
+    let items: Vec<String> = v
+        .iter()
+        .map(|x| sfc::numfmt::general_trimmed(*x, 4))
+        .collect();
+    format!("({})", items.join(", "))
+}
+
 fn print_inert(r: &TuneResult) {
+    if let Some(rb) = r.doc.provenance.as_ref().and_then(|p| p.get("robust")) {
+        println!(
+            "  tuned {} robust cost ({} over {} plant variants) {:.4}; the table's cost is the nominal scenario's",
+            r.kind.name(),
+            rb["aggregate"]["kind"].as_str().unwrap_or("aggregate"),
+            rb["variants"],
+            r.outcome.state.best_cost
+        );
+    }
+    for b in &r.near_bounds {
+        eprintln!(
+            "sfc-tune: warning: tuned {} joint {} {}[{}] = {} sits at its {} search bound {} \
+             (within {} % of the range): the bound, not the arm, may have chosen it",
+            r.kind.name(),
+            b.joint,
+            b.field,
+            b.index,
+            sfc::numfmt::general_trimmed(b.value, 4),
+            b.bound,
+            b.bound_value,
+            sfc_tuning::NEAR_BOUND * 100.0
+        );
+    }
+    if let Some((kp, kv)) = &r.gains {
+        let (what, paper) = match r.kind {
+            ControllerKind::Sfc => ("local gains at the origin", sfc_docs::fixtures::paper_sfc()),
+            ControllerKind::Pd => ("gains", sfc_docs::fixtures::paper_pd_ga()),
+        };
+        let theirs = sfc_tuning::doc_gains(&paper)
+            .filter(|(p, _)| p.len() == kp.len())
+            .map(|(p, v)| format!("; the paper's: Kp = {}, Kv = {}", list(&p), list(&v)))
+            .unwrap_or_default();
+        println!(
+            "  {what}: Kp = {} N m/rad, Kv = {} N m s/rad{theirs}",
+            list(kp),
+            list(kv)
+        );
+    }
     {
         if !r.inert.is_empty() {
             let list: Vec<String> = r
