@@ -375,7 +375,9 @@ mod tests {
             ),
         ];
         for (p, field) in cases {
-            let e = variants(&sc, &[p], 2, 0, false).unwrap_err();
+            let Err(e) = variants(&sc, &[p], 2, 0, false) else {
+                panic!("accepted a bad perturbation for {field}");
+            };
             assert_eq!(e.field, field, "{e}");
         }
     }
