@@ -219,3 +219,48 @@ fn dynamics_json_matches_the_dynamics_schema() {
     );
     assert_strict("dynamics", &v, &doc);
 }
+
+#[test]
+fn robustness_and_rig_metrics_json_match_their_schemas() {
+    let v = validator("robustness");
+    let doc = assert_valid(
+        "robustness",
+        &v,
+        &[
+            "robustness",
+            "--controller",
+            &format!("{P}/sfc-ff.json"),
+            "--controller",
+            &format!("{P}/pd-ff-ga.json"),
+            "--scenario",
+            "fixtures/paper-rig/scenario.json",
+            "--tuning",
+            "fixtures/paper-rig/tuning-robust.json",
+            "--variants",
+            "3",
+            "--seed",
+            "5",
+            "--json",
+            "-",
+        ],
+    );
+    assert_eq!(doc["controllers"].as_array().unwrap().len(), 2);
+    assert_strict("robustness", &v, &doc);
+    // A rig's metrics carry the torque increment and the position source.
+    let m = validator("metrics");
+    let doc = assert_valid(
+        "metrics",
+        &m,
+        &[
+            "simulate",
+            "--controller",
+            &format!("{P}/sfc-ff.json"),
+            "--scenario",
+            "fixtures/paper-rig/scenario.json",
+            "--json",
+            "-",
+        ],
+    );
+    assert!(doc["joints"][0]["rms_torque_increment_nm"].is_number());
+    assert_strict("metrics", &m, &doc);
+}

@@ -1,4 +1,4 @@
-//! `sfc-tune robustness`: controllers over held-out plant variants (docs/tuning.md §8.6): the
+//! `sfc-tune robustness`: controllers over held-out plant variants (docs/rig.md §9.6): the
 //! distribution of the tuning cost and of each metric, as a table, `sfc-tune/robustness@1`
 //! JSON and a cost histogram SVG.
 

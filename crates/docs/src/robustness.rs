@@ -1,6 +1,6 @@
 //! The robustness document `sfc-tune/robustness@1` (`robustness --json`): the distribution of
 //! the tuning cost and of each metric of several controllers over held-out plant variants
-//! (docs/tuning.md §8.6).
+//! (docs/rig.md §9.6).
 
 use schemars::JsonSchema;
 use serde::Serialize;

@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::scenario::{LoadedScenario, RigDoc, ScenarioDoc};
+use crate::scenario::{LoadedScenario, ScenarioDoc};
 use crate::DocError;
 
 /// A perturbed parameter.
@@ -160,12 +160,10 @@ fn draw(p: &Perturbation, x: f64, rng: &mut ChaCha8Rng) -> f64 {
 fn perturb(doc: &mut ScenarioDoc, list: &[Perturbation], n: usize, rng: &mut ChaCha8Rng) {
     for p in list {
         if !p.name.per_joint() {
-            let rig = doc.rig.get_or_insert_with(|| RigDoc {
-                delay_samples: 0.0,
-                noise_seed: 0,
-                metrics_from: Default::default(),
-                joints: vec![Default::default(); n],
-            });
+            // `variants` refuses these without a rig section.
+            let Some(rig) = doc.rig.as_mut() else {
+                continue;
+            };
             match p.name {
                 ParameterName::DelaySamples => {
                     rig.delay_samples = draw(p, rig.delay_samples, rng);
@@ -277,6 +275,27 @@ pub fn variants(
 ) -> Result<Vec<LoadedScenario>, DocError> {
     let n = scenario.dof();
     validate_perturbations(list, n, &scenario.source, "parameters")?;
+    if scenario.doc.rig.is_none() {
+        let rig_only = [
+            ParameterName::AmplifierGain,
+            ParameterName::DelaySamples,
+            ParameterName::NoiseSeed,
+        ];
+        if let Some((i, p)) = list
+            .iter()
+            .enumerate()
+            .find(|(_, p)| rig_only.contains(&p.name))
+        {
+            return Err(DocError::new(
+                &scenario.source,
+                &format!("parameters[{i}]"),
+                format!(
+                    "{} perturbs the scenario's rig, and this scenario has no `rig` section",
+                    p.name.name()
+                ),
+            ));
+        }
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::with_capacity(count + usize::from(nominal));
     if nominal {

@@ -490,7 +490,7 @@ pub fn convergence_svg(history: &[ConvergencePoint], title: &str) -> String {
     render(&fig)
 }
 
-/// Histograms of one quantity for several controllers on common bins (docs/tuning.md §8.6):
+/// Histograms of one quantity for several controllers on common bins (docs/rig.md §9.6):
 /// each controller's counts drawn as a step outline, `bins` equal bins between the smallest
 /// and largest finite value of all sets.
 pub fn histogram_svg(sets: &[(&str, &[f64])], bins: usize, x_label: &str, title: &str) -> String {

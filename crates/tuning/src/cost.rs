@@ -27,7 +27,7 @@
 //! - diverged_cost = 1e4: far above any completed run (which cost tens), finite so the GA's
 //!   statistics stay finite.
 //!
-//! Two optional terms for designs that must survive a rig (docs/tuning.md §8.6), both off
+//! Two optional terms for designs that must survive a rig (docs/rig.md §9.6), both off
 //! unless given:
 //!
 //! ```text

@@ -127,7 +127,7 @@ pub struct TuningDoc {
     pub sfc: SfcSpace,
     /// PD+ff search.
     pub pd: PdSpace,
-    /// Robust tuning over plant variants (docs/tuning.md §8.6); absent: the scenario alone.
+    /// Robust tuning over plant variants (docs/rig.md §9.6); absent: the scenario alone.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<crate::robust::RobustSpec>,
 }

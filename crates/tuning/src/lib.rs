@@ -892,7 +892,7 @@ fn focus(
     })
 }
 
-/// A candidate's cost over several plant variants, aggregated (docs/tuning.md §8.6). Batches
+/// A candidate's cost over several plant variants, aggregated (docs/rig.md §9.6). Batches
 /// are passed to every variant's problem, so lockstep paths stay in use.
 struct RobustProblem<'a> {
     parts: Vec<Box<dyn Problem + 'a>>,

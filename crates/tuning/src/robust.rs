@@ -1,4 +1,4 @@
-//! Robust tuning (docs/tuning.md §8.6): a candidate's cost over K plant variants drawn once
+//! Robust tuning (docs/rig.md §9.6): a candidate's cost over K plant variants drawn once
 //! (common random numbers: every candidate of every generation sees the same variants),
 //! aggregated into one number.
 
