@@ -127,13 +127,19 @@ impl CostSpec {
         if n == 0 {
             return Err(e("rms_error_weight", "needs one weight per joint".into()));
         }
+        // The optional torque-increment weights are checked like the others when given.
+        let inc = (!self.torque_increment_weight.is_empty())
+            .then_some(("torque_increment_weight", &self.torque_increment_weight));
         for (name, w) in [
             ("rms_error_weight", &self.rms_error_weight),
             ("rms_error_ss_weight", &self.rms_error_ss_weight),
             ("rms_torque_weight", &self.rms_torque_weight),
             ("saturation_weight", &self.saturation_weight),
             ("peak_torque_weight", &self.peak_torque_weight),
-        ] {
+        ]
+        .into_iter()
+        .chain(inc)
+        {
             if w.len() != n {
                 return Err(e(
                     name,
@@ -155,23 +161,6 @@ impl CostSpec {
             return Err(e(
                 "peak_torque_ratio",
                 format!("must be in (0, 1], got {}", self.peak_torque_ratio),
-            ));
-        }
-        let w = &self.torque_increment_weight;
-        if !w.is_empty() && w.len() != n {
-            return Err(e(
-                "torque_increment_weight",
-                format!("has {} weights but rms_error_weight has {n}", w.len()),
-            ));
-        }
-        if let Some((k, x)) = w
-            .iter()
-            .enumerate()
-            .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
-        {
-            return Err(e(
-                &format!("torque_increment_weight[{k}]"),
-                format!("must be finite and >= 0, got {x}"),
             ));
         }
         if let Some(g) = &self.gain_cap {
