@@ -131,6 +131,20 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if args.population.is_some_and(|p| p < 2) {
         bail!("--population must be at least 2");
     }
+    if let Some(p) = args.population.filter(|&p| p > ga::MAX_POPULATION) {
+        bail!(
+            "--population {p}: must be at most {} (ga::MAX_POPULATION)",
+            ga::MAX_POPULATION
+        );
+    }
+    if let Some(g) = args.generations {
+        let population = args.population.unwrap_or(tuning.doc.ga.population);
+        if let Err(ga::GaError::InvalidSettings { message, .. }) =
+            ga::Termination::generations(g).check(population)
+        {
+            bail!("--generations {g}: {message}");
+        }
+    }
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }

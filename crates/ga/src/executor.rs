@@ -71,6 +71,31 @@ pub struct Termination {
 }
 
 impl Termination {
+    /// Checks the budget against the documented limits for a run of `population`:
+    /// `max_generations` at most [`crate::MAX_GENERATIONS`] and `max_generations` x
+    /// `population` at most [`crate::MAX_EVALUATIONS`]; the error names
+    /// `max_generations`.
+    pub fn check(&self, population: usize) -> Result<(), GaError> {
+        let bad = |message: String| GaError::InvalidSettings {
+            field: "max_generations".into(),
+            message,
+        };
+        let g = self.max_generations;
+        if g > crate::MAX_GENERATIONS {
+            return Err(bad(format!(
+                "must be at most {} (ga::MAX_GENERATIONS), got {g}",
+                crate::MAX_GENERATIONS
+            )));
+        }
+        if g.saturating_mul(population as u64) > crate::MAX_EVALUATIONS {
+            return Err(bad(format!(
+                "generations x population must be at most {} (ga::MAX_EVALUATIONS), got {g} x {population}",
+                crate::MAX_EVALUATIONS
+            )));
+        }
+        Ok(())
+    }
+
     /// Only a generation limit.
     pub fn generations(n: u64) -> Termination {
         Termination {
@@ -222,6 +247,7 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
         let start = Instant::now();
         let n = self.step.settings().population;
         let dim = self.step.bounds().dim();
+        self.termination.check(n)?;
         let (problem, pool) = (self.problem, self.pool);
         let mut state = match resume {
             Some(s) => {

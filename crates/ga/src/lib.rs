@@ -23,6 +23,27 @@ pub use executor::{
 };
 pub use step::{GaSettings, GaState, GaStep, GenerationStats};
 
+/// Largest population a run accepts ([`GaSettings::validate`]): every generation holds two
+/// populations of genomes and their costs, so the size drives allocations made before the
+/// first evaluation.
+pub const MAX_POPULATION: usize = 100_000;
+
+/// Largest population x genome dimension a run accepts ([`GaStep::new`]): 20 M genes are
+/// 160 MB per copy of the population (the step keeps two, a checkpoint one more).
+pub const MAX_POPULATION_GENES: usize = 20_000_000;
+
+/// Largest tournament size ([`operators::SelectionConfig::build`]): each selection draws
+/// `size` individuals, so one generation costs population x size draws.
+pub const MAX_TOURNAMENT_SIZE: usize = 1_000;
+
+/// Largest generation limit ([`Termination::check`]): the history keeps one row per
+/// generation (in memory, in the checkpoint and in the history CSV).
+pub const MAX_GENERATIONS: u64 = 1_000_000;
+
+/// Largest generations x population of a run ([`Termination::check`]): a bound on the
+/// evaluations (and so on the run time and the evaluation counter) of one run.
+pub const MAX_EVALUATIONS: u64 = 10_000_000_000;
+
 /// Errors of the GA machinery.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GaError {

@@ -321,6 +321,14 @@ impl SelectionConfig {
         match *self {
             SelectionConfig::Tournament { size } => {
                 check(size >= 1, "selection.size", "must be at least 1")?;
+                check(
+                    size <= crate::MAX_TOURNAMENT_SIZE,
+                    "selection.size",
+                    &format!(
+                        "must be at most {} (ga::MAX_TOURNAMENT_SIZE), got {size}",
+                        crate::MAX_TOURNAMENT_SIZE
+                    ),
+                )?;
                 Ok(Box::new(Tournament { size }))
             }
         }

@@ -80,6 +80,16 @@ impl GaSettings {
         if self.population < 2 {
             return Err(bad("population", "must be at least 2"));
         }
+        if self.population > crate::MAX_POPULATION {
+            return Err(bad(
+                "population",
+                &format!(
+                    "must be at most {} (ga::MAX_POPULATION), got {}",
+                    crate::MAX_POPULATION,
+                    self.population
+                ),
+            ));
+        }
         if self.elitism >= self.population {
             return Err(bad("elitism", "must be smaller than the population"));
         }
@@ -220,6 +230,16 @@ impl GaStep {
         settings.validate()?;
         let n = settings.population;
         let dim = bounds.dim();
+        if n.saturating_mul(dim) > crate::MAX_POPULATION_GENES {
+            return Err(GaError::InvalidSettings {
+                field: "population".into(),
+                message: format!(
+                    "population x genome dimension must be at most {} (ga::MAX_POPULATION_GENES), \
+                     got {n} x {dim}",
+                    crate::MAX_POPULATION_GENES
+                ),
+            });
+        }
         Ok(GaStep {
             selection: settings.selection.build()?,
             crossover: settings.crossover.build()?,
@@ -492,6 +512,29 @@ mod tests {
         let mut sorted = [0.0; 3];
         let s = stats(0, &[5.0, 1.0, 3.0], &mut sorted, 3);
         assert_eq!(s.median, 3.0);
+    }
+
+    #[test]
+    fn sizes_beyond_the_limits_are_refused_before_allocating() {
+        let huge = GaSettings {
+            population: usize::MAX / 2,
+            ..GaSettings::default()
+        };
+        let e = huge.validate().unwrap_err().to_string();
+        assert!(e.contains("population") && e.contains("100000"), "{e}");
+        // Within MAX_POPULATION, but 100000 x 1000 genes is over MAX_POPULATION_GENES.
+        let wide = GaSettings {
+            population: crate::MAX_POPULATION,
+            ..GaSettings::default()
+        };
+        let bounds = Bounds::new(vec![0.0; 1000], vec![1.0; 1000]).unwrap();
+        let e = GaStep::new(bounds, wide).unwrap_err().to_string();
+        assert!(e.contains("MAX_POPULATION_GENES"), "{e}");
+        let e = crate::Termination::generations(u64::MAX)
+            .check(2)
+            .unwrap_err();
+        assert!(e.to_string().contains("max_generations"), "{e}");
+        assert!(crate::Termination::generations(1000).check(1000).is_ok());
     }
 
     #[test]

@@ -226,7 +226,15 @@ fn check_range(source: &str, field: &str, r: Range) -> Result<(), TuneError> {
     }
 }
 
-fn check_termination(source: &str, field: &str, t: &Termination) -> Result<(), TuneError> {
+fn check_termination(
+    source: &str,
+    field: &str,
+    t: &Termination,
+    population: usize,
+) -> Result<(), TuneError> {
+    if let Err(ga::GaError::InvalidSettings { field: f, message }) = t.check(population) {
+        return Err(err(source, format!("{field}.{f}"), message));
+    }
     if t.target_cost.is_some_and(|c| !c.is_finite()) {
         return Err(err(
             source,
@@ -269,8 +277,9 @@ impl TuningDoc {
         if self.checkpoint_every == 0 {
             return Err(err(source, "checkpoint_every", "must be at least 1"));
         }
-        check_termination(source, "sfc.termination", &self.sfc.termination)?;
-        check_termination(source, "pd.termination", &self.pd.termination)?;
+        let population = self.ga.population;
+        check_termination(source, "sfc.termination", &self.sfc.termination, population)?;
+        check_termination(source, "pd.termination", &self.pd.termination, population)?;
         let s = &self.sfc;
         let rows = s.rules.len();
         let cols = s.rules.first().map_or(0, Vec::len);

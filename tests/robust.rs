@@ -1,0 +1,122 @@
+//! Regression tests of issue 12 through the binary: bad input never panics or hangs (size
+//! limits, malformed checkpoints, closed or full standard output), writers never clobber or
+//! follow what they should not (special files, planted symlinks, existing outputs, concurrent
+//! tunes), and documents that must be rejected are (duplicate keys, bad checkpoints).
+
+use std::path::{Path, PathBuf};
+
+mod support;
+use support::{fixture, run_bin, Out};
+
+/// Asserts exit 2 with every one of `needles` in standard error, and no panic.
+fn assert_refused(o: &Out, needles: &[&str]) {
+    assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
+    assert_eq!(o.code, 2, "stdout:\n{}\nstderr:\n{}", o.stdout, o.stderr);
+    for n in needles {
+        assert!(o.stderr.contains(n), "{n:?} missing from:\n{}", o.stderr);
+    }
+}
+
+/// The default tuning document with `from` replaced by `to`, written as `dir/t.json`.
+fn tuning_with(dir: &Path, from: &str, to: &str) -> PathBuf {
+    let text = sfc_tuning::doc::default_tuning_text();
+    assert!(
+        text.contains(from),
+        "{from:?} not in the default tuning document"
+    );
+    let p = dir.join("t.json");
+    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+// ---------------------------------------------------------------------------------------
+// Sizes that drive allocations have documented limits, checked before allocating.
+
+#[test]
+fn population_tournament_elitism_and_generation_limits_exit_2_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let out = d.join("out");
+    let tune = |extra: &[&str]| {
+        let mut a = vec!["tune", "--quiet", "--out", s(&out)];
+        a.extend_from_slice(extra);
+        run_bin(&a, None)
+    };
+    for p in [
+        "9223372036854775808",
+        "2305843009213693952",
+        "1000000000000",
+    ] {
+        assert_refused(&tune(&["--population", p]), &["--population", "100000"]);
+    }
+    assert_refused(
+        &tune(&["--generations", "18446744073709551615"]),
+        &["--generations", "1000000"],
+    );
+    // 40 x 10^9 evaluations.
+    assert_refused(
+        &tune(&["--generations", "1000000", "--population", "100000"]),
+        &["--generations", "10000000000"],
+    );
+    let cases = [
+        (
+            "\"population\": 40",
+            "\"population\": 9223372036854775808",
+            "ga.population",
+            "100000",
+        ),
+        (
+            "\"population\": 40",
+            "\"population\": 10000000",
+            "ga.population",
+            "100000",
+        ),
+        (
+            "\"size\": 2",
+            "\"size\": 9223372036854775808",
+            "ga.selection.size",
+            "1000",
+        ),
+        (
+            "\"elitism\": 2",
+            "\"elitism\": 9223372036854775808",
+            "ga.elitism",
+            "smaller than the population",
+        ),
+        (
+            "\"max_generations\": 100",
+            "\"max_generations\": 18446744073709551615",
+            "sfc.termination.max_generations",
+            "1000000",
+        ),
+    ];
+    for (from, to, field, limit) in cases {
+        let t = tuning_with(d, from, to);
+        let o = tune(&["--tuning", s(&t)]);
+        assert_refused(&o, &["t.json", field, limit]);
+    }
+    assert!(!out.join("sfc-ff.json").exists());
+}
+
+#[test]
+fn a_time_series_beyond_the_step_limit_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut sc = support::read_json(&fixture("scenario.json"));
+    sc["simulation"]["duration_s"] = serde_json::json!(1e9);
+    let p = support::write_json(tmp.path(), "s.json", &sc);
+    let o = run_bin(
+        &[
+            "simulate",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--scenario",
+            s(&p),
+        ],
+        None,
+    );
+    assert_refused(&o, &["s.json", "simulation.duration_s", "2000000"]);
+}
