@@ -120,3 +120,65 @@ fn a_time_series_beyond_the_step_limit_is_refused() {
     );
     assert_refused(&o, &["s.json", "simulation.duration_s", "2000000"]);
 }
+
+// ---------------------------------------------------------------------------------------
+// Checkpoints.
+
+/// A small PD tune in `dir` writing `dir/ck.json`; returns the checkpoint as JSON.
+fn small_checkpoint(dir: &Path) -> serde_json::Value {
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+            "--threads",
+            "1",
+            "--out",
+            s(&dir.join("a")),
+            "--checkpoint",
+            s(&dir.join("ck.json")),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    support::read_json(&dir.join("ck.json"))
+}
+
+/// Resumes the small PD tune of [`small_checkpoint`] from `ck` (written as `dir/bad.json`).
+fn resume_from(dir: &Path, ck: &serde_json::Value) -> Out {
+    let p = support::write_json(dir, "bad.json", ck);
+    run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--population",
+            "8",
+            "--generations",
+            "3",
+            "--threads",
+            "1",
+            "--out",
+            s(&dir.join("b")),
+            "--resume",
+            s(&p),
+        ],
+        None,
+    )
+}
+
+#[test]
+fn a_checkpoint_digest_with_multibyte_characters_is_refused_without_a_panic() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let mut ck = small_checkpoint(d);
+    ck["runs"]["pd"]["digest"] = serde_json::json!("é".repeat(20));
+    let o = resume_from(d, &ck);
+    assert_refused(&o, &["bad.json", "different setup", "éééééééééééé"]);
+}

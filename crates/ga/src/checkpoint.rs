@@ -134,8 +134,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     result
 }
 
+/// The first 12 characters of a digest (characters, not bytes: a digest read from a file may
+/// hold anything).
 fn short(d: &str) -> &str {
-    &d[..d.len().min(12)]
+    match d.char_indices().nth(12) {
+        Some((i, _)) => &d[..i],
+        None => d,
+    }
 }
 
 /// Lowercase hex SHA-256 of `bytes`.
@@ -193,6 +198,13 @@ mod tests {
             sha256_hex(b"abc"),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
         );
+    }
+
+    #[test]
+    fn short_digests_cut_at_a_character_boundary() {
+        assert_eq!(short("0123456789abcdef"), "0123456789ab");
+        assert_eq!(short("ééééééééééééé"), "éééééééééééé");
+        assert_eq!(short("é"), "é");
     }
 
     #[test]
