@@ -182,3 +182,128 @@ fn a_checkpoint_digest_with_multibyte_characters_is_refused_without_a_panic() {
     let o = resume_from(d, &ck);
     assert_refused(&o, &["bad.json", "different setup", "éééééééééééé"]);
 }
+
+// ---------------------------------------------------------------------------------------
+// Standard output closed or full.
+
+/// One invocation of every command that prints to standard output, writing its files (if
+/// any) under `dir`; the last element is the file to read standard input from, if any.
+fn printing_commands(dir: &Path) -> Vec<(Vec<String>, Option<PathBuf>)> {
+    let f = |n: &str| fixture(n).to_str().unwrap().to_string();
+    let o = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let points = dir.join("points.txt");
+    std::fs::write(&points, "0 0\n10 -50\n".repeat(2000)).unwrap();
+    let v = |a: &[&str]| a.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    vec![
+        (v(&["simulate", "--controller", &f("sfc-ff.json")]), None),
+        (
+            v(&["compare", &f("sfc-ff.json"), &f("pd-ff-ga.json")]),
+            None,
+        ),
+        (v(&["check", &f("sfc-ff.json")]), None),
+        (v(&["dynamics", "--q", "0 0", "--qd", "0 0"]), None),
+        (v(&["schema", "controller"]), None),
+        (
+            v(&[
+                "export",
+                "--controller",
+                &f("sfc-ff.json"),
+                "--format",
+                "fll",
+                "--out",
+                &o("fll"),
+            ]),
+            None,
+        ),
+        (
+            v(&[
+                "plot",
+                "--controller",
+                &f("sfc-ff.json"),
+                "--out",
+                &o("figs"),
+            ]),
+            None,
+        ),
+        (
+            v(&[
+                "report",
+                "--controller",
+                &f("sfc-ff.json"),
+                "--out",
+                &o("r.html"),
+            ]),
+            None,
+        ),
+        (
+            v(&[
+                "tune",
+                "--quiet",
+                "--controller",
+                "pd",
+                "--population",
+                "8",
+                "--generations",
+                "2",
+                "--out",
+                &o("tuned"),
+            ]),
+            None,
+        ),
+        (
+            v(&["eval", "--controller", &f("sfc-ff.json"), "--joint", "1"]),
+            Some(points),
+        ),
+    ]
+}
+
+fn stdin_of(p: &Option<PathBuf>) -> std::process::Stdio {
+    match p {
+        Some(p) => std::fs::File::open(p).unwrap().into(),
+        None => std::process::Stdio::null(),
+    }
+}
+
+#[test]
+fn a_closed_standard_output_ends_every_command_quietly_with_exit_0() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (args, input) in printing_commands(tmp.path()) {
+        let mut child = support::bin()
+            .args(&args)
+            .stdin(stdin_of(&input))
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Close the reading end before the command prints anything.
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?} printed on stderr: {err}");
+    }
+}
+
+#[test]
+fn a_full_standard_output_is_exit_2_naming_it() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("*** SKIPPED *** no /dev/full on this machine");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for (args, input) in printing_commands(dir.path()) {
+        let o = support::bin()
+            .args(&args)
+            .stdin(stdin_of(&input))
+            .stdout(full.try_clone().unwrap())
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("<stdout>: cannot write to standard output") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+}

@@ -54,10 +54,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
             } else {
                 3
             };
-            print!(
+            common::out!(
                 "{}",
                 sfc_docs::unsupported_text(&source, condition, &e.field, &e.message)
-            );
+            )?;
             eprintln!("sfc-tune: {e}");
             return Ok(ExitCode::from(1));
         }
@@ -172,7 +172,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         exit_code,
     };
     if !common::json_to_stdout(args.json.as_deref()) {
-        print!("{}", report.text(args.require_certificate));
+        common::out!("{}", report.text(args.require_certificate))?;
     }
     if let Some(path) = &args.json {
         common::write_json(path, &report)?;

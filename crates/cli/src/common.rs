@@ -119,6 +119,52 @@ pub fn write_tracking_figures<const N: usize>(
     Ok(())
 }
 
+/// A failed write to standard output. `main` ends a program whose standard output was
+/// closed (a broken pipe: `sfc-tune simulate ... | head -c1`) quietly with exit 0, as ripgrep
+/// does; any other write error (a full device) is exit 2 with this message.
+#[derive(Debug)]
+pub struct StdoutError(pub std::io::Error);
+
+impl std::fmt::Display for StdoutError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "<stdout>: cannot write to standard output: {}", self.0)
+    }
+}
+
+impl std::error::Error for StdoutError {}
+
+/// Writes `text` to standard output; errors are [`StdoutError`]s. Use through [`out!`] and
+/// [`outln!`] instead of `print!` and `println!`, which panic on a closed pipe.
+pub fn out_str(text: &str) -> std::result::Result<(), StdoutError> {
+    std::io::stdout()
+        .lock()
+        .write_all(text.as_bytes())
+        .map_err(StdoutError)
+}
+
+/// Flushes standard output (at the end of `main`: the last line may still be buffered).
+pub fn flush_stdout() -> std::result::Result<(), StdoutError> {
+    std::io::stdout().lock().flush().map_err(StdoutError)
+}
+
+/// `print!` that returns a [`StdoutError`] instead of panicking.
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::common::out_str(&format!($($arg)*))
+    };
+}
+pub(crate) use out;
+
+/// `println!` that returns a [`StdoutError`] instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        let mut line = format!($($arg)*);
+        line.push('\n');
+        $crate::common::out_str(&line)
+    }};
+}
+pub(crate) use outln;
+
 /// Whether `path` names standard output (`-`).
 fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
@@ -140,9 +186,8 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
 /// Writes `text` to `path`, or to standard output when `path` is `-`.
 fn write_output(path: &Path, text: &str) -> Result<()> {
     if is_stdout(path) {
-        let mut out = std::io::stdout().lock();
-        out.write_all(text.as_bytes())?;
-        out.flush()?;
+        out_str(text)?;
+        flush_stdout()?;
         Ok(())
     } else {
         write_file(path, text.as_bytes())

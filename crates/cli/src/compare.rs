@@ -66,12 +66,12 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     let cfg = plan.config();
     let scenario = sc.display_name();
     if !common::json_to_stdout(args.json.as_deref()) {
-        println!("Scenario: {scenario}");
+        common::outln!("Scenario: {scenario}")?;
         let ms: Vec<_> = results.iter().map(|r| r.as_ref().ok()).collect();
-        print!(
+        common::out!(
             "{}",
             sfc_docs::metrics_table(&names, &ms, cfg.steady_state_start, cfg.duration)
-        );
+        )?;
     }
     if let Some(dir) = &args.plot {
         let runs: Vec<(&str, &sim::SimLog<N>)> =

@@ -111,7 +111,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         inverse_dynamics_nm: col(&tau),
     };
     if !common::json_to_stdout(args.json.as_deref()) {
-        print!("{}", report.text());
+        common::out!("{}", report.text())?;
     }
     if let Some(path) = &args.json {
         common::write_json(path, &report)?;

@@ -1,7 +1,7 @@
 //! `sfc-tune eval`: evaluates one joint's SFC map on points read from standard input, so other
 //! tools (and exports) can be checked against the reference evaluation.
 
-use crate::common::SfcJoints;
+use crate::common::{SfcJoints, StdoutError};
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -40,9 +40,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let parse = |s: &str| -> Option<f64> { s.parse::<f64>().ok().filter(|x| x.is_finite()) };
         match fields.as_slice() {
             [a, b] => match (parse(a), parse(b)) {
-                (Some(x1), Some(x2)) => writeln!(out, "{}", sfc.phi(x1, x2))?,
+                (Some(x1), Some(x2)) => {
+                    writeln!(out, "{}", sfc.phi(x1, x2)).map_err(StdoutError)?
+                }
                 _ => {
-                    out.flush()?;
+                    out.flush().map_err(StdoutError)?;
                     bail!(
                         "<stdin>: line {}: expected two finite numbers \"x1 x2\", got {t:?}",
                         i + 1
@@ -50,7 +52,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 }
             },
             _ => {
-                out.flush()?;
+                out.flush().map_err(StdoutError)?;
                 bail!(
                     "<stdin>: line {}: expected two numbers \"x1 x2\" (deg, deg/s), got {} fields: {t:?}",
                     i + 1,
@@ -59,6 +61,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
             }
         }
     }
-    out.flush()?;
+    out.flush().map_err(StdoutError)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -1,7 +1,7 @@
 //! `sfc-tune export`: writes a controller definition in another tool's format (fuzzylite FLL,
 //! MATLAB FIS, C99 source); the work is done by the `sfc-export` library.
 
-use crate::common::write_file;
+use crate::common::{self, write_file};
 use anyhow::{anyhow, bail, Result};
 use sfc_export::{c_source, COptions, Feedforward};
 use std::path::PathBuf;
@@ -98,7 +98,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     for (path, text) in &written {
         write_file(path, text.as_bytes())?;
-        println!("wrote {}", path.display());
+        common::outln!("wrote {}", path.display())?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -70,11 +70,23 @@ fn main() -> ExitCode {
         Command::Report(a) => common::on_plan!(report, a),
         Command::Schema(a) => schema::run(a),
     };
+    // The last line may still sit in standard output's buffer.
+    let result = result.and_then(|code| Ok(common::flush_stdout().map(|()| code)?));
     match result {
         Ok(code) => code,
+        // A closed standard output (`sfc-tune simulate ... | head -c1`) ends the program
+        // quietly, as ripgrep does: the reader has what it wanted.
+        Err(e) if broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("sfc-tune: error: {e:#}");
             ExitCode::from(2)
         }
     }
+}
+
+/// Whether `e` is a write to a standard output whose reader has gone.
+fn broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain()
+        .filter_map(|c| c.downcast_ref::<common::StdoutError>())
+        .any(|s| s.0.kind() == std::io::ErrorKind::BrokenPipe)
 }

@@ -1,7 +1,7 @@
 //! `sfc-tune plot`: SVG figures of one joint's SFC (membership functions of both inputs,
 //! output singletons, control surface heat maps), drawn by the `sfc-plot` library.
 
-use crate::common::{write_file, SfcJoints};
+use crate::common::{self, write_file, SfcJoints};
 use anyhow::Result;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -39,7 +39,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         for (name, svg) in sfc_plot::sfc_figures(&sfc, j) {
             let path = args.out.join(name);
             write_file(&path, svg.as_bytes())?;
-            println!("wrote {}", path.display());
+            common::outln!("wrote {}", path.display())?;
         }
     }
     Ok(ExitCode::SUCCESS)

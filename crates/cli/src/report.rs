@@ -99,7 +99,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         env!("CARGO_PKG_VERSION"),
     );
     write_file(&args.out, html.as_bytes())?;
-    println!("wrote {}", args.out.display());
+    common::outln!("wrote {}", args.out.display())?;
     Ok(if all_ok {
         ExitCode::SUCCESS
     } else {

@@ -1,5 +1,6 @@
 //! `sfc-tune schema`: prints the JSON Schema of a document kind, generated from the Rust types.
 
+use crate::common;
 use anyhow::Result;
 use std::process::ExitCode;
 
@@ -41,6 +42,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Which::Check => sfc_docs::check_schema(),
         Which::Dynamics => sfc_docs::dynamics_schema(),
     };
-    println!("{}", serde_json::to_string_pretty(&v)?);
+    common::outln!("{}", serde_json::to_string_pretty(&v)?)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -48,8 +48,8 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     let cfg = plan.config();
     let scenario = sc.display_name();
     if !common::json_to_stdout(args.json.as_deref()) {
-        println!("{name} on {scenario}");
-        print!(
+        common::outln!("{name} on {scenario}")?;
+        common::out!(
             "{}",
             sfc_docs::metrics_table(
                 std::slice::from_ref(&name),
@@ -57,7 +57,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
                 cfg.steady_state_start,
                 cfg.duration
             )
-        );
+        )?;
     }
     if let Some(dir) = &args.plot {
         common::write_tracking_figures(dir, &[(name.as_str(), &out.log)], sc)?;

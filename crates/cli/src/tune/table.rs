@@ -1,6 +1,7 @@
 //! The text `sfc-tune tune` prints after a run: the tuned controllers against the paper's
 //! published ones under the same cost, and the inert parameters left out of the search.
 
+use crate::common;
 use anyhow::Result;
 use sfc_docs::{ControllerDoc, LoadedScenario};
 use sfc_tuning::{score_doc, ControllerKind, LoadedTuning, Score, TuneResult};
@@ -37,19 +38,19 @@ pub(super) fn print_table(
     results: &[TuneResult],
 ) -> Result<()> {
     let cost = &tuning.doc.cost;
-    println!(
+    common::outln!(
         "Scenario: {}",
         scenario
             .doc
             .name
             .clone()
             .unwrap_or_else(|| scenario.source.clone())
-    );
-    println!(
+    )?;
+    common::outln!(
         "Cost: {} ({})",
         tuning.doc.name.clone().unwrap_or_default(),
         tuning.source
-    );
+    )?;
     let n = scenario.dof();
     let mut head = format!("{:<34} {:>10}", "controller", "cost");
     let mut units = format!("{:<34} {:>10}", "", "");
@@ -64,19 +65,19 @@ pub(super) fn print_table(
     for j in 1..=n {
         head.push_str(&format!(" {:>7}", format!("sat{j} %")));
     }
-    println!("{head}");
-    println!("{units}");
+    common::outln!("{head}")?;
+    common::outln!("{units}")?;
     for r in results {
         let name = match r.kind {
             ControllerKind::Sfc => "tuned SFC+ff",
             ControllerKind::Pd => "tuned PD+ff",
         };
-        println!("{}", row(name, &r.score));
+        common::outln!("{}", row(name, &r.score))?;
     }
     if scenario.plan.two_link().is_none() {
         // The paper's controllers are for its 2-DOF arm: nothing to compare with.
         for r in results {
-            print_inert(r);
+            print_inert(r)?;
         }
         return Ok(());
     }
@@ -96,7 +97,7 @@ pub(super) fn print_table(
     ];
     for (name, doc) in &paper {
         let s = score_doc(scenario, cost, doc)?;
-        println!("{}", row(name, &s));
+        common::outln!("{}", row(name, &s))?;
     }
     for r in results {
         let paper_doc = match r.kind {
@@ -109,18 +110,18 @@ pub(super) fn print_table(
         } else {
             ">"
         };
-        println!(
+        common::outln!(
             "tuned {} cost {:.4} {verdict} paper {:.4}",
             r.kind.name(),
             r.score.cost.total,
             p.cost.total
-        );
-        print_inert(r);
+        )?;
+        print_inert(r)?;
     }
     Ok(())
 }
 
-fn print_inert(r: &TuneResult) {
+fn print_inert(r: &TuneResult) -> Result<()> {
     {
         if !r.inert.is_empty() {
             let list: Vec<String> = r
@@ -139,10 +140,11 @@ fn print_inert(r: &TuneResult) {
                     )
                 })
                 .collect();
-            println!(
+            common::outln!(
                 "  inert parameters (cannot change phi): {}",
                 list.join("; ")
-            );
+            )?;
         }
     }
+    Ok(())
 }
