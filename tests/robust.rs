@@ -307,3 +307,391 @@ fn a_full_standard_output_is_exit_2_naming_it() {
         );
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// Writers: special files, planted symlinks, existing outputs, concurrent tunes.
+
+/// Makes a FIFO at `p` with mkfifo(1); false (and a loud skip) where that is impossible.
+fn mkfifo(p: &Path) -> bool {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(p)
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        eprintln!("*** SKIPPED *** mkfifo {} failed", p.display());
+    }
+    ok
+}
+
+#[cfg(unix)]
+fn is_fifo(p: &Path) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_fifo())
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_given_as_an_output_is_written_in_place_never_replaced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fifo = tmp.path().join("joint1.fll");
+    if !mkfifo(&fifo) {
+        return;
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = fifo.clone();
+    std::thread::spawn(move || {
+        let _ = tx.send(std::fs::read_to_string(&reader));
+    });
+    let o = run_bin(
+        &[
+            "export",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--format",
+            "fll",
+            "--joint",
+            "1",
+            "--out",
+            s(&fifo),
+        ],
+        None,
+    );
+    let still_fifo = is_fifo(&fifo);
+    if !still_fifo {
+        // Release the reader thread, which waits for a writer that never came.
+        let _ = std::fs::remove_file(&fifo);
+    }
+    assert!(still_fifo, "the FIFO was replaced; {}", o.stderr);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let got = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the reader saw the export")
+        .unwrap();
+    assert!(got.contains("\nEngine: sfc_joint1\n"), "{got}");
+    // A directory is never an output file.
+    let o = run_bin(
+        &[
+            "report",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--out",
+            s(tmp.path()),
+            "--force",
+        ],
+        None,
+    );
+    assert_refused(&o, &["is a directory"]);
+    assert!(tmp.path().is_dir());
+}
+
+/// Every entry of `dir` by name, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[cfg(unix)]
+#[test]
+fn symlinks_planted_at_the_old_temporary_names_are_not_followed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let victim = d.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let sfc = fixture("sfc-ff.json");
+    // (output, the temporary name the writers used to open with O_TRUNC, command)
+    let cases: [(&str, &str, Vec<&str>); 3] = [
+        (
+            "r.html",
+            "r.html.tmp",
+            vec!["report", "--controller", s(&sfc), "--out"],
+        ),
+        (
+            "m.json",
+            "m.json.tmp",
+            vec!["simulate", "--controller", s(&sfc), "--json"],
+        ),
+        (
+            "j1.fis",
+            "j1.fis.tmp",
+            vec![
+                "export",
+                "--controller",
+                s(&sfc),
+                "--format",
+                "fis",
+                "--joint",
+                "1",
+                "--out",
+            ],
+        ),
+    ];
+    let mut expected = vec!["victim.txt".to_string()];
+    for (out, planted, mut args) in cases {
+        std::os::unix::fs::symlink(&victim, d.join(planted)).unwrap();
+        let target = d.join(out);
+        args.push(s(&target));
+        let o = run_bin(&args, None);
+        assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+        assert!(std::fs::symlink_metadata(d.join(planted))
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert!(std::fs::metadata(&target).unwrap().len() > 100);
+        expected.push(out.to_string());
+        expected.push(planted.to_string());
+    }
+    // No temporary file is left behind.
+    expected.sort();
+    assert_eq!(names(d), expected);
+}
+
+#[test]
+fn existing_output_files_are_replaced_only_with_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let sfc = fixture("sfc-ff.json");
+    let p = |n: &str| d.join(n);
+    let fll_dir = p("fll");
+    std::fs::create_dir(&fll_dir).unwrap();
+    let figs = p("figs");
+    std::fs::create_dir(&figs).unwrap();
+    // (a file the command writes, the command)
+    let cases: Vec<(PathBuf, Vec<String>)> = vec![
+        (
+            p("r.html"),
+            vec!["report", "--controller", s(&sfc), "--out", s(&p("r.html"))],
+        ),
+        (
+            p("run.csv"),
+            vec![
+                "simulate",
+                "--controller",
+                s(&sfc),
+                "--csv",
+                s(&p("run.csv")),
+            ],
+        ),
+        (
+            p("m.json"),
+            vec![
+                "simulate",
+                "--controller",
+                s(&sfc),
+                "--json",
+                s(&p("m.json")),
+            ],
+        ),
+        (
+            p("c.json"),
+            vec!["compare", s(&sfc), "--json", s(&p("c.json"))],
+        ),
+        (
+            p("k.json"),
+            vec!["check", s(&sfc), "--json", s(&p("k.json"))],
+        ),
+        (
+            p("j.fis"),
+            vec![
+                "export",
+                "--controller",
+                s(&sfc),
+                "--format",
+                "fis",
+                "--joint",
+                "1",
+                "--out",
+                s(&p("j.fis")),
+            ],
+        ),
+        (
+            fll_dir.join("joint2.fll"),
+            vec![
+                "export",
+                "--controller",
+                s(&sfc),
+                "--format",
+                "fll",
+                "--out",
+                s(&fll_dir),
+            ],
+        ),
+        (
+            figs.join("joint1-membership.svg"),
+            vec![
+                "plot",
+                "--controller",
+                s(&sfc),
+                "--joint",
+                "1",
+                "--out",
+                s(&figs),
+            ],
+        ),
+    ]
+    .into_iter()
+    .map(|(f, a)| (f, a.into_iter().map(String::from).collect()))
+    .collect();
+    for (file, args) in &cases {
+        std::fs::write(file, "mine").unwrap();
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run_bin(&args, None);
+        assert_refused(&o, &[s(file), "exists", "--force"]);
+        assert_eq!(std::fs::read_to_string(file).unwrap(), "mine", "{args:?}");
+        let o = run_bin(&[&args[..], &["--force"]].concat(), None);
+        assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
+        assert_ne!(std::fs::read_to_string(file).unwrap(), "mine", "{args:?}");
+    }
+}
+
+#[test]
+fn an_output_file_in_a_missing_directory_is_written_and_the_creation_reported() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("new/dir/r.html");
+    let o = run_bin(
+        &[
+            "report",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--out",
+            s(&out),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stderr.contains(&format!(
+            "created directory {}",
+            tmp.path().join("new/dir").display()
+        )),
+        "{}",
+        o.stderr
+    );
+    assert!(out.is_file());
+}
+
+/// A small PD tune in `dir` with `extra` arguments (2 generations unless they say otherwise).
+fn small_tune(dir: &Path, extra: &[&str]) -> Out {
+    let mut a = vec![
+        "tune",
+        "--quiet",
+        "--controller",
+        "pd",
+        "--population",
+        "8",
+        "--threads",
+        "1",
+    ];
+    if !extra.contains(&"--generations") {
+        a.extend(["--generations", "2"]);
+    }
+    a.extend_from_slice(extra);
+    let mut cmd = support::bin();
+    cmd.current_dir(dir).args(&a);
+    support::run_cmd(cmd, None)
+}
+
+#[test]
+fn tune_replaces_another_runs_outputs_or_checkpoint_only_with_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let o = small_tune(d, &["--out", "o", "--checkpoint", "ck.json"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let first = std::fs::read(d.join("o/pd-ff.json")).unwrap();
+    // Another seed is another run.
+    let o = small_tune(d, &["--out", "o", "--seed", "9"]);
+    assert_refused(&o, &["o/pd-ff.json", "another run", "--force"]);
+    assert_eq!(std::fs::read(d.join("o/pd-ff.json")).unwrap(), first);
+    // The same run again (here: more generations) replaces its own outputs.
+    let o = small_tune(d, &["--out", "o", "--generations", "3"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = small_tune(d, &["--out", "o", "--seed", "9", "--force"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_ne!(std::fs::read(d.join("o/pd-ff.json")).unwrap(), first);
+    // A file of another kind in the way.
+    std::fs::write(d.join("o/history-pd.csv"), "mine").unwrap();
+    std::fs::remove_file(d.join("o/pd-ff.json")).unwrap();
+    let o = small_tune(d, &["--out", "o"]);
+    assert_refused(&o, &["history-pd.csv", "not an output of this run"]);
+    // An existing checkpoint is continued with --resume or replaced with --force.
+    let ck = std::fs::read(d.join("ck.json")).unwrap();
+    let o = small_tune(d, &["--out", "p", "--checkpoint", "ck.json"]);
+    assert_refused(
+        &o,
+        &["--checkpoint ck.json", "exists", "--resume", "--force"],
+    );
+    assert_eq!(std::fs::read(d.join("ck.json")).unwrap(), ck);
+    let o = small_tune(d, &["--out", "p", "--checkpoint", "ck.json", "--force"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = small_tune(
+        d,
+        &["--out", "p", "--resume", "ck.json", "--generations", "4"],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    // No lock or temporary file is left behind.
+    assert_eq!(
+        names(&d.join("p")),
+        ["history-pd.csv", "history-pd.svg", "pd-ff.json"]
+    );
+    assert_eq!(names(d), ["ck.json", "o", "p"]);
+}
+
+#[test]
+fn a_second_concurrent_tune_on_the_same_out_or_checkpoint_exits_2_naming_the_holder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let mut first = support::bin()
+        .current_dir(d)
+        .args([
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--population",
+            "8",
+            "--generations",
+            "100000",
+            "--threads",
+            "1",
+            "--out",
+            "a",
+            "--checkpoint",
+            "ck.json",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let holder = format!("pid {}", first.id());
+    let t0 = std::time::Instant::now();
+    let locked = |p: &str| std::fs::read_to_string(d.join(p)).is_ok_and(|t| t == holder);
+    while !(locked("a/.sfc-tune.lock") && locked("ck.json.lock"))
+        && t0.elapsed() < std::time::Duration::from_secs(60)
+    {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let same_out = small_tune(d, &["--out", "a", "--force"]);
+    let same_checkpoint = small_tune(d, &["--out", "b", "--checkpoint", "ck.json", "--force"]);
+    let _ = first.kill();
+    let _ = first.wait();
+    assert_refused(
+        &same_out,
+        &["--out a", "in use by another sfc-tune tune", &holder],
+    );
+    assert_refused(
+        &same_checkpoint,
+        &[
+            "--checkpoint ck.json",
+            "in use by another sfc-tune tune",
+            &holder,
+        ],
+    );
+    // The killed run's lock files hold no lock: the next run takes them over and removes them.
+    let o = small_tune(d, &["--out", "a", "--checkpoint", "ck.json", "--force"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(!d.join("a/.sfc-tune.lock").exists() && !d.join("ck.json.lock").exists());
+}

@@ -37,6 +37,10 @@ pub struct Args {
     /// Random samples for the robot constants (estimates, seeded).
     #[arg(long, value_name = "N", default_value_t = SamplingSettings::default().samples)]
     samples: usize,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `sfc-tune check`.
@@ -175,7 +179,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         common::out!("{}", report.text(args.require_certificate))?;
     }
     if let Some(path) = &args.json {
-        common::write_json(path, &report)?;
+        common::write_json(path, &report, args.force)?;
     }
     Ok(ExitCode::from(exit_code))
 }

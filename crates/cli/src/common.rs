@@ -2,6 +2,7 @@
 //! report of divergence, metric tables, writing outputs to files or standard output.
 
 use anyhow::{anyhow, bail, Context, Result};
+use ga::checkpoint::Existing;
 use robot::RobotModel;
 use serde::Serialize;
 use sfc::{Sfc, SfcSpec};
@@ -102,11 +103,13 @@ pub fn simulate<P: RobotModel<N>, const N: usize>(
 }
 
 /// Writes the tracking figures of `runs` (per joint: desired vs actual position, error with a
-/// steady-state zoom, applied torque with the scenario's actuator limits) into `dir`.
+/// steady-state zoom, applied torque with the scenario's actuator limits) into `dir`
+/// ([`write_in_dir`]).
 pub fn write_tracking_figures<const N: usize>(
     dir: &Path,
     runs: &[(&str, &SimLog<N>)],
     sc: &LoadedScenario,
+    force: bool,
 ) -> Result<()> {
     let figures = sfc_plot::tracking_figures(
         runs,
@@ -114,7 +117,7 @@ pub fn write_tracking_figures<const N: usize>(
         sc.doc.simulation.steady_state_start_s,
     );
     for (file, svg) in figures {
-        write_file(&dir.join(file), svg.as_bytes())?;
+        write_in_dir(dir, &file, svg.as_bytes(), force)?;
     }
     Ok(())
 }
@@ -176,39 +179,65 @@ pub fn json_to_stdout(json: Option<&Path>) -> bool {
 }
 
 /// Writes `value` as pretty JSON with a trailing newline to `path`, or to standard output when
-/// `path` is `-`.
-pub fn write_json(path: &Path, value: &impl Serialize) -> Result<()> {
+/// `path` is `-`; an existing file is replaced only with `force`.
+pub fn write_json(path: &Path, value: &impl Serialize, force: bool) -> Result<()> {
     let mut text = serde_json::to_string_pretty(value)?;
     text.push('\n');
-    write_output(path, &text)
-}
-
-/// Writes `text` to `path`, or to standard output when `path` is `-`.
-fn write_output(path: &Path, text: &str) -> Result<()> {
     if is_stdout(path) {
-        out_str(text)?;
+        out_str(&text)?;
         flush_stdout()?;
         Ok(())
     } else {
-        write_file(path, text.as_bytes())
+        write_file(path, text.as_bytes(), force)
     }
 }
 
-/// Writes a file atomically enough for a CLI: to a temporary sibling, then renamed.
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+/// Writes the output file `path` (`--csv`, `--json`, `report --out`, `export --joint J
+/// --out`): atomically, through a temporary file with an unpredictable name in the same
+/// directory (`ga::checkpoint::write_file`); an existing regular file is replaced only with
+/// `force` (`--force`); a FIFO or character device is written in place; a directory is
+/// refused. A missing directory of the file is created, and standard error says so
+/// (`sfc-tune: created directory DIR for FILE`).
+pub fn write_file(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
     if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
+        if !dir.as_os_str().is_empty() && std::fs::symlink_metadata(dir).is_err() {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create directory {}", dir.display()))?;
+            eprintln!(
+                "sfc-tune: created directory {} for {}",
+                dir.display(),
+                path.display()
+            );
         }
     }
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    let existing = if force {
+        Existing::Replace
+    } else {
+        Existing::Refuse
+    };
+    ga::checkpoint::write_file(path, bytes, existing).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::AlreadyExists {
+            anyhow!(
+                "{}: exists; an existing output is replaced only with --force",
+                path.display()
+            )
+        } else {
+            anyhow!("{}: cannot write: {e}", path.display())
+        }
+    })
+}
+
+/// Writes `name` into the output directory `dir` (`--plot`, `plot --out`, `export --out`),
+/// which is created with its parents if missing, silently (as those options document), as
+/// [`write_file`] does; returns the file's path.
+pub fn write_in_dir(dir: &Path, name: &str, bytes: &[u8], force: bool) -> Result<PathBuf> {
+    if !dir.as_os_str().is_empty() {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create directory {}", dir.display()))?;
+    }
+    let path = dir.join(name);
+    write_file(&path, bytes, force)?;
+    Ok(path)
 }
 
 /// The time series of a simulation as CSV: t, then per joint qd, q, error (deg) and applied

@@ -25,6 +25,10 @@ pub struct Args {
     /// into DIR.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `sfc-tune compare` on the scenario's plan (`common::on_plan!`).
@@ -76,7 +80,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     if let Some(dir) = &args.plot {
         let runs: Vec<(&str, &sim::SimLog<N>)> =
             logs.iter().map(|(n, l)| (n.as_str(), l)).collect();
-        common::write_tracking_figures(dir, &runs, sc)?;
+        common::write_tracking_figures(dir, &runs, sc, args.force)?;
     }
     if let Some(path) = &args.json {
         let entries: Vec<ComparisonEntry> = loaded
@@ -90,7 +94,11 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
                 error: r.as_ref().err().map(|e| e.to_string()),
             })
             .collect();
-        common::write_json(path, &ComparisonDoc::new(scenario, entries).to_value())?;
+        common::write_json(
+            path,
+            &ComparisonDoc::new(scenario, entries).to_value(),
+            args.force,
+        )?;
     }
     Ok(if failed {
         ExitCode::from(1)

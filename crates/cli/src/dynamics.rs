@@ -40,6 +40,10 @@ pub struct Args {
     /// Write the terms as JSON to FILE, or to standard output with `-`.
     #[arg(long, value_name = "FILE|-")]
     json: Option<PathBuf>,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Parses `n` finite numbers separated by commas and/or whitespace.
@@ -114,7 +118,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         common::out!("{}", report.text())?;
     }
     if let Some(path) = &args.json {
-        common::write_json(path, &report)?;
+        common::write_json(path, &report, args.force)?;
     }
     Ok(ExitCode::SUCCESS)
 }

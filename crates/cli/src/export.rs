@@ -1,7 +1,7 @@
 //! `sfc-tune export`: writes a controller definition in another tool's format (fuzzylite FLL,
 //! MATLAB FIS, C99 source); the work is done by the `sfc-export` library.
 
-use crate::common::{self, write_file};
+use crate::common::{self, write_file, write_in_dir};
 use anyhow::{anyhow, bail, Result};
 use sfc_export::{c_source, COptions, Feedforward};
 use std::path::PathBuf;
@@ -42,9 +42,14 @@ pub struct Args {
     #[arg(long, value_name = "NAME", default_value = "sfc_controller")]
     c_name: String,
     /// Output: a file (fll/fis with --joint) or a directory (fll/fis without --joint, and c:
-    /// the directory receives NAME.h and NAME.c). Directories are created.
+    /// the directory receives NAME.h and NAME.c). A directory is created if missing (for a
+    /// file, standard error says so).
     #[arg(long, value_name = "PATH")]
     out: PathBuf,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `sfc-tune export`; prints the files written.
@@ -52,7 +57,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let doc = sfc_docs::load_controller(&args.controller)?;
     let source = args.controller.display().to_string();
     let prefix = |e: sfc_export::ExportError| anyhow!("{source}: {e}");
-    let mut written: Vec<(PathBuf, String)> = Vec::new();
+    // (directory, file name) of each output; no directory: the file --out itself.
+    let mut written: Vec<(Option<PathBuf>, String, String)> = Vec::new();
     match args.format {
         Format::Fll | Format::Fis => {
             if args.float || args.scenario.is_some() {
@@ -63,11 +69,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 _ => ("fis", sfc_export::fis),
             };
             match args.joint {
-                Some(j) => written.push((args.out.clone(), one(&doc, j).map_err(prefix)?)),
+                Some(j) => written.push((None, String::new(), one(&doc, j).map_err(prefix)?)),
                 None => {
                     for j in 1..=doc.joints() {
                         let text = one(&doc, j).map_err(prefix)?;
-                        written.push((args.out.join(format!("joint{j}.{ext}")), text));
+                        written.push((Some(args.out.clone()), format!("joint{j}.{ext}"), text));
                     }
                 }
             }
@@ -92,12 +98,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 feedforward,
             };
             let files = c_source(&doc, &opts).map_err(prefix)?;
-            written.push((args.out.join(&files.header_name), files.header));
-            written.push((args.out.join(&files.source_name), files.source));
+            written.push((Some(args.out.clone()), files.header_name, files.header));
+            written.push((Some(args.out.clone()), files.source_name, files.source));
         }
     }
-    for (path, text) in &written {
-        write_file(path, text.as_bytes())?;
+    for (dir, name, text) in &written {
+        let path = match dir {
+            Some(d) => write_in_dir(d, name, text.as_bytes(), args.force)?,
+            None => {
+                write_file(&args.out, text.as_bytes(), args.force)?;
+                args.out.clone()
+            }
+        };
         common::outln!("wrote {}", path.display())?;
     }
     Ok(ExitCode::SUCCESS)

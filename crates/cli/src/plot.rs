@@ -1,7 +1,7 @@
 //! `sfc-tune plot`: SVG figures of one joint's SFC (membership functions of both inputs,
 //! output singletons, control surface heat maps), drawn by the `sfc-plot` library.
 
-use crate::common::{self, write_file, SfcJoints};
+use crate::common::{self, write_in_dir, SfcJoints};
 use anyhow::Result;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -19,6 +19,10 @@ pub struct Args {
     /// jointJ-surface-core.svg (created if missing).
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `sfc-tune plot`; prints the files written.
@@ -37,8 +41,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     for j in joints {
         let sfc = sfcs.sfc(j)?;
         for (name, svg) in sfc_plot::sfc_figures(&sfc, j) {
-            let path = args.out.join(name);
-            write_file(&path, svg.as_bytes())?;
+            let path = write_in_dir(&args.out, &name, svg.as_bytes(), args.force)?;
             common::outln!("wrote {}", path.display())?;
         }
     }

@@ -29,9 +29,13 @@ pub struct Args {
     /// Title of the report (default: derived from the scenario).
     #[arg(long)]
     title: Option<String>,
-    /// Output HTML file.
+    /// Output HTML file (a missing directory is created, and standard error says so).
     #[arg(long, value_name = "FILE")]
     out: PathBuf,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `sfc-tune report` on the scenario's plan (`common::on_plan!`). Exit 0 when every
@@ -98,7 +102,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         args.title.as_deref(),
         env!("CARGO_PKG_VERSION"),
     );
-    write_file(&args.out, html.as_bytes())?;
+    write_file(&args.out, html.as_bytes(), args.force)?;
     common::outln!("wrote {}", args.out.display())?;
     Ok(if all_ok {
         ExitCode::SUCCESS

@@ -28,6 +28,10 @@ pub struct Args {
     /// zoom, applied torque with the actuator limits) into DIR.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `sfc-tune simulate` on the scenario's plan (`common::on_plan!`).
@@ -60,14 +64,14 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         )?;
     }
     if let Some(dir) = &args.plot {
-        common::write_tracking_figures(dir, &[(name.as_str(), &out.log)], sc)?;
+        common::write_tracking_figures(dir, &[(name.as_str(), &out.log)], sc, args.force)?;
     }
     if let Some(path) = &args.csv {
-        common::write_file(path, common::log_csv(&out).as_bytes())?;
+        common::write_file(path, common::log_csv(&out).as_bytes(), args.force)?;
     }
     if let Some(path) = &args.json {
         let doc = MetricsDoc::new(name, scenario, out.metrics.joints.clone());
-        common::write_json(path, &doc)?;
+        common::write_json(path, &doc, args.force)?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -18,9 +18,11 @@ use ga::{Observer, ObserverMode};
 use sfc_tuning::{history_csv, ControllerKind, LoadedTuning, Overrides, TuneResult, TuneRun};
 use sim::batch::Simd;
 
+mod lock;
 mod progress;
 mod table;
 
+use lock::Lock;
 use progress::Progress;
 use table::print_table;
 
@@ -106,6 +108,12 @@ pub struct Args {
     /// The controller definition whose other joints stay fixed with --joint.
     #[arg(long, value_name = "FILE", requires = "joint")]
     base: Option<PathBuf>,
+    /// Replace the outputs of another run in --out and an existing --checkpoint file (without
+    /// it they are an error, exit 2). The outputs of the same run (same run digest in the
+    /// controller file's provenance: same scenario, tuning document, seed and settings) are
+    /// always replaced, as a resumed run does.
+    #[arg(long)]
+    force: bool,
 }
 
 fn kinds(w: Which) -> Vec<ControllerKind> {
@@ -212,6 +220,24 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .context("cannot start the worker threads")?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
+    // Held until the end of the run: a second tune on the same outputs exits 2.
+    let _locks = take_locks(&args.out, ck_path.as_deref())?;
+    if let Some(ck) = &ck_path {
+        let resumed = resume.as_ref().is_some_and(|(p, _)| p == ck);
+        if !resumed && !args.force && std::fs::symlink_metadata(ck).is_ok() {
+            bail!(
+                "--checkpoint {}: exists; give --resume {} to continue it, or --force to \
+                 replace it",
+                ck.display(),
+                ck.display()
+            );
+        }
+    }
+    if !args.force {
+        for r in &runs {
+            check_other_run(&args.out, r)?;
+        }
+    }
     let show_bar = !args.quiet && std::io::stderr().is_terminal();
 
     let mut results: Vec<TuneResult> = Vec::new();
@@ -298,6 +324,61 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The locks of `--out` and of the checkpoint file, in that order.
+fn take_locks(out: &Path, checkpoint: Option<&Path>) -> Result<Vec<Lock>> {
+    let mut locks = vec![Lock::acquire(
+        &out.join(".sfc-tune.lock"),
+        &format!("--out {}", out.display()),
+    )?];
+    if let Some(ck) = checkpoint {
+        locks.push(Lock::acquire(
+            &lock::checkpoint_lock_path(ck),
+            &format!("--checkpoint {}", ck.display()),
+        )?);
+    }
+    Ok(locks)
+}
+
+/// The files run `r` writes into `out`.
+fn outputs(out: &Path, r: &TuneRun) -> [PathBuf; 3] {
+    let k = r.kind().name();
+    [
+        out.join(format!("{}.json", file_stem(r.kind()))),
+        out.join(format!("history-{k}.csv")),
+        out.join(format!("history-{k}.svg")),
+    ]
+}
+
+/// Refuses to write run `r`'s outputs over those of another run: files there whose
+/// controller definition does not carry `r`'s run digest (`provenance.run_digest`).
+fn check_other_run(out: &Path, r: &TuneRun) -> Result<()> {
+    let files = outputs(out, r);
+    let Some(present) = files.iter().find(|f| std::fs::symlink_metadata(f).is_ok()) else {
+        return Ok(());
+    };
+    let digest = std::fs::read_to_string(&files[0])
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["provenance"]["run_digest"].as_str().map(String::from));
+    match digest {
+        Some(d) if d == r.digest() => Ok(()),
+        Some(d) => bail!(
+            "--out {}: {} holds the outputs of another run (run digest {}, this run {}); give \
+             --force to replace them or choose another --out",
+            out.display(),
+            files[0].display(),
+            d.chars().take(12).collect::<String>(),
+            &r.digest()[..12]
+        ),
+        None => bail!(
+            "--out {}: {} exists and is not an output of this run; give --force to replace it \
+             or choose another --out",
+            out.display(),
+            present.display()
+        ),
+    }
 }
 
 fn write_out(path: &Path, bytes: &[u8]) -> Result<()> {

@@ -1,5 +1,7 @@
 //! Checkpoint files: the states of one or more named GA runs, each with the digest of the
-//! setup that produced it, written atomically (temp file in the same directory + rename).
+//! setup that produced it, written atomically ([`write_file`]: an exclusive temporary file
+//! with an unpredictable name in the same directory, then a rename; FIFOs and character
+//! devices are written in place, never replaced).
 //!
 //! A file (`"format": "sfc-tune/checkpoint@1"`) maps a run name (e.g. `"sfc"`, `"pd"`) to
 //! `{ "digest": ..., "state": GaState }`. The digest is chosen by the caller and must cover
@@ -96,8 +98,8 @@ impl CheckpointFile {
         }
     }
 
-    /// Writes the file atomically: to a temporary file in the same directory, flushed and
-    /// synced, then renamed over `path`.
+    /// Writes the file atomically ([`write_atomic`]): to a temporary file in the same
+    /// directory, synced, then renamed over `path`.
     pub fn write_atomic(&self, path: &Path) -> Result<(), GaError> {
         let text = serde_json::to_string(self).map_err(|e| GaError::Checkpoint {
             path: path.display().to_string(),
@@ -110,8 +112,57 @@ impl CheckpointFile {
     }
 }
 
-/// Writes `bytes` to `path` atomically (temp file in the same directory + rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// What [`write_file`] does with a target that exists as a regular file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Existing {
+    /// Replace it (rename the new file over it).
+    Replace,
+    /// Leave it and fail with [`std::io::ErrorKind::AlreadyExists`] (checked atomically: the
+    /// new file is linked into place only if the name is free).
+    Refuse,
+}
+
+/// Writes `bytes` to `path` atomically: into a temporary file created exclusively, with an
+/// unpredictable name, in `path`'s directory (the `tempfile` crate: a symlink planted there
+/// is never followed), synced, then renamed to `path`. The temporary file is removed on
+/// every error path.
+///
+/// A target that exists and is not a regular file is never renamed over: a FIFO or a
+/// character device is written in place (like standard output), a directory or any other
+/// kind of file is refused ([`std::io::ErrorKind::InvalidInput`]). A symlink at `path` is
+/// classified by what it points to; replacing it replaces the link, not its target. A
+/// regular file is replaced or refused as `existing` says.
+pub fn write_file(path: &Path, bytes: &[u8], existing: Existing) -> std::io::Result<()> {
+    use std::io::{Error, ErrorKind};
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() => {
+            if existing == Existing::Refuse {
+                return Err(Error::new(
+                    ErrorKind::AlreadyExists,
+                    "the file exists and is not replaced",
+                ));
+            }
+        }
+        Ok(m) if m.is_dir() => {
+            return Err(Error::new(
+                ErrorKind::InvalidInput,
+                "is a directory, not a file",
+            ))
+        }
+        Ok(m) if is_stream(&m) => {
+            let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
+            f.write_all(bytes)?;
+            return f.flush();
+        }
+        Ok(_) => {
+            return Err(Error::new(
+                ErrorKind::InvalidInput,
+                "exists and is neither a regular file, a FIFO nor a character device; it is not replaced",
+            ))
+        }
+        Err(e) if e.kind() == ErrorKind::NotFound => {}
+        Err(e) => return Err(e),
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
@@ -119,19 +170,45 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "checkpoint".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+        .unwrap_or_else(|| "output".into());
+    let prefix = format!(".{name}.");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        // What std::fs::write gives a new file (less the umask); tempfile's default is 0600.
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
     }
-    result
+    let mut tmp = builder.tempfile_in(&dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    match existing {
+        Existing::Replace => tmp.persist(path).map(|_| ()),
+        Existing::Refuse => tmp.persist_noclobber(path).map(|_| ()),
+    }
+    .map_err(|e| e.error)
+}
+
+/// Whether `m` is that of a FIFO or a character device (written in place, never replaced).
+fn is_stream(m: &std::fs::Metadata) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = m.file_type();
+        t.is_fifo() || t.is_char_device()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = m;
+        false
+    }
+}
+
+/// Writes `bytes` to `path` atomically, replacing a regular file there
+/// ([`write_file`] with [`Existing::Replace`]).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    write_file(path, bytes, Existing::Replace)
 }
 
 /// The first 12 characters of a digest (characters, not bytes: a digest read from a file may
@@ -205,6 +282,23 @@ mod tests {
         assert_eq!(short("0123456789abcdef"), "0123456789ab");
         assert_eq!(short("ééééééééééééé"), "éééééééééééé");
         assert_eq!(short("é"), "é");
+    }
+
+    #[test]
+    fn existing_files_are_refused_or_replaced_and_directories_never() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("o.txt");
+        write_file(&p, b"one", Existing::Refuse).unwrap();
+        let e = write_file(&p, b"two", Existing::Refuse).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "one");
+        write_file(&p, b"two", Existing::Replace).unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
+        let e = write_file(dir.path(), b"x", Existing::Replace).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+        assert!(dir.path().is_dir());
+        // No temporary is left behind, on success or on failure.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
     #[test]
