@@ -695,3 +695,242 @@ fn a_second_concurrent_tune_on_the_same_out_or_checkpoint_exits_2_naming_the_hol
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(!d.join("a/.sfc-tune.lock").exists() && !d.join("ck.json.lock").exists());
 }
+
+// ---------------------------------------------------------------------------------------
+// Documents that must be rejected.
+
+/// The text of fixture `name` with the first `from` replaced by `to`, as `dir/name`.
+fn fixture_with(dir: &Path, name: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(fixture(name)).unwrap();
+    assert!(text.contains(from), "{from:?} not in {name}");
+    let p = dir.join(name);
+    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+    p
+}
+
+#[test]
+fn duplicate_keys_are_rejected_in_every_document_naming_the_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let sfc = fixture("sfc-ff.json");
+    // Controller.
+    let c = fixture_with(
+        d,
+        "pd-ff-ga.json",
+        "\"kind\": \"pd_ff\"",
+        "\"kind\": \"pd_ff\", \"kind\": \"sfc_ff\"",
+    );
+    let o = run_bin(&["check", s(&c)], None);
+    assert_refused(&o, &["pd-ff-ga.json: kind: duplicate key \"kind\""]);
+    // Scenario (also through check with a PD controller, which used to skip the scenario).
+    let sc = fixture_with(
+        d,
+        "scenario.json",
+        "\"step_s\": 0.0025",
+        "\"step_s\": 0.0025, \"step_s\": 0.5",
+    );
+    for args in [
+        vec!["simulate", "--controller", s(&sfc), "--scenario", s(&sc)],
+        vec!["check", s(&fixture("pd-ff-ga.json")), "--scenario", s(&sc)],
+    ] {
+        let o = run_bin(&args, None);
+        assert_refused(
+            &o,
+            &["scenario.json: simulation.step_s: duplicate key \"step_s\""],
+        );
+    }
+    // Tuning document.
+    let t = tuning_with(
+        d,
+        "\"population\": 40",
+        "\"population\": 40, \"population\": 6",
+    );
+    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
+    assert_refused(&o, &["t.json: ga.population: duplicate key \"population\""]);
+    // Checkpoint.
+    small_checkpoint(d);
+    let text = std::fs::read_to_string(d.join("ck.json")).unwrap();
+    let text = text.replacen("\"generation\":", "\"generation\":0,\"generation\":", 1);
+    std::fs::write(d.join("dup.json"), text).unwrap();
+    let o = small_tune(
+        d,
+        &["--generations", "3", "--out", "b", "--resume", "dup.json"],
+    );
+    assert_refused(
+        &o,
+        &[
+            "dup.json",
+            "runs.pd.state.generation: duplicate key \"generation\"",
+        ],
+    );
+}
+
+#[test]
+fn syntax_errors_in_tuning_documents_and_checkpoints_name_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let t = tuning_with(d, "\"seed\": 1", "\"seed\": tru");
+    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
+    assert_refused(&o, &["t.json: ga.seed: not valid JSON"]);
+    let t = tuning_with(
+        d,
+        "\"crossover_probability\": 0.9",
+        "\"crossover_probability\": NaN",
+    );
+    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
+    assert_refused(
+        &o,
+        &["t.json: ga.crossover_probability: must be a finite number"],
+    );
+    small_checkpoint(d);
+    let text = std::fs::read_to_string(d.join("ck.json")).unwrap();
+    let text = text.replacen("\"best_cost\":", "\"best_cost\":Infinity,\"x\":", 1);
+    std::fs::write(d.join("bad.json"), text).unwrap();
+    let o = small_tune(
+        d,
+        &["--generations", "3", "--out", "b", "--resume", "bad.json"],
+    );
+    assert_refused(
+        &o,
+        &[
+            "bad.json",
+            "runs.pd.state.best_cost: must be a finite number",
+        ],
+    );
+}
+
+/// An edit of a JSON document.
+type Edit = fn(&mut serde_json::Value);
+
+#[test]
+fn checkpoint_fields_are_validated_against_the_run_they_continue() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let good = small_checkpoint(d);
+    let cases: Vec<(Edit, &str, &str)> = vec![
+        (
+            |c| c["runs"]["pd"]["state"]["generation"] = u64::MAX.into(),
+            "runs.pd.state.generation",
+            "at most 1000000",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["evaluations"] = u64::MAX.into(),
+            "runs.pd.state.evaluations",
+            "must be 20 after generation 2",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["population"][0][0] = 1e308.into(),
+            "runs.pd.state.population[0][0]",
+            "outside its bounds",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["best_genome"][1] = (-1e308).into(),
+            "runs.pd.state.best_genome[1]",
+            "outside its bounds",
+        ),
+        (
+            |c| {
+                let h = c["runs"]["pd"]["state"]["history"].as_array_mut().unwrap();
+                h.pop();
+            },
+            "runs.pd.state.history",
+            "one per generation",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["history"][1]["evaluations"] = 4559.into(),
+            "runs.pd.state.history[1].evaluations",
+            "must be 14",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["Name"] = 1.into(),
+            "runs.pd.state",
+            "unknown field `Name`",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["history"][0]["Name"] = 1.into(),
+            "runs.pd.state.history[0]",
+            "unknown field `Name`",
+        ),
+        (|c| c["extra"] = 1.into(), ".", "unknown field `extra`"),
+        (
+            |c| {
+                let pd = c["runs"]["pd"].clone();
+                c["runs"]["other"] = pd;
+            },
+            "runs.other",
+            "unknown run",
+        ),
+    ];
+    for (modify, field, rule) in cases {
+        let mut ck = good.clone();
+        modify(&mut ck);
+        let o = resume_from(d, &ck);
+        assert_refused(&o, &["bad.json", field, rule]);
+    }
+    // The unmodified checkpoint resumes.
+    let o = resume_from(d, &good);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+}
+
+#[test]
+fn check_with_an_unreadable_scenario_fails_whatever_the_controller() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let missing = d.join("nonexistent.json");
+    let garbage = d.join("garbage.json");
+    std::fs::write(&garbage, "garbage").unwrap();
+    let number = d.join("42.json");
+    std::fs::write(&number, "42").unwrap();
+    let latin1 = d.join("latin1.json");
+    std::fs::write(&latin1, b"{\"name\": \"\xe9\"}").unwrap();
+    let invalid_sfc = fixture_with(d, "sfc-ff.json", "53.77", "5.1");
+    for ctrl in [fixture("pd-ff-ga.json"), invalid_sfc] {
+        for sc in [&missing, &garbage, &number, &latin1] {
+            let o = run_bin(&["check", s(&ctrl), "--scenario", s(sc)], None);
+            assert_refused(&o, &[s(sc)]);
+        }
+    }
+}
+
+#[test]
+fn eval_quotes_only_a_short_prefix_of_a_rejected_line() {
+    let line = format!("1 {}\n", "x".repeat(1_000_000));
+    let o = run_bin(
+        &[
+            "eval",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--joint",
+            "1",
+        ],
+        Some(&line),
+    );
+    assert_refused(
+        &o,
+        &["<stdin>: line 1", "\"1 xxxxx", "1000002 bytes in all"],
+    );
+    assert!(o.stderr.len() < 400, "{} bytes of message", o.stderr.len());
+}
+
+#[test]
+fn dynamics_with_overflowing_terms_is_a_diverged_evaluation() {
+    let o = run_bin(&["dynamics", "--q", "0 0", "--qd", "1e308 1e308"], None);
+    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
+    assert_eq!(o.code, 1, "{}{}", o.stdout, o.stderr);
+    assert!(o.stdout.is_empty(), "{}", o.stdout);
+    assert!(o.stderr.contains("is not finite"), "{}", o.stderr);
+    let o = run_bin(
+        &[
+            "dynamics",
+            "--q",
+            "0 0",
+            "--qd",
+            "1e308 1e308",
+            "--json",
+            "-",
+        ],
+        None,
+    );
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stdout.is_empty(), "{}", o.stdout);
+}

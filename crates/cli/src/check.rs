@@ -75,6 +75,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if args.samples == 0 {
         anyhow::bail!("--samples 0: at least one sample is needed");
     }
+    // A scenario given is read and validated whatever the controller (an unreadable one is
+    // exit 2 for a PD+ff or an invalid SFC too); the embedded one only when it is needed.
+    let mut given_scenario = match &args.scenario {
+        Some(p) => Some(common::scenario(Some(p))?),
+        None => None,
+    };
 
     let mut joints = Vec::new();
     match &doc.body {
@@ -115,7 +121,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut scenario_name = None;
     let is_sfc = matches!(doc.body, ControllerBody::SfcFf(_));
     if is_sfc && conditions_hold {
-        let sc = common::scenario(args.scenario.as_ref())?;
+        let sc = match given_scenario.take() {
+            Some(sc) => sc,
+            None => common::scenario(None)?,
+        };
         scenario_name = Some(sc.display_name());
         // Every joint is valid here, so every joint has its analysis.
         let analyses: Vec<&Analysis> = joints.iter().filter_map(|j| j.analysis.as_ref()).collect();

@@ -97,6 +97,25 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     let g = model.gravity(&qv);
     let fv = model.viscous().component_mul(&qdv);
     let tau = model.feedforward(&qv, &qdv, &qddv);
+    // Finite inputs can still overflow (q' = 1e308 squared): a diverged evaluation, exit 1,
+    // instead of printing NaN or infinities.
+    let terms: [(&str, &[f64]); 5] = [
+        ("mass_matrix", m.as_slice()),
+        ("coriolis_times_qd_nm", cqd.as_slice()),
+        ("gravity_nm", g.as_slice()),
+        ("viscous_friction_nm", fv.as_slice()),
+        ("inverse_dynamics_nm", tau.as_slice()),
+    ];
+    for (name, values) in terms {
+        if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+            eprintln!(
+                "sfc-tune: {}: {kind}: {name} is not finite ({x}) at --q {q:?} --qd {qd:?} \
+                 --qdd {qdd:?}: the terms overflow (a diverged evaluation)",
+                sc.source
+            );
+            return Ok(ExitCode::from(1));
+        }
+    }
     let col = |v: &Vector<N>| v.as_slice().to_vec();
     let report = DynamicsDoc {
         format: sfc_docs::DYNAMICS_FORMAT,

@@ -46,21 +46,35 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 _ => {
                     out.flush().map_err(StdoutError)?;
                     bail!(
-                        "<stdin>: line {}: expected two finite numbers \"x1 x2\", got {t:?}",
-                        i + 1
+                        "<stdin>: line {}: expected two finite numbers \"x1 x2\", got {}",
+                        i + 1,
+                        quote(t)
                     )
                 }
             },
             _ => {
                 out.flush().map_err(StdoutError)?;
                 bail!(
-                    "<stdin>: line {}: expected two numbers \"x1 x2\" (deg, deg/s), got {} fields: {t:?}",
+                    "<stdin>: line {}: expected two numbers \"x1 x2\" (deg, deg/s), got {} fields: {}",
                     i + 1,
-                    fields.len()
+                    fields.len(),
+                    quote(t)
                 )
             }
         }
     }
     out.flush().map_err(StdoutError)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Longest part of a rejected line quoted in an error message, in characters.
+const QUOTE_CHARS: usize = 60;
+
+/// `line` quoted for an error message: whole when short, else its first [`QUOTE_CHARS`]
+/// characters and its length (a rejected line may be megabytes long).
+fn quote(line: &str) -> String {
+    match line.char_indices().nth(QUOTE_CHARS) {
+        None => format!("{line:?}"),
+        Some((cut, _)) => format!("{:?}... ({} bytes in all)", &line[..cut], line.len()),
+    }
 }

@@ -197,9 +197,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     runs.iter().map(|r| r.kind().name()).collect::<Vec<_>>()
                 );
             }
+            for name in file.runs.keys() {
+                if !["sfc", "pd"].contains(&name.as_str()) {
+                    bail!(
+                        "checkpoint {}: runs.{name}: unknown run; a checkpoint holds the runs \
+                         \"sfc\" and \"pd\" only",
+                        p.display()
+                    );
+                }
+            }
             // Refuse a foreign checkpoint before any work is done.
             for r in &runs {
-                r.resume_state(&file, p)?;
+                resumed_state(r, &file, p)?;
             }
             Some((p.clone(), file))
         }
@@ -244,7 +253,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut carried = resume.as_ref().map(|(_, f)| f.clone()).unwrap_or_default();
     for r in &runs {
         let state = match &resume {
-            Some((p, file)) => r.resume_state(file, p)?,
+            Some((p, file)) => resumed_state(r, file, p)?,
             None => None,
         };
         // The file keeps the other runs: those of the resumed file, and the runs this
@@ -324,6 +333,23 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The state of run `r` in the checkpoint `file` (read from `path`), if it holds one: of
+/// the same setup (digest), and valid for that setup field by field (sizes, genes within
+/// their bounds, generation and evaluation counters, history).
+fn resumed_state(r: &TuneRun, file: &CheckpointFile, path: &Path) -> Result<Option<ga::GaState>> {
+    let Some(state) = r.resume_state(file, path)? else {
+        return Ok(None);
+    };
+    if let Err((field, rule)) = ga::step::check_state(&state, r.settings(), r.encoding().bounds()) {
+        bail!(
+            "checkpoint {}: runs.{}.state.{field}: {rule}",
+            path.display(),
+            r.kind().name()
+        );
+    }
+    Ok(Some(state))
 }
 
 /// The locks of `--out` and of the checkpoint file, in that order.

@@ -1,5 +1,6 @@
-//! Shared JSON plumbing: read a file, parse with field paths in errors, check the format tag,
-//! and the canonical digest used by provenance and checkpoints.
+//! Shared JSON plumbing: read a file, parse strictly (`sfc_json`: duplicate keys refused, field
+//! paths in errors), check the format tag, and the canonical digest used by provenance and
+//! checkpoints.
 
 use crate::DocError;
 use serde::de::DeserializeOwned;
@@ -17,123 +18,11 @@ pub(crate) fn read_file(path: &Path) -> Result<String, DocError> {
     })
 }
 
-/// Parses `text` as JSON into a generic value (syntax errors carry line and column).
+/// Parses `text` as JSON into a generic value, strictly ([`sfc_json::parse`]): syntax errors
+/// carry line and column and name the field they sit in, and a key repeated in one object is
+/// refused, naming it.
 pub(crate) fn parse_value(text: &str, source: &str) -> Result<serde_json::Value, DocError> {
-    serde_json::from_str::<serde_json::Value>(text).map_err(|e| {
-        let field = path_at(text, e.line(), e.column());
-        let token = token_at(text, e.line(), e.column());
-        let lower = token.to_ascii_lowercase();
-        let message = if lower.contains("nan") || lower.contains("inf") {
-            format!("must be a finite number, got {token} (JSON has no NaN or infinity) at line {} column {}", e.line(), e.column())
-        } else if e.to_string().contains("number out of range") {
-            format!("must be a finite number: {e}")
-        } else {
-            format!("not valid JSON: {e}")
-        };
-        DocError::new(source, field, message)
-    })
-}
-
-/// The bare token (up to a delimiter) around a 1-based line/column position.
-fn token_at(text: &str, line: usize, column: usize) -> String {
-    let Some(l) = text.lines().nth(line.saturating_sub(1)) else {
-        return String::new();
-    };
-    let chars: Vec<char> = l.chars().collect();
-    let delim = |c: char| c.is_whitespace() || matches!(c, ',' | ':' | '[' | ']' | '{' | '}');
-    let mut start = column.saturating_sub(1).min(chars.len());
-    while start > 0 && !delim(chars[start - 1]) {
-        start -= 1;
-    }
-    let mut end = start;
-    while end < chars.len() && !delim(chars[end]) {
-        end += 1;
-    }
-    chars[start..end].iter().collect()
-}
-
-/// The dotted JSON path (`a.b[2].c`) of the value being read at a 1-based line/column of
-/// `text`: a small scanner that tracks the open objects and arrays, so syntax errors (NaN,
-/// infinities, stray tokens) can still name the field they sit in.
-pub(crate) fn path_at(text: &str, line: usize, column: usize) -> String {
-    enum Frame {
-        Object { key: Option<String> },
-        Array { index: usize },
-    }
-    let mut stack: Vec<Frame> = Vec::new();
-    let (mut ln, mut col) = (1usize, 0usize);
-    let mut in_string = false;
-    let mut escape = false;
-    let mut current = String::new();
-    let mut expecting_key = false;
-    for c in text.chars() {
-        if c == '\n' {
-            ln += 1;
-            col = 0;
-        } else {
-            col += 1;
-        }
-        if ln > line || (ln == line && col >= column) {
-            break;
-        }
-        if in_string {
-            if escape {
-                escape = false;
-                current.push(c);
-            } else if c == '\\' {
-                escape = true;
-            } else if c == '"' {
-                in_string = false;
-                if expecting_key {
-                    if let Some(Frame::Object { key }) = stack.last_mut() {
-                        *key = Some(std::mem::take(&mut current));
-                    }
-                }
-            } else {
-                current.push(c);
-            }
-            continue;
-        }
-        match c {
-            '"' => {
-                in_string = true;
-                current.clear();
-            }
-            '{' => {
-                stack.push(Frame::Object { key: None });
-                expecting_key = true;
-            }
-            '[' => {
-                stack.push(Frame::Array { index: 0 });
-                expecting_key = false;
-            }
-            '}' | ']' => {
-                stack.pop();
-                expecting_key = false;
-            }
-            ':' => expecting_key = false,
-            ',' => match stack.last_mut() {
-                Some(Frame::Array { index }) => *index += 1,
-                Some(Frame::Object { .. }) => expecting_key = true,
-                None => {}
-            },
-            _ => {}
-        }
-    }
-    let mut path = String::new();
-    for f in &stack {
-        match f {
-            Frame::Object { key: Some(k) } => {
-                if !path.is_empty() {
-                    path.push('.');
-                }
-                path.push_str(k);
-            }
-            Frame::Object { key: None } => {}
-            Frame::Array { index } => path.push_str(&format!("[{index}]")),
-        }
-    }
-    path
+    sfc_json::parse(text).map_err(|e| DocError::new(source, e.field, e.message))
 }
 
 /// Deserializes `text` into `T`, reporting the dotted path of the failing field.
@@ -229,13 +118,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn path_at_names_nested_fields_and_indices() {
-        let text = "{\n  \"a\": {\"b\": [1, 2, NaN]},\n  \"c\": 3\n}";
-        // NaN sits on line 2; find its column.
-        let col = text.lines().nth(1).unwrap().find("NaN").unwrap() + 1;
-        assert_eq!(path_at(text, 2, col), "a.b[2]");
-        let col_c = text.lines().nth(2).unwrap().find('3').unwrap() + 1;
-        assert_eq!(path_at(text, 3, col_c), "c");
+    fn duplicate_keys_are_refused_naming_the_key() {
+        let e = parse_value("{\"a\": {\"k\": 1, \"k\": 2}}", "f.json").unwrap_err();
+        assert_eq!(
+            (e.source_name.as_str(), e.field.as_str()),
+            ("f.json", "a.k")
+        );
+        assert!(e.message.contains("duplicate key \"k\""), "{e}");
     }
 
     #[test]

@@ -52,27 +52,29 @@ impl Default for CheckpointFile {
 }
 
 impl CheckpointFile {
-    /// Reads and parses a checkpoint file.
+    /// Reads and parses a checkpoint file strictly: a syntax error or a repeated key names
+    /// its field (`sfc_json`), unknown fields are refused, and so is another format tag.
     pub fn load(path: &Path) -> Result<CheckpointFile, GaError> {
-        let text = std::fs::read_to_string(path).map_err(|e| GaError::Checkpoint {
+        let fail = |message: String| GaError::Checkpoint {
             path: path.display().to_string(),
-            message: format!("cannot read: {e}"),
-        })?;
-        let file: CheckpointFile =
-            serde_json::from_str(&text).map_err(|e| GaError::Checkpoint {
-                path: path.display().to_string(),
-                message: format!("not a checkpoint file: {e}"),
-            })?;
-        if file.format != CHECKPOINT_FORMAT {
-            return Err(GaError::Checkpoint {
-                path: path.display().to_string(),
-                message: format!(
-                    "format is {:?}, expected {CHECKPOINT_FORMAT:?}",
-                    file.format
-                ),
-            });
+            message,
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+        let value =
+            sfc_json::parse(&text).map_err(|e| fail(format!("not a checkpoint file: {e}")))?;
+        match value.get("format") {
+            Some(serde_json::Value::String(f)) if f == CHECKPOINT_FORMAT => {}
+            other => {
+                return Err(fail(format!(
+                    "format: is {}, expected {CHECKPOINT_FORMAT:?}",
+                    other.map_or("missing".to_string(), |f| f.to_string())
+                )))
+            }
         }
-        Ok(file)
+        serde_path_to_error::deserialize(&value).map_err(|e| {
+            let field = e.path().to_string();
+            fail(format!("{field}: {}", e.into_inner()))
+        })
     }
 
     /// The state of run `name` if present, after checking its digest; `Ok(None)` if the file

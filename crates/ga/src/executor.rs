@@ -246,12 +246,12 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
     pub fn run(mut self, resume: Option<GaState>) -> Result<GaOutcome, GaError> {
         let start = Instant::now();
         let n = self.step.settings().population;
-        let dim = self.step.bounds().dim();
         self.termination.check(n)?;
         let (problem, pool) = (self.problem, self.pool);
         let mut state = match resume {
             Some(s) => {
-                s.check_shape(n, dim)?;
+                crate::step::check_state(&s, self.step.settings(), self.step.bounds())
+                    .map_err(|(field, rule)| GaError::StateMismatch(format!("{field}: {rule}")))?;
                 s
             }
             None => {

@@ -104,6 +104,7 @@ impl GaSettings {
 
 /// Cost statistics of one generation's population.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GenerationStats {
     /// Generation number (0 = initial population).
     pub generation: u64,
@@ -157,6 +158,128 @@ impl GaState {
             )))
         }
     }
+}
+
+/// Checks a state (e.g. read from a checkpoint) against the run it claims to continue, the
+/// run of `settings` on `bounds`: population and genome sizes, every gene finite and within
+/// its bounds, the best cost no higher than the population's, the generation within
+/// [`crate::MAX_GENERATIONS`], one history row per generation, and the evaluation counters
+/// that a run of this population and elitism reaches at each generation. The error is
+/// `(field, rule)` with the field's path inside the state (`population[3][1]`).
+pub fn check_state(
+    state: &GaState,
+    settings: &GaSettings,
+    bounds: &Bounds,
+) -> Result<(), (String, String)> {
+    let (n, e, dim) = (settings.population, settings.elitism, bounds.dim());
+    let fail = |field: String, rule: String| Err((field, rule));
+    let genes = |field: &str, g: &[f64]| -> Result<(), (String, String)> {
+        if g.len() != dim {
+            return fail(
+                field.to_string(),
+                format!("has {} genes, this run's genomes have {dim}", g.len()),
+            );
+        }
+        for (k, &x) in g.iter().enumerate() {
+            let (lo, hi) = (bounds.lo()[k], bounds.hi()[k]);
+            if !(x.is_finite() && lo <= x && x <= hi) {
+                return fail(
+                    format!("{field}[{k}]"),
+                    format!("gene {x:?} is outside its bounds [{lo:?}, {hi:?}]"),
+                );
+            }
+        }
+        Ok(())
+    };
+    if state.population.len() != n {
+        return fail(
+            "population".into(),
+            format!(
+                "has {} genomes, this run has a population of {n}",
+                state.population.len()
+            ),
+        );
+    }
+    for (i, g) in state.population.iter().enumerate() {
+        genes(&format!("population[{i}]"), g)?;
+    }
+    if state.costs.len() != n {
+        return fail(
+            "costs".into(),
+            format!("has {} costs for {n} genomes", state.costs.len()),
+        );
+    }
+    genes("best_genome", &state.best_genome)?;
+    let lowest = state.costs.iter().copied().fold(f64::INFINITY, f64::min);
+    if state.best_cost.is_nan() || state.best_cost > lowest {
+        return fail(
+            "best_cost".into(),
+            format!(
+                "{} is above the population's lowest cost {lowest}",
+                state.best_cost
+            ),
+        );
+    }
+    let g = state.generation;
+    if g > crate::MAX_GENERATIONS {
+        return fail(
+            "generation".into(),
+            format!(
+                "must be at most {} (ga::MAX_GENERATIONS), got {g}",
+                crate::MAX_GENERATIONS
+            ),
+        );
+    }
+    if state.stall > g {
+        return fail(
+            "stall".into(),
+            format!(
+                "{} generations without improvement in {g} generations",
+                state.stall
+            ),
+        );
+    }
+    if state.history.len() as u64 != g + 1 {
+        return fail(
+            "history".into(),
+            format!(
+                "has {} rows, generation {g} needs one per generation ({})",
+                state.history.len(),
+                g + 1
+            ),
+        );
+    }
+    // A run evaluates the initial population, then population - elitism per generation.
+    let evaluations_at = |k: u64| (k as u128) * ((n - e) as u128) + n as u128;
+    for (k, h) in state.history.iter().enumerate() {
+        if h.generation != k as u64 {
+            return fail(
+                format!("history[{k}].generation"),
+                format!("must be {k}, got {}", h.generation),
+            );
+        }
+        if h.evaluations as u128 != evaluations_at(k as u64) {
+            return fail(
+                format!("history[{k}].evaluations"),
+                format!(
+                    "must be {} (population {n}, elitism {e}), got {}",
+                    evaluations_at(k as u64),
+                    h.evaluations
+                ),
+            );
+        }
+    }
+    if state.evaluations as u128 != evaluations_at(g) {
+        return fail(
+            "evaluations".into(),
+            format!(
+                "must be {} after generation {g} (population {n}, elitism {e}), got {}",
+                evaluations_at(g),
+                state.evaluations
+            ),
+        );
+    }
+    Ok(())
 }
 
 /// What the step has handed out and waits for costs of.

@@ -173,19 +173,11 @@ impl LoadedTuning {
         }
     }
 
-    /// Parses and validates `text`; `source` names it in errors.
+    /// Parses and validates `text`; `source` names it in errors, with the field path of
+    /// every error (syntax errors and duplicate keys included).
     pub fn parse(text: &str, source: &str) -> Result<LoadedTuning, TuneError> {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            err(
-                source,
-                "",
-                format!(
-                    "not valid JSON (line {} column {}): {e}",
-                    e.line(),
-                    e.column()
-                ),
-            )
-        })?;
+        // Strict: a syntax error names the field it sits in, a repeated key is refused.
+        let value = sfc_json::parse(text).map_err(|e| err(source, e.field, e.message))?;
         let fmt = value.get("format").and_then(|f| f.as_str());
         if fmt != Some(TUNING_FORMAT) {
             return Err(err(
