@@ -1,6 +1,7 @@
 //! `sfc-tune dynamics`: the rigid-body terms of a scenario's arm at one state (M(q),
 //! C(q,q')q', g(q), Fv q' and the inverse-dynamics torque), to check a robot description
-//! against another tool.
+//! against another tool. Terms that overflow f64 (finite but huge inputs) are a diverged
+//! evaluation: exit 1, nothing printed.
 
 use crate::common;
 use anyhow::{bail, Result};
