@@ -37,6 +37,10 @@ pub struct Args {
     /// Random samples for the robot constants (estimates, seeded).
     #[arg(long, value_name = "N", default_value_t = SamplingSettings::default().samples)]
     samples: usize,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `sfc-tune check`.
@@ -54,10 +58,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
             } else {
                 3
             };
-            print!(
+            common::out!(
                 "{}",
                 sfc_docs::unsupported_text(&source, condition, &e.field, &e.message)
-            );
+            )?;
             eprintln!("sfc-tune: {e}");
             return Ok(ExitCode::from(1));
         }
@@ -71,6 +75,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if args.samples == 0 {
         anyhow::bail!("--samples 0: at least one sample is needed");
     }
+    // A scenario given is read and validated whatever the controller (an unreadable one is
+    // exit 2 for a PD+ff or an invalid SFC too); the embedded one only when it is needed.
+    let mut given_scenario = match &args.scenario {
+        Some(p) => Some(common::scenario(Some(p))?),
+        None => None,
+    };
 
     let mut joints = Vec::new();
     match &doc.body {
@@ -111,7 +121,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut scenario_name = None;
     let is_sfc = matches!(doc.body, ControllerBody::SfcFf(_));
     if is_sfc && conditions_hold {
-        let sc = common::scenario(args.scenario.as_ref())?;
+        let sc = match given_scenario.take() {
+            Some(sc) => sc,
+            None => common::scenario(None)?,
+        };
         scenario_name = Some(sc.display_name());
         // Every joint is valid here, so every joint has its analysis.
         let analyses: Vec<&Analysis> = joints.iter().filter_map(|j| j.analysis.as_ref()).collect();
@@ -172,10 +185,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         exit_code,
     };
     if !common::json_to_stdout(args.json.as_deref()) {
-        print!("{}", report.text(args.require_certificate));
+        common::out!("{}", report.text(args.require_certificate))?;
     }
     if let Some(path) = &args.json {
-        common::write_json(path, &report)?;
+        common::write_json(path, &report, args.force)?;
     }
     Ok(ExitCode::from(exit_code))
 }

@@ -1,6 +1,7 @@
 //! `sfc-tune dynamics`: the rigid-body terms of a scenario's arm at one state (M(q),
 //! C(q,q')q', g(q), Fv q' and the inverse-dynamics torque), to check a robot description
-//! against another tool.
+//! against another tool. Terms that overflow f64 (finite but huge inputs) are a diverged
+//! evaluation: exit 1, nothing printed.
 
 use crate::common;
 use anyhow::{bail, Result};
@@ -40,6 +41,10 @@ pub struct Args {
     /// Write the terms as JSON to FILE, or to standard output with `-`.
     #[arg(long, value_name = "FILE|-")]
     json: Option<PathBuf>,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Parses `n` finite numbers separated by commas and/or whitespace.
@@ -93,6 +98,25 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     let g = model.gravity(&qv);
     let fv = model.viscous().component_mul(&qdv);
     let tau = model.feedforward(&qv, &qdv, &qddv);
+    // Finite inputs can still overflow (q' = 1e308 squared): a diverged evaluation, exit 1,
+    // instead of printing NaN or infinities.
+    let terms: [(&str, &[f64]); 5] = [
+        ("mass_matrix", m.as_slice()),
+        ("coriolis_times_qd_nm", cqd.as_slice()),
+        ("gravity_nm", g.as_slice()),
+        ("viscous_friction_nm", fv.as_slice()),
+        ("inverse_dynamics_nm", tau.as_slice()),
+    ];
+    for (name, values) in terms {
+        if let Some(x) = values.iter().find(|x| !x.is_finite()) {
+            eprintln!(
+                "sfc-tune: {}: {kind}: {name} is not finite ({x}) at --q {q:?} --qd {qd:?} \
+                 --qdd {qdd:?}: the terms overflow (a diverged evaluation)",
+                sc.source
+            );
+            return Ok(ExitCode::from(1));
+        }
+    }
     let col = |v: &Vector<N>| v.as_slice().to_vec();
     let report = DynamicsDoc {
         format: sfc_docs::DYNAMICS_FORMAT,
@@ -111,10 +135,10 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         inverse_dynamics_nm: col(&tau),
     };
     if !common::json_to_stdout(args.json.as_deref()) {
-        print!("{}", report.text());
+        common::out!("{}", report.text())?;
     }
     if let Some(path) = &args.json {
-        common::write_json(path, &report)?;
+        common::write_json(path, &report, args.force)?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -1,7 +1,7 @@
 //! `sfc-tune eval`: evaluates one joint's SFC map on points read from standard input, so other
 //! tools (and exports) can be checked against the reference evaluation.
 
-use crate::common::SfcJoints;
+use crate::common::{SfcJoints, StdoutError};
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -40,25 +40,41 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let parse = |s: &str| -> Option<f64> { s.parse::<f64>().ok().filter(|x| x.is_finite()) };
         match fields.as_slice() {
             [a, b] => match (parse(a), parse(b)) {
-                (Some(x1), Some(x2)) => writeln!(out, "{}", sfc.phi(x1, x2))?,
+                (Some(x1), Some(x2)) => {
+                    writeln!(out, "{}", sfc.phi(x1, x2)).map_err(StdoutError)?
+                }
                 _ => {
-                    out.flush()?;
+                    out.flush().map_err(StdoutError)?;
                     bail!(
-                        "<stdin>: line {}: expected two finite numbers \"x1 x2\", got {t:?}",
-                        i + 1
+                        "<stdin>: line {}: expected two finite numbers \"x1 x2\", got {}",
+                        i + 1,
+                        quote(t)
                     )
                 }
             },
             _ => {
-                out.flush()?;
+                out.flush().map_err(StdoutError)?;
                 bail!(
-                    "<stdin>: line {}: expected two numbers \"x1 x2\" (deg, deg/s), got {} fields: {t:?}",
+                    "<stdin>: line {}: expected two numbers \"x1 x2\" (deg, deg/s), got {} fields: {}",
                     i + 1,
-                    fields.len()
+                    fields.len(),
+                    quote(t)
                 )
             }
         }
     }
-    out.flush()?;
+    out.flush().map_err(StdoutError)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Longest part of a rejected line quoted in an error message, in characters.
+const QUOTE_CHARS: usize = 60;
+
+/// `line` quoted for an error message: whole when short, else its first [`QUOTE_CHARS`]
+/// characters and its length (a rejected line may be megabytes long).
+fn quote(line: &str) -> String {
+    match line.char_indices().nth(QUOTE_CHARS) {
+        None => format!("{line:?}"),
+        Some((cut, _)) => format!("{:?}... ({} bytes in all)", &line[..cut], line.len()),
+    }
 }

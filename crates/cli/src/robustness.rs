@@ -39,6 +39,9 @@ pub struct Args {
     /// Write the cost histogram `robustness-cost.svg` into DIR.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Replace output files that already exist.
+    #[arg(long)]
+    force: bool,
 }
 
 /// The metrics whose distributions are reported, with their names in `metrics@1`.
@@ -115,7 +118,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         controllers: entries,
     };
     if !common::json_to_stdout(args.json.as_deref()) {
-        print!("{}", table(&out));
+        common::out!("{}", table(&out))?;
     }
     if let Some(dir) = &args.plot {
         let sets: Vec<(&str, &[f64])> = out
@@ -132,10 +135,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 out.variants, out.seed
             ),
         );
-        common::write_file(&dir.join("robustness-cost.svg"), svg.as_bytes())?;
+        common::write_file(&dir.join("robustness-cost.svg"), svg.as_bytes(), args.force)?;
     }
     if let Some(path) = &args.json {
-        common::write_json(path, &out)?;
+        common::write_json(path, &out, args.force)?;
     }
     Ok(if diverged {
         ExitCode::from(1)

@@ -176,19 +176,11 @@ impl LoadedTuning {
         }
     }
 
-    /// Parses and validates `text`; `source` names it in errors.
+    /// Parses and validates `text`; `source` names it in errors, with the field path of
+    /// every error (syntax errors and duplicate keys included).
     pub fn parse(text: &str, source: &str) -> Result<LoadedTuning, TuneError> {
-        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-            err(
-                source,
-                "",
-                format!(
-                    "not valid JSON (line {} column {}): {e}",
-                    e.line(),
-                    e.column()
-                ),
-            )
-        })?;
+        // Strict: a syntax error names the field it sits in, a repeated key is refused.
+        let value = sfc_json::parse(text).map_err(|e| err(source, e.field, e.message))?;
         let fmt = value.get("format").and_then(|f| f.as_str());
         if fmt != Some(TUNING_FORMAT) {
             return Err(err(
@@ -229,7 +221,15 @@ fn check_range(source: &str, field: &str, r: Range) -> Result<(), TuneError> {
     }
 }
 
-fn check_termination(source: &str, field: &str, t: &Termination) -> Result<(), TuneError> {
+fn check_termination(
+    source: &str,
+    field: &str,
+    t: &Termination,
+    population: usize,
+) -> Result<(), TuneError> {
+    if let Err(ga::GaError::InvalidSettings { field: f, message }) = t.check(population) {
+        return Err(err(source, format!("{field}.{f}"), message));
+    }
     if t.target_cost.is_some_and(|c| !c.is_finite()) {
         return Err(err(
             source,
@@ -275,8 +275,9 @@ impl TuningDoc {
         if self.checkpoint_every == 0 {
             return Err(err(source, "checkpoint_every", "must be at least 1"));
         }
-        check_termination(source, "sfc.termination", &self.sfc.termination)?;
-        check_termination(source, "pd.termination", &self.pd.termination)?;
+        let population = self.ga.population;
+        check_termination(source, "sfc.termination", &self.sfc.termination, population)?;
+        check_termination(source, "pd.termination", &self.pd.termination, population)?;
         let s = &self.sfc;
         let rows = s.rules.len();
         let cols = s.rules.first().map_or(0, Vec::len);

@@ -1,6 +1,7 @@
 //! The text `sfc-tune tune` prints after a run: the tuned controllers against the paper's
 //! published ones under the same cost, and the inert parameters left out of the search.
 
+use crate::common;
 use anyhow::Result;
 use sfc_docs::{ControllerDoc, LoadedScenario};
 use sfc_tuning::{score_doc, ControllerKind, LoadedTuning, Score, TuneResult};
@@ -37,19 +38,19 @@ pub(super) fn print_table(
     results: &[TuneResult],
 ) -> Result<()> {
     let cost = &tuning.doc.cost;
-    println!(
+    common::outln!(
         "Scenario: {}",
         scenario
             .doc
             .name
             .clone()
             .unwrap_or_else(|| scenario.source.clone())
-    );
-    println!(
+    )?;
+    common::outln!(
         "Cost: {} ({})",
         tuning.doc.name.clone().unwrap_or_default(),
         tuning.source
-    );
+    )?;
     let n = scenario.dof();
     let mut head = format!("{:<34} {:>10}", "controller", "cost");
     let mut units = format!("{:<34} {:>10}", "", "");
@@ -64,19 +65,19 @@ pub(super) fn print_table(
     for j in 1..=n {
         head.push_str(&format!(" {:>7}", format!("sat{j} %")));
     }
-    println!("{head}");
-    println!("{units}");
+    common::outln!("{head}")?;
+    common::outln!("{units}")?;
     for r in results {
         let name = match r.kind {
             ControllerKind::Sfc => "tuned SFC+ff",
             ControllerKind::Pd => "tuned PD+ff",
         };
-        println!("{}", row(name, &r.score));
+        common::outln!("{}", row(name, &r.score))?;
     }
     if scenario.plan.two_link().is_none() {
         // The paper's controllers are for its 2-DOF arm: nothing to compare with.
         for r in results {
-            print_inert(r);
+            print_inert(r)?;
         }
         return Ok(());
     }
@@ -96,7 +97,7 @@ pub(super) fn print_table(
     ];
     for (name, doc) in &paper {
         let s = score_doc(scenario, cost, doc)?;
-        println!("{}", row(name, &s));
+        common::outln!("{}", row(name, &s))?;
     }
     for r in results {
         let paper_doc = match r.kind {
@@ -109,13 +110,13 @@ pub(super) fn print_table(
         } else {
             ">"
         };
-        println!(
+        common::outln!(
             "tuned {} cost {:.4} {verdict} paper {:.4}",
             r.kind.name(),
             r.score.cost.total,
             p.cost.total
-        );
-        print_inert(r);
+        )?;
+        print_inert(r)?;
     }
     Ok(())
 }
@@ -129,15 +130,15 @@ fn list(v: &[f64]) -> String {
     format!("({})", items.join(", "))
 }
 
-fn print_inert(r: &TuneResult) {
+fn print_inert(r: &TuneResult) -> Result<()> {
     if let Some(rb) = r.doc.provenance.as_ref().and_then(|p| p.get("robust")) {
-        println!(
+        common::outln!(
             "  tuned {} robust cost ({} over {} plant variants) {:.4}; the table's cost is the nominal scenario's",
             r.kind.name(),
             rb["aggregate"]["kind"].as_str().unwrap_or("aggregate"),
             rb["variants"],
             r.outcome.state.best_cost
-        );
+        )?;
     }
     for b in &r.near_bounds {
         eprintln!(
@@ -162,11 +163,11 @@ fn print_inert(r: &TuneResult) {
             .filter(|(p, _)| p.len() == kp.len())
             .map(|(p, v)| format!("; the paper's: Kp = {}, Kv = {}", list(&p), list(&v)))
             .unwrap_or_default();
-        println!(
+        common::outln!(
             "  {what}: Kp = {} N m/rad, Kv = {} N m s/rad{theirs}",
             list(kp),
             list(kv)
-        );
+        )?;
     }
     {
         if !r.inert.is_empty() {
@@ -186,10 +187,11 @@ fn print_inert(r: &TuneResult) {
                     )
                 })
                 .collect();
-            println!(
+            common::outln!(
                 "  inert parameters (cannot change phi): {}",
                 list.join("; ")
-            );
+            )?;
         }
     }
+    Ok(())
 }

@@ -1,0 +1,936 @@
+//! Regression tests of issue 12 through the binary: bad input never panics or hangs (size
+//! limits, malformed checkpoints, closed or full standard output), writers never clobber or
+//! follow what they should not (special files, planted symlinks, existing outputs, concurrent
+//! tunes), and documents that must be rejected are (duplicate keys, bad checkpoints).
+
+use std::path::{Path, PathBuf};
+
+mod support;
+use support::{fixture, run_bin, Out};
+
+/// Asserts exit 2 with every one of `needles` in standard error, and no panic.
+fn assert_refused(o: &Out, needles: &[&str]) {
+    assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
+    assert_eq!(o.code, 2, "stdout:\n{}\nstderr:\n{}", o.stdout, o.stderr);
+    for n in needles {
+        assert!(o.stderr.contains(n), "{n:?} missing from:\n{}", o.stderr);
+    }
+}
+
+/// The default tuning document with `from` replaced by `to`, written as `dir/t.json`.
+fn tuning_with(dir: &Path, from: &str, to: &str) -> PathBuf {
+    let text = sfc_tuning::doc::default_tuning_text();
+    assert!(
+        text.contains(from),
+        "{from:?} not in the default tuning document"
+    );
+    let p = dir.join("t.json");
+    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+    p
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+// ---------------------------------------------------------------------------------------
+// Sizes that drive allocations have documented limits, checked before allocating.
+
+#[test]
+fn population_tournament_elitism_and_generation_limits_exit_2_naming_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let out = d.join("out");
+    let tune = |extra: &[&str]| {
+        let mut a = vec!["tune", "--quiet", "--out", s(&out)];
+        a.extend_from_slice(extra);
+        run_bin(&a, None)
+    };
+    for p in [
+        "9223372036854775808",
+        "2305843009213693952",
+        "1000000000000",
+    ] {
+        assert_refused(&tune(&["--population", p]), &["--population", "100000"]);
+    }
+    assert_refused(
+        &tune(&["--generations", "18446744073709551615"]),
+        &["--generations", "1000000"],
+    );
+    // 40 x 10^9 evaluations.
+    assert_refused(
+        &tune(&["--generations", "1000000", "--population", "100000"]),
+        &["--generations", "10000000000"],
+    );
+    let cases = [
+        (
+            "\"population\": 40",
+            "\"population\": 9223372036854775808",
+            "ga.population",
+            "100000",
+        ),
+        (
+            "\"population\": 40",
+            "\"population\": 10000000",
+            "ga.population",
+            "100000",
+        ),
+        (
+            "\"size\": 2",
+            "\"size\": 9223372036854775808",
+            "ga.selection.size",
+            "1000",
+        ),
+        (
+            "\"elitism\": 2",
+            "\"elitism\": 9223372036854775808",
+            "ga.elitism",
+            "smaller than the population",
+        ),
+        (
+            "\"max_generations\": 100",
+            "\"max_generations\": 18446744073709551615",
+            "sfc.termination.max_generations",
+            "1000000",
+        ),
+    ];
+    for (from, to, field, limit) in cases {
+        let t = tuning_with(d, from, to);
+        let o = tune(&["--tuning", s(&t)]);
+        assert_refused(&o, &["t.json", field, limit]);
+    }
+    assert!(!out.join("sfc-ff.json").exists());
+}
+
+#[test]
+fn a_time_series_beyond_the_step_limit_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut sc = support::read_json(&fixture("scenario.json"));
+    sc["simulation"]["duration_s"] = serde_json::json!(1e9);
+    let p = support::write_json(tmp.path(), "s.json", &sc);
+    let o = run_bin(
+        &[
+            "simulate",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--scenario",
+            s(&p),
+        ],
+        None,
+    );
+    assert_refused(&o, &["s.json", "simulation.duration_s", "2000000"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Checkpoints.
+
+/// A small PD tune in `dir` writing `dir/ck.json`; returns the checkpoint as JSON.
+fn small_checkpoint(dir: &Path) -> serde_json::Value {
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+            "--threads",
+            "1",
+            "--out",
+            s(&dir.join("a")),
+            "--checkpoint",
+            s(&dir.join("ck.json")),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    support::read_json(&dir.join("ck.json"))
+}
+
+/// Resumes the small PD tune of [`small_checkpoint`] from `ck` (written as `dir/bad.json`).
+fn resume_from(dir: &Path, ck: &serde_json::Value) -> Out {
+    let p = support::write_json(dir, "bad.json", ck);
+    run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--population",
+            "8",
+            "--generations",
+            "3",
+            "--threads",
+            "1",
+            "--out",
+            s(&dir.join("b")),
+            "--resume",
+            s(&p),
+        ],
+        None,
+    )
+}
+
+#[test]
+fn a_checkpoint_digest_with_multibyte_characters_is_refused_without_a_panic() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let mut ck = small_checkpoint(d);
+    ck["runs"]["pd"]["digest"] = serde_json::json!("é".repeat(20));
+    let o = resume_from(d, &ck);
+    assert_refused(&o, &["bad.json", "different setup", "éééééééééééé"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// Standard output closed or full.
+
+/// One invocation of every command that prints to standard output, writing its files (if
+/// any) under `dir`; the last element is the file to read standard input from, if any.
+fn printing_commands(dir: &Path) -> Vec<(Vec<String>, Option<PathBuf>)> {
+    let f = |n: &str| fixture(n).to_str().unwrap().to_string();
+    let o = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let points = dir.join("points.txt");
+    std::fs::write(&points, "0 0\n10 -50\n".repeat(2000)).unwrap();
+    let v = |a: &[&str]| a.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    vec![
+        (v(&["simulate", "--controller", &f("sfc-ff.json")]), None),
+        (
+            v(&["compare", &f("sfc-ff.json"), &f("pd-ff-ga.json")]),
+            None,
+        ),
+        (v(&["check", &f("sfc-ff.json")]), None),
+        (v(&["dynamics", "--q", "0 0", "--qd", "0 0"]), None),
+        (v(&["schema", "controller"]), None),
+        (
+            v(&[
+                "export",
+                "--controller",
+                &f("sfc-ff.json"),
+                "--format",
+                "fll",
+                "--out",
+                &o("fll"),
+            ]),
+            None,
+        ),
+        (
+            v(&[
+                "plot",
+                "--controller",
+                &f("sfc-ff.json"),
+                "--out",
+                &o("figs"),
+            ]),
+            None,
+        ),
+        (
+            v(&[
+                "report",
+                "--controller",
+                &f("sfc-ff.json"),
+                "--out",
+                &o("r.html"),
+            ]),
+            None,
+        ),
+        (
+            v(&[
+                "tune",
+                "--quiet",
+                "--controller",
+                "pd",
+                "--population",
+                "8",
+                "--generations",
+                "2",
+                "--out",
+                &o("tuned"),
+            ]),
+            None,
+        ),
+        (
+            v(&["eval", "--controller", &f("sfc-ff.json"), "--joint", "1"]),
+            Some(points),
+        ),
+    ]
+}
+
+fn stdin_of(p: &Option<PathBuf>) -> std::process::Stdio {
+    match p {
+        Some(p) => std::fs::File::open(p).unwrap().into(),
+        None => std::process::Stdio::null(),
+    }
+}
+
+#[test]
+fn a_closed_standard_output_ends_every_command_quietly_with_exit_0() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (args, input) in printing_commands(tmp.path()) {
+        let mut child = support::bin()
+            .args(&args)
+            .stdin(stdin_of(&input))
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Close the reading end before the command prints anything.
+        drop(child.stdout.take());
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?} printed on stderr: {err}");
+    }
+}
+
+#[test]
+fn a_full_standard_output_is_exit_2_naming_it() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("*** SKIPPED *** no /dev/full on this machine");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for (args, input) in printing_commands(dir.path()) {
+        let o = support::bin()
+            .args(&args)
+            .stdin(stdin_of(&input))
+            .stdout(full.try_clone().unwrap())
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("<stdout>: cannot write to standard output") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Writers: special files, planted symlinks, existing outputs, concurrent tunes.
+
+/// Makes a FIFO at `p` with mkfifo(1); false (and a loud skip) where that is impossible.
+fn mkfifo(p: &Path) -> bool {
+    let ok = std::process::Command::new("mkfifo")
+        .arg(p)
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        eprintln!("*** SKIPPED *** mkfifo {} failed", p.display());
+    }
+    ok
+}
+
+#[cfg(unix)]
+fn is_fifo(p: &Path) -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    std::fs::symlink_metadata(p).is_ok_and(|m| m.file_type().is_fifo())
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_given_as_an_output_is_written_in_place_never_replaced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let fifo = tmp.path().join("joint1.fll");
+    if !mkfifo(&fifo) {
+        return;
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = fifo.clone();
+    std::thread::spawn(move || {
+        let _ = tx.send(std::fs::read_to_string(&reader));
+    });
+    let o = run_bin(
+        &[
+            "export",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--format",
+            "fll",
+            "--joint",
+            "1",
+            "--out",
+            s(&fifo),
+        ],
+        None,
+    );
+    let still_fifo = is_fifo(&fifo);
+    if !still_fifo {
+        // Release the reader thread, which waits for a writer that never came.
+        let _ = std::fs::remove_file(&fifo);
+    }
+    assert!(still_fifo, "the FIFO was replaced; {}", o.stderr);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let got = rx
+        .recv_timeout(std::time::Duration::from_secs(30))
+        .expect("the reader saw the export")
+        .unwrap();
+    assert!(got.contains("\nEngine: sfc_joint1\n"), "{got}");
+    // A directory is never an output file.
+    let o = run_bin(
+        &[
+            "report",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--out",
+            s(tmp.path()),
+            "--force",
+        ],
+        None,
+    );
+    assert_refused(&o, &["is a directory"]);
+    assert!(tmp.path().is_dir());
+}
+
+/// Every entry of `dir` by name, sorted.
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[cfg(unix)]
+#[test]
+fn symlinks_planted_at_the_old_temporary_names_are_not_followed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let victim = d.join("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let sfc = fixture("sfc-ff.json");
+    // (output, the temporary name the writers used to open with O_TRUNC, command)
+    let cases: [(&str, &str, Vec<&str>); 3] = [
+        (
+            "r.html",
+            "r.html.tmp",
+            vec!["report", "--controller", s(&sfc), "--out"],
+        ),
+        (
+            "m.json",
+            "m.json.tmp",
+            vec!["simulate", "--controller", s(&sfc), "--json"],
+        ),
+        (
+            "j1.fis",
+            "j1.fis.tmp",
+            vec![
+                "export",
+                "--controller",
+                s(&sfc),
+                "--format",
+                "fis",
+                "--joint",
+                "1",
+                "--out",
+            ],
+        ),
+    ];
+    let mut expected = vec!["victim.txt".to_string()];
+    for (out, planted, mut args) in cases {
+        std::os::unix::fs::symlink(&victim, d.join(planted)).unwrap();
+        let target = d.join(out);
+        args.push(s(&target));
+        let o = run_bin(&args, None);
+        assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+        assert!(std::fs::symlink_metadata(d.join(planted))
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert!(std::fs::metadata(&target).unwrap().len() > 100);
+        expected.push(out.to_string());
+        expected.push(planted.to_string());
+    }
+    // No temporary file is left behind.
+    expected.sort();
+    assert_eq!(names(d), expected);
+}
+
+#[test]
+fn existing_output_files_are_replaced_only_with_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let sfc = fixture("sfc-ff.json");
+    let p = |n: &str| d.join(n);
+    let fll_dir = p("fll");
+    std::fs::create_dir(&fll_dir).unwrap();
+    let figs = p("figs");
+    std::fs::create_dir(&figs).unwrap();
+    // (a file the command writes, the command)
+    let cases: Vec<(PathBuf, Vec<String>)> = vec![
+        (
+            p("r.html"),
+            vec!["report", "--controller", s(&sfc), "--out", s(&p("r.html"))],
+        ),
+        (
+            p("run.csv"),
+            vec![
+                "simulate",
+                "--controller",
+                s(&sfc),
+                "--csv",
+                s(&p("run.csv")),
+            ],
+        ),
+        (
+            p("m.json"),
+            vec![
+                "simulate",
+                "--controller",
+                s(&sfc),
+                "--json",
+                s(&p("m.json")),
+            ],
+        ),
+        (
+            p("c.json"),
+            vec!["compare", s(&sfc), "--json", s(&p("c.json"))],
+        ),
+        (
+            p("k.json"),
+            vec!["check", s(&sfc), "--json", s(&p("k.json"))],
+        ),
+        (
+            p("j.fis"),
+            vec![
+                "export",
+                "--controller",
+                s(&sfc),
+                "--format",
+                "fis",
+                "--joint",
+                "1",
+                "--out",
+                s(&p("j.fis")),
+            ],
+        ),
+        (
+            fll_dir.join("joint2.fll"),
+            vec![
+                "export",
+                "--controller",
+                s(&sfc),
+                "--format",
+                "fll",
+                "--out",
+                s(&fll_dir),
+            ],
+        ),
+        (
+            figs.join("joint1-membership.svg"),
+            vec![
+                "plot",
+                "--controller",
+                s(&sfc),
+                "--joint",
+                "1",
+                "--out",
+                s(&figs),
+            ],
+        ),
+    ]
+    .into_iter()
+    .map(|(f, a)| (f, a.into_iter().map(String::from).collect()))
+    .collect();
+    for (file, args) in &cases {
+        std::fs::write(file, "mine").unwrap();
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = run_bin(&args, None);
+        assert_refused(&o, &[s(file), "exists", "--force"]);
+        assert_eq!(std::fs::read_to_string(file).unwrap(), "mine", "{args:?}");
+        let o = run_bin(&[&args[..], &["--force"]].concat(), None);
+        assert_eq!(o.code, 0, "{args:?}: {}", o.stderr);
+        assert_ne!(std::fs::read_to_string(file).unwrap(), "mine", "{args:?}");
+    }
+}
+
+#[test]
+fn an_output_file_in_a_missing_directory_is_written_and_the_creation_reported() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("new/dir/r.html");
+    let o = run_bin(
+        &[
+            "report",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--out",
+            s(&out),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(
+        o.stderr.contains(&format!(
+            "created directory {}",
+            tmp.path().join("new/dir").display()
+        )),
+        "{}",
+        o.stderr
+    );
+    assert!(out.is_file());
+}
+
+/// A small PD tune in `dir` with `extra` arguments (2 generations unless they say otherwise).
+fn small_tune(dir: &Path, extra: &[&str]) -> Out {
+    let mut a = vec![
+        "tune",
+        "--quiet",
+        "--controller",
+        "pd",
+        "--population",
+        "8",
+        "--threads",
+        "1",
+    ];
+    if !extra.contains(&"--generations") {
+        a.extend(["--generations", "2"]);
+    }
+    a.extend_from_slice(extra);
+    let mut cmd = support::bin();
+    cmd.current_dir(dir).args(&a);
+    support::run_cmd(cmd, None)
+}
+
+#[test]
+fn tune_replaces_another_runs_outputs_or_checkpoint_only_with_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let o = small_tune(d, &["--out", "o", "--checkpoint", "ck.json"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let first = std::fs::read(d.join("o/pd-ff.json")).unwrap();
+    // Another seed is another run.
+    let o = small_tune(d, &["--out", "o", "--seed", "9"]);
+    assert_refused(&o, &["o/pd-ff.json", "another run", "--force"]);
+    assert_eq!(std::fs::read(d.join("o/pd-ff.json")).unwrap(), first);
+    // The same run again (here: more generations) replaces its own outputs.
+    let o = small_tune(d, &["--out", "o", "--generations", "3"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = small_tune(d, &["--out", "o", "--seed", "9", "--force"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_ne!(std::fs::read(d.join("o/pd-ff.json")).unwrap(), first);
+    // A file of another kind in the way.
+    std::fs::write(d.join("o/history-pd.csv"), "mine").unwrap();
+    std::fs::remove_file(d.join("o/pd-ff.json")).unwrap();
+    let o = small_tune(d, &["--out", "o"]);
+    assert_refused(&o, &["history-pd.csv", "not an output of this run"]);
+    // An existing checkpoint is continued with --resume or replaced with --force.
+    let ck = std::fs::read(d.join("ck.json")).unwrap();
+    let o = small_tune(d, &["--out", "p", "--checkpoint", "ck.json"]);
+    assert_refused(
+        &o,
+        &["--checkpoint ck.json", "exists", "--resume", "--force"],
+    );
+    assert_eq!(std::fs::read(d.join("ck.json")).unwrap(), ck);
+    let o = small_tune(d, &["--out", "p", "--checkpoint", "ck.json", "--force"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = small_tune(
+        d,
+        &["--out", "p", "--resume", "ck.json", "--generations", "4"],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    // No lock or temporary file is left behind.
+    assert_eq!(
+        names(&d.join("p")),
+        ["history-pd.csv", "history-pd.svg", "pd-ff.json"]
+    );
+    assert_eq!(names(d), ["ck.json", "o", "p"]);
+}
+
+#[test]
+fn a_second_concurrent_tune_on_the_same_out_or_checkpoint_exits_2_naming_the_holder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let mut first = support::bin()
+        .current_dir(d)
+        .args([
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--population",
+            "8",
+            "--generations",
+            "100000",
+            "--threads",
+            "1",
+            "--out",
+            "a",
+            "--checkpoint",
+            "ck.json",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let holder = format!("pid {}", first.id());
+    let t0 = std::time::Instant::now();
+    let locked = |p: &str| std::fs::read_to_string(d.join(p)).is_ok_and(|t| t == holder);
+    while !(locked("a/.sfc-tune.lock") && locked("ck.json.lock"))
+        && t0.elapsed() < std::time::Duration::from_secs(60)
+    {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let same_out = small_tune(d, &["--out", "a", "--force"]);
+    let same_checkpoint = small_tune(d, &["--out", "b", "--checkpoint", "ck.json", "--force"]);
+    let _ = first.kill();
+    let _ = first.wait();
+    assert_refused(
+        &same_out,
+        &["--out a", "in use by another sfc-tune tune", &holder],
+    );
+    assert_refused(
+        &same_checkpoint,
+        &[
+            "--checkpoint ck.json",
+            "in use by another sfc-tune tune",
+            &holder,
+        ],
+    );
+    // The killed run's lock files hold no lock: the next run takes them over and removes them.
+    let o = small_tune(d, &["--out", "a", "--checkpoint", "ck.json", "--force"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(!d.join("a/.sfc-tune.lock").exists() && !d.join("ck.json.lock").exists());
+}
+
+// ---------------------------------------------------------------------------------------
+// Documents that must be rejected.
+
+/// The text of fixture `name` with the first `from` replaced by `to`, as `dir/name`.
+fn fixture_with(dir: &Path, name: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(fixture(name)).unwrap();
+    assert!(text.contains(from), "{from:?} not in {name}");
+    let p = dir.join(name);
+    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+    p
+}
+
+#[test]
+fn duplicate_keys_are_rejected_in_every_document_naming_the_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let sfc = fixture("sfc-ff.json");
+    // Controller.
+    let c = fixture_with(
+        d,
+        "pd-ff-ga.json",
+        "\"kind\": \"pd_ff\"",
+        "\"kind\": \"pd_ff\", \"kind\": \"sfc_ff\"",
+    );
+    let o = run_bin(&["check", s(&c)], None);
+    assert_refused(&o, &["pd-ff-ga.json: kind: duplicate key \"kind\""]);
+    // Scenario (also through check with a PD controller, which used to skip the scenario).
+    let sc = fixture_with(
+        d,
+        "scenario.json",
+        "\"step_s\": 0.0025",
+        "\"step_s\": 0.0025, \"step_s\": 0.5",
+    );
+    for args in [
+        vec!["simulate", "--controller", s(&sfc), "--scenario", s(&sc)],
+        vec!["check", s(&fixture("pd-ff-ga.json")), "--scenario", s(&sc)],
+    ] {
+        let o = run_bin(&args, None);
+        assert_refused(
+            &o,
+            &["scenario.json: simulation.step_s: duplicate key \"step_s\""],
+        );
+    }
+    // Tuning document.
+    let t = tuning_with(
+        d,
+        "\"population\": 40",
+        "\"population\": 40, \"population\": 6",
+    );
+    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
+    assert_refused(&o, &["t.json: ga.population: duplicate key \"population\""]);
+    // Checkpoint.
+    small_checkpoint(d);
+    let text = std::fs::read_to_string(d.join("ck.json")).unwrap();
+    let text = text.replacen("\"generation\":", "\"generation\":0,\"generation\":", 1);
+    std::fs::write(d.join("dup.json"), text).unwrap();
+    let o = small_tune(
+        d,
+        &["--generations", "3", "--out", "b", "--resume", "dup.json"],
+    );
+    assert_refused(
+        &o,
+        &[
+            "dup.json",
+            "runs.pd.state.generation: duplicate key \"generation\"",
+        ],
+    );
+}
+
+#[test]
+fn syntax_errors_in_tuning_documents_and_checkpoints_name_the_field() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let t = tuning_with(d, "\"seed\": 1", "\"seed\": tru");
+    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
+    assert_refused(&o, &["t.json: ga.seed: not valid JSON"]);
+    let t = tuning_with(
+        d,
+        "\"crossover_probability\": 0.9",
+        "\"crossover_probability\": NaN",
+    );
+    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
+    assert_refused(
+        &o,
+        &["t.json: ga.crossover_probability: must be a finite number"],
+    );
+    small_checkpoint(d);
+    let text = std::fs::read_to_string(d.join("ck.json")).unwrap();
+    let text = text.replacen("\"best_cost\":", "\"best_cost\":Infinity,\"x\":", 1);
+    std::fs::write(d.join("bad.json"), text).unwrap();
+    let o = small_tune(
+        d,
+        &["--generations", "3", "--out", "b", "--resume", "bad.json"],
+    );
+    assert_refused(
+        &o,
+        &[
+            "bad.json",
+            "runs.pd.state.best_cost: must be a finite number",
+        ],
+    );
+}
+
+/// An edit of a JSON document.
+type Edit = fn(&mut serde_json::Value);
+
+#[test]
+fn checkpoint_fields_are_validated_against_the_run_they_continue() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let good = small_checkpoint(d);
+    let cases: Vec<(Edit, &str, &str)> = vec![
+        (
+            |c| c["runs"]["pd"]["state"]["generation"] = u64::MAX.into(),
+            "runs.pd.state.generation",
+            "at most 1000000",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["evaluations"] = u64::MAX.into(),
+            "runs.pd.state.evaluations",
+            "must be 20 after generation 2",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["population"][0][0] = 1e308.into(),
+            "runs.pd.state.population[0][0]",
+            "outside its bounds",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["best_genome"][1] = (-1e308).into(),
+            "runs.pd.state.best_genome[1]",
+            "outside its bounds",
+        ),
+        (
+            |c| {
+                let h = c["runs"]["pd"]["state"]["history"].as_array_mut().unwrap();
+                h.pop();
+            },
+            "runs.pd.state.history",
+            "one per generation",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["history"][1]["evaluations"] = 4559.into(),
+            "runs.pd.state.history[1].evaluations",
+            "must be 14",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["Name"] = 1.into(),
+            "runs.pd.state",
+            "unknown field `Name`",
+        ),
+        (
+            |c| c["runs"]["pd"]["state"]["history"][0]["Name"] = 1.into(),
+            "runs.pd.state.history[0]",
+            "unknown field `Name`",
+        ),
+        (|c| c["extra"] = 1.into(), ".", "unknown field `extra`"),
+        (
+            |c| {
+                let pd = c["runs"]["pd"].clone();
+                c["runs"]["other"] = pd;
+            },
+            "runs.other",
+            "unknown run",
+        ),
+    ];
+    for (modify, field, rule) in cases {
+        let mut ck = good.clone();
+        modify(&mut ck);
+        let o = resume_from(d, &ck);
+        assert_refused(&o, &["bad.json", field, rule]);
+    }
+    // The unmodified checkpoint resumes.
+    let o = resume_from(d, &good);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+}
+
+#[test]
+fn check_with_an_unreadable_scenario_fails_whatever_the_controller() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let missing = d.join("nonexistent.json");
+    let garbage = d.join("garbage.json");
+    std::fs::write(&garbage, "garbage").unwrap();
+    let number = d.join("42.json");
+    std::fs::write(&number, "42").unwrap();
+    let latin1 = d.join("latin1.json");
+    std::fs::write(&latin1, b"{\"name\": \"\xe9\"}").unwrap();
+    let invalid_sfc = fixture_with(d, "sfc-ff.json", "53.77", "5.1");
+    for ctrl in [fixture("pd-ff-ga.json"), invalid_sfc] {
+        for sc in [&missing, &garbage, &number, &latin1] {
+            let o = run_bin(&["check", s(&ctrl), "--scenario", s(sc)], None);
+            assert_refused(&o, &[s(sc)]);
+        }
+    }
+}
+
+#[test]
+fn eval_quotes_only_a_short_prefix_of_a_rejected_line() {
+    let line = format!("1 {}\n", "x".repeat(1_000_000));
+    let o = run_bin(
+        &[
+            "eval",
+            "--controller",
+            s(&fixture("sfc-ff.json")),
+            "--joint",
+            "1",
+        ],
+        Some(&line),
+    );
+    assert_refused(
+        &o,
+        &["<stdin>: line 1", "\"1 xxxxx", "1000002 bytes in all"],
+    );
+    assert!(o.stderr.len() < 400, "{} bytes of message", o.stderr.len());
+}
+
+#[test]
+fn dynamics_with_overflowing_terms_is_a_diverged_evaluation() {
+    let o = run_bin(&["dynamics", "--q", "0 0", "--qd", "1e308 1e308"], None);
+    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
+    assert_eq!(o.code, 1, "{}{}", o.stdout, o.stderr);
+    assert!(o.stdout.is_empty(), "{}", o.stdout);
+    assert!(o.stderr.contains("is not finite"), "{}", o.stderr);
+    let o = run_bin(
+        &[
+            "dynamics",
+            "--q",
+            "0 0",
+            "--qd",
+            "1e308 1e308",
+            "--json",
+            "-",
+        ],
+        None,
+    );
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stdout.is_empty(), "{}", o.stdout);
+}
