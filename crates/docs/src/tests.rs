@@ -199,3 +199,29 @@ fn the_comparison_is_written_with_sorted_keys() {
         r#"{"controllers":[{"controller":"a","error":"diverged","file":"a.json","joints":null}],"format":"sfc-tune/comparison@1","scenario":"paper"}"#
     );
 }
+
+#[test]
+fn simulator_settings_are_reported_with_their_document_fields() {
+    // The simulator names its own settings (`mode.period`, `integrator.h_min`); the loader
+    // reports them as the scenario spells them.
+    let sampled = SCENARIO.replace(
+        r#""kind": "continuous""#,
+        r#""kind": "sampled", "period_s": 0.001"#,
+    );
+    assert_names(
+        &scenario_err(&sampled),
+        "scen.json",
+        "simulation.controller_mode.period_s",
+        &["whole multiple of the step"],
+    );
+    let dp45 = SCENARIO.replace(
+        r#""kind": "dp5""#,
+        r#""kind": "dp45", "rtol": 1e-6, "atol": 1e-8, "h_min_s": 0.01"#,
+    );
+    assert_names(
+        &scenario_err(&dp45),
+        "scen.json",
+        "simulation.integrator.h_min_s",
+        &["at most the step"],
+    );
+}

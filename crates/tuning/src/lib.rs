@@ -419,6 +419,19 @@ impl TuneRun {
             message,
         };
         let n = scenario.dof();
+        if let Some(r) = &doc.robust {
+            sfc_docs::variants::validate_perturbations(
+                &r.parameters,
+                n,
+                &tuning.source,
+                "robust.parameters",
+            )
+            .map_err(|e| TuneError::Tuning {
+                source_name: e.source_name,
+                field: e.field,
+                message: e.message,
+            })?;
+        }
         if doc.cost.joints() != n {
             return Err(mismatch(format!(
                 "cost weights are for {} joints, the arm has {n}",
