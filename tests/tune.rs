@@ -429,3 +429,49 @@ fn rule_table_search_output_passes_check() {
         ok(&c);
     }
 }
+
+#[test]
+fn a_joint_by_joint_tune_is_never_worse_than_its_base() {
+    // Population 4 for one generation: unseeded, the run ended at 39.87 against a base of
+    // 28.39 (measured with the binary before the base seeded the population); seeded, with
+    // elitism, it can only keep or improve the base.
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    ok(&tune(
+        d,
+        &[
+            "--controller",
+            "sfc",
+            "--generations",
+            "20",
+            "--population",
+            "10",
+            "--quiet",
+            "--out",
+            "base",
+        ],
+    ));
+    ok(&tune(
+        d,
+        &[
+            "--controller",
+            "sfc",
+            "--joint",
+            "2",
+            "--base",
+            "base/sfc-ff.json",
+            "--generations",
+            "1",
+            "--population",
+            "4",
+            "--quiet",
+            "--out",
+            "j2",
+        ],
+    ));
+    let base = cost_of(d.join("base/sfc-ff.json"));
+    let tuned = cost_of(d.join("j2/sfc-ff.json"));
+    assert!(tuned <= base * (1.0 + 1e-12), "{tuned} > base {base}");
+    let p = support::read_json(&d.join("j2/sfc-ff.json"))["provenance"].clone();
+    assert_eq!(p["base_seeded"], true);
+}

@@ -199,6 +199,12 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
         }
     }
 
+    /// Seeds the initial population ([`GaStep::with_seeds`]).
+    pub fn with_seeds(mut self, seeds: Vec<Vec<f64>>) -> Result<Self, GaError> {
+        self.step = self.step.with_seeds(seeds)?;
+        Ok(self)
+    }
+
     /// Replaces the selection operator (e.g. a user-defined one).
     pub fn with_selection(mut self, s: Box<dyn Selection>) -> Self {
         self.step = self.step.with_selection(s);

@@ -336,6 +336,8 @@ pub struct GaStep {
     /// The RNG as the pending ask left it; `tell` moves it into the state.
     rng: ChaCha8Rng,
     pending: Pending,
+    /// Genomes that replace the first members of the initial population ([`GaStep::with_seeds`]).
+    seeds: Vec<Vec<f64>>,
 }
 
 impl std::fmt::Debug for GaStep {
@@ -374,15 +376,53 @@ impl GaStep {
             sorted: vec![0.0; n],
             rng: ChaCha8Rng::seed_from_u64(settings.seed),
             pending: Pending::Nothing,
+            seeds: Vec::new(),
             bounds,
             settings,
         })
+    }
+
+    /// Puts `seeds` (e.g. a known design) into the initial population: they replace its first
+    /// members, the others are drawn as without seeds (the same draws). Each seed must have the
+    /// bounds' dimension and lie within them; at most `population` seeds. With elitism >= 1
+    /// the best cost of a run can then never be worse than the best seed's.
+    pub fn with_seeds(mut self, seeds: Vec<Vec<f64>>) -> Result<Self, GaError> {
+        let bad = |message: String| GaError::InvalidSettings {
+            field: "seeds".into(),
+            message,
+        };
+        if seeds.len() > self.settings.population {
+            return Err(bad(format!(
+                "{} seeds for a population of {}",
+                seeds.len(),
+                self.settings.population
+            )));
+        }
+        for (i, g) in seeds.iter().enumerate() {
+            if g.len() != self.bounds.dim() {
+                return Err(bad(format!(
+                    "seed {i} has {} genes, the bounds {}",
+                    g.len(),
+                    self.bounds.dim()
+                )));
+            }
+            if !self.bounds.contains(g) {
+                return Err(bad(format!("seed {i} lies outside the bounds")));
+            }
+        }
+        self.seeds = seeds;
+        Ok(self)
     }
 
     /// Replaces the selection operator (e.g. a user-defined one).
     pub fn with_selection(mut self, s: Box<dyn Selection>) -> Self {
         self.selection = s;
         self
+    }
+
+    /// The genomes that seed the initial population.
+    pub fn seeds(&self) -> &[Vec<f64>] {
+        &self.seeds
     }
 
     /// Replaces the crossover operator.
@@ -437,6 +477,9 @@ impl GaStep {
         self.rng = ChaCha8Rng::seed_from_u64(self.settings.seed);
         for g in &mut self.next {
             self.bounds.sample_into(&mut self.rng, g);
+        }
+        for (g, s) in self.next.iter_mut().zip(&self.seeds) {
+            g.copy_from_slice(s);
         }
         self.pending = Pending::Initial;
         &self.next
@@ -626,6 +669,36 @@ fn stats(generation: u64, costs: &[f64], sorted: &mut [f64], evaluations: u64) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seeds_replace_the_first_members_and_nothing_else() {
+        let bounds = Bounds::new(vec![-1.0; 3], vec![1.0; 3]).unwrap();
+        let mut plain = GaStep::new(bounds.clone(), GaSettings::default()).unwrap();
+        let a = plain.ask_initial().to_vec();
+        let seed = vec![0.25, -0.5, 0.0];
+        let mut seeded = GaStep::new(bounds.clone(), GaSettings::default())
+            .unwrap()
+            .with_seeds(vec![seed.clone()])
+            .unwrap();
+        let b = seeded.ask_initial().to_vec();
+        assert_eq!(b[0], seed);
+        assert_eq!(a[1..], b[1..]);
+        // The optimum of the sphere as a seed: the run's best is exactly 0 from generation 0.
+        let sphere = |g: &[f64]| g.iter().map(|x| x * x).sum::<f64>();
+        let mut s = GaStep::new(bounds.clone(), GaSettings::default())
+            .unwrap()
+            .with_seeds(vec![vec![0.0; 3]])
+            .unwrap();
+        let costs: Vec<f64> = s.ask_initial().iter().map(|g| sphere(g)).collect();
+        let mut state = s.tell_initial(&costs).unwrap();
+        for _ in 0..3 {
+            let c: Vec<f64> = s.ask(&state).unwrap().iter().map(|g| sphere(g)).collect();
+            s.tell(&mut state, &c).unwrap();
+            assert_eq!(state.best_cost, 0.0);
+        }
+        let bad = GaStep::new(bounds, GaSettings::default()).unwrap();
+        assert!(bad.with_seeds(vec![vec![2.0, 0.0, 0.0]]).is_err());
+    }
 
     #[test]
     fn stats_of_a_known_population() {

@@ -717,7 +717,34 @@ impl TuneRun {
         if let Some((every, sink)) = checkpoint {
             ex = ex.with_checkpoint(every, sink);
         }
+        if let Some(seed) = self.base_genome() {
+            ex = ex.with_seeds(vec![seed])?;
+        }
         Ok(ex.run(resume)?)
+    }
+
+    /// In a joint-by-joint run, the base controller's tuned joint as a genome, if it lies in
+    /// the search space: it seeds the initial population, so that (with elitism) the run can
+    /// only improve on its base.
+    pub fn base_genome(&self) -> Option<Vec<f64>> {
+        let f = self.focus.as_ref()?;
+        let one = match &f.base {
+            ControllerBody::SfcFf(specs) => ControllerBody::SfcFf(vec![specs[f.joint].clone()]),
+            ControllerBody::PdFf { kp, kv } => ControllerBody::PdFf {
+                kp: vec![kp[f.joint]],
+                kv: vec![kv[f.joint]],
+            },
+        };
+        let doc = ControllerDoc {
+            name: None,
+            description: None,
+            body: one,
+            provenance: None,
+        };
+        self.encoding
+            .encode(&doc)
+            .ok()
+            .filter(|g| self.encoding.bounds().contains(g))
     }
 
     fn finish(&self, scenario: &LoadedScenario, outcome: GaOutcome) -> TuneResult {
@@ -807,6 +834,7 @@ impl TuneRun {
             "metrics": score.metrics.clone().unwrap_or_default(),
             "inert_parameters": inert,
             "joint_only": self.focus.as_ref().map(|f| f.joint + 1),
+            "base_seeded": self.focus.as_ref().map(|_| self.base_genome().is_some()),
             "parameters_at_bounds": near_bounds,
             "gains": gains.map(|(kp, kv)| json!({
                 "kind": match self.kind {
