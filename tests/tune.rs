@@ -475,3 +475,58 @@ fn a_joint_by_joint_tune_is_never_worse_than_its_base() {
     let p = support::read_json(&d.join("j2/sfc-ff.json"))["provenance"].clone();
     assert_eq!(p["base_seeded"], true);
 }
+
+#[test]
+fn an_initial_controller_seeds_its_run() {
+    // Population 4 for one generation gave an SFC+ff of cost 42.00 unseeded, worse than the
+    // paper's 37.00; seeded with the paper's design the run keeps or improves it.
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let paper = support::fixture("sfc-ff.json");
+    ok(&tune(
+        d,
+        &[
+            "--controller",
+            "sfc",
+            "--initial",
+            paper.to_str().unwrap(),
+            "--generations",
+            "1",
+            "--population",
+            "4",
+            "--quiet",
+            "--out",
+            "a",
+        ],
+    ));
+    let tuned = cost_of(d.join("a/sfc-ff.json"));
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let tuning = LoadedTuning::load(None).unwrap();
+    let doc = sfc_docs::load_controller(&paper).unwrap();
+    let theirs = score_doc(&scenario, &tuning.doc.cost, &doc)
+        .unwrap()
+        .cost
+        .total;
+    assert!(
+        tuned <= theirs * (1.0 + 1e-12),
+        "{tuned} > the paper's {theirs}"
+    );
+    // A PD+ff definition cannot seed an SFC+ff run.
+    let o = tune(
+        d,
+        &[
+            "--controller",
+            "sfc",
+            "--initial",
+            support::fixture("pd-ff-ga.json").to_str().unwrap(),
+            "--generations",
+            "1",
+            "--population",
+            "4",
+            "--quiet",
+            "--out",
+            "b",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0));
+}

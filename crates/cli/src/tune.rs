@@ -108,6 +108,11 @@ pub struct Args {
     /// The controller definition whose other joints stay fixed with --joint.
     #[arg(long, value_name = "FILE", requires = "joint")]
     base: Option<PathBuf>,
+    /// Seed the initial population of the run of its kind with this controller definition
+    /// (it must lie in the tuning document's search space); the result is then never worse
+    /// than it (elitism). Not with --joint (the --base seeds that run).
+    #[arg(long, value_name = "FILE", conflicts_with = "joint")]
+    initial: Option<PathBuf>,
     /// Replace the outputs of another run in --out and an existing --checkpoint file (without
     /// it they are an error, exit 2). The outputs of the same run (same run digest in the
     /// controller file's provenance: same scenario, tuning document, seed and settings) are
@@ -174,6 +179,30 @@ pub fn run(args: Args) -> Result<ExitCode> {
         generations: args.generations,
         joint: args.joint,
         base,
+        initial: match &args.initial {
+            Some(p) => {
+                let c = sfc_docs::load_controller(p)?;
+                let fits = match args.controller {
+                    Which::Both => true,
+                    Which::Sfc => c.kind() == "sfc_ff",
+                    Which::Pd => c.kind() == "pd_ff",
+                };
+                if !fits {
+                    bail!(
+                        "--initial {}: a {} controller cannot seed the run of --controller {}",
+                        p.display(),
+                        c.kind(),
+                        if args.controller == Which::Sfc {
+                            "sfc"
+                        } else {
+                            "pd"
+                        }
+                    );
+                }
+                Some(c)
+            }
+            None => None,
+        },
         simd: match args.simd {
             SimdArg::Auto => None,
             SimdArg::Portable => Some(Simd::Portable),

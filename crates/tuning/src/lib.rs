@@ -86,6 +86,9 @@ pub struct Overrides {
     /// The controller whose other joints stay fixed in a joint-by-joint run; it must be of
     /// the kind being tuned and have one entry per joint of the arm.
     pub base: Option<ControllerDoc>,
+    /// A controller that seeds the initial population of the run of its kind (it must lie
+    /// in the search space); not with a joint focus (there the base seeds it).
+    pub initial: Option<ControllerDoc>,
     /// The most SIMD the batched fitness evaluations may use (`None`: all the processor
     /// has). The results are bitwise the same with every choice, so it is not part of the
     /// run's digest; it is there to check that, and to compare speeds.
@@ -138,6 +141,8 @@ pub struct TuneRun {
     focus: Option<Focus>,
     simd: Simd,
     robust: Option<RobustSpec>,
+    /// The genome of [`Overrides::initial`], seeding the initial population.
+    initial: Option<Vec<f64>>,
 }
 
 /// The cost of one genome: decode, simulate, score. Pure, `Sync`, allocation only for the
@@ -485,6 +490,30 @@ impl TuneRun {
             )),
             (Some(j), Some(base)) => Some(focus(j, base, kind, n).map_err(mismatch)?),
         };
+        let initial = match (&overrides.initial, &focus) {
+            (None, _) => None,
+            (Some(_), Some(_)) => {
+                return Err(mismatch(
+                    "--initial and --joint: a joint-by-joint run is seeded by its --base".into(),
+                ))
+            }
+            (Some(c), None)
+                if matches!(
+                    (&c.body, kind),
+                    (ControllerBody::SfcFf(_), ControllerKind::Pd)
+                        | (ControllerBody::PdFf { .. }, ControllerKind::Sfc)
+                ) =>
+            {
+                None
+            }
+            (Some(c), None) => Some(encoding.encode(c).map_err(|e| {
+                mismatch(format!(
+                    "the --initial controller {} lies outside the {} search space: {e}",
+                    c.display_name(),
+                    kind.name()
+                ))
+            })?),
+        };
         let mut settings = doc.ga.clone();
         if let Some(s) = overrides.seed {
             settings.seed = s;
@@ -512,6 +541,10 @@ impl TuneRun {
                 match &doc.robust {
                     None => String::new(),
                     Some(r) => format!("robust={}\n", serde_json::to_string(r).unwrap_or_default()),
+                } + &match &initial {
+                    None => String::new(),
+                    Some(g) =>
+                        format!("initial={}\n", serde_json::to_string(g).unwrap_or_default()),
                 } + &match &focus {
                     None => String::new(),
                     Some(f) => format!(
@@ -546,6 +579,7 @@ impl TuneRun {
             focus,
             simd: overrides.simd.unwrap_or(Simd::Avx512),
             robust: doc.robust.clone(),
+            initial,
         })
     }
 
@@ -717,7 +751,7 @@ impl TuneRun {
         if let Some((every, sink)) = checkpoint {
             ex = ex.with_checkpoint(every, sink);
         }
-        if let Some(seed) = self.base_genome() {
+        if let Some(seed) = self.base_genome().or_else(|| self.initial.clone()) {
             ex = ex.with_seeds(vec![seed])?;
         }
         Ok(ex.run(resume)?)
@@ -835,6 +869,7 @@ impl TuneRun {
             "inert_parameters": inert,
             "joint_only": self.focus.as_ref().map(|f| f.joint + 1),
             "base_seeded": self.focus.as_ref().map(|_| self.base_genome().is_some()),
+            "initial_seeded": self.initial.is_some().then_some(true),
             "parameters_at_bounds": near_bounds,
             "gains": gains.map(|(kp, kv)| json!({
                 "kind": match self.kind {
