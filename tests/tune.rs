@@ -528,5 +528,6 @@ fn an_initial_controller_seeds_its_run() {
             "b",
         ],
     );
-    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot seed the run"));
 }
