@@ -172,6 +172,8 @@ pub(crate) struct MetricsAcc<const N: usize> {
     n_ss: u64,
     /// Controller samples every this many logged samples (0: no increment figure).
     every: u64,
+    /// Samples until the next controller sample (`k % every` without a division).
+    left: u64,
     /// Torque at the last controller sample, the sum of squared increments, their count.
     last_tau: [f64; N],
     sum_d2: [f64; N],
@@ -188,6 +190,7 @@ impl<const N: usize> MetricsAcc<N> {
             n: 0,
             n_ss: 0,
             every: 0,
+            left: 0,
             last_tau: [0.0; N],
             sum_d2: [0.0; N],
             n_d: 0,
@@ -211,11 +214,11 @@ impl<const N: usize> MetricsAcc<N> {
         for i in 0..N {
             self.joints[i].push(k == 0, ss, t, self.h, e_deg[i], tau[i], sat[i]);
         }
-        if self.every > 0 && k % self.every == 0 {
+        if self.every > 0 && self.tick() {
             if k > 0 {
-                for i in 0..N {
-                    let d = tau[i] - self.last_tau[i];
-                    self.sum_d2[i] += d * d;
+                for ((s, t), l) in self.sum_d2.iter_mut().zip(tau).zip(&self.last_tau) {
+                    let d = t - l;
+                    *s += d * d;
                 }
                 self.n_d += 1;
             }
@@ -223,6 +226,14 @@ impl<const N: usize> MetricsAcc<N> {
         }
         self.n += 1;
         self.n_ss += u64::from(ss);
+    }
+
+    /// Whether this sample is a controller sample (`k % every == 0`); moves to the next.
+    #[inline(always)]
+    fn tick(&mut self) -> bool {
+        let due = self.left == 0;
+        self.left = if due { self.every - 1 } else { self.left - 1 };
+        due
     }
 
     pub(crate) fn finish(&self) -> super::Metrics<N> {

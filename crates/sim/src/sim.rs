@@ -222,7 +222,7 @@ pub struct SimPlan<P: RobotModel<N>, const N: usize> {
     friction: Option<[Option<Friction>; N]>,
 }
 
-mod rig_loop;
+pub(crate) mod rig_loop;
 
 impl<P: RobotModel<N>, const N: usize> std::fmt::Debug for SimPlan<P, N> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -443,9 +443,16 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     }
 
     /// Whether the plan simulates anything besides the plain plant and law (a rig or friction
-    /// laws): then no specialised or lockstep path applies.
+    /// laws): then the continuous controller's specialised and lockstep paths do not apply;
+    /// a rig without friction laws on the 2-DOF arm with DP5 has its own (`rig_loop`,
+    /// [`crate::batch`]).
     pub fn has_rig(&self) -> bool {
         self.rig.is_some() || self.friction.is_some()
+    }
+
+    /// Steps per controller sample (0: continuous controller).
+    pub(crate) fn hold(&self) -> usize {
+        self.hold
     }
 
     /// The DP5 weights at the configured step (the lockstep loops share them).
@@ -681,6 +688,11 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
     {
         if self.rig.is_some() {
+            if method == Fixed::Dp5 {
+                if let Some((arm, rp)) = self.rig_two_link() {
+                    return self.simulate_rig_two_link(arm, rp, c, observe);
+                }
+            }
             return self.simulate_rig(method, c, observe);
         }
         if N == 2 && method == Fixed::Dp5 && self.hold == 0 && self.friction.is_none() {
@@ -1126,6 +1138,119 @@ mod tests {
                 (a.q - b.q).amax() < 1e-14 && (a.v - b.v).amax() < 1e-12,
                 "{a:?} {b:?}"
             );
+        }
+    }
+
+    /// A paper-rig-like rig (docs/rig.md §9.3): noise, a delay of `delay` samples, amplifier
+    /// gains != 1, a lag on joint 2, and either (`quantised`) encoders, filtered-difference
+    /// velocities and a D/A converter on joint 1, or exact positions with an offset, a
+    /// filtered difference on joint 1 and the exact velocity on joint 2.
+    fn busy_rig(delay: f64, from: crate::rig::PositionSource, quantised: bool) -> Rig<2> {
+        use crate::rig::{Encoder, Rounding, VelocityEstimator};
+        let mut rig = Rig::<2> {
+            delay_samples: delay,
+            noise_seed: 11,
+            metrics_from: from,
+            ..Rig::default()
+        };
+        for (j, counts) in rig.joints.iter_mut().zip([1_024_000, 655_360]) {
+            j.encoder = Some(Encoder {
+                counts_per_rev: counts,
+                rounding: Rounding::Floor,
+            });
+            j.velocity = VelocityEstimator::FilteredDifference {
+                cutoff_rad_s: 200.0,
+            };
+            j.noise_std_rad = 2e-5;
+        }
+        rig.joints[0].amplifier_gain = 0.93;
+        rig.joints[1].amplifier_gain = 1.07;
+        rig.joints[1].lag_time_constant_s = 1e-3;
+        if quantised {
+            rig.joints[0].dac_bits = Some(16);
+        } else {
+            for j in &mut rig.joints {
+                j.encoder = None;
+                j.offset_rad = 1e-3;
+            }
+            rig.joints[1].velocity = VelocityEstimator::Exact;
+        }
+        rig
+    }
+
+    #[test]
+    fn two_link_rig_fast_path_agrees_with_the_generic_rig_loop() {
+        // The specialised rig loop changes only the rounding of the stage sines and cosines;
+        // every rig effect, controller periods of one and two steps, both position sources.
+        // The paper rig's plant (joint-1 Coulomb 17.925 N m). Quantisers are discontinuous:
+        // while the law sees the same counts in both loops, their commands are equal and the
+        // true states' rounding differences evolve open loop, growing until one flips an
+        // encoder count (after 5 to 9 s here); from then on the runs differ by whole
+        // counts. The quantised rigs are therefore compared over the first 3 s.
+        use crate::rig::PositionSource;
+        for (period, delay, from, quantised) in [
+            (2.5e-3, 1.0, PositionSource::Measured, true),
+            (2.5e-3, 0.0, PositionSource::True, true),
+            (5e-3, 0.5, PositionSource::Measured, true),
+            (2.5e-3, 1.0, PositionSource::True, false),
+            (2.5e-3, 0.0, PositionSource::Measured, false),
+            (5e-3, 0.5, PositionSource::Measured, false),
+        ] {
+            let mut p = TwoLinkParams::paper();
+            p.fc[0] = 17.925;
+            let cfg = SimConfig {
+                mode: ControllerMode::Sampled { period },
+                duration: if quantised { 3.0 } else { 10.0 },
+                steady_state_start: if quantised { 1.5 } else { 5.0 },
+                ..SimConfig::paper()
+            };
+            fn mk<P: RobotModel<2>>(plant: P, cfg: &SimConfig<2>, rig: Rig<2>) -> SimPlan<P, 2> {
+                SimPlan::new(
+                    plant,
+                    Box::new(arm(true)),
+                    Box::new(ExpSine::paper()),
+                    cfg.clone(),
+                )
+                .unwrap()
+                .with_rig(rig)
+                .unwrap()
+            }
+            let fast = mk(
+                TwoLinkArm::new(p.clone()),
+                &cfg,
+                busy_rig(delay, from, quantised),
+            );
+            let generic = mk(
+                Generic(TwoLinkArm::new(p.clone())),
+                &cfg,
+                busy_rig(delay, from, quantised),
+            );
+            assert!(fast.rig_two_link().is_some());
+            assert!(generic.rig_two_link().is_none());
+            let pd = PdFf::new(
+                Vector::<2>::new(70.7137, 41.7283),
+                Vector::<2>::new(11.1162, 4.377),
+            );
+            let s = paper_sfc();
+            for c in [&pd as &dyn Controller<2>, &s] {
+                let a = fast.metrics(c).unwrap();
+                let b = generic.metrics(c).unwrap();
+                close(&a, &b, 1e-11);
+                for (x, y) in a.joints.iter().zip(&b.joints) {
+                    let (p, q) = (
+                        x.rms_torque_increment_nm.unwrap(),
+                        y.rms_torque_increment_nm.unwrap(),
+                    );
+                    assert!(p > 0.0 && (p - q).abs() <= 1e-11 * p, "{p} vs {q}");
+                }
+                // The log too: measured positions, applied torques.
+                let (ra, rb) = (fast.run(c).unwrap(), generic.run(c).unwrap());
+                assert_eq!(ra.metrics, a);
+                for k in 0..ra.log.q.len() {
+                    assert!((ra.log.q[k] - rb.log.q[k]).amax() < 1e-9, "k {k}");
+                    assert!((ra.log.tau[k] - rb.log.tau[k]).amax() < 1e-7, "k {k}");
+                }
+            }
         }
     }
 

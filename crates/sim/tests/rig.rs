@@ -203,10 +203,10 @@ fn noise_is_seeded_and_friction_laws_act() {
     // gives the plant with it (same sgn model, one subtraction apart).
     let fc = TwoLinkParams::paper().fc;
     let mut rig = Rig::<2>::default();
-    for j in 0..2 {
-        rig.joints[j].friction = Some(Friction {
-            coulomb_positive_nm: fc[j],
-            coulomb_negative_nm: fc[j],
+    for (j, fc) in rig.joints.iter_mut().zip(fc) {
+        j.friction = Some(Friction {
+            coulomb_positive_nm: fc,
+            coulomb_negative_nm: fc,
             stribeck: None,
             smooth_velocity_rad_s: None,
         });
