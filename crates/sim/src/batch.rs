@@ -13,11 +13,20 @@
 //! processors in the portable loop; all give the same bits. SFC maps are evaluated K at a
 //! time by [`sfc::SfcLanes`].
 //!
+//! Plans with a rig (docs/rig.md §9.3: the 2-DOF arm, DP5, a sampled controller, no friction
+//! law) run in lockstep too (`batch/rig.rs`): the dynamics stages in lanes (portable or SIMD),
+//! and the rig's per-sample work (measurement, with the plan's one seeded noise stream, which
+//! every lane's own run would draw; encoder; velocity estimator; delay line; D/A; gain;
+//! lag) lane by lane in the scalar code of the plan's 2-DOF rig loop, so each lane is
+//! bitwise that loop's [`SimPlan::metrics`], torque increments and position source
+//! included (tested).
+//!
 //! A [`BatchPlan`] borrows the plan's precomputed stage references (no rebuild), so it is
 //! cheap to create; it is `Send + Sync` and can be shared between threads.
 
 use crate::integrator::{dp5_step, Dp5Weights, OdeState, Slopes, State};
 use crate::metrics::{Metrics, MetricsAcc};
+use crate::sim::rig_loop::RigPlan;
 use crate::sim::{
     clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan, SATURATION_TOLERANCE,
 };
@@ -26,6 +35,7 @@ use robot::fastmath::{sin_cos2, sin_cos2_near_lanes, SinCosLanes};
 use robot::model::{RobotModel, TwoLinkArm};
 use robot::Vector;
 
+mod rig;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 
@@ -69,6 +79,8 @@ pub struct BatchPlan<'a, P: RobotModel<2>> {
     /// does not apply.
     refs: &'a [Ref],
     k_ss: u64,
+    /// The plan's rig, when the lockstep loop runs it.
+    rig: Option<&'a RigPlan<2>>,
     /// The instruction set of SIMD chunks (see [`BatchPlan::with_simd`]).
     simd: Simd,
 }
@@ -83,15 +95,16 @@ impl<P: RobotModel<2>> std::fmt::Debug for BatchPlan<'_, P> {
 }
 
 impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
-    /// Borrows the plan's references for the lockstep loop (DP5, continuous, 2-DOF arm);
-    /// for other configurations every call falls back to [`SimPlan::metrics`].
+    /// Borrows the plan's references for the lockstep loop (2-DOF arm, DP5, and either a
+    /// continuous controller without rig or a rig without friction law); for other
+    /// configurations every call falls back to [`SimPlan::metrics`].
     pub fn new(plan: &'a SimPlan<P, 2>) -> Self {
         let cfg = plan.config();
         let k_ss = plan.k_ss();
+        let rig = plan.rig_two_link().map(|(_, rp)| rp);
         let applies = cfg.integrator == IntegratorKind::Dp5
-            && cfg.mode == ControllerMode::Continuous
-            && !plan.has_rig()
-            && plan.plant().as_two_link().is_some();
+            && plan.plant().as_two_link().is_some()
+            && ((cfg.mode == ControllerMode::Continuous && !plan.has_rig()) || rig.is_some());
         let (all, slots) = plan.refs();
         let refs: &'a [Ref] = if applies && slots == 5 && all.len() == plan.n_steps() * 5 + 1 {
             all
@@ -102,6 +115,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
             plan,
             refs,
             k_ss,
+            rig: rig.filter(|_| applies),
             simd: Simd::detected(),
         }
     }
@@ -167,7 +181,11 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
                 continue;
             }
             let lanes: [&C; K] = std::array::from_fn(|l| chunk[l]);
-            out.extend(self.lockstep(arm, &C::lanes(&lanes)));
+            let law = C::lanes(&lanes);
+            match self.rig {
+                Some(rp) => out.extend(self.lockstep_rig(arm, rp, &law)),
+                None => out.extend(self.lockstep(arm, &law)),
+            }
         }
         let rest = chunks.remainder();
         if rest.len() >= 2 {
@@ -213,22 +231,32 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         };
         // SAFETY (each call): the token was just obtained, so the processor has the
         // instruction set.
+        let rig = self.rig;
         let out = match (self.simd, chunk.len()) {
             (Simd::Avx512, 8) => {
                 let v = lanes::Avx512::new()?;
                 let cs: [&C; 8] = std::array::from_fn(|l| chunk[l]);
                 let laws = [C::lanes_simd(&cs)?.0];
-                unsafe { self.lockstep_avx512(v, arm, &laws) }.concat()
+                match rig {
+                    Some(rp) => unsafe { self.lockstep_rig_avx512(v, arm, rp, &laws) }.concat(),
+                    None => unsafe { self.lockstep_avx512(v, arm, &laws) }.concat(),
+                }
             }
             (Simd::Avx2 | Simd::Avx512, 4) => {
                 let v = lanes::Avx2::new()?;
                 let laws = [four(0)?];
-                unsafe { self.lockstep_avx2(v, arm, &laws) }.concat()
+                match rig {
+                    Some(rp) => unsafe { self.lockstep_rig_avx2(v, arm, rp, &laws) }.concat(),
+                    None => unsafe { self.lockstep_avx2(v, arm, &laws) }.concat(),
+                }
             }
             (Simd::Avx2, 8) => {
                 let v = lanes::Avx2::new()?;
                 let laws = [four(0)?, four(1)?];
-                unsafe { self.lockstep_avx2(v, arm, &laws) }.concat()
+                match rig {
+                    Some(rp) => unsafe { self.lockstep_rig_avx2(v, arm, rp, &laws) }.concat(),
+                    None => unsafe { self.lockstep_avx2(v, arm, &laws) }.concat(),
+                }
             }
             _ => return None,
         };

@@ -3,6 +3,9 @@
 //! held as one vector, operation for operation, so the bits are the same (tested against
 //! the scalar simulator).
 //!
+//! With a rig (`lockstep_rig_v`), the dynamics stages and the laws run in vectors and the
+//! rig's per-sample work lane by lane in the scalar code of the 2-DOF rig loop.
+//!
 //! Everything below the `#[target_feature]` entries is `#[inline(always)]` and free of
 //! closures, so the whole step compiles with the instruction set and each vector method
 //! becomes one instruction.
@@ -10,6 +13,8 @@
 use super::{mask_diverged, BatchPlan, LawV, Ref};
 use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes};
 use crate::metrics::{Metrics, MetricsAccV};
+use crate::rig::PositionSource;
+use crate::sim::rig_loop::{RigLanes, RigNoise, RigPlan, Sampler};
 use crate::sim::{SimError, SATURATION_TOLERANCE};
 use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
 use robot::fastmath::{sin_cos2_near_v, sin_cos2_v};
@@ -330,4 +335,229 @@ fn arrays<V: Vf64<K>, const K: usize, const M: usize>(x: &[V; M]) -> [[f64; K]; 
         *o = xi.to_array();
     }
     out
+}
+
+/// The torques of every stage of a step, `[stage][joint]`, per group.
+type StageTaus<V, const G: usize> = [[[V; 2]; 6]; G];
+
+impl<P: RobotModel<2>> BatchPlan<'_, P> {
+    /// [`BatchPlan::lockstep_rig_v`] compiled with AVX2: `G` groups of four lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn lockstep_rig_avx2<const G: usize>(
+        &self,
+        v: Avx2,
+        arm: &TwoLinkArm,
+        rp: &RigPlan<2>,
+        laws: &[LawV<'_, 4>; G],
+    ) -> Out<4, G> {
+        self.lockstep_rig_v(v, arm, rp, laws)
+    }
+
+    /// [`BatchPlan::lockstep_rig_v`] compiled with AVX-512: `G` groups of eight lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx512f,avx2")]
+    pub(super) unsafe fn lockstep_rig_avx512<const G: usize>(
+        &self,
+        v: Avx512,
+        arm: &TwoLinkArm,
+        rp: &RigPlan<2>,
+        laws: &[LawV<'_, 8>; G],
+    ) -> Out<8, G> {
+        self.lockstep_rig_v(v, arm, rp, laws)
+    }
+
+    /// The metrics of `G` groups of K lanes with the plan's rig `rp`, equal to the portable
+    /// `lockstep_rig::<K>` of each group (and so to [`crate::SimPlan::metrics`] per law):
+    /// the laws and the dynamics stages in vectors, the rig's per-sample work lane by lane
+    /// ([`RigLanes`], one per group, one noise stream for all).
+    #[inline(always)]
+    fn lockstep_rig_v<T: Isa<K>, const K: usize, const G: usize>(
+        &self,
+        v: T,
+        arm: &TwoLinkArm,
+        rp: &RigPlan<2>,
+        laws: &[LawV<'_, K>; G],
+    ) -> Out<K, G> {
+        let (h, n, w, lim, y0) = self.loop_params();
+        let hold = self.plan.hold().max(1);
+        let qd0 = self.plan.config().qd0;
+        let start: Yv<T::V> = [
+            v.splat(y0[0]),
+            v.splat(y0[1]),
+            v.splat(y0[2]),
+            v.splat(y0[3]),
+        ];
+        let mut y = [start; G];
+        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss).with_increments(hold as u64); G];
+        let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
+        let mut live = K * G;
+        let all = (1_u32 << K) - 1;
+        let zero = v.splat(0.0);
+        let mut noise = RigNoise::new(&rp.rig);
+        let mut rig: [RigLanes<'_, 2, K>; G] =
+            std::array::from_fn(|_| RigLanes::new(rp, hold as f64 * h, &qd0));
+        let mut sampler = Sampler::new(hold);
+        let measured = rp.rig.metrics_from == PositionSource::Measured;
+        let decay = rp.decay();
+        let mut taus: StageTaus<T::V, G> = [[[zero; 2]; 6]; G];
+        for k in 0..=n {
+            let r0 = &self.refs[k * 5];
+            let nz = noise.draw();
+            let due = sampler.due();
+            for g in 0..G {
+                let rg = &mut rig[g];
+                let ym = rg.measure(&arrays(&[y[g][0], y[g][1]]), &nz);
+                if due {
+                    let (e, ed) = rg.errors(k == 0, r0, &ym, &arrays(&[y[g][2], y[g][3]]));
+                    let fb = feedback(
+                        v,
+                        &laws[g],
+                        [v.load(&e[0]), v.load(&e[1])],
+                        [v.load(&ed[0]), v.load(&ed[1])],
+                    );
+                    let u = [
+                        fb[0].add(v.splat(r0.ff[0])).to_array(),
+                        fb[1].add(v.splat(r0.ff[1])).to_array(),
+                    ];
+                    rg.command(k, &u, &lim);
+                }
+                rg.apply(k);
+                // `RigLanes::torque` of every stage, in vectors.
+                let ap = [v.load(&rg.applied[0]), v.load(&rg.applied[1])];
+                let ac = [v.load(&rg.act()[0]), v.load(&rg.act()[1])];
+                for s in 0..6 {
+                    for j in 0..2 {
+                        let d = v.splat(decay[s][j]);
+                        taus[g][s][j] = clip(v, ap[j].add(ac[j].sub(ap[j]).mul(d)), lim[j]);
+                    }
+                }
+                let qm = if measured {
+                    [v.load(&ym[0]), v.load(&ym[1])]
+                } else {
+                    [y[g][0], y[g][1]]
+                };
+                let sat = [mask(v, &rg.applied_sat[0]), mask(v, &rg.applied_sat[1])];
+                observe_rig(v, &mut acc[g], r0, qm, taus[g][0], sat);
+            }
+            if k == n {
+                break;
+            }
+            y = self.step_rig_v(v, arm, &w, &y, &taus);
+            for (g, rg) in rig.iter_mut().enumerate() {
+                rg.advance();
+                // Every lane finite iff sum - sum == 0 (inf - inf and NaN are NaN).
+                let yg = &mut y[g];
+                let sum = yg[0].add(yg[1]).add(yg[2]).add(yg[3]);
+                if sum.sub(sum).eq(zero).bits() != all {
+                    let mut ya = arrays(yg);
+                    mask_diverged(&mut ya, y0, &mut err[g], &mut live, (k + 1) as f64 * h);
+                    for (yi, a) in yg.iter_mut().zip(&ya) {
+                        *yi = v.load(a);
+                    }
+                }
+            }
+            if live == 0 {
+                break;
+            }
+        }
+        std::array::from_fn(|g| {
+            std::array::from_fn(|l| match err[g][l].take() {
+                Some(e) => Err(e),
+                None => Ok(acc[g].finish(l)),
+            })
+        })
+    }
+
+    /// One DP5 step of every group from `y` at t_k with the stage torques `taus` (the
+    /// portable rig step, group after group at each stage).
+    #[inline(always)]
+    fn step_rig_v<T: Isa<K>, const K: usize, const G: usize>(
+        &self,
+        v: T,
+        arm: &TwoLinkArm,
+        w: &Dp5Weights,
+        y: &[Yv<T::V>; G],
+        taus: &StageTaus<T::V, G>,
+    ) -> [Yv<T::V>; G] {
+        let z = v.splat(0.0);
+        let mut sc0 = [([z; 2], [z; 2]); G];
+        let mut k1 = [[z; 4]; G];
+        for g in 0..G {
+            sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
+            let a = arm.accel_v(v, sc0[g], [y[g][2], y[g][3]], taus[g][0]);
+            k1[g] = [y[g][2], y[g][3], a[0], a[1]];
+        }
+        let mut slopes = RigStagesV {
+            arm,
+            taus,
+            y0: y,
+            sc0: &sc0,
+        };
+        dp5_step(w, &Groups { v, y: *y }, &Groups { v, y: k1 }, &mut slopes).y
+    }
+}
+
+/// The stages 2..=6 of one step of every group with the rig's stage torques (angles near
+/// those of the step's start `y0`).
+struct RigStagesV<'s, T: Isa<K>, const K: usize, const G: usize> {
+    arm: &'s TwoLinkArm,
+    taus: &'s StageTaus<T::V, G>,
+    y0: &'s [Yv<T::V>; G],
+    sc0: &'s [Scv<T::V>; G],
+}
+
+impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
+    for RigStagesV<'_, T, K, G>
+{
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
+    fn slope(&mut self, i: usize, y: &Groups<T, K, G>) -> Groups<T, K, G> {
+        let v = y.v;
+        let mut out = y.y;
+        for g in 0..G {
+            let yg = &y.y[g];
+            let y0 = &self.y0[g];
+            let sc = sin_cos2_near_v(v, [yg[0], yg[1]], [y0[0], y0[1]], self.sc0[g]);
+            let a = self.arm.accel_v(v, sc, [yg[2], yg[3]], self.taus[g][i]);
+            out[g] = [yg[2], yg[3], a[0], a[1]];
+        }
+        Groups { v, y: out }
+    }
+}
+
+/// Pushes sample k of the K lanes with a rig: the error of the positions `qm` the metrics
+/// use (rad), the applied torques (N m), the applied command's saturation `sat` (the
+/// portable `observe_rig`).
+#[inline(always)]
+fn observe_rig<T: Isa<K>, const K: usize>(
+    v: T,
+    acc: &mut MetricsAccV<T, K>,
+    r0: &Ref,
+    qm: [T::V; 2],
+    tau: [T::V; 2],
+    sat: [T::M; 2],
+) {
+    let deg = v.splat(1.0f64.to_degrees());
+    let e = [
+        v.splat(r0.q[0]).sub(qm[0]).mul(deg),
+        v.splat(r0.q[1]).sub(qm[1]).mul(deg),
+    ];
+    acc.push(v, e, tau, sat);
+}
+
+/// The mask of the lanes where `b` holds.
+#[inline(always)]
+fn mask<T: Isa<K>, const K: usize>(v: T, b: &[bool; K]) -> T::M {
+    let mut ones = [0.0; K];
+    for l in 0..K {
+        if b[l] {
+            ones[l] = 1.0;
+        }
+    }
+    v.load(&ones).gt(v.splat(0.0))
 }

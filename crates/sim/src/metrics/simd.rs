@@ -4,6 +4,9 @@
 //! scalar accumulator (tested through the simulator). The rise time, found once per lane,
 //! is computed lane by lane in scalar code.
 //!
+//! With a rig it also accumulates the torque increments between controller samples
+//! (`MetricsAcc::with_increments`), in the same operations.
+//!
 //! A lane whose simulation diverged keeps being updated with its dummy state; its figures
 //! are never read (the lane's result is the error). Lanes with e0 = 0 likewise update
 //! fields that `JointAcc::finish` ignores for them.
@@ -163,6 +166,15 @@ pub(crate) struct MetricsAccV<T: Isa<K>, const K: usize> {
     k_ss: u64,
     n: u64,
     n_ss: u64,
+    /// Controller samples every this many logged samples (0: no increment figure).
+    every: u64,
+    /// Samples until the next controller sample.
+    left: u64,
+    /// Torque at the last controller sample, the sums of squared increments (N m, N m^2)
+    /// per joint, and their count.
+    last_tau: [T::V; 2],
+    sum_d2: [T::V; 2],
+    n_d: u64,
 }
 
 impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
@@ -175,7 +187,20 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
             k_ss,
             n: 0,
             n_ss: 0,
+            every: 0,
+            left: 0,
+            last_tau: [v.splat(0.0); 2],
+            sum_d2: [v.splat(0.0); 2],
+            n_d: 0,
         }
+    }
+
+    /// Also accumulates the torque increments between controller samples every `every`
+    /// (>= 1) logged samples (`MetricsAcc::with_increments`).
+    #[inline(always)]
+    pub(crate) fn with_increments(mut self, every: u64) -> Self {
+        self.every = every.max(1);
+        self
     }
 
     /// Sample k of every lane: errors in deg, applied torques in N m, whether each joint's
@@ -188,6 +213,20 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
         for i in 0..2 {
             self.joints[i].push(v, k == 0, ss, t, self.h, e_deg[i], tau[i], sat[i]);
         }
+        if self.every > 0 {
+            let due = self.left == 0;
+            self.left = if due { self.every - 1 } else { self.left - 1 };
+            if due {
+                if k > 0 {
+                    for ((s, t), l) in self.sum_d2.iter_mut().zip(tau).zip(self.last_tau) {
+                        let d = t.sub(l);
+                        *s = s.add(d.mul(d));
+                    }
+                    self.n_d += 1;
+                }
+                self.last_tau = tau;
+            }
+        }
         self.n += 1;
         self.n_ss += u64::from(ss);
     }
@@ -198,7 +237,18 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
             joints: self
                 .joints
                 .iter()
-                .map(|j| j.lane(l).finish(self.n, self.n_ss))
+                .enumerate()
+                .map(|(i, j)| {
+                    let mut m = j.lane(l).finish(self.n, self.n_ss);
+                    if self.every > 0 {
+                        m.rms_torque_increment_nm = Some(if self.n_d == 0 {
+                            0.0
+                        } else {
+                            (self.sum_d2[i].to_array()[l] / self.n_d as f64).sqrt()
+                        });
+                    }
+                    m
+                })
                 .collect(),
         }
     }
