@@ -1,7 +1,8 @@
 //! Shared setup of the benches: the paper's scenario and controllers (docs/model.md §1.1, docs/trajectory.md §2, docs/paper-values.md §6, docs/simulation.md §7).
 
 use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
-use sim::{PdFf, SfcFf, SimConfig, SimError, SimPlan};
+use sim::rig::{Encoder, Rounding, VelocityEstimator};
+use sim::{ControllerMode, PdFf, Rig, SfcFf, SimConfig, SimError, SimPlan};
 
 /// The paper's scenario; `coulomb` switches Coulomb friction in the plant.
 pub fn paper_plan(coulomb: bool) -> SimPlan<TwoLinkArm, 2> {
@@ -53,4 +54,40 @@ pub fn paper_pd() -> PdFf<2> {
         Vector::<2>::new(70.7137, 9.5283),
         Vector::<2>::new(16.1162, 4.377),
     )
+}
+
+/// The rig of fixtures/paper-rig/scenario.json (docs/rig.md §9.3): encoders of 1,024,000 and
+/// 655,360 counts per revolution (floor), filtered-difference velocities with w_c = 200
+/// rad/s, no delay, metrics from the measured positions.
+pub fn paper_rig() -> Rig<2> {
+    let mut rig = Rig::<2>::default();
+    for (j, counts) in rig.joints.iter_mut().zip([1_024_000, 655_360]) {
+        j.encoder = Some(Encoder {
+            counts_per_rev: counts,
+            rounding: Rounding::Floor,
+        });
+        j.velocity = VelocityEstimator::FilteredDifference {
+            cutoff_rad_s: 200.0,
+        };
+    }
+    rig
+}
+
+/// The paper rig's scenario (fixtures/paper-rig/scenario.json) with `rig`: the paper's arm
+/// with joint-1 Coulomb 17.925 N m, the nominal model for the feedforward, the paper's
+/// trajectory and protocol with the controller sampled every 2.5 ms (one step).
+pub fn paper_rig_plan(rig: Rig<2>) -> SimPlan<TwoLinkArm, 2> {
+    let mut p = TwoLinkParams::paper();
+    p.fc[0] = 17.925;
+    SimPlan::new(
+        TwoLinkArm::new(p),
+        Box::new(TwoLinkArm::new(TwoLinkParams::paper())),
+        Box::new(ExpSine::paper()),
+        SimConfig {
+            mode: ControllerMode::Sampled { period: 2.5e-3 },
+            ..SimConfig::paper()
+        },
+    )
+    .and_then(|plan| plan.with_rig(rig))
+    .expect("paper rig scenario")
 }
