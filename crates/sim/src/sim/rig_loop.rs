@@ -411,7 +411,8 @@ impl<'a, const N: usize, const K: usize> RigLanes<'a, N, K> {
             vel: std::array::from_fn(|i| {
                 [VelocityState::new(&rp.rig.joints[i].velocity, ts, qd0[i]); K]
             }),
-            line: VecDeque::with_capacity(rp.delay_steps + 2),
+            // At most delay_steps / hold + 1 in flight; a long delay grows the line.
+            line: VecDeque::with_capacity(rp.delay_steps.min(64) + 2),
             applied: [[0.0; K]; N],
             applied_sat: [[false; K]; N],
             act: [[0.0; K]; N],
