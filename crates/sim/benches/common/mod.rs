@@ -59,6 +59,7 @@ pub fn paper_pd() -> PdFf<2> {
 /// The rig of fixtures/paper-rig/scenario.json (docs/rig.md §9.3): encoders of 1,024,000 and
 /// 655,360 counts per revolution (floor), filtered-difference velocities with w_c = 200
 /// rad/s, no delay, metrics from the measured positions.
+#[allow(dead_code)] // the rig benches only
 pub fn paper_rig() -> Rig<2> {
     let mut rig = Rig::<2>::default();
     for (j, counts) in rig.joints.iter_mut().zip([1_024_000, 655_360]) {
@@ -76,6 +77,7 @@ pub fn paper_rig() -> Rig<2> {
 /// The paper rig's scenario (fixtures/paper-rig/scenario.json) with `rig`: the paper's arm
 /// with joint-1 Coulomb 17.925 N m, the nominal model for the feedforward, the paper's
 /// trajectory and protocol with the controller sampled every 2.5 ms (one step).
+#[allow(dead_code)] // the rig benches only
 pub fn paper_rig_plan(rig: Rig<2>) -> SimPlan<TwoLinkArm, 2> {
     let mut p = TwoLinkParams::paper();
     p.fc[0] = 17.925;
