@@ -934,3 +934,50 @@ fn dynamics_with_overflowing_terms_is_a_diverged_evaluation() {
     assert_eq!(o.code, 1, "{}", o.stderr);
     assert!(o.stdout.is_empty(), "{}", o.stdout);
 }
+
+#[test]
+fn the_adaptive_step_budget_is_a_scenario_setting() {
+    // A budget of 50 steps cannot cover 10 s with rtol 1e-8: the run gives up at once and
+    // says which setting raises the budget; a budget of 0 is refused at load.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(fixture("scenario.json")).unwrap();
+    let with = |budget: &str| {
+        text.replace(
+            r#""kind": "dp5""#,
+            &format!(r#""kind": "dp45", "rtol": 1e-8, "atol": 1e-10, "h_min_s": 1e-9, "max_steps": {budget}"#),
+        )
+    };
+    let small = tmp.path().join("small.json");
+    std::fs::write(&small, with("50")).unwrap();
+    let ctrl = fixture("sfc-ff.json");
+    let o = run_bin(
+        &[
+            "simulate",
+            "--controller",
+            ctrl.to_str().unwrap(),
+            "--scenario",
+            small.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 1, "{}", o.stderr);
+    assert!(o.stderr.contains("budget of 50 steps"), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("simulation.integrator.max_steps"),
+        "{}",
+        o.stderr
+    );
+    let zero = tmp.path().join("zero.json");
+    std::fs::write(&zero, with("0")).unwrap();
+    let o = run_bin(
+        &[
+            "simulate",
+            "--controller",
+            ctrl.to_str().unwrap(),
+            "--scenario",
+            zero.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_refused(&o, &["simulation.integrator.max_steps", "at least 1"]);
+}

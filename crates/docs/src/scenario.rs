@@ -223,6 +223,10 @@ pub enum IntegratorDoc {
         atol: f64,
         /// Smallest step before the run is abandoned, s.
         h_min_s: f64,
+        /// Budget of accepted plus rejected steps over the whole run (default
+        /// `sim::integrator::MAX_ADAPTIVE_STEPS`, 2,000,000).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        max_steps: Option<u64>,
     },
 }
 
@@ -612,6 +616,7 @@ fn sim_config<const N: usize>(source: &str, doc: &ScenarioDoc) -> Result<SimConf
             rtol,
             atol,
             h_min_s,
+            ..
         } => IntegratorKind::Dp45 {
             rtol: positive(source, "simulation.integrator.rtol", rtol)?,
             atol: positive(source, "simulation.integrator.atol", atol)?,
@@ -646,6 +651,14 @@ fn plan<P: RobotModel<N>, const N: usize>(
     let traj = trajectory::<N>(source, &doc.trajectory)?;
     let config = sim_config::<N>(source, doc)?;
     let mut plan = SimPlan::new(plant, ctrl, traj, config).map_err(|e| sim_error(source, e))?;
+    if let IntegratorDoc::Dp45 {
+        max_steps: Some(n), ..
+    } = doc.simulation.integrator
+    {
+        plan = plan
+            .with_adaptive_budget(n)
+            .map_err(|e| sim_error(source, e))?;
+    }
     if let Some(r) = &doc.rig {
         let rig = Rig {
             delay_samples: r.delay_samples,
@@ -830,6 +843,7 @@ fn sim_error(source: &str, e: SimError) -> DocError {
                 "integrator.rtol" => "simulation.integrator.rtol",
                 "integrator.atol" => "simulation.integrator.atol",
                 "integrator.h_min" => "simulation.integrator.h_min_s",
+                "integrator.max_steps" => "simulation.integrator.max_steps",
                 "mode" | "period" => "simulation.controller_mode",
                 "integrator" | "rtol" | "atol" | "h_min" => "simulation.integrator",
                 other => other,

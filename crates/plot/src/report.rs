@@ -312,6 +312,7 @@ pub fn scenario_section(page: &mut Page, sc: &LoadedScenario) {
                 rtol,
                 atol,
                 h_min_s,
+                ..
             } => {
                 format!("adaptive Dormand-Prince 4(5), rtol {rtol}, atol {atol}, h_min {h_min_s} s")
             }

@@ -310,6 +310,9 @@ pub struct Tolerances {
     pub atol: f64,
     /// Smallest step size accepted before giving up, s.
     pub h_min: f64,
+    /// Budget of accepted plus rejected steps over the whole run ([`MAX_ADAPTIVE_STEPS`] by
+    /// default); beyond it [`advance_adaptive`] gives up.
+    pub max_steps: u64,
 }
 
 /// Counters of an adaptive integration.
@@ -331,13 +334,14 @@ pub struct StepCollapse {
     pub t: f64,
     /// The rejected step size, s.
     pub h: f64,
-    /// True when the run gave up because it used [`MAX_ADAPTIVE_STEPS`] steps (a crawl, e.g.
+    /// True when the run gave up because it used its step budget ([`Tolerances::max_steps`]) (a crawl, e.g.
     /// the sgn(q') chatter of a sticking joint with a tiny `h_min`), not because h < h_min.
     pub budget_exhausted: bool,
 }
 
-/// Budget of accepted plus rejected adaptive steps for one whole simulation (about a second
-/// of work for the 2-DOF arm); beyond it [`advance_adaptive`] gives up instead of crawling.
+/// Default budget of accepted plus rejected adaptive steps for one whole simulation (about a
+/// second of work for the 2-DOF arm); beyond it [`advance_adaptive`] gives up instead of
+/// crawling. A scenario may set another (`simulation.integrator.max_steps`).
 pub const MAX_ADAPTIVE_STEPS: u64 = 2_000_000;
 
 /// Advances `y` from `t0` to exactly `t1` (the span argument) with the FSAL pair `tab` (e.g.
@@ -367,7 +371,7 @@ pub fn advance_adaptive<T: OdeState, const S: usize>(
         if remaining <= 0.0 {
             return Ok((y, k1));
         }
-        if stats.accepted + stats.rejected >= MAX_ADAPTIVE_STEPS {
+        if stats.accepted + stats.rejected >= tol.max_steps {
             return Err(StepCollapse {
                 t,
                 h: *h,
@@ -491,6 +495,7 @@ mod tests {
             rtol: 1e-10,
             atol: 1e-12,
             h_min: 1e-12,
+            max_steps: MAX_ADAPTIVE_STEPS,
         };
         let mut h = 0.1;
         let mut stats = AdaptiveStats::default();
@@ -518,6 +523,7 @@ mod tests {
             rtol: 1e-12,
             atol: 1e-14,
             h_min: 1e-6,
+            max_steps: MAX_ADAPTIVE_STEPS,
         };
         let mut h = 0.01;
         let mut stats = AdaptiveStats::default();

@@ -129,12 +129,13 @@ pub enum SimError {
         /// The last rejected step size, s.
         h: f64,
     },
-    /// The adaptive integrator used its whole step budget
-    /// ([`crate::integrator::MAX_ADAPTIVE_STEPS`]) before the end of the run.
+    /// The adaptive integrator used its whole step budget (by default
+    /// [`crate::integrator::MAX_ADAPTIVE_STEPS`]) before the end of the run.
     #[error(
-        "adaptive integrator gave up at t = {t} s after {steps} steps (step size {h:e} s): the \
-         solution crawls, typically at Coulomb friction's discontinuity while a joint sticks; \
-         raise h_min, loosen rtol/atol or use a fixed-step integrator (dp5)"
+        "adaptive integrator gave up at t = {t} s after its budget of {steps} steps (step size \
+         {h:e} s): the solution crawls, typically at Coulomb friction's discontinuity while a \
+         joint sticks; raise h_min_s, loosen rtol/atol, use a fixed-step integrator (dp5), or \
+         raise the budget (scenario: simulation.integrator.max_steps)"
     )]
     StepBudgetExceeded {
         /// Time reached, s.
@@ -220,6 +221,8 @@ pub struct SimPlan<P: RobotModel<N>, const N: usize> {
     rig: Option<rig_loop::RigPlan<N>>,
     /// The rig's friction laws, added to the plant's wherever its slope is computed.
     friction: Option<[Option<Friction>; N]>,
+    /// Step budget of the adaptive integrator ([`SimPlan::with_adaptive_budget`]).
+    adaptive_budget: u64,
 }
 
 pub(crate) mod rig_loop;
@@ -422,7 +425,21 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             slot,
             rig: None,
             friction: None,
+            adaptive_budget: crate::integrator::MAX_ADAPTIVE_STEPS,
         })
+    }
+
+    /// This plan with a budget of `steps` (accepted plus rejected, >= 1) for the adaptive
+    /// integrator over the whole run, instead of [`crate::integrator::MAX_ADAPTIVE_STEPS`].
+    pub fn with_adaptive_budget(mut self, steps: u64) -> Result<Self, SimError> {
+        if steps == 0 {
+            return Err(invalid(
+                "integrator.max_steps",
+                "must be at least 1 step".into(),
+            ));
+        }
+        self.adaptive_budget = steps;
+        Ok(self)
     }
 
     /// This plan with the sensing, actuation and friction of `rig` between the control law
@@ -676,7 +693,17 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             IntegratorKind::Dp5 => self.simulate_fixed(Fixed::Dp5, c, observe),
             IntegratorKind::Rk4 => self.simulate_fixed(Fixed::Rk4, c, observe),
             IntegratorKind::Dp45 { rtol, atol, h_min } => {
-                self.simulate_adaptive(Tolerances { rtol, atol, h_min }, c, observe)
+                let max_steps = self.adaptive_budget;
+                self.simulate_adaptive(
+                    Tolerances {
+                        rtol,
+                        atol,
+                        h_min,
+                        max_steps,
+                    },
+                    c,
+                    observe,
+                )
             }
         }
     }

@@ -170,9 +170,10 @@ struct Lockstep<'a> {
 
 // TODO(lockstep): one batch entry point
 /// The lockstep batch costs of `plan` under `encoding` and `cost`, if the plan has a
-/// lockstep simulator. Today `plant` has one for the 2-DOF arm only
-/// ([`BatchPlan`]`<TwoLinkArm>`: DP5, continuous controller), so only `two_link_arm` plans
-/// get one, picked out by type here; every other plan is simulated once per genome. This is
+/// lockstep simulator. Today `sim` has one for the 2-DOF arm only
+/// ([`BatchPlan`]`<TwoLinkArm>`: DP5, a continuous controller or a sampled one with a rig
+/// without friction laws), so only `two_link_arm` plans get one, picked out by type here;
+/// every other plan is simulated once per genome. This is
 /// the one place the tuning problems know about it: to be replaced by the plan's own batch
 /// entry point for any model and DOF.
 fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
