@@ -285,3 +285,44 @@ fn robustness_needs_perturbations_and_warns_on_the_tuning_seed() {
     assert!(o.stderr.contains("not held-out"), "{}", o.stderr);
     assert!(o.stdout.contains("p90"), "{}", o.stdout);
 }
+
+#[test]
+fn the_shipped_paper_rig_designs_reproduce_byte_for_byte() {
+    // The README's commands, run from the repository root into a temporary directory: every
+    // file equals the one in fixtures/paper-rig/ (the provenance records the relative paths).
+    let tmp = tempfile::tempdir().unwrap();
+    for kind in ["nominal", "robust"] {
+        let out = tmp.path().join(kind);
+        let o = support::run_cmd(
+            {
+                let mut c = support::bin();
+                c.current_dir(root()).args([
+                    "tune",
+                    "--scenario",
+                    "fixtures/paper-rig/scenario.json",
+                    "--tuning",
+                    &format!("fixtures/paper-rig/tuning-{kind}.json"),
+                    "--quiet",
+                    "--out",
+                    path(&out),
+                ]);
+                c
+            },
+            None,
+        );
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        for f in [
+            "sfc-ff.json",
+            "pd-ff.json",
+            "history-sfc.csv",
+            "history-pd.csv",
+        ] {
+            let want = std::fs::read(root().join("fixtures/paper-rig").join(kind).join(f)).unwrap();
+            let got = std::fs::read(out.join(f)).unwrap();
+            assert!(
+                got == want,
+                "fixtures/paper-rig/{kind}/{f} differs from a rerun"
+            );
+        }
+    }
+}

@@ -68,6 +68,9 @@ run simulate-paper-dh -- simulate --controller $P/sfc-ff.json --scenario fixture
 run compare-paper -- compare $P/sfc-ff.json $P/pd-ff-ga.json $P/pd-ff-retuned.json
 run compare-json-plot -- compare $P/sfc-ff.json $P/pd-ff-ga.json --json @OUT@/cmp.json --plot @OUT@/figs
 run compare-puma -- compare $U/sfc-ff.json $U/pd-ff.json --scenario $U/scenario.json
+run compare-paper-rig -- compare $P/sfc-ff.json $P/pd-ff-ga.json $P/pd-ff-retuned.json --scenario fixtures/paper-rig/scenario.json
+run simulate-paper-rig-json -- simulate --controller $P/sfc-ff.json --scenario fixtures/paper-rig/scenario.json --json -
+run robustness-paper-rig -- robustness --controller $P/sfc-ff.json --controller $P/pd-ff-ga.json --scenario fixtures/paper-rig/scenario.json --tuning fixtures/paper-rig/tuning-robust.json --variants 8 --seed 1000 --json @OUT@/rob.json --plot @OUT@/figs
 # eval
 run eval-j1 --stdin "$work/eval-points.txt" -- eval --controller $P/sfc-ff.json --joint 1
 run eval-j2 --stdin "$work/eval-points.txt" -- eval --controller $P/sfc-ff.json --joint 2

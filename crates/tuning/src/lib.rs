@@ -869,8 +869,6 @@ impl TuneRun {
             "metrics": score.metrics.clone().unwrap_or_default(),
             "inert_parameters": inert,
             "joint_only": self.focus.as_ref().map(|f| f.joint + 1),
-            "base_seeded": self.focus.as_ref().map(|_| self.base_genome().is_some()),
-            "initial_seeded": self.initial.is_some().then_some(true),
             "parameters_at_bounds": near_bounds,
             "gains": gains.map(|(kp, kv)| json!({
                 "kind": match self.kind {
@@ -881,6 +879,12 @@ impl TuneRun {
                 "kv_nm_s_rad": kv,
             })),
         });
+        if let (Some(_), Some(obj)) = (&self.focus, v.as_object_mut()) {
+            obj.insert("base_seeded".into(), self.base_genome().is_some().into());
+        }
+        if let (Some(_), Some(obj)) = (&self.initial, v.as_object_mut()) {
+            obj.insert("initial_seeded".into(), true.into());
+        }
         if let (Some(r), Some(obj)) = (&self.robust, v.as_object_mut()) {
             // `cost` above is the nominal scenario's; the GA minimised the aggregate.
             obj.insert(
