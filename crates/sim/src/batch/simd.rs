@@ -86,8 +86,6 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss); G];
         let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
         let mut live = K * G;
-        let all = (1_u32 << K) - 1;
-        let zero = v.splat(0.0);
         for k in 0..=n {
             if k == n {
                 let r0 = &self.refs[k * 5];
@@ -104,27 +102,13 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             }
             y = yn;
             for g in 0..G {
-                // Every lane finite iff sum - sum == 0 (inf - inf and NaN are NaN).
-                let yg = &mut y[g];
-                let sum = yg[0].add(yg[1]).add(yg[2]).add(yg[3]);
-                if sum.sub(sum).eq(zero).bits() != all {
-                    let mut ya = arrays(yg);
-                    mask_diverged(&mut ya, y0, &mut err[g], &mut live, (k + 1) as f64 * h);
-                    for (yi, a) in yg.iter_mut().zip(&ya) {
-                        *yi = v.load(a);
-                    }
-                }
+                mask_diverged_v(v, &mut y[g], y0, &mut err[g], &mut live, (k + 1) as f64 * h);
             }
             if live == 0 {
                 break;
             }
         }
-        std::array::from_fn(|g| {
-            std::array::from_fn(|l| match err[g][l].take() {
-                Some(e) => Err(e),
-                None => Ok(acc[g].finish(l)),
-            })
-        })
+        finish_groups(&mut err, &acc)
     }
 
     /// One DP5 step of every group from `y` at t_k (the portable `step`, group after group
@@ -327,6 +311,41 @@ fn clip<T: Isa<K>, const K: usize>(v: T, u: T::V, lim: f64) -> T::V {
     v.select(t.gt(hi), hi, t)
 }
 
+/// [`mask_diverged`] on one group of vectors, tested without leaving the registers first:
+/// every lane is finite iff `sum - sum == 0` (inf - inf and NaN are NaN).
+#[inline(always)]
+fn mask_diverged_v<T: Isa<K>, const K: usize>(
+    v: T,
+    yg: &mut Yv<T::V>,
+    y0: [f64; 4],
+    err: &mut [Option<SimError>; K],
+    live: &mut usize,
+    t: f64,
+) {
+    let all = (1_u32 << K) - 1;
+    let sum = yg[0].add(yg[1]).add(yg[2]).add(yg[3]);
+    if sum.sub(sum).eq(v.splat(0.0)).bits() != all {
+        let mut ya = arrays(yg);
+        mask_diverged(&mut ya, y0, err, live, t);
+        for (yi, a) in yg.iter_mut().zip(&ya) {
+            *yi = v.load(a);
+        }
+    }
+}
+
+/// Every lane's result: its divergence, else its metrics.
+fn finish_groups<T: Isa<K>, const K: usize, const G: usize>(
+    err: &mut [[Option<SimError>; K]; G],
+    acc: &[MetricsAccV<T, K>; G],
+) -> Out<K, G> {
+    std::array::from_fn(|g| {
+        std::array::from_fn(|l| match err[g][l].take() {
+            Some(e) => Err(e),
+            None => Ok(acc[g].finish(l)),
+        })
+    })
+}
+
 /// The lanes of `x` as `[component][lane]` arrays.
 #[inline(always)]
 fn arrays<V: Vf64<K>, const K: usize, const M: usize>(x: &[V; M]) -> [[f64; K]; M] {
@@ -396,7 +415,6 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss).with_increments(hold as u64); G];
         let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
         let mut live = K * G;
-        let all = (1_u32 << K) - 1;
         let zero = v.splat(0.0);
         let mut noise = RigNoise::new(&rp.rig);
         let mut rig: [RigLanes<'_, 2, K>; G] =
@@ -450,27 +468,13 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             y = self.step_rig_v(v, arm, &w, &y, &taus);
             for (g, rg) in rig.iter_mut().enumerate() {
                 rg.advance();
-                // Every lane finite iff sum - sum == 0 (inf - inf and NaN are NaN).
-                let yg = &mut y[g];
-                let sum = yg[0].add(yg[1]).add(yg[2]).add(yg[3]);
-                if sum.sub(sum).eq(zero).bits() != all {
-                    let mut ya = arrays(yg);
-                    mask_diverged(&mut ya, y0, &mut err[g], &mut live, (k + 1) as f64 * h);
-                    for (yi, a) in yg.iter_mut().zip(&ya) {
-                        *yi = v.load(a);
-                    }
-                }
+                mask_diverged_v(v, &mut y[g], y0, &mut err[g], &mut live, (k + 1) as f64 * h);
             }
             if live == 0 {
                 break;
             }
         }
-        std::array::from_fn(|g| {
-            std::array::from_fn(|l| match err[g][l].take() {
-                Some(e) => Err(e),
-                None => Ok(acc[g].finish(l)),
-            })
-        })
+        finish_groups(&mut err, &acc)
     }
 
     /// One DP5 step of every group from `y` at t_k with the stage torques `taus` (the
