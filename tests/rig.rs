@@ -28,12 +28,15 @@ fn expect_error(o: &Out, needle: &str) {
     );
 }
 
+/// An edit of a scenario document.
+type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+
 #[test]
 fn rig_errors_name_the_field() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let ctrl = root().join("fixtures/paper/sfc-ff.json");
-    let cases: Vec<(Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+    let cases: Vec<(Edit, &str)> = vec![
         (
             Box::new(|s| s["rig"]["joints"][1]["dac_bits"] = 0.into()),
             "rig.joints[1].dac_bits: must be in 1..=52, got 0",

@@ -44,8 +44,11 @@ pub struct Args {
     force: bool,
 }
 
+/// One metric of a joint, if the run has it.
+type Getter = fn(&JointMetrics) -> Option<f64>;
+
 /// The metrics whose distributions are reported, with their names in `metrics@1`.
-const METRICS: [(&str, fn(&JointMetrics) -> Option<f64>); 6] = [
+const METRICS: [(&str, Getter); 6] = [
     ("rms_error_deg", |m| Some(m.rms_error_deg)),
     ("rms_error_ss_deg", |m| Some(m.rms_error_ss_deg)),
     ("rms_torque", |m| Some(m.rms_torque)),

@@ -825,7 +825,7 @@ fn sim_error(source: &str, e: SimError) -> DocError {
             {
                 Some((j, m)) if j >= 1 && rest != "delay_samples" => DocError::new(
                     source,
-                    &format!("rig.joints[{}].{rest}", j - 1),
+                    format!("rig.joints[{}].{rest}", j - 1),
                     m.to_string(),
                 ),
                 _ => DocError::new(source, field, message),

@@ -87,7 +87,7 @@ pub fn validate_perturbations(
 ) -> Result<(), DocError> {
     for (i, p) in list.iter().enumerate() {
         let at = |f: &str| format!("{field}[{i}]{f}");
-        let err = |f: &str, m: String| Err(DocError::new(source, &at(f), m));
+        let err = |f: &str, m: String| Err(DocError::new(source, at(f), m));
         if let Some(js) = &p.joints {
             if !p.name.per_joint() {
                 return err(
@@ -288,7 +288,7 @@ pub fn variants(
         {
             return Err(DocError::new(
                 &scenario.source,
-                &format!("parameters[{i}]"),
+                format!("parameters[{i}]"),
                 format!(
                     "{} perturbs the scenario's rig, and this scenario has no `rig` section",
                     p.name.name()
