@@ -279,14 +279,15 @@ fn joint_by_joint_tuning_changes_only_that_joint() {
         base_v["joints"].as_array().unwrap(),
     );
     assert_eq!(t.len(), 6);
-    for j in 0..6 {
-        if j == 2 {
-            assert_ne!(t[j], b[j], "joint 3 was not searched");
-        } else {
-            assert_eq!(t[j], b[j], "joint {} changed", j + 1);
-        }
+    // Joint 3 keeps the base's gains unless the search found better ones: the base seeds the
+    // initial population (docs/tuning.md §8.10).
+    for j in (0..6).filter(|&j| j != 2) {
+        assert_eq!(t[j], b[j], "joint {} changed", j + 1);
     }
-    assert_eq!(tuned["provenance"]["joint_only"], 3);
+    let p = &tuned["provenance"];
+    assert_eq!(p["joint_only"], 3);
+    assert_eq!(p["base_seeded"], true);
+    assert!(p["evaluations"].as_u64().unwrap() > 1, "joint 3 was not searched");
     // The wrong kind of base, a joint out of range, --joint without --base: exit 2.
     for (extra, needle) in [
         (
