@@ -287,7 +287,10 @@ fn joint_by_joint_tuning_changes_only_that_joint() {
     let p = &tuned["provenance"];
     assert_eq!(p["joint_only"], 3);
     assert_eq!(p["base_seeded"], true);
-    assert!(p["evaluations"].as_u64().unwrap() > 1, "joint 3 was not searched");
+    assert!(
+        p["evaluations"].as_u64().unwrap() > 1,
+        "joint 3 was not searched"
+    );
     // The wrong kind of base, a joint out of range, --joint without --base: exit 2.
     for (extra, needle) in [
         (
