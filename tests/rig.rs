@@ -147,41 +147,36 @@ fn robust_tuning_errors_name_the_field() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let sc = root().join("fixtures/paper-rig/scenario.json");
+    // `tune` with `tuning` (on `scenario`, else the embedded one) into the temporary directory.
+    let tune = |tuning: &Path, scenario: Option<&Path>| {
+        let out = d.join("out");
+        let mut args = vec![
+            "tune",
+            "--tuning",
+            path(tuning),
+            "--quiet",
+            "--out",
+            path(&out),
+        ];
+        if let Some(s) = scenario {
+            args.extend(["--scenario", path(s)]);
+        }
+        run_bin(&args, None)
+    };
     let mut t = robust_tuning();
     t["robust"]["variants"] = 0.into();
-    let f = write_json(d, "a.json", &t);
-    let o = run_bin(
-        &[
-            "tune",
-            "--scenario",
-            path(&sc),
-            "--tuning",
-            path(&f),
-            "--quiet",
-        ],
-        None,
+    expect_error(
+        &tune(&write_json(d, "a.json", &t), Some(&sc)),
+        "robust.variants",
     );
-    expect_error(&o, "robust.variants");
     let mut t = robust_tuning();
     t["robust"]["parameters"][2]["relative"] = serde_json::json!([0.5, 0.1]);
-    let f = write_json(d, "b.json", &t);
-    let o = run_bin(
-        &[
-            "tune",
-            "--scenario",
-            path(&sc),
-            "--tuning",
-            path(&f),
-            "--quiet",
-        ],
-        None,
+    expect_error(
+        &tune(&write_json(d, "b.json", &t), Some(&sc)),
+        "robust.parameters[2].relative",
     );
-    expect_error(&o, "robust.parameters[2].relative");
     // Amplifier gains and delays perturb a rig: the continuous paper scenario has none.
-    let o = run_bin(
-        &["tune", "--tuning", path(&small_robust(d, 2)), "--quiet"],
-        None,
-    );
+    let o = tune(&small_robust(d, 2), None);
     expect_error(
         &o,
         "robust.parameters[3]: amplifier_gain perturbs the scenario's rig",

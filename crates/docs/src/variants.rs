@@ -192,20 +192,11 @@ fn perturb_joint(doc: &mut ScenarioDoc, p: &Perturbation, j: usize, rng: &mut Ch
             return;
         }
         ParameterName::Coulomb => {
-            // A relative draw scales the plant's level and the rig law's levels alike.
-            let f = match (&p.relative, &p.values) {
-                (Some([lo, hi]), _) => Some(1.0 + rng.gen_range(*lo..=*hi)),
-                _ => None,
-            };
-            let value = match (&p.values, f) {
-                (Some(v), None) => Some(v[rng.gen_range(0..v.len())]),
-                _ => None,
-            };
-            let apply = |x: &mut f64| match (f, value) {
-                (Some(f), _) => *x *= f,
-                (None, Some(v)) => *x = v,
-                _ => {}
-            };
+            // One draw per joint: a relative one scales the plant's level and the rig law's
+            // levels alike (the factor applied to 1), a value replaces them all.
+            let x = draw(p, 1.0, rng);
+            let relative = p.relative.is_some();
+            let apply = |v: &mut f64| *v = if relative { *v * x } else { x };
             if let Some(fc) = doc
                 .plant
                 .params

@@ -251,6 +251,10 @@ fn rig_settings_are_validated() {
             ..Rig::default()
         },
         Rig {
+            delay_samples: 1e15,
+            ..Rig::default()
+        },
+        Rig {
             joints: [
                 JointRig {
                     amplifier_gain: 0.0,
@@ -272,6 +276,7 @@ fn rig_settings_are_validated() {
         },
     ];
     let fields = [
+        "rig.delay_samples",
         "rig.delay_samples",
         "rig.delay_samples",
         "rig.amplifier_gain",

@@ -392,7 +392,11 @@ pub fn score_on<P: RobotModel<N>, const N: usize>(
 ) -> Result<Score, sfc_docs::DocError> {
     let c = doc.build::<N>(&doc.display_name())?;
     let limits = torque_limits(plan);
-    let penalty = doc_gains(doc).map_or(0.0, |(kp, kv)| cost.gain_penalty(&kp, &kv));
+    // The gains (for an SFC, built and probed once more) only when a cap needs them.
+    let penalty = match &cost.gain_cap {
+        Some(_) => doc_gains(doc).map_or(0.0, |(kp, kv)| cost.gain_penalty(&kp, &kv)),
+        None => 0.0,
+    };
     Ok(match plan.metrics(&c) {
         Ok(m) => Score {
             cost: cost.with_gain_penalty(cost.breakdown(&m.joints, &limits), penalty),

@@ -209,6 +209,17 @@ impl<const N: usize> RigPlan<N> {
                 ),
             ));
         }
+        // A command delayed beyond the run never arrives; refusing it also keeps k + delay
+        // far from overflow.
+        if delay_steps > plan.n_steps as f64 {
+            return Err(invalid(
+                "rig.delay_samples",
+                format!(
+                    "a delay of {} samples ({delay_steps} steps) is longer than the run ({} steps)",
+                    rig.delay_samples, plan.n_steps
+                ),
+            ));
+        }
         let h = cfg.step;
         let lag = |c: f64, j: usize| {
             let t = rig.joints[j].lag_time_constant_s;
@@ -262,7 +273,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         let mut rng = ChaCha8Rng::seed_from_u64(rig.noise_seed);
         // Commands in flight: (step from which it applies, command, clipped flags).
         let mut line: VecDeque<(usize, [f64; N], [bool; N])> =
-            VecDeque::with_capacity(rp.delay_steps / hold + 2);
+            VecDeque::with_capacity((rp.delay_steps / hold).min(64) + 2);
         // The actuator's input (after D/A and gain; zero until the first command arrives)
         // and its output at the start of the step.
         let mut applied = [0.0; N];
