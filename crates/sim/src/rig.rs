@@ -269,13 +269,6 @@ impl<const N: usize> Rig<N> {
     pub fn needs_sampling(&self) -> bool {
         self.delay_samples != 0.0 || self.joints.iter().any(JointRig::needs_sampling)
     }
-
-    /// Whether it measures positions (then the metrics may use them).
-    pub fn measures(&self) -> bool {
-        self.joints
-            .iter()
-            .any(|j| j.encoder.is_some() || j.offset_rad != 0.0 || j.noise_std_rad != 0.0)
-    }
 }
 
 #[cfg(test)]
