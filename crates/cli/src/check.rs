@@ -7,10 +7,10 @@
 
 use crate::common;
 use anyhow::Result;
-use sfc::analysis::{self, Analysis};
+use sfc::analysis::{self, Constants};
 use sfc::{Sfc, SfcSpec};
-use sfc_docs::{CheckDoc, ControllerBody, ControllerDoc, JointCheck, ModelParams, Violation};
-use stability::{self, NominalArm, SamplingSettings, SfcConstants};
+use sfc_docs::{CheckDoc, ControllerBody, ControllerDoc, JointCheck, Violation};
+use stability::SamplingSettings;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -127,44 +127,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
         };
         scenario_name = Some(sc.display_name());
         // Every joint is valid here, so every joint has its analysis.
-        let analyses: Vec<&Analysis> = joints.iter().filter_map(|j| j.analysis.as_ref()).collect();
-        let n = sc.dof();
-        if analyses.len() != n {
-            anyhow::bail!(
-                "{source}: joints: the controller has {} joints but the scenario's arm has {n}",
-                analyses.len()
-            );
-        }
-        let pick =
-            |f: fn(&Analysis) -> f64| -> Vec<f64> { analyses.iter().map(|a| f(a)).collect() };
-        let sfc_constants = SfcConstants::from_joints(
-            &pick(|a| a.constants.alpha.value),
-            &pick(|a| a.constants.beta.value),
-            &pick(|a| a.constants.zeta.value),
-            &pick(|a| a.constants.rho.value),
-        );
+        let constants: Vec<&Constants> = joints
+            .iter()
+            .filter_map(|j| j.analysis.as_ref().map(|a| &a.constants))
+            .collect();
         let settings = SamplingSettings {
             samples: args.samples,
             ..SamplingSettings::default()
         };
-        let nominal = match &sc.controller_params {
-            ModelParams::TwoLink(_) if sc.plan.two_link().is_none() => anyhow::bail!(
-                "{}: controller_model: a two_link_arm controller model on a {} plant is not \
-                 supported by check",
-                sc.source,
-                sc.plan.model_name()
-            ),
-            ModelParams::TwoLink(p) => NominalArm::TwoLink(p),
-            ModelParams::Chain(c) => NominalArm::Chain(c),
-        };
-        certificate = Some(sfc_docs::with_plan!(&sc.plan, |p| stability::certify(
-            nominal,
-            p.trajectory(),
-            p.config().duration,
-            &sfc_constants,
-            args.uncertainty,
-            &settings
-        ))?);
+        certificate = Some(
+            sfc_docs::certify_design(&sc, &source, &constants, args.uncertainty, &settings)
+                .map_err(|e| anyhow::anyhow!(e))?,
+        );
     }
     let certified = certificate.as_ref().map(|c| c.theorem.certified);
     let fails = !conditions_hold

@@ -30,9 +30,20 @@ macro_rules! on_plan {
 }
 pub(crate) use on_plan;
 
-/// Loads a controller definition and builds it for an `N`-joint arm.
-pub fn controller<const N: usize>(path: &Path) -> Result<(ControllerDoc, AnyController<N>)> {
+/// Loads a controller definition and builds it for the `N`-joint arm of `sc`.
+pub fn controller<const N: usize>(
+    path: &Path,
+    sc: &LoadedScenario,
+) -> Result<(ControllerDoc, AnyController<N>)> {
     let doc = sfc_docs::load_controller(path)?;
+    if doc.joints() != N {
+        anyhow::bail!(
+            "{}: joints: the controller has {} joints but the scenario's arm has {N} ({})",
+            path.display(),
+            doc.joints(),
+            sc.arm_hint()
+        );
+    }
     let built = doc.build::<N>(&path.display().to_string())?;
     Ok((doc, built))
 }

@@ -40,7 +40,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     // Load everything first: a bad document is reported before any simulation runs.
     let mut loaded = Vec::new();
     for path in &args.controllers {
-        loaded.push((path, common::controller::<N>(path)?));
+        loaded.push((path, common::controller::<N>(path, sc)?));
     }
     let mut names = Vec::new();
     let mut results = Vec::new();

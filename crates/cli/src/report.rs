@@ -8,9 +8,11 @@ use crate::common::{self, write_file};
 use anyhow::{Context, Result};
 use robot::RobotModel;
 use sfc_docs::{ControllerDoc, LoadedScenario};
-use sfc_plot::report::{report_html, MapAnalysis, ReportEntry};
+use sfc_plot::report::{report_html, MapAnalysis, ReportEntry, TuningInfo};
+use sfc_tuning::{LoadedTuning, DEFAULT_TUNING_NAME};
 use sim::SimPlan;
-use std::path::PathBuf;
+use stability::SamplingSettings;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Arguments of `sfc-tune report`.
@@ -26,6 +28,10 @@ pub struct Args {
     /// median); each becomes a convergence plot.
     #[arg(long, value_name = "FILE", num_args = 1..)]
     history: Vec<PathBuf>,
+    /// Fractional bound on deviations of masses and inertias for the sensitivity bound (110)
+    /// of the certificate section (0.1 = +-10 %).
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.1)]
+    uncertainty: f64,
     /// Title of the report (default: derived from the scenario).
     #[arg(long)]
     title: Option<String>,
@@ -46,6 +52,12 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     sc: &LoadedScenario,
     args: &Args,
 ) -> Result<ExitCode> {
+    if !(args.uncertainty.is_finite() && (0.0..1.0).contains(&args.uncertainty)) {
+        anyhow::bail!(
+            "--uncertainty {}: must be a fraction in [0, 1), e.g. 0.1 for +-10 %",
+            args.uncertainty
+        );
+    }
     let mut entries = Vec::new();
     for path in &args.controller {
         let source = path.display().to_string();
@@ -66,8 +78,9 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         let run = if problems.is_empty() {
             if doc.joints() != N {
                 Some(Err(format!(
-                    "the scenario's arm has {N} joints, the controller {}",
-                    doc.joints()
+                    "the controller has {} joints but the scenario's arm has {N} ({})",
+                    doc.joints(),
+                    sc.arm_hint()
                 )))
             } else {
                 let built = doc.build::<N>(&source)?;
@@ -77,6 +90,17 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
             None
         };
         let maps = MapAnalysis::of_doc(&doc, &problems);
+        let certificate = (!maps.is_empty()).then(|| {
+            let constants: Vec<_> = maps.iter().map(|m| &m.constants).collect();
+            sfc_docs::certify_design(
+                sc,
+                &source,
+                &constants,
+                Some(args.uncertainty),
+                &SamplingSettings::default(),
+            )
+        });
+        let tuning = tuning_info(&doc, path);
         entries.push(ReportEntry {
             name,
             source,
@@ -84,6 +108,8 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
             problems,
             run,
             maps,
+            certificate,
+            tuning,
         });
     }
     let mut histories = Vec::new();
@@ -109,4 +135,52 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     } else {
         ExitCode::from(1)
     })
+}
+
+/// What the report can add to a tuned controller's provenance: its tuning document's cost
+/// (read again, and shown only when its digest is the one recorded) and the history CSV that
+/// `tune` wrote beside it. `None` when the controller does not come from `tune`.
+fn tuning_info(doc: &ControllerDoc, path: &Path) -> Option<TuningInfo> {
+    let p = doc.provenance.as_ref()?;
+    if p.get("command").and_then(|c| c.as_str()) != Some("tune") {
+        return None;
+    }
+    let recorded = p.get("tuning");
+    let source = recorded
+        .and_then(|t| t.get("source"))
+        .and_then(|s| s.as_str());
+    let digest = recorded
+        .and_then(|t| t.get("digest"))
+        .and_then(|s| s.as_str());
+    let cost = match (source, digest) {
+        (Some(src), Some(digest)) => {
+            let loaded = if src == DEFAULT_TUNING_NAME {
+                Ok(LoadedTuning::default_doc())
+            } else {
+                LoadedTuning::load(Some(Path::new(src))).map_err(|e| e.to_string())
+            };
+            match loaded {
+                Ok(t) if t.digest == digest => {
+                    serde_json::to_value(&t.doc.cost).map_err(|e| e.to_string())
+                }
+                Ok(t) => Err(format!(
+                    "{src} now has sha256 {}, not the recorded {digest}",
+                    t.digest
+                )),
+                Err(e) => Err(format!("cannot read the tuning document: {e}")),
+            }
+        }
+        _ => Err("the provenance names no tuning document".into()),
+    };
+    let kind = p.get("controller").and_then(|c| c.as_str()).unwrap_or("");
+    let history = path
+        .parent()
+        .map(|d| d.join(format!("history-{kind}.csv")))
+        .filter(|h| !kind.is_empty() && h.is_file())
+        .and_then(|h| {
+            let text = std::fs::read_to_string(&h).ok()?;
+            let points = sfc_plot::parse_history_csv(&text).ok()?;
+            Some((h.display().to_string(), points))
+        });
+    Some(TuningInfo { cost, history })
 }

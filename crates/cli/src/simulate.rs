@@ -40,7 +40,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     sc: &LoadedScenario,
     args: &Args,
 ) -> Result<ExitCode> {
-    let (doc, ctrl) = common::controller::<N>(&args.controller)?;
+    let (doc, ctrl) = common::controller::<N>(&args.controller, sc)?;
     let name = doc.display_name();
     let out = match common::simulate(plan, &ctrl, &name) {
         Ok(o) => o,

@@ -341,9 +341,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
             let s = &res.outcome.state;
             let secs = res.outcome.elapsed.as_secs_f64();
             eprintln!(
-                "{label}: {} generations ({:?}), {} evaluations, {:.2} s in this call, {:.0} evaluations/s on {threads} thread(s), cost {:.6}",
+                "{label}: {} generations (stopped: {}), {} evaluations, {:.2} s in this call, {:.0} evaluations/s on {threads} thread(s), cost {:.6}",
                 s.generation,
-                res.outcome.reason,
+                serde_json::to_value(res.outcome.reason)
+                    .ok()
+                    .and_then(|v| v.as_str().map(|w| w.replace('_', " ")))
+                    .unwrap_or_default(),
                 s.evaluations,
                 secs,
                 (s.evaluations - evals0) as f64 / secs.max(1e-9),

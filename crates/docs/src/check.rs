@@ -193,9 +193,19 @@ fn analysis_text(s: &mut String, analysed: &[(usize, &Analysis)]) {
     let g6 = |x: f64| general(x, 6);
     let _ = writeln!(
         s,
-        "\n== Properties (numeric verification, worst case found)"
+        "\n== Properties (numeric verification, worst case found; a worst value that also occurs \
+         within the probed region is placed there)"
     );
     for (joint, a) in analysed {
+        if let Some(p) = a.properties.first() {
+            let _ = writeln!(
+                s,
+                "  joint {joint}: probed a dense grid over |q~| <= {} deg, |q~'| <= {} deg/s \
+                 (1.5 x the outer supports), points near 0 and every support, and far points out to 1e300",
+                g6(p.region[0]),
+                g6(p.region[1])
+            );
+        }
         for p in &a.properties {
             let _ = writeln!(
                 s,
@@ -240,11 +250,11 @@ fn analysis_text(s: &mut String, analysed: &[(usize, &Analysis)]) {
             };
             let _ = writeln!(
                 s,
-                "  joint {joint}: {name:<5} = {} {} ({:?}, {:?}) {how}",
+                "  joint {joint}: {name:<5} = {} {} ({}, {}) {how}",
                 g6(k.value),
                 k.unit,
-                k.bound,
-                k.method
+                k.bound.words(),
+                k.method.words()
             );
         }
     }
@@ -298,9 +308,12 @@ fn certificate_text(s: &mut String, c: &CertificateReport, scenario: &str) {
     ] {
         let _ = writeln!(
             s,
-            "  {name:<14} = {} ({:?}; {} samples, {} refinement evaluations)",
+            "  {name:<14} = {} ({}; {} samples, {} refinement evaluations)",
             g6(e.value),
-            e.extremum,
+            match e.extremum {
+                stability::Extremum::Max => "largest value found",
+                stability::Extremum::Min => "smallest value found",
+            },
             e.samples,
             e.refine_evaluations
         );

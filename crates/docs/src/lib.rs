@@ -5,6 +5,7 @@
 //! each command serialises, with its JSON Schema and its text form where it has one.
 
 mod anyplan;
+mod certify;
 mod check;
 mod controller;
 mod dynamics;
@@ -18,6 +19,7 @@ mod schema;
 pub mod variants;
 
 pub use anyplan::{AnyPlan, PlanVisitor, MAX_DOF};
+pub use certify::certify_design;
 pub use check::{unsupported_text, CheckDoc, JointCheck, Violation, CHECK_FORMAT};
 pub use controller::{
     load_controller, AnyController, ControllerBody, ControllerDoc, CONTROLLER_FORMAT,

@@ -275,6 +275,25 @@ impl LoadedScenario {
         self.plan.dof()
     }
 
+    /// Whether this is the embedded paper scenario (no `--scenario` was given).
+    pub fn is_embedded(&self) -> bool {
+        self.source == EMBEDDED_NAME
+    }
+
+    /// The sentence that follows a joint-count mismatch between a controller and this
+    /// scenario's arm: which scenario was used, and for the embedded one how to pass another.
+    pub fn arm_hint(&self) -> String {
+        if self.is_embedded() {
+            format!(
+                "no --scenario was given, so the embedded paper scenario ({}-joint arm) was \
+                 used: pass --scenario FILE with the controller's arm",
+                self.dof()
+            )
+        } else {
+            format!("the arm of {}", self.source)
+        }
+    }
+
     /// Name for reports: the document's name, else its source.
     pub fn display_name(&self) -> String {
         self.doc.name.clone().unwrap_or_else(|| self.source.clone())

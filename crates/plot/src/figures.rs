@@ -27,8 +27,12 @@ fn colour(i: usize) -> &'static str {
     PALETTE[i % PALETTE.len()]
 }
 
+/// Colour of the desired trajectory in the tracking figures: black, outside [`PALETTE`].
+pub const DESIRED_COLOUR: &str = "#000000";
+
 /// Tracking figures of one or more closed-loop runs on the same scenario, per joint j = 1..N:
-/// - `jointJ-position.svg`: desired qd (black, dashed) and actual q of every run, deg vs s;
+/// - `jointJ-position.svg`: actual q of every run, then desired qd on top (black, dashed),
+///   deg vs s;
 /// - `jointJ-error.svg`: the position error q~ = qd - q (deg) over the whole run, and a second
 ///   panel zoomed on the steady state t >= `steady_state_start` (s);
 /// - `jointJ-torque.svg`: the applied (saturated) torque (N m) with the actuator limits
@@ -55,22 +59,29 @@ pub fn tracking_figures<const N: usize>(
                 name.to_string()
             }
         };
-        // Position.
-        let mut series = vec![Series::line(
+        // Position: the desired curve is drawn last, so it stays visible (dashed, black)
+        // where an actual curve tracks it closely.
+        let mut series: Vec<Series> = runs
+            .iter()
+            .enumerate()
+            .map(|(i, (name, log))| {
+                Series::line(
+                    name_of(name, "actual q"),
+                    log.t.clone(),
+                    log.q.iter().map(|v| v[j] * DEG).collect(),
+                    colour(i),
+                )
+            })
+            .collect();
+        let mut desired = Series::line(
             "desired qd",
             first.t.clone(),
             first.qd.iter().map(|v| v[j] * DEG).collect(),
-            "#000000",
+            DESIRED_COLOUR,
         )
-        .dashed("7 4")];
-        for (i, (name, log)) in runs.iter().enumerate() {
-            series.push(Series::line(
-                name_of(name, "actual q"),
-                log.t.clone(),
-                log.q.iter().map(|v| v[j] * DEG).collect(),
-                colour(i),
-            ));
-        }
+        .dashed("7 4");
+        desired.width = 1.6;
+        series.push(desired);
         let pos = Figure {
             title: format!("Joint {jn}: trajectory tracking"),
             width: WIDTH,
@@ -202,11 +213,11 @@ fn set_names(m: usize) -> Vec<String> {
 
 /// Membership curves of every set of `input` on [-range, range]: exact, since the sets are
 /// piecewise linear between the breakpoints.
-fn membership_panel(sfc: &Sfc, input: Input, title: String, label: String) -> Panel {
+/// The membership functions of one input over [-range, range] (deg or deg/s).
+fn membership_panel(sfc: &Sfc, input: Input, title: String, label: String, range: f64) -> Panel {
     let bs = sfc.breakpoints(input);
-    let range = 1.25 * bs.last().copied().unwrap_or(1.0);
     let mut xs = vec![-range, 0.0, range];
-    for &b in bs {
+    for &b in bs.iter().filter(|b| **b <= range) {
         xs.extend([b, -b]);
     }
     xs.sort_by(f64::total_cmp);
@@ -229,9 +240,46 @@ fn membership_panel(sfc: &Sfc, input: Input, title: String, label: String) -> Pa
         series,
         y_range: Some((-0.05, 1.12)),
         x_range: Some((-range, range)),
-        vlines: bs.iter().flat_map(|b| [-b, *b]).collect(),
+        vlines: bs
+            .iter()
+            .filter(|b| **b <= range)
+            .flat_map(|b| [-b, *b])
+            .collect(),
         ..Panel::default()
     }
+}
+
+/// The first breakpoint of an input below this fraction of its outermost one makes the
+/// sets near the origin too narrow to see at full range: the figure adds a zoomed panel.
+pub const ZOOM_BELOW: f64 = 0.05;
+
+/// The panels of one input: the full range (1.25 x the outermost breakpoint), and, when
+/// the innermost breakpoint P1 is narrower than [`ZOOM_BELOW`] of it, a panel over
+/// +-3 P1 so that the sets around zero can be read.
+fn membership_panels(sfc: &Sfc, input: Input, title: &str, label: &str) -> Vec<Panel> {
+    let bs = sfc.breakpoints(input);
+    let top = bs.last().copied().unwrap_or(1.0);
+    let first = bs.first().copied().unwrap_or(top);
+    let mut panels = vec![membership_panel(
+        sfc,
+        input,
+        title.to_string(),
+        label.to_string(),
+        1.25 * top,
+    )];
+    if first > 0.0 && first < ZOOM_BELOW * top {
+        panels.push(membership_panel(
+            sfc,
+            input,
+            format!(
+                "{title}, zoomed near 0 (P1 = {})",
+                sfc::numfmt::significant(first, 4)
+            ),
+            label.to_string(),
+            3.0 * first,
+        ));
+    }
+    panels
 }
 
 /// The control surface phi(x1, x2) on [-r1, r1] x [-r2, r2] as a heat map (N m).
@@ -303,7 +351,7 @@ pub fn sfc_figures(sfc: &Sfc, joint: usize) -> Vec<(String, String)> {
         .iter()
         .enumerate()
         .map(|(k, &y)| Series {
-            name: format!("{} = {} N m", names[k], y),
+            name: format!("{} = {} N m", names[k], sfc::numfmt::significant(y, 4)),
             x: vec![y],
             y: vec![1.0],
             color: colour(k).to_string(),
@@ -323,29 +371,22 @@ pub fn sfc_figures(sfc: &Sfc, joint: usize) -> Vec<(String, String)> {
         ),
         width: WIDTH,
         panel_height: 200.0,
-        panels: vec![
-            membership_panel(
-                sfc,
-                Input::X1,
-                "input 1: position error q~".into(),
-                "q~ [deg]".into(),
-            ),
-            membership_panel(
-                sfc,
-                Input::X2,
-                "input 2: velocity error q~'".into(),
-                "q~' [deg/s]".into(),
-            ),
-            Panel {
-                title: "output singletons".into(),
-                x_label: "phi [N m]".into(),
-                y_label: "membership mu".into(),
-                series: stems,
-                x_range: Some((-1.15 * ymax, 1.15 * ymax)),
-                y_range: Some((0.0, 1.15)),
-                ..Panel::default()
-            },
-        ],
+        panels: [
+            membership_panels(sfc, Input::X1, "input 1: position error q~", "q~ [deg]"),
+            membership_panels(sfc, Input::X2, "input 2: velocity error q~'", "q~' [deg/s]"),
+        ]
+        .concat()
+        .into_iter()
+        .chain([Panel {
+            title: "output singletons".into(),
+            x_label: "phi [N m]".into(),
+            y_label: "membership mu".into(),
+            series: stems,
+            x_range: Some((-1.15 * ymax, 1.15 * ymax)),
+            y_range: Some((0.0, 1.15)),
+            ..Panel::default()
+        }])
+        .collect(),
     };
     let b1 = sfc.breakpoints(Input::X1);
     let b2 = sfc.breakpoints(Input::X2);
@@ -458,7 +499,7 @@ pub fn convergence_svg(history: &[ConvergencePoint], title: &str) -> String {
             title.to_string()
         },
         width: WIDTH,
-        panel_height: 320.0,
+        panel_height: 250.0,
         panels: vec![Panel {
             x_label: "generation".into(),
             y_label: if log_y {
@@ -485,9 +526,52 @@ pub fn convergence_svg(history: &[ConvergencePoint], title: &str) -> String {
             ],
             log_y,
             ..Panel::default()
-        }],
+        }]
+        .into_iter()
+        .chain(best_panel(history))
+        .collect(),
     };
     render(&fig)
+}
+
+/// The lower panel of the convergence figure: the best cost alone on a linear axis fitted
+/// to its range (5 % margin), so that an improvement of a few percent is visible when the
+/// population's mean spans decades. `None` without two finite values.
+fn best_panel(history: &[ConvergencePoint]) -> Option<Panel> {
+    let finite: Vec<(f64, f64)> = history
+        .iter()
+        .filter(|p| p.best.is_finite())
+        .map(|p| (p.generation as f64, p.best))
+        .collect();
+    let lo = finite.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let hi = finite.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    if finite.len() < 2 {
+        return None;
+    }
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        0.05 * lo.abs().max(1e-9)
+    };
+    let mut best = Series::line(
+        "best",
+        finite.iter().map(|p| p.0).collect(),
+        finite.iter().map(|p| p.1).collect(),
+        PALETTE[0],
+    );
+    best.width = 2.2;
+    Some(Panel {
+        title: format!(
+            "best cost, axis fitted to it: {} to {}",
+            sfc::numfmt::significant(hi, 5),
+            sfc::numfmt::significant(lo, 5)
+        ),
+        x_label: "generation".into(),
+        y_label: "best cost".into(),
+        series: vec![best],
+        y_range: Some((lo - pad, hi + pad)),
+        ..Panel::default()
+    })
 }
 
 /// Histograms of one quantity for several controllers on common bins (docs/rig.md §9.6):

@@ -127,7 +127,10 @@ figure.plot{margin:12px 0 22px 0;display:inline-block;vertical-align:top}\
 figure.plot svg{max-width:100%;height:auto;border:1px solid #e2e2e2}\
 figcaption{font-size:12px;color:#555;margin-top:3px}\
 nav ul{columns:2;font-size:13px}p.note{font-size:12px;color:#555}\
-code{background:#f3f3f3;padding:0 3px}";
+code{background:#f3f3f3;padding:0 3px}\
+p.verdict{font-size:15px;font-weight:bold;padding:8px 12px;border:2px solid;border-radius:4px}\
+p.verdict.good{color:#1a5f1a;border-color:#1a7f1a;background:#eaf5ea}\
+p.verdict.bad{color:#8b0018;border-color:#b00020;background:#fdecee}";
 
 impl Page {
     /// An empty page.
@@ -157,6 +160,16 @@ impl Page {
     /// A small note.
     pub fn note(&mut self, text: &str) {
         let _ = writeln!(self.body, "<p class=\"note\">{}</p>", esc(text));
+    }
+
+    /// A verdict in a framed box, green when `good`, red otherwise, so a reader cannot miss it.
+    pub fn verdict(&mut self, text: &str, good: bool) {
+        let _ = writeln!(
+            self.body,
+            "<p class=\"verdict {}\">{}</p>",
+            if good { "good" } else { "bad" },
+            esc(text)
+        );
     }
 
     /// A table.

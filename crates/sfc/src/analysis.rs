@@ -266,8 +266,12 @@ pub struct PropertyCheck {
     pub worst: f64,
     /// What `worst` measures and the pass criterion.
     pub worst_is: &'static str,
-    /// Where the worst value was found: [x1 deg, x2 deg/s].
+    /// Where the worst value was found: [x1 deg, x2 deg/s]; when the worst value also
+    /// occurs inside `region`, a point inside it.
     pub at: [f64; 2],
+    /// Half-widths [deg, deg/s] of the dense grid, 1.5 times the outermost support of each
+    /// input: the region that matters. Points beyond it out to 1e300 are probed too.
+    pub region: [f64; 2],
     /// Number of points evaluated.
     pub points: usize,
 }
@@ -321,11 +325,15 @@ pub fn check_properties(probe: &Probe, dense: usize) -> Vec<PropertyCheck> {
     let n = xs1.len() * xs2.len();
     let n1 = s.x1_breakpoints.first().copied().unwrap_or(1.0);
     let n2 = s.x2_breakpoints.first().copied().unwrap_or(1.0);
+    let region = [
+        1.5 * s.x1_breakpoints.iter().copied().fold(0.0, f64::max),
+        1.5 * s.x2_breakpoints.iter().copied().fold(0.0, f64::max),
+    ];
 
-    let mut p2 = Worst::max();
-    let mut p3a = Worst::min();
-    let mut p3b = Worst::min();
-    let mut p5 = Worst::max();
+    let mut p2 = Worst::max(region);
+    let mut p3a = Worst::min(region);
+    let mut p3b = Worst::min(region);
+    let mut p5 = Worst::max(region);
     for (i, &a) in xs1.iter().enumerate() {
         for (j, &b) in xs2.iter().enumerate() {
             let v = probe.eval(a, b);
@@ -341,8 +349,8 @@ pub fn check_properties(probe: &Probe, dense: usize) -> Vec<PropertyCheck> {
             }
         }
     }
-    let mut p4 = Worst::min();
-    let mut p6 = Worst::max();
+    let mut p4 = Worst::min(region);
+    let mut p6 = Worst::max(region);
     for (&a, &v) in xs1.iter().zip(&row0) {
         if a != 0.0 {
             p4.see(v.abs() / a.abs().min(n1), a, 0.0);
@@ -368,6 +376,7 @@ pub fn check_properties(probe: &Probe, dense: usize) -> Vec<PropertyCheck> {
             worst: phi00.abs(),
             worst_is: "|phi(0,0)| in N m; passes if <= 1e-12 max(delta,1)",
             at: [0.0, 0.0],
+            region,
             points: 1,
         },
         p2.finish(
@@ -415,27 +424,35 @@ pub fn check_properties(probe: &Probe, dense: usize) -> Vec<PropertyCheck> {
     ]
 }
 
-/// Running worst case (NaN counts as the worst possible value).
+/// Running worst case (NaN counts as the worst possible value). Of equal worst values the
+/// first inside `region` is kept, so a tie between a point at 1e300 and one within the
+/// supports reports the one a reader can place.
 struct Worst {
     value: f64,
     at: [f64; 2],
     is_max: bool,
+    region: [f64; 2],
 }
 
 impl Worst {
-    fn max() -> Worst {
+    fn max(region: [f64; 2]) -> Worst {
         Worst {
             value: f64::NEG_INFINITY,
             at: [f64::NAN; 2],
             is_max: true,
+            region,
         }
     }
-    fn min() -> Worst {
+    fn min(region: [f64; 2]) -> Worst {
         Worst {
             value: f64::INFINITY,
             at: [f64::NAN; 2],
             is_max: false,
+            region,
         }
+    }
+    fn inside(&self, a: f64, b: f64) -> bool {
+        a.abs() <= self.region[0] && b.abs() <= self.region[1]
     }
     fn see(&mut self, v: f64, a: f64, b: f64) {
         let v = if v.is_nan() {
@@ -447,7 +464,10 @@ impl Worst {
         } else {
             v
         };
-        if (self.is_max && v > self.value) || (!self.is_max && v < self.value) {
+        let better = (self.is_max && v > self.value) || (!self.is_max && v < self.value);
+        let tie_inside =
+            v == self.value && self.inside(a, b) && !self.inside(self.at[0], self.at[1]);
+        if better || tie_inside {
             self.value = v;
             self.at = [a, b];
         }
@@ -467,6 +487,7 @@ impl Worst {
             worst: self.value,
             worst_is,
             at: self.at,
+            region: self.region,
             points,
         }
     }
@@ -486,6 +507,29 @@ pub enum BoundKind {
     TightSupremum,
     /// An estimate from sampling (minimum inference); not a proven bound.
     SampledEstimate,
+}
+
+impl BoundKind {
+    /// The kind in words, for text and HTML reports.
+    pub fn words(self) -> &'static str {
+        match self {
+            BoundKind::TightInfimum => "tight lower bound (infimum)",
+            BoundKind::TightSupremum => "tight upper bound (supremum)",
+            BoundKind::SampledEstimate => "estimate by sampling, not a proven bound",
+        }
+    }
+}
+
+impl Method {
+    /// The method in words, for text and HTML reports.
+    pub fn words(self) -> &'static str {
+        match self {
+            Method::GridVertices => "on the vertices of the breakpoint grid",
+            Method::PiecewiseClosedForm => "piecewise closed form",
+            Method::Formula => "formula",
+            Method::Sampling => "dense sampling",
+        }
+    }
 }
 
 /// How a constant was computed.
@@ -619,7 +663,7 @@ fn sector_sup(probe: &Probe, input: Input) -> Constant {
         }
     };
     let unit = if swap { "N m s/rad" } else { "N m/rad" };
-    let mut best = Worst::max();
+    let mut best = Worst::max([f64::INFINITY; 2]);
     for &y in &ys {
         let base = eval(0.0, y);
         for &x in &xs {
@@ -713,7 +757,7 @@ fn alpha_sampled(probe: &Probe) -> Constant {
     xs.retain(|&x| x != 0.0);
     xs.extend([1e4 * DEG_PER_RAD, -1e4 * DEG_PER_RAD]);
     let ys = sample_grid(&s.x2_breakpoints);
-    let mut best = Worst::min();
+    let mut best = Worst::min([f64::INFINITY; 2]);
     for &y in &ys {
         let base = probe.eval(0.0, y);
         for &x in &xs {
@@ -884,7 +928,7 @@ pub fn constants(probe: &Probe) -> Constants {
     let s = probe.structure();
     let mut delta = Constant::new(s.delta, "N m", BoundKind::TightSupremum, Method::Formula);
     // The supremum of |phi| is reached where one rule fires alone: at a vertex.
-    let mut best = Worst::max();
+    let mut best = Worst::max([f64::INFINITY; 2]);
     for &a in &vertices(&s.x1_breakpoints, true) {
         for &b in &vertices(&s.x2_breakpoints, true) {
             best.see(probe.eval(a, b).abs(), a, b);

@@ -24,6 +24,30 @@ pub fn general_trimmed(x: f64, decimals: usize) -> String {
     }
 }
 
+/// `x` with `digits` significant digits (at least 1), trailing zeros dropped; the exponent
+/// form outside [1e-3, 1e6): `-149.9` for -149.91449746532504 with 4 digits, `0.5877` for
+/// 0.58771, `1.235e-5`, `0` for zero. The format of figure legends and of the words the
+/// tuner prints, where a reader wants the digits that mean something.
+pub fn significant(x: f64, digits: usize) -> String {
+    let digits = digits.max(1);
+    if x == 0.0 || !x.is_finite() {
+        return general_trimmed(x, 0);
+    }
+    let e = x.abs().log10().floor() as i64;
+    if (-3..6).contains(&e) {
+        let decimals = (digits as i64 - 1 - e).max(0) as usize;
+        let s = format!("{x:.decimals$}");
+        // Rounding can carry into a new digit (999.96 -> 1000.0): still at most `digits`.
+        trim_zeros(&s).to_string()
+    } else {
+        let s = format!("{:.*e}", digits - 1, x);
+        match s.split_once('e') {
+            Some((m, exp)) => format!("{}e{exp}", trim_zeros(m)),
+            None => s,
+        }
+    }
+}
+
 /// `s` without trailing zeros after a decimal point, and without the point if nothing
 /// follows it: `1.2500` gives `1.25`, `3.000` gives `3`; a string without a point is returned
 /// unchanged.
@@ -50,6 +74,19 @@ pub fn shortest(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn significant_keeps_the_leading_digits() {
+        assert_eq!(significant(-149.91449746532504, 4), "-149.9");
+        assert_eq!(significant(0.587713, 4), "0.5877");
+        assert_eq!(significant(15.0, 4), "15");
+        assert_eq!(significant(1234.5, 4), "1235");
+        assert_eq!(significant(123456.7, 4), "123457");
+        assert_eq!(significant(1.23456e-5, 4), "1.235e-5");
+        assert_eq!(significant(2.5e7, 4), "2.5e7");
+        assert_eq!(significant(0.0, 4), "0");
+        assert_eq!(significant(0.001, 3), "0.001");
+    }
 
     #[test]
     fn general_switches_to_the_exponent_outside_the_range() {

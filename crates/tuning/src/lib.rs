@@ -28,7 +28,7 @@ use sim::batch::{BatchPlan, Simd, LANES};
 use sim::{JointMetrics, PdFf, SfcFf, SimError, SimPlan};
 
 pub use cost::{CostBreakdown, CostSpec, GainCap};
-pub use doc::{tuning_schema, LoadedTuning, TuningDoc, TUNING_FORMAT};
+pub use doc::{tuning_schema, LoadedTuning, TuningDoc, DEFAULT_TUNING_NAME, TUNING_FORMAT};
 pub use encoding::{
     ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
 };

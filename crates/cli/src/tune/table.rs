@@ -169,29 +169,43 @@ fn print_inert(r: &TuneResult) -> Result<()> {
             list(kv)
         )?;
     }
-    {
-        if !r.inert.is_empty() {
-            let list: Vec<String> = r
-                .inert
-                .iter()
-                .map(|i| {
-                    // `index` is 1-based: P_k of a supports field, Y_k of the singletons.
-                    let sym = if i.field.contains("singletons") {
-                        "Y"
-                    } else {
-                        "P"
-                    };
-                    format!(
-                        "joint {} {sym}{} of {} = {}",
-                        i.joint, i.index, i.field, i.value
-                    )
-                })
-                .collect();
-            common::outln!(
-                "  inert parameters (cannot change phi): {}",
-                list.join("; ")
-            )?;
+    print_inert_list(&r.inert)
+}
+
+/// The inert parameters, one line per joint, with the digits that mean something:
+/// `joint 1: q~ supports P2 = 11.54 deg, P3 = 27.03 deg; ...`.
+fn print_inert_list(inert: &[sfc_tuning::InertParameter]) -> Result<()> {
+    if inert.is_empty() {
+        return Ok(());
+    }
+    common::outln!("  inert parameters (cannot change phi, so left out of the search):")?;
+    let mut joints: Vec<usize> = inert.iter().map(|i| i.joint).collect();
+    joints.dedup();
+    for j in joints {
+        let mut groups: Vec<(&str, Vec<String>)> = Vec::new();
+        for i in inert.iter().filter(|i| i.joint == j) {
+            // `index` is 1-based: P_k of a supports field, Y_k of the singletons.
+            let (what, sym, unit) = match i.field.as_str() {
+                "position_error_supports_deg" => ("q~ supports", "P", "deg"),
+                "velocity_error_supports_deg_s" => ("q~' supports", "P", "deg/s"),
+                "output_singletons_nm" => ("singletons", "Y", "N m"),
+                other => (other, "#", ""),
+            };
+            let item = format!(
+                "{sym}{} = {} {unit}",
+                i.index,
+                sfc::numfmt::significant(i.value, 4)
+            );
+            match groups.iter_mut().find(|(w, _)| *w == what) {
+                Some((_, items)) => items.push(item),
+                None => groups.push((what, vec![item])),
+            }
         }
+        let text: Vec<String> = groups
+            .iter()
+            .map(|(w, items)| format!("{w} {}", items.join(", ")))
+            .collect();
+        common::outln!("    joint {j}: {}", text.join("; "))?;
     }
     Ok(())
 }
