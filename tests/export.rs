@@ -6,12 +6,11 @@
 //! A test whose external tool is missing skips with a loud message on stderr.
 
 use robot::{RobotModel, TwoLinkArm, TwoLinkParams, Vector};
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 mod support;
-use support::{bin, fixture, run_cmd, support, Out};
+use support::{bin, browser_probe, chromium, fixture, has, run_cmd, skip, support, Out};
 
 fn run(args: &[&str], stdin: Option<&str>) -> Out {
     let mut cmd = bin();
@@ -25,21 +24,6 @@ fn ok(args: &[&str]) -> Out {
     let o = run(args, None);
     assert_eq!(o.code, 0, "sfc-tune {args:?} failed: {}", o.stderr);
     o
-}
-
-/// Reports a skipped check on the real stderr (not captured by the test harness, so it shows
-/// in a plain `cargo test` run).
-fn skip(test: &str, why: &str) {
-    let _ = writeln!(std::io::stderr(), "\n*** SKIPPED {test}: {why} ***\n");
-}
-
-fn has(program: &str, arg: &str) -> bool {
-    Command::new(program)
-        .arg(arg)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok()
 }
 
 /// A tiny seeded generator (xorshift64*), so the points are the same on every run.
@@ -559,6 +543,18 @@ int main(int argc, char **argv)
         }
         return 0;
     }
+    if (strcmp(argv[1], "guarded") == 0) {
+        while (scanf("%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", &a[0], &a[1], &a[2], &a[3], &a[4],
+                     &a[5], &a[6], &a[7], &a[8], &a[9]) == 10) {
+            sfc_controller_real qd[2], v[2], acc[2], q[2], qv[2], t[2];
+            int code;
+            qd[0] = a[0]; qd[1] = a[1]; v[0] = a[2]; v[1] = a[3]; acc[0] = a[4]; acc[1] = a[5];
+            q[0] = a[6]; q[1] = a[7]; qv[0] = a[8]; qv[1] = a[9];
+            code = sfc_controller_control_guarded(qd, v, acc, q, qv, t);
+            printf("%d %.17g %.17g\n", code, (double)t[0], (double)t[1]);
+        }
+        return 0;
+    }
 #endif
     return 2;
 }
@@ -823,8 +819,11 @@ fn plot_writes_membership_and_surface_svgs() {
     ]);
     assert_eq!(o.stdout.lines().count(), 3, "{}", o.stdout);
     let mf = std::fs::read_to_string(out.join("joint2-membership.svg")).unwrap();
-    // Two inputs of five sets, five singleton stems, the joint-2 singletons in the legend.
-    assert_eq!(mf.matches("<polyline").count(), 10);
+    // Two inputs of five sets, plus the q~ sets again in a panel zoomed near 0 (joint 2's
+    // P1 = 5.982 deg is below 5 % of its outer support 163.5 deg), five singleton stems, the
+    // joint-2 singletons in the legend.
+    assert_eq!(mf.matches("<polyline").count(), 15);
+    assert!(mf.contains("zoomed near 0 (P1 = 5.982)"));
     assert_eq!(mf.matches("<circle").count(), 5);
     assert!(mf.contains("PS = 15 N m") && mf.contains("NB = -180 N m"));
     assert!(
@@ -901,25 +900,6 @@ fn plot_writes_membership_and_surface_svgs() {
 // ---------------------------------------------------------------------------------------
 // Report
 
-const CHROMIUM_FLAGS: &[&str] = &[
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--window-size=1280,900",
-];
-
-fn chromium() -> Option<String> {
-    ["chromium", "chromium-browser", "google-chrome"]
-        .iter()
-        .find(|c| has(c, "--version"))
-        .map(|c| c.to_string())
-}
-
 /// A script appended to a copy of the report: it measures what the browser laid out and
 /// writes it into the DOM, which `--dump-dom` then returns.
 const PROBE: &str = r#"<script>(function(){
@@ -983,27 +963,7 @@ fn report_is_self_contained_and_renders_in_headless_chromium() {
             "chromium not installed (apt-get install chromium)",
         );
     };
-    let probe = dir.path().join("probe.html");
-    std::fs::write(&probe, text.replace("</body>", &format!("{PROBE}</body>"))).unwrap();
-    let profile = tempfile::tempdir().unwrap();
-    let out = Command::new(&browser)
-        .args(CHROMIUM_FLAGS)
-        .arg(format!("--user-data-dir={}", profile.path().display()))
-        .arg("--dump-dom")
-        .arg(format!("file://{}", probe.display()))
-        .stdin(Stdio::null())
-        .output()
-        .expect("chromium runs");
-    let dom = String::from_utf8_lossy(&out.stdout);
-    let start = dom.find("<pre id=\"probe\">").unwrap_or_else(|| {
-        panic!(
-            "probe missing; chromium said: {}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
-    let json = &dom[start + "<pre id=\"probe\">".len()..];
-    let json = &json[..json.find("</pre>").unwrap()];
-    let v: serde_json::Value = serde_json::from_str(&json.replace("&quot;", "\"")).unwrap();
+    let v = browser_probe(&browser, &text, PROBE, dir.path());
     eprintln!("chromium probe: {v}");
     let figures = v["figures"].as_array().unwrap();
     // 3 figures per joint for the runs + 3 per joint for the one SFC.
@@ -1136,4 +1096,72 @@ fn report_includes_tuning_histories_and_rejects_bad_ones() {
         "{}",
         r.stderr
     );
+}
+
+#[test]
+fn c_guarded_control_returns_a_fault_code_and_zero_torque_on_non_finite_values() {
+    let Some(cc) = cc() else {
+        return skip(
+            "c_guarded_control_returns_a_fault_code_and_zero_torque_on_non_finite_values",
+            "no C compiler",
+        );
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build_c(
+        &cc,
+        dir.path(),
+        &fixture("sfc-ff.json"),
+        &["--scenario", fixture("scenario.json").to_str().unwrap()],
+    );
+    let finite = "1.5 0.5 0.2 -0.1 3.0 -2.0 1.4 0.45 0.1 0.0";
+    // Each line: one bad value in a different input (qd, qd', qd'', q, q'), then an overflow
+    // from finite inputs: with qd' = (1e200, 1e200) and qd'' = (1e308, 1e308), M11 qd''1
+    // overflows to +inf and the Coriolis term -h qd'2 (2 qd'1 + qd'2) to -inf (h = B sin q2 > 0
+    // at q2 = 0.5), and inf - inf is NaN.
+    let lines = [
+        finite,
+        "nan 0.5 0.2 -0.1 3.0 -2.0 1.4 0.45 0.1 0.0",
+        "1.5 0.5 inf -0.1 3.0 -2.0 1.4 0.45 0.1 0.0",
+        "1.5 0.5 0.2 -0.1 -inf -2.0 1.4 0.45 0.1 0.0",
+        "1.5 0.5 0.2 -0.1 3.0 -2.0 1.4 nan 0.1 0.0",
+        "1.5 0.5 0.2 -0.1 3.0 -2.0 1.4 0.45 0.1 inf",
+        "1.5 0.5 1e200 1e200 1e308 1e308 1.4 0.45 0.1 0.0",
+    ];
+    let mut cmd = Command::new(&exe);
+    cmd.arg("guarded");
+    let o = run_cmd(cmd, Some(&(lines.join("\n") + "\n")));
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let rows: Vec<Vec<f64>> = o
+        .stdout
+        .lines()
+        .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), lines.len(), "{}", o.stdout);
+    // Finite inputs: OK and exactly the unguarded law's torques.
+    let mut cmd = Command::new(&exe);
+    cmd.arg("control");
+    let plain = run_cmd(cmd, Some(&format!("{finite}\n")));
+    let want: Vec<f64> = plain
+        .stdout
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(rows[0], vec![0.0, want[0], want[1]]);
+    for (k, row) in rows.iter().enumerate().skip(1).take(5) {
+        assert_eq!(
+            row,
+            &vec![1.0, 0.0, 0.0],
+            "line {k}: a bad input must give FAULT_INPUT"
+        );
+    }
+    assert_eq!(
+        rows[6],
+        vec![2.0, 0.0, 0.0],
+        "an overflow must give FAULT_OUTPUT"
+    );
+    // And the unguarded law really does let the NaN through (what the guard is for).
+    let mut cmd = Command::new(&exe);
+    cmd.arg("control");
+    let raw = run_cmd(cmd, Some(&format!("{}\n", lines[1])));
+    assert!(raw.stdout.to_lowercase().contains("nan"), "{}", raw.stdout);
 }

@@ -79,3 +79,74 @@ pub fn write_json(dir: &Path, name: &str, value: &serde_json::Value) -> PathBuf 
     std::fs::write(&p, serde_json::to_string_pretty(value).unwrap()).unwrap();
     p
 }
+
+/// Reports a skipped check on the real stderr (not captured by the test harness, so it shows
+/// in a plain `cargo test` run).
+pub fn skip(test: &str, why: &str) {
+    let _ = writeln!(std::io::stderr(), "\n*** SKIPPED {test}: {why} ***\n");
+}
+
+/// Whether `program arg` runs at all.
+pub fn has(program: &str, arg: &str) -> bool {
+    Command::new(program)
+        .arg(arg)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok()
+}
+
+/// Flags of the headless Chromium the report tests run: no network, no GPU, a fixed window.
+pub const CHROMIUM_FLAGS: &[&str] = &[
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--window-size=1280,900",
+];
+
+/// The Chromium on this machine, if any.
+pub fn chromium() -> Option<String> {
+    ["chromium", "chromium-browser", "google-chrome"]
+        .iter()
+        .find(|c| has(c, "--version"))
+        .map(|c| c.to_string())
+}
+
+/// Loads `html` with the `script` appended (before `</body>`) in headless Chromium and
+/// returns the JSON the script leaves as the text of `<pre id="probe">` (the DOM is read back
+/// with `--dump-dom`); `dir` holds the copy and the browser profile.
+pub fn browser_probe(browser: &str, html: &str, script: &str, dir: &Path) -> serde_json::Value {
+    let probe = dir.join("probe.html");
+    std::fs::write(&probe, html.replace("</body>", &format!("{script}</body>"))).unwrap();
+    let profile = dir.join("chromium-profile");
+    let out = Command::new(browser)
+        .args(CHROMIUM_FLAGS)
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg("--dump-dom")
+        .arg(format!("file://{}", probe.display()))
+        .stdin(Stdio::null())
+        .output()
+        .expect("chromium runs");
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let start = dom.find("<pre id=\"probe\">").unwrap_or_else(|| {
+        panic!(
+            "probe missing; chromium said: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    let json = &dom[start + "<pre id=\"probe\">".len()..];
+    let json = &json[..json.find("</pre>").unwrap()];
+    serde_json::from_str(
+        &json
+            .replace("&quot;", "\"")
+            .replace("&lt;", "<")
+            .replace("&gt;", ">")
+            .replace("&amp;", "&"),
+    )
+    .unwrap()
+}

@@ -17,9 +17,13 @@ use std::process::ExitCode;
 /// Arguments of `sfc-tune check`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Controller definition to check.
-    #[arg(value_name = "FILE")]
-    file: PathBuf,
+    /// Controller definition to check (or give it with `--controller`).
+    #[arg(value_name = "FILE", required_unless_present = "controller")]
+    file: Option<PathBuf>,
+    /// Controller definition to check (the same as the argument; the form the other
+    /// commands take).
+    #[arg(long, value_name = "FILE", conflicts_with = "file")]
+    controller: Option<PathBuf>,
     /// Scenario whose nominal arm and trajectory the stability analysis uses; default: the
     /// embedded paper scenario.
     #[arg(long, value_name = "FILE")]
@@ -45,8 +49,12 @@ pub struct Args {
 
 /// Runs `sfc-tune check`.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let source = args.file.display().to_string();
-    let text = std::fs::read_to_string(&args.file)
+    let file = match args.file.as_ref().or(args.controller.as_ref()) {
+        Some(f) => f.clone(),
+        None => anyhow::bail!("give the controller definition to check: check FILE"),
+    };
+    let source = file.display().to_string();
+    let text = std::fs::read_to_string(&file)
         .map_err(|e| anyhow::anyhow!("{source}: cannot read file: {e}"))?;
     let (doc, problems) = match ControllerDoc::parse_lenient(&text, &source) {
         Ok(x) => x,

@@ -13,7 +13,11 @@ use std::path::{Path, PathBuf};
 
 /// Loads the scenario (embedded paper scenario when `None`).
 pub fn scenario(path: Option<&PathBuf>) -> Result<LoadedScenario> {
-    Ok(sfc_docs::load_scenario(path.map(|p| p.as_path()))?)
+    let sc = sfc_docs::load_scenario(path.map(|p| p.as_path()))?;
+    for w in &sc.warnings {
+        eprintln!("sfc-tune: warning: {}: {w}", sc.source);
+    }
+    Ok(sc)
 }
 
 /// Runs a subcommand on the concrete plan of its `--scenario`: `on_plan!(module, args)` loads
@@ -115,9 +119,11 @@ pub fn simulate<P: RobotModel<N>, const N: usize>(
 
 /// Writes the tracking figures of `runs` (per joint: desired vs actual position, error with a
 /// steady-state zoom, applied torque with the scenario's actuator limits) into `dir`
-/// ([`write_in_dir`]).
+/// ([`write_in_dir`]), each file name after `prefix` (`compare-` for compare, so that it
+/// and simulate can share a directory), and prints each path written.
 pub fn write_tracking_figures<const N: usize>(
     dir: &Path,
+    prefix: &str,
     runs: &[(&str, &SimLog<N>)],
     sc: &LoadedScenario,
     force: bool,
@@ -128,9 +134,51 @@ pub fn write_tracking_figures<const N: usize>(
         sc.doc.simulation.steady_state_start_s,
     );
     for (file, svg) in figures {
-        write_in_dir(dir, &file, svg.as_bytes(), force)?;
+        let path = write_in_dir(dir, &format!("{prefix}{file}"), svg.as_bytes(), force)?;
+        outln!("wrote {}", path.display())?;
     }
     Ok(())
+}
+
+/// Refuses, before any work, an output that could not be written at the end: `path` is a
+/// directory, or an existing regular file without `force`, or its parent is not a
+/// directory. `-` (standard output) and special files (written in place) pass; `what` names
+/// the option (`--csv`).
+pub fn check_output(what: &str, path: &Path, force: bool) -> Result<()> {
+    if is_stdout(path) {
+        return Ok(());
+    }
+    if let Ok(m) = std::fs::metadata(path) {
+        if m.is_dir() {
+            bail!("{what} {}: is a directory", path.display());
+        }
+        if m.is_file() && !force {
+            bail!(
+                "{what} {}: exists; an existing output is replaced only with --force",
+                path.display()
+            );
+        }
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Ok(m) = std::fs::metadata(dir) {
+            if !m.is_dir() {
+                bail!(
+                    "{what} {}: {} is not a directory",
+                    path.display(),
+                    dir.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses, before any work, a `--plot` directory that exists and is not a directory.
+pub fn check_output_dir(what: &str, dir: &Path) -> Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => bail!("{what} {}: exists and is not a directory", dir.display()),
+        _ => Ok(()),
+    }
 }
 
 /// A failed write to standard output. `main` ends a program whose standard output was

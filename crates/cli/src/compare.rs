@@ -12,9 +12,13 @@ use std::process::ExitCode;
 /// Arguments of `sfc-tune compare`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Controller definitions to compare (at least one).
-    #[arg(required = true, value_name = "FILE")]
+    /// Controller definitions to compare (at least one), as arguments or after
+    /// `--controller` (the form the other commands take).
+    #[arg(value_name = "FILE", required_unless_present = "controller")]
     controllers: Vec<PathBuf>,
+    /// Controller definitions to compare (the same as giving them as arguments).
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    controller: Vec<PathBuf>,
     /// Scenario; default: the embedded paper scenario with Coulomb friction.
     #[arg(long, value_name = "FILE")]
     pub(crate) scenario: Option<PathBuf>,
@@ -22,7 +26,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE|-")]
     json: Option<PathBuf>,
     /// Write SVG figures with one curve per controller (position, error, torque per joint)
-    /// into DIR.
+    /// into DIR, named compare-jointJ-{position,error,torque}.svg.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
     /// Replace output files that exist (without it an existing output file is an error,
@@ -38,8 +42,14 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     args: &Args,
 ) -> Result<ExitCode> {
     // Load everything first: a bad document is reported before any simulation runs.
+    if let Some(p) = &args.json {
+        common::check_output("--json", p, args.force)?;
+    }
+    if let Some(d) = &args.plot {
+        common::check_output_dir("--plot", d)?;
+    }
     let mut loaded = Vec::new();
-    for path in &args.controllers {
+    for path in args.controllers.iter().chain(&args.controller) {
         loaded.push((path, common::controller::<N>(path, sc)?));
     }
     let mut names = Vec::new();
@@ -74,13 +84,19 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         let ms: Vec<_> = results.iter().map(|r| r.as_ref().ok()).collect();
         common::out!(
             "{}",
-            sfc_docs::metrics_table(&names, &ms, cfg.steady_state_start, cfg.duration)
+            sfc_docs::metrics_table(
+                &names,
+                &ms,
+                cfg.steady_state_start,
+                cfg.duration,
+                &sc.doc.torque_limits_nm
+            )
         )?;
     }
     if let Some(dir) = &args.plot {
         let runs: Vec<(&str, &sim::SimLog<N>)> =
             logs.iter().map(|(n, l)| (n.as_str(), l)).collect();
-        common::write_tracking_figures(dir, &runs, sc, args.force)?;
+        common::write_tracking_figures(dir, "compare-", &runs, sc, args.force)?;
     }
     if let Some(path) = &args.json {
         let entries: Vec<ComparisonEntry> = loaded

@@ -6,6 +6,7 @@ mod compare;
 mod dynamics;
 mod eval;
 mod export;
+mod init;
 mod plot;
 mod report;
 mod robustness;
@@ -35,6 +36,8 @@ enum Command {
     Eval(eval::Args),
     /// Validate a controller definition against the sectorial conditions.
     Check(check::Args),
+    /// Write a starting tuning document for a scenario's arm (bounds scaled from the arm).
+    Init(init::Args),
     /// Tune SFC+ff and/or PD+ff controllers with a genetic algorithm.
     Tune(tune::Args),
     /// Print M(q), C(q,q')q', g(q) and the inverse-dynamics torque of a scenario's arm.
@@ -66,6 +69,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => common::on_plan!(compare, a),
         Command::Eval(a) => eval::run(a),
         Command::Check(a) => check::run(a),
+        Command::Init(a) => init::run(a),
         Command::Tune(a) => tune::run(a),
         Command::Dynamics(a) => common::on_plan!(dynamics, a),
         Command::Export(a) => export::run(a),

@@ -24,8 +24,10 @@ pub struct Args {
     /// Scenario (default: the embedded paper scenario, with Coulomb friction).
     #[arg(long, value_name = "FILE")]
     pub(crate) scenario: Option<PathBuf>,
-    /// GA history CSV files written by `sfc-tune tune` (columns generation, best, mean,
-    /// median); each becomes a convergence plot.
+    /// GA history CSV files written by `sfc-tune tune` (columns generation, evaluations,
+    /// best, mean, median; only generation, best, mean and median are read); each becomes a
+    /// convergence plot. A tuned controller's own history-<kind>.csv beside it is found
+    /// without this option.
     #[arg(long, value_name = "FILE", num_args = 1..)]
     history: Vec<PathBuf>,
     /// Fractional bound on deviations of masses and inertias for the sensitivity bound (110)

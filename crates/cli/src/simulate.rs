@@ -40,6 +40,16 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     sc: &LoadedScenario,
     args: &Args,
 ) -> Result<ExitCode> {
+    // Output paths are checked before the run, so a bad one does not print a table first.
+    if let Some(p) = &args.csv {
+        common::check_output("--csv", p, args.force)?;
+    }
+    if let Some(p) = &args.json {
+        common::check_output("--json", p, args.force)?;
+    }
+    if let Some(d) = &args.plot {
+        common::check_output_dir("--plot", d)?;
+    }
     let (doc, ctrl) = common::controller::<N>(&args.controller, sc)?;
     let name = doc.display_name();
     let out = match common::simulate(plan, &ctrl, &name) {
@@ -59,12 +69,13 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
                 std::slice::from_ref(&name),
                 &[Some(&out.metrics)],
                 cfg.steady_state_start,
-                cfg.duration
+                cfg.duration,
+                &sc.doc.torque_limits_nm
             )
         )?;
     }
     if let Some(dir) = &args.plot {
-        common::write_tracking_figures(dir, &[(name.as_str(), &out.log)], sc, args.force)?;
+        common::write_tracking_figures(dir, "", &[(name.as_str(), &out.log)], sc, args.force)?;
     }
     if let Some(path) = &args.csv {
         common::write_file(path, common::log_csv(&out).as_bytes(), args.force)?;

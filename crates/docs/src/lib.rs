@@ -27,8 +27,8 @@ pub use controller::{
 pub use dynamics::{DynamicsDoc, DYNAMICS_FORMAT};
 pub use error::DocError;
 pub use metrics::{
-    has_increments, metric_rows, metrics_table, ComparisonDoc, ComparisonEntry, MetricRow,
-    MetricsDoc, COMPARISON_FORMAT, METRICS_FORMAT,
+    has_increments, metric_notes, metric_rows, metrics_table, ComparisonDoc, ComparisonEntry,
+    MetricRow, MetricsDoc, RowKind, COMPARISON_FORMAT, METRICS_FORMAT,
 };
 pub use parse::canonical_digest;
 pub use robustness::{

@@ -117,19 +117,57 @@ pub struct MetricRow {
     pub decimals: usize,
     /// An RMS quantity, where lower is better (the report marks the best controller).
     pub rms: bool,
+    /// How the cell reads beyond the number.
+    pub kind: RowKind,
+}
+
+/// What a metric row shows, beyond the plain number.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RowKind {
+    /// A plain number.
+    Plain,
+    /// The largest |torque|: marked "at the limit" when it equals the actuator limit.
+    PeakTorque,
+    /// The saturated fraction in percent: a non-zero value that rounds to 0 shows "<0.01".
+    Saturated,
+    /// A transient time (rise, settling): `None` is "never", or "undefined" when e0 = 0.
+    Transient,
 }
 
 impl MetricRow {
-    /// A value as its table cell shows it ("never" for a time never reached).
-    pub fn cell(&self, value: Option<f64>) -> String {
-        match value {
-            Some(v) => {
-                let decimals = self.decimals;
-                format!("{v:.decimals$}")
+    /// The cell of joint metrics `m` whose actuator limit is `limit` (N m): the value with
+    /// the row's decimals; "at the limit" beside a peak torque equal to the limit;
+    /// "<0.01" for a saturated percentage above 0 that would print as 0.00; "never" for a
+    /// time never reached and "undefined (e0 = 0)" for a transient of a joint that starts on
+    /// its trajectory (docs/simulation.md §7).
+    pub fn cell(&self, m: &JointMetrics, limit: f64) -> String {
+        let decimals = self.decimals;
+        match ((self.get)(m), self.kind) {
+            (None, _) if m.initial_error_deg == 0.0 => "undefined (e0 = 0)".to_string(),
+            (None, _) => "never".to_string(),
+            (Some(v), RowKind::PeakTorque) if limit.is_finite() && v >= limit * (1.0 - 1e-12) => {
+                format!("{v:.decimals$} (at the limit)")
             }
-            None => "never".to_string(),
+            (Some(v), RowKind::Saturated) if v > 0.0 && v < 0.005 => "<0.01".to_string(),
+            (Some(v), _) => format!("{v:.decimals$}"),
         }
     }
+}
+
+/// Remarks on joint metrics `m` that a reader could take for an error: a settling time
+/// before the rise time (the error entered the 2 % band from one side, then crossed zero).
+/// `label` names the joint, e.g. "q~1 of PD+ff".
+pub fn metric_notes(label: &str, m: &JointMetrics) -> Vec<String> {
+    let mut notes = Vec::new();
+    if let (Some(r), Some(s)) = (m.rise_time_s, m.settling_time_s) {
+        if s < r {
+            notes.push(format!(
+                "{label}: settles (t_s {s:.4} s) before it first reaches zero (t_r {r:.4} s): \
+                 the error entered the 2 % band from one side and crossed zero inside it"
+            ));
+        }
+    }
+    notes
 }
 
 /// The quantities of docs/simulation.md §7 in the order of the paper's Tables 2-7; `duration` and
@@ -150,8 +188,13 @@ pub fn metric_rows(duration: &str, ss_start: &str, increments: bool) -> Vec<Metr
             get,
             decimals,
             rms,
+            kind: RowKind::Plain,
         }
     }
+    let with = |mut r: MetricRow, kind: RowKind| {
+        r.kind = kind;
+        r
+    };
     let rows = [
         row(
             format!("RMS position error [deg], t in [0, {duration}] s"),
@@ -181,19 +224,25 @@ pub fn metric_rows(duration: &str, ss_start: &str, increments: bool) -> Vec<Metr
             4,
             true,
         ),
-        row(
-            "Max |torque| [N m]".to_string(),
-            "tau",
-            |m| Some(m.max_abs_torque),
-            4,
-            false,
+        with(
+            row(
+                "Max |torque| [N m]".to_string(),
+                "tau",
+                |m| Some(m.max_abs_torque),
+                4,
+                false,
+            ),
+            RowKind::PeakTorque,
         ),
-        row(
-            "Time saturated [%]".to_string(),
-            "tau",
-            |m| Some(100.0 * m.saturated_fraction),
-            2,
-            false,
+        with(
+            row(
+                "Time saturated [%]".to_string(),
+                "tau",
+                |m| Some(100.0 * m.saturated_fraction),
+                2,
+                false,
+            ),
+            RowKind::Saturated,
         ),
         row(
             "Overshoot Mp [%]".to_string(),
@@ -202,19 +251,25 @@ pub fn metric_rows(duration: &str, ss_start: &str, increments: bool) -> Vec<Metr
             2,
             false,
         ),
-        row(
-            "Rise time t_r (0-100 %) [s]".to_string(),
-            "q~",
-            |m| m.rise_time_s,
-            4,
-            false,
+        with(
+            row(
+                "Rise time t_r (0-100 %) [s]".to_string(),
+                "q~",
+                |m| m.rise_time_s,
+                4,
+                false,
+            ),
+            RowKind::Transient,
         ),
-        row(
-            "Settling time t_s (2 %) [s]".to_string(),
-            "q~",
-            |m| m.settling_time_s,
-            4,
-            false,
+        with(
+            row(
+                "Settling time t_s (2 % of |e0|) [s]".to_string(),
+                "q~",
+                |m| m.settling_time_s,
+                4,
+                false,
+            ),
+            RowKind::Transient,
         ),
     ];
     let mut rows = Vec::from(rows);
@@ -242,6 +297,7 @@ pub fn metrics_table<const N: usize>(
     metrics: &[Option<&Metrics<N>>],
     ss_start: f64,
     duration: f64,
+    torque_limits: &[f64],
 ) -> String {
     let n_joints = metrics
         .iter()
@@ -249,9 +305,29 @@ pub fn metrics_table<const N: usize>(
         .map(|m| m.joints.len())
         .next()
         .unwrap_or(0);
+    let inc = has_increments(metrics.iter().flatten().flat_map(|m| m.joints.iter()));
+    let rows = metric_rows(&duration.to_string(), &ss_start.to_string(), inc);
+    let limit = |j: usize| torque_limits.get(j).copied().unwrap_or(f64::INFINITY);
+    let cells: Vec<Vec<Vec<String>>> = rows
+        .iter()
+        .map(|row| {
+            (0..n_joints)
+                .map(|j| {
+                    metrics
+                        .iter()
+                        .map(|m| match m {
+                            Some(m) => row.cell(&m.joints[j], limit(j)),
+                            None => "diverged".to_string(),
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
     let width = names
         .iter()
         .map(|n| n.chars().count())
+        .chain(cells.iter().flatten().flatten().map(|c| c.chars().count()))
         .max()
         .unwrap_or(8)
         .max(10);
@@ -262,20 +338,22 @@ pub fn metrics_table<const N: usize>(
         out.push_str(&format!("  {n:>width$}"));
     }
     out.push('\n');
-    let inc = has_increments(metrics.iter().flatten().flat_map(|m| m.joints.iter()));
-    for row in metric_rows(&duration.to_string(), &ss_start.to_string(), inc) {
+    for (row, cells) in rows.iter().zip(&cells) {
         out.push_str(&row.title);
         out.push('\n');
-        for j in 0..n_joints {
+        for (j, cells) in cells.iter().enumerate() {
             out.push_str(&format!("{:<label_w$}", format!("  {}{}", row.sym, j + 1)));
-            for m in metrics {
-                let cell = match m {
-                    Some(m) => row.cell((row.get)(&m.joints[j])),
-                    None => "diverged".to_string(),
-                };
+            for cell in cells {
                 out.push_str(&format!("  {cell:>width$}"));
             }
             out.push('\n');
+        }
+    }
+    for (name, m) in names.iter().zip(metrics) {
+        for (j, jm) in m.iter().flat_map(|m| m.joints.iter().enumerate()) {
+            for note in metric_notes(&format!("q~{} of {name}", j + 1), jm) {
+                out.push_str(&format!("note: {note}\n"));
+            }
         }
     }
     out

@@ -267,6 +267,8 @@ pub struct LoadedScenario {
     pub controller_params: ModelParams,
     /// The precomputed simulation plan (dispatch with [`crate::with_plan!`]).
     pub plan: AnyPlan,
+    /// Things that load but look wrong (a 450 m link): the CLI prints them on stderr.
+    pub warnings: Vec<String>,
 }
 
 impl LoadedScenario {
@@ -792,6 +794,11 @@ impl LoadedScenario {
                 }
             }
         };
+        let mut warnings = Vec::new();
+        if let ModelParams::Chain(c) = &plant_params {
+            check_joint_limits(source, &doc, c, &plan)?;
+            warnings = implausible(c);
+        }
         Ok(LoadedScenario {
             doc: original,
             source: source.to_string(),
@@ -799,8 +806,84 @@ impl LoadedScenario {
             plant_params,
             controller_params,
             plan,
+            warnings,
         })
     }
+}
+
+/// Samples of the desired trajectory checked against a chain's joint limits.
+pub const LIMIT_SAMPLES: usize = 2001;
+
+/// A chain's initial state and desired trajectory (at [`LIMIT_SAMPLES`] times over [0, T])
+/// must stay within each link's `joint_limits_rad`: the error names the joint, the time and
+/// the value.
+fn check_joint_limits(
+    source: &str,
+    doc: &ScenarioDoc,
+    c: &ChainParams,
+    plan: &AnyPlan,
+) -> Result<(), DocError> {
+    for (j, (l, &q)) in c.links.iter().zip(&doc.initial_state.q_rad).enumerate() {
+        let [lo, hi] = l.joint_limits_rad;
+        if !(lo..=hi).contains(&q) {
+            return Err(DocError::new(
+                source,
+                format!("initial_state.q_rad[{j}]"),
+                format!(
+                    "joint {} starts at {q} rad, outside its joint limits [{lo}, {hi}] rad \
+                     (plant.chain.links[{j}].joint_limits_rad)",
+                    j + 1
+                ),
+            ));
+        }
+    }
+    let first_out: Option<(usize, f64, f64)> = crate::with_plan!(plan, |p| {
+        let t_end = p.config().duration;
+        (0..LIMIT_SAMPLES).find_map(|k| {
+            let t = t_end * k as f64 / (LIMIT_SAMPLES - 1) as f64;
+            let qd = p.trajectory().eval(t).q;
+            c.links.iter().enumerate().find_map(|(j, l)| {
+                let [lo, hi] = l.joint_limits_rad;
+                (!(lo..=hi).contains(&qd[j])).then_some((j, t, qd[j]))
+            })
+        })
+    });
+    if let Some((j, t, q)) = first_out {
+        let [lo, hi] = c.links[j].joint_limits_rad;
+        return Err(DocError::new(
+            source,
+            format!("trajectory.joints[{j}]"),
+            format!(
+                "the desired position of joint {} leaves its joint limits [{lo}, {hi}] rad at \
+                 t = {} s (qd = {} rad; plant.chain.links[{j}].joint_limits_rad)",
+                j + 1,
+                sfc::numfmt::significant(t, 4),
+                sfc::numfmt::significant(q, 6)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Warnings about a chain no arm on a bench has: a link longer than 10 m (a or d), a link
+/// heavier than 10 t, an inertia above 1e4 kg m^2.
+fn implausible(c: &ChainParams) -> Vec<String> {
+    let mut w = Vec::new();
+    for (j, l) in c.links.iter().enumerate() {
+        for (what, v, limit, unit) in [
+            ("a_m", l.a_m.abs(), 10.0, "m"),
+            ("d_m", l.d_m.abs(), 10.0, "m"),
+            ("mass_kg", l.mass_kg, 1e4, "kg"),
+        ] {
+            if v > limit {
+                w.push(format!(
+                    "plant.chain.links[{j}].{what} = {v} {unit}: physically implausible for an \
+                     arm (more than {limit} {unit}); check the units"
+                ));
+            }
+        }
+    }
+    w
 }
 
 /// The document with the plant's Coulomb level zeroed on every joint that has a rig friction

@@ -326,6 +326,19 @@ extern const {p}_real {p}_kv[{up}_JOINTS];
             r#" * ed = qd' - q' (rad/s), tau in N m. */
 void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],
     {p}_real tau_nm[{up}_JOINTS]);
+
+/* Fault codes of the guarded entry points. On a fault every torque is set to 0 N m (the
+ * safe torque: the caller's brake or hold logic takes over), never to NaN. */
+#define {up}_OK 0
+/* An input was NaN or infinite. */
+#define {up}_FAULT_INPUT 1
+/* The law produced a NaN or infinite torque from finite inputs. */
+#define {up}_FAULT_OUTPUT 2
+
+/* {p}_feedback with its inputs and outputs checked: returns {up}_OK with the same torques,
+ * or a fault code with every torque 0. */
+int {p}_feedback_guarded(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],
+    {p}_real tau_nm[{up}_JOINTS]);
 "#,
             &[("p", p), ("up", up)],
         );
@@ -346,11 +359,17 @@ void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up
 void {p}_feedforward(const {p}_real qd[2], const {p}_real qd_dot[2],
     const {p}_real qd_ddot[2], {p}_real tau_nm[2]);
 
-/* The full law: feedback(qd - q, qd' - q') + feedforward, saturated to the limits. */
+/* The full law: feedback(qd - q, qd' - q') + feedforward, saturated to the limits. NaN in
+ * gives NaN out: prefer {p}_control_guarded on a robot. */
 void {p}_control(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real qd_ddot[2],
     const {p}_real q[2], const {p}_real q_dot[2], {p}_real tau_nm[2]);
+
+/* {p}_control with every input and output checked: returns {up}_OK with the same torques, or a
+ * fault code ({up}_FAULT_INPUT, {up}_FAULT_OUTPUT) with both torques 0 N m. */
+int {p}_control_guarded(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real qd_ddot[2],
+    const {p}_real q[2], const {p}_real q_dot[2], {p}_real tau_nm[2]);
 "#,
-                &[("p", p)],
+                &[("p", p), ("up", up)],
             );
         }
         emit(
@@ -422,6 +441,47 @@ void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up
                 );
             }
         }
+        emit(
+            &mut w,
+            r#"
+/* Finite without libm: x - x is 0 for finite x and NaN for NaN and +-inf. */
+static int {p}_finite(const {p}_real *x, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (!(x[i] - x[i] == 0)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Every torque set to the safe 0 N m. */
+static void {p}_zero(int n, {p}_real *tau_nm)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        tau_nm[i] = 0;
+    }
+}
+
+int {p}_feedback_guarded(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up}_JOINTS],
+    {p}_real tau_nm[{up}_JOINTS])
+{
+    if (!{p}_finite(e_rad, {up}_JOINTS) || !{p}_finite(ed_rad_s, {up}_JOINTS)) {
+        {p}_zero({up}_JOINTS, tau_nm);
+        return {up}_FAULT_INPUT;
+    }
+    {p}_feedback(e_rad, ed_rad_s, tau_nm);
+    if (!{p}_finite(tau_nm, {up}_JOINTS)) {
+        {p}_zero({up}_JOINTS, tau_nm);
+        return {up}_FAULT_OUTPUT;
+    }
+    return {up}_OK;
+}
+"#,
+            &[("p", p), ("up", up)],
+        );
         if let Some(ff) = &opts.feedforward {
             self.ff_part(&mut w, ff);
         }
@@ -670,6 +730,22 @@ void {p}_control(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real 
         {p}_real lim = {p}_torque_limits[i];
         tau_nm[i] = u > lim ? lim : (u < -lim ? -lim : u);
     }
+}
+
+int {p}_control_guarded(const {p}_real qd[2], const {p}_real qd_dot[2], const {p}_real qd_ddot[2],
+    const {p}_real q[2], const {p}_real q_dot[2], {p}_real tau_nm[2])
+{
+    if (!{p}_finite(qd, 2) || !{p}_finite(qd_dot, 2) || !{p}_finite(qd_ddot, 2)
+        || !{p}_finite(q, 2) || !{p}_finite(q_dot, 2)) {
+        {p}_zero(2, tau_nm);
+        return {up}_FAULT_INPUT;
+    }
+    {p}_control(qd, qd_dot, qd_ddot, q, q_dot, tau_nm);
+    if (!{p}_finite(tau_nm, 2)) {
+        {p}_zero(2, tau_nm);
+        return {up}_FAULT_OUTPUT;
+    }
+    return {up}_OK;
 }
 "#,
             &[

@@ -152,14 +152,7 @@ fn two_link_rows(doc: &ScenarioDoc, p: &ArmParamsDoc, rows: &mut Vec<(&str, Stri
                 {
                     "same parameters as the plant (viscous friction only)".to_string()
                 }
-                Some(c) => format!(
-                    "{} with its own parameters (m1 {} kg, m2 {} kg, lc2 {} m, Fv {})",
-                    doc.controller_model.model,
-                    f(c.m1_kg),
-                    f(c.m2_kg),
-                    f(c.lc2_m),
-                    list(c.viscous_friction_nm_s_rad)
-                ),
+                Some(c) => mismatch_text(&doc.controller_model.model, p, c),
             }
         }),
     ]);
@@ -210,10 +203,84 @@ fn chain_rows(doc: &ScenarioDoc, c: &ChainDoc, rows: &mut Vec<(&str, String)>) {
                 Some(m) if m == c => {
                     "same chain as the plant (Coulomb friction not known)".to_string()
                 }
-                _ => format!("{} with its own parameters", doc.controller_model.model),
+                Some(m) => mismatch_text(&doc.controller_model.model, c, m),
+                None => format!("{} (its own model)", doc.controller_model.model),
             },
         ),
     ]);
+}
+
+/// The parameters where the controller's model differs from the plant, leaf by leaf of
+/// their JSON form (`path: plant X, model Y (+Z %)`); Coulomb friction, which the model never
+/// carries, is left out.
+pub fn model_mismatch(plant: &serde_json::Value, model: &serde_json::Value) -> Vec<String> {
+    fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        use serde_json::Value;
+        if path.contains("coulomb") {
+            return;
+        }
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                for (k, va) in x.iter().filter(|(k, _)| !k.contains("coulomb")) {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    match y.get(k) {
+                        Some(vb) => walk(&p, va, vb, out),
+                        None => out.push(format!("{p}: plant {}, model has none", json_words(va))),
+                    }
+                }
+            }
+            (Value::Array(x), Value::Array(y)) if x.len() == y.len() => {
+                for (i, (va, vb)) in x.iter().zip(y).enumerate() {
+                    walk(&format!("{path}[{i}]"), va, vb, out);
+                }
+            }
+            (Value::Number(x), Value::Number(y)) => {
+                let (x, y) = (
+                    x.as_f64().unwrap_or(f64::NAN),
+                    y.as_f64().unwrap_or(f64::NAN),
+                );
+                if x != y {
+                    let rel = if x != 0.0 {
+                        let r = 100.0 * (y - x) / x.abs();
+                        let sign = if r > 0.0 { "+" } else { "" };
+                        format!(" ({sign}{} %)", sfc::numfmt::significant(r, 3))
+                    } else {
+                        String::new()
+                    };
+                    out.push(format!("{path}: plant {}, model {}{rel}", f(x), f(y)));
+                }
+            }
+            _ if a != b => out.push(format!(
+                "{path}: plant {}, model {}",
+                json_words(a),
+                json_words(b)
+            )),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", plant, model, &mut out);
+    out
+}
+
+/// The "controller model" row of a model that is not the plant's: the parameters that
+/// differ, or that only the Coulomb friction does.
+fn mismatch_text<T: serde::Serialize>(model: &str, plant: &T, ctrl: &T) -> String {
+    let to = |x: &T| serde_json::to_value(x).unwrap_or(serde_json::Value::Null);
+    let diffs = model_mismatch(&to(plant), &to(ctrl));
+    if diffs.is_empty() {
+        format!("{model}: the plant's parameters (Coulomb friction not known to the model)")
+    } else {
+        format!(
+            "{model} DIFFERENT from the plant in {} parameter(s): {}",
+            diffs.len(),
+            diffs.join("; ")
+        )
+    }
 }
 
 fn kv(rows: &[(&str, String)]) -> Table {
@@ -245,7 +312,13 @@ pub fn report_html<const N: usize>(
     controllers_section(&mut page, entries);
     let doc = &sc.doc;
     let ss = doc.simulation.steady_state_start_s;
-    metrics_section(&mut page, entries, doc.simulation.duration_s, ss);
+    metrics_section(
+        &mut page,
+        entries,
+        doc.simulation.duration_s,
+        ss,
+        &doc.torque_limits_nm,
+    );
     tracking_section(&mut page, entries, &doc.torque_limits_nm, ss);
     sfc_section(&mut page, entries);
     provenance_section(&mut page, entries, sc);
@@ -446,6 +519,7 @@ pub fn metrics_section<const N: usize>(
     entries: &[ReportEntry<N>],
     duration: f64,
     ss: f64,
+    limits: &[f64],
 ) {
     page.section("metrics", "Metrics (docs/simulation.md §7)");
     let completed = runs(entries).len();
@@ -471,17 +545,18 @@ pub fn metrics_section<const N: usize>(
                 .collect();
             let best = vals.iter().flatten().copied().fold(f64::INFINITY, f64::min);
             let mut row = vec![Cell::text(format!("{}{}", metric.sym, j + 1))];
+            let limit = limits.get(j).copied().unwrap_or(f64::INFINITY);
             for (e, v) in entries.iter().zip(&vals) {
                 row.push(match (&e.run, v) {
-                    (Some(Ok(_)), Some(x)) => {
-                        let c = Cell::num(metric.cell(Some(*x)));
+                    (Some(Ok(o)), Some(x)) => {
+                        let c = Cell::num(metric.cell(&o.metrics.joints[j], limit));
                         if metric.rms && *x == best && completed > 1 {
                             c.class("best")
                         } else {
                             c
                         }
                     }
-                    (Some(Ok(_)), None) => Cell::num(metric.cell(None)),
+                    (Some(Ok(o)), None) => Cell::num(metric.cell(&o.metrics.joints[j], limit)),
                     (Some(Err(_)), _) => Cell::num("diverged").class("bad"),
                     (None, _) => Cell::num("invalid").class("bad"),
                 });
@@ -495,6 +570,21 @@ pub fn metrics_section<const N: usize>(
         header,
         rows,
     });
+    for e in entries {
+        if let Some(Ok(o)) = &e.run {
+            for (j, m) in o.metrics.joints.iter().enumerate() {
+                for note in sfc_docs::metric_notes(&format!("q~{} of {}", j + 1, e.name), m) {
+                    page.note(&format!("Note: {note}."));
+                }
+            }
+        }
+    }
+    page.note(
+        "Transient figures (docs/simulation.md §7) are relative to the initial error e0 = \
+         qd(0) - q(0): overshoot past zero in % of |e0|, rise time to the first zero of the \
+         error, settling time into the band 2 % of |e0|; \"never\" means not reached within the \
+         run, \"undefined\" that e0 = 0 (no transient).",
+    );
 }
 
 /// The completed runs of `entries`, by name.

@@ -22,16 +22,27 @@ pub struct JointMetrics {
     /// than [`crate::sim::SATURATION_TOLERANCE`] relative) and was clipped.
     pub saturated_fraction: f64,
     /// Overshoot MP = max(0, -min_k(e_k sgn e0) / |e0|) * 100, percent (docs/simulation.md §7's
-    /// `-min e / e0` for e0 > 0, mirrored for e0 < 0); 0 when e0 = 0.
+    /// `-min e / e0` for e0 > 0, mirrored for e0 < 0): how far the error goes past zero,
+    /// relative to the initial error e0. 0 when e0 = 0 (undefined: no transient to measure).
     pub overshoot_pct: f64,
-    /// Rise time (0-100 %): first time e reaches 0, s, linearly interpolated between the two
-    /// samples around the first sign change (or the first sample equal to 0). `None` if e never
-    /// reaches 0, or e0 = 0.
+    /// Rise time (0-100 %): first time the error e reaches 0 (the reference is the desired
+    /// trajectory, so e = 0 is q = qd), s, linearly interpolated between the two samples
+    /// around the first sign change (or the first sample equal to 0). `None` either when e
+    /// never reaches 0 ("never"), or when e0 = 0 ("undefined": the joint starts on the
+    /// trajectory; tell them apart by `initial_error_deg`).
     pub rise_time_s: Option<f64>,
-    /// Settling time: first time after which |e| stays within 2 % of |e0|, s. It is the time,
+    /// Settling time: first time after which |e| stays within the band 2 % of |e0|, s (the
+    /// band is relative to the initial error, so e0 is always outside it). It is the time,
     /// linearly interpolated between the last sample outside the band and the next, at which
-    /// e crosses the band edge. `None` if the last sample is outside the band, or e0 = 0.
+    /// e crosses the band edge. It can precede the rise time when e enters the band from one
+    /// side. `None` either when the last sample is outside the band ("never"), or when
+    /// e0 = 0 ("undefined": no band).
     pub settling_time_s: Option<f64>,
+    /// The initial error e0 = qd(0) - q(0), deg: the reference of the overshoot, rise and
+    /// settling figures (not serialised; documents carry the scenario, which gives it).
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub initial_error_deg: f64,
     /// RMS of the applied torque's increment between consecutive controller samples,
     /// `sqrt(mean_j (tau(t_j) - tau(t_{j-1}))^2)` over the samples j >= 1 of a sampled
     /// controller, N m: the chatter a rig's amplifier sees (docs/rig.md §9.3). Present only
@@ -152,6 +163,7 @@ impl JointAcc {
             overshoot_pct: overshoot,
             rise_time_s: rise,
             settling_time_s: settle,
+            initial_error_deg: self.e0,
             rms_torque_increment_nm: None,
         }
     }

@@ -316,11 +316,21 @@ fn validate<const N: usize>(c: &SimConfig<N>) -> Result<(usize, u64, usize), Sim
                 ));
             }
             multiple_of(period, c.step).ok_or_else(|| {
+                // The largest step at most the one given that divides both the period and
+                // the duration: period / k from the smallest k with period / k <= step.
+                let k = (period / c.step).ceil().max(1.0);
+                let fits = (0..64)
+                    .map(|i| period / (k + i as f64))
+                    .find(|h| multiple_of(c.duration, *h).is_some());
                 invalid(
                     "mode.period",
                     format!(
-                        "must be a whole multiple of the step {} s, got {period} s",
-                        c.step
+                        "must be a whole multiple of the step {} s, got {period} s{}",
+                        c.step,
+                        fits.map_or(String::new(), |h| format!(
+                            " (a step of {h} s would work: the period and the duration are \
+                             whole multiples of it)"
+                        ))
                     ),
                 )
             })?

@@ -9,6 +9,7 @@
 pub mod cost;
 pub mod doc;
 pub mod encoding;
+pub mod init;
 pub mod robust;
 pub mod rules;
 
