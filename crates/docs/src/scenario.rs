@@ -39,7 +39,9 @@ pub struct ScenarioDoc {
     /// The controller's nominal model, used for the feedforward of (11)/(16); its Coulomb
     /// friction, if given, is ignored (the controller never knows Fc, docs/model.md §1).
     pub controller_model: ModelDoc,
-    /// Actuator limits |tau_i| <= limit_i, N m; the applied torque is saturated to them.
+    /// Actuator limits |tau_i| <= limit_i, N m; the applied torque is saturated to them. A
+    /// `"urdf"` plant may leave it out (or empty): its joints' `effort` limits are used.
+    #[serde(default)]
     pub torque_limits_nm: Vec<f64>,
     /// Desired trajectory.
     pub trajectory: TrajectoryDoc,
@@ -85,11 +87,42 @@ pub struct PlantDoc {
     /// Physical parameters of the `two_link_arm`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub params: Option<ArmParamsDoc>,
-    /// The `serial_chain`, embedded (so the scenario's digest covers it).
+    /// The `serial_chain`, embedded (so the scenario's digest covers it). For `"urdf"` it is
+    /// filled from the URDF when the scenario loads.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain: Option<ChainDoc>,
+    /// The `"urdf"` model's source: the serial chain between two links of a URDF robot
+    /// (docs/model.md §1.4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<UrdfDoc>,
     /// Whether the plant has Coulomb friction Fc sgn(q') (2).
     pub coulomb_friction: bool,
+}
+
+/// The chain of a URDF robot between `base_link` and `tip_link` (docs/model.md §1.4). Give
+/// the URDF as `path` (relative to the scenario's folder) or as `text`; the scenario's digest
+/// covers the URDF's text either way.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfDoc {
+    /// The URDF file, relative to the scenario's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+    /// The URDF text itself.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub text: Option<String>,
+    /// The fixed link the chain starts from.
+    pub base_link: String,
+    /// The last link of the chain.
+    pub tip_link: String,
+    /// Gravitational acceleration in the base link's frame, m/s^2 (default `[0, 0, -9.81]`:
+    /// z up, as URDF robots usually are).
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: [f64; 3],
+}
+
+fn default_gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
 }
 
 /// A nominal model (no switches).
@@ -104,6 +137,9 @@ pub struct ModelDoc {
     /// The `serial_chain` (its Coulomb friction and torque limits are ignored).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain: Option<ChainDoc>,
+    /// The `"urdf"` model's source (docs/model.md §1.4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub urdf: Option<UrdfDoc>,
 }
 
 /// A serial chain of revolute joints in a scenario: exactly `robot::ChainParams` (the format
@@ -441,6 +477,84 @@ fn chain_dof(source: &str, prefix: &str, c: &ChainDoc) -> Result<usize, DocError
     Ok(n)
 }
 
+/// For a `"urdf"` model: reads the URDF (`path` relative to the folder of `source`, or
+/// `text`), builds the chain between its base and tip links into `chain`, and puts the URDF
+/// text into `value` (`PREFIX.urdf.text`) so that the scenario's digest covers it. Other
+/// models must not have a `urdf` section.
+fn resolve_urdf(
+    source: &str,
+    prefix: &str,
+    model: &str,
+    urdf: &Option<UrdfDoc>,
+    chain: &mut Option<ChainDoc>,
+    value: &mut serde_json::Value,
+) -> Result<(), DocError> {
+    let Some(u) = urdf else {
+        if model == "urdf" {
+            return Err(DocError::new(
+                source,
+                format!("{prefix}.urdf"),
+                "required for model \"urdf\"",
+            ));
+        }
+        return Ok(());
+    };
+    if model != "urdf" {
+        return Err(DocError::new(
+            source,
+            format!("{prefix}.urdf"),
+            format!("not allowed for model \"{model}\""),
+        ));
+    }
+    if chain.is_some() {
+        return Err(DocError::new(
+            source,
+            format!("{prefix}.chain"),
+            "not allowed for model \"urdf\" (the chain comes from the URDF)",
+        ));
+    }
+    let text = match (&u.path, &u.text) {
+        (Some(_), Some(_)) | (None, None) => {
+            return Err(DocError::new(
+                source,
+                format!("{prefix}.urdf"),
+                "give exactly one of path and text",
+            ))
+        }
+        (None, Some(t)) => t.clone(),
+        (Some(p), None) => {
+            let base = Path::new(source).parent().unwrap_or(Path::new(""));
+            let file = base.join(p);
+            std::fs::read_to_string(&file).map_err(|e| {
+                DocError::new(
+                    source,
+                    format!("{prefix}.urdf.path"),
+                    format!("cannot read {}: {e}", file.display()),
+                )
+            })?
+        }
+    };
+    let params = robot::urdf::chain_from_urdf(&text, &u.base_link, &u.tip_link, u.gravity_m_s2)
+        .map_err(|e| {
+            let field = match &e {
+                robot::urdf::UrdfError::NoLink { field, .. } => format!("{prefix}.urdf.{field}"),
+                robot::urdf::UrdfError::NotBelow { .. } => format!("{prefix}.urdf.tip_link"),
+                _ => format!("{prefix}.urdf"),
+            };
+            DocError::new(source, field, e.to_string())
+        })?;
+    if let Some(obj) = value
+        .get_mut(prefix)
+        .and_then(|v| v.get_mut("urdf"))
+        .and_then(|v| v.as_object_mut())
+    {
+        obj.remove("path");
+        obj.insert("text".into(), text.into());
+    }
+    *chain = Some(params);
+    Ok(())
+}
+
 /// The model part of a plant or controller model: (kind, two-link params, chain).
 fn model_part<'a>(
     source: &str,
@@ -466,7 +580,7 @@ fn model_part<'a>(
                 )
             })
         }
-        "serial_chain" => {
+        "serial_chain" | "urdf" => {
             if params.is_some() {
                 return Err(DocError::new(
                     source,
@@ -485,7 +599,9 @@ fn model_part<'a>(
         other => Err(DocError::new(
             source,
             format!("{prefix}.model"),
-            format!("unknown model \"{other}\"; supported: \"two_link_arm\", \"serial_chain\""),
+            format!(
+                "unknown model \"{other}\"; supported: \"two_link_arm\", \"serial_chain\", \"urdf\""
+            ),
         )),
     }
 }
@@ -710,7 +826,41 @@ impl LoadedScenario {
             ));
         }
         check_format(&value, SCENARIO_FORMAT, source)?;
-        let doc: ScenarioDoc = parse_typed(text, source)?;
+        let mut doc: ScenarioDoc = parse_typed(text, source)?;
+        let mut value = value;
+        resolve_urdf(
+            source,
+            "plant",
+            &doc.plant.model,
+            &doc.plant.urdf,
+            &mut doc.plant.chain,
+            &mut value,
+        )?;
+        resolve_urdf(
+            source,
+            "controller_model",
+            &doc.controller_model.model,
+            &doc.controller_model.urdf,
+            &mut doc.controller_model.chain,
+            &mut value,
+        )?;
+        if doc.plant.model == "urdf" && doc.torque_limits_nm.is_empty() {
+            if let Some(c) = &doc.plant.chain {
+                doc.torque_limits_nm = c.links.iter().map(|l| l.torque_limit_nm).collect();
+                if let Some((k, _)) = doc
+                    .torque_limits_nm
+                    .iter()
+                    .enumerate()
+                    .find(|(_, l)| !l.is_finite())
+                {
+                    return Err(DocError::new(
+                        source,
+                        "torque_limits_nm",
+                        format!("required: joint {} of the URDF has no effort limit", k + 1),
+                    ));
+                }
+            }
+        }
         let digest = canonical_digest(&value);
         let original = doc.clone();
         let doc = without_replaced_coulomb(doc);

@@ -169,6 +169,7 @@ fn chain_rows(doc: &ScenarioDoc, c: &ChainDoc, rows: &mut Vec<(&str, String)>) {
                 match c.convention {
                     robot::DhConvention::StandardDh => "standard DH",
                     robot::DhConvention::ModifiedDh => "modified DH",
+                    robot::DhConvention::Urdf => "URDF joint frames",
                 }
             ),
         ),

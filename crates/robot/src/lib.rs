@@ -20,8 +20,9 @@ pub mod linalg;
 pub mod model;
 pub mod quintic;
 pub mod trajectory;
+pub mod urdf;
 
-pub use chain::{ChainError, ChainParams, DhConvention, LinkParams, SerialChain};
+pub use chain::{ChainError, ChainParams, DhConvention, JointOrigin, LinkParams, SerialChain};
 pub use linalg::{Matrix, Vector};
 pub use model::{RobotModel, TwoLinkArm, TwoLinkParams};
 pub use trajectory::{ExpSine, ExpSineJoint, TrajPoint, Trajectory};

@@ -38,6 +38,7 @@ fn synthetic(n: usize) -> ChainParams {
                 coulomb_friction_nm: 0.5,
                 torque_limit_nm: 1e3,
                 joint_limits_rad: [-3.0, 3.0],
+                joint_origin: None,
             }
         })
         .collect();

@@ -319,6 +319,7 @@ mod tests {
             overshoot_pct: 0.0,
             rise_time_s: None,
             settling_time_s: None,
+            initial_error_deg: 0.0,
             rms_torque_increment_nm: None,
         }
     }

@@ -195,6 +195,12 @@ impl<const N: usize> Kin<N> {
 #[inline(always)]
 fn link_transform(l: &LinkConst, q: f64) -> (M3, V3) {
     let (st, ct) = sin_cos(q + l.offset);
+    if let Some((r0, p0)) = &l.origin {
+        // URDF: the joint frame, then Rodrigues' rotation by q about the unit axis k:
+        // R = I + sin q [k] + (1 - cos q) [k]^2.
+        let k = skew(&l.s_w);
+        return (r0 * (M3::identity() + k * st + k * k * (1.0 - ct)), *p0);
+    }
     let (ca, sa) = (l.ca, l.sa);
     if l.modified {
         // Rx(alpha) Rz(theta); origin Tx(a) then d along the rotated z.
@@ -529,6 +535,7 @@ mod tests {
             coulomb_friction_nm: 0.0,
             torque_limit_nm: 100.0,
             joint_limits_rad: [-3.0, 3.0],
+            joint_origin: None,
         };
         SerialChain::new(ChainParams {
             convention,

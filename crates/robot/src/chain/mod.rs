@@ -52,6 +52,24 @@ pub enum DhConvention {
     /// `a_m` and `alpha_rad` of link i are Craig's `a_{i-1}`, `alpha_{i-1}` (the Robotics
     /// Toolbox's `'modified'` links store them the same way).
     ModifiedDh,
+    /// Joint frames as a URDF gives them (docs/model.md §1.4): every link has a
+    /// `joint_origin` (the joint's origin xyz, rpy in the previous link's frame and its axis);
+    /// the link frame is the joint frame turned by q about the axis; the DH fields are unused
+    /// (0). Built by `robot::urdf::chain_from_urdf`.
+    Urdf,
+}
+
+/// A joint's frame in the frame of the link before it, as a URDF `<joint>` gives it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JointOrigin {
+    /// Origin of the joint frame, m.
+    pub xyz_m: [f64; 3],
+    /// Orientation of the joint frame as fixed-axis roll, pitch, yaw: `Rz(y) Ry(p) Rx(r)`,
+    /// rad.
+    pub rpy_rad: [f64; 3],
+    /// Unit joint axis in the joint frame (the link turns by q about it).
+    pub axis: [f64; 3],
 }
 
 /// One link and its joint (revolute), all SI; vectors and tensors in the link frame of the
@@ -87,9 +105,13 @@ pub struct LinkParams {
     pub coulomb_friction_nm: f64,
     /// Actuator torque limit, link side, N m (> 0): |tau_i| <= limit.
     pub torque_limit_nm: f64,
-    /// Joint range `[lo, hi]`, rad (lo < hi). Data for planners and checks; the dynamics do
-    /// not enforce it.
+    /// Joint range `[lo, hi]`, rad (lo < hi). Scenarios refuse desired trajectories and
+    /// initial states outside it; the dynamics do not enforce it. Infinite for a URDF
+    /// continuous joint.
     pub joint_limits_rad: [f64; 2],
+    /// The joint's frame for the `urdf` convention (required there, refused otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_origin: Option<JointOrigin>,
 }
 
 /// A serial chain of revolute joints (the `chain` part of a scenario document).
@@ -181,6 +203,9 @@ pub(crate) struct LinkConst {
     pub(crate) s_w: Vector3<f64>,
     /// Linear part of S_i at the link-frame origin, m/rad.
     pub(crate) s_v: Vector3<f64>,
+    /// `urdf` convention: the joint frame's rotation and origin in the previous link frame;
+    /// the axis is `s_w`.
+    pub(crate) origin: Option<(Matrix3<f64>, Vector3<f64>)>,
 }
 
 /// A validated, read-only serial chain of `N` revolute joints (see the module docs).
@@ -257,7 +282,7 @@ fn not_psd(i: &[f64; 6]) -> Option<String> {
     None
 }
 
-fn validate_link(k: usize, l: &LinkParams) -> Result<(), ChainError> {
+fn validate_link(k: usize, l: &LinkParams, urdf: bool) -> Result<(), ChainError> {
     check_finite(k, "a_m", l.a_m)?;
     check_finite(k, "alpha_rad", l.alpha_rad)?;
     check_finite(k, "d_m", l.d_m)?;
@@ -297,22 +322,62 @@ fn validate_link(k: usize, l: &LinkParams) -> Result<(), ChainError> {
     }
     check_nonneg(k, "viscous_friction_nm_s_rad", l.viscous_friction_nm_s_rad)?;
     check_nonneg(k, "coulomb_friction_nm", l.coulomb_friction_nm)?;
-    if !(l.torque_limit_nm.is_finite() && l.torque_limit_nm > 0.0) {
+    if !(l.torque_limit_nm.is_finite() && l.torque_limit_nm > 0.0) && !urdf {
         return Err(link_err(
             k,
             "torque_limit_nm",
             format!("must be finite and > 0, found {}", l.torque_limit_nm),
         ));
     }
+    if urdf && !(l.torque_limit_nm > 0.0) {
+        return Err(link_err(
+            k,
+            "torque_limit_nm",
+            format!("must be > 0, found {}", l.torque_limit_nm),
+        ));
+    }
     let [lo, hi] = l.joint_limits_rad;
-    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+    let finite = lo.is_finite() && hi.is_finite();
+    if !((finite || urdf) && lo < hi) {
         return Err(link_err(
             k,
             "joint_limits_rad",
             format!("must be finite with lo < hi, found [{lo}, {hi}]"),
         ));
     }
-    Ok(())
+    match (&l.joint_origin, urdf) {
+        (None, true) => Err(link_err(
+            k,
+            "joint_origin",
+            "the urdf convention needs every link's joint_origin".into(),
+        )),
+        (Some(_), false) => Err(link_err(
+            k,
+            "joint_origin",
+            "only the urdf convention takes a joint_origin (DH links use a_m, alpha_rad, d_m)"
+                .into(),
+        )),
+        (Some(o), true) => {
+            let all = o.xyz_m.iter().chain(&o.rpy_rad).chain(&o.axis);
+            if let Some(x) = all.clone().find(|x| !x.is_finite()) {
+                return Err(link_err(
+                    k,
+                    "joint_origin",
+                    format!("must be finite, found {x}"),
+                ));
+            }
+            let n = Vector3::from(o.axis).norm();
+            if (n - 1.0).abs() > 1e-9 {
+                return Err(link_err(
+                    k,
+                    "joint_origin",
+                    format!("axis {:?} must be a unit vector (norm {n})", o.axis),
+                ));
+            }
+            Ok(())
+        }
+        (None, false) => Ok(()),
+    }
 }
 
 fn link_const(modified: bool, l: &LinkParams) -> LinkConst {
@@ -322,7 +387,13 @@ fn link_const(modified: bool, l: &LinkParams) -> LinkConst {
     // Parallel axes: I_O = I_c + m (|c|^2 1 - c c^T).
     let i_o = inertia_tensor(&l.inertia_kg_m2)
         + (Matrix3::identity() * c.dot(&c) - c * c.transpose()) * m;
-    let (s_w, s_v) = if modified {
+    let origin = l
+        .joint_origin
+        .map(|o| (crate::urdf::rpy_matrix(o.rpy_rad), Vector3::from(o.xyz_m)));
+    let (s_w, s_v) = if let Some(o) = &l.joint_origin {
+        // The link turns about its joint axis through the link-frame origin.
+        (Vector3::from(o.axis), Vector3::zeros())
+    } else if modified {
         // Joint i turns about z_i through the link-frame origin.
         (Vector3::z(), Vector3::zeros())
     } else {
@@ -345,6 +416,7 @@ fn link_const(modified: bool, l: &LinkParams) -> LinkConst {
         i_o,
         s_w,
         s_v,
+        origin,
     }
 }
 
@@ -363,8 +435,9 @@ impl<const N: usize> SerialChain<N> {
                 message: format!("must be finite, found {x} in {:?}", params.gravity_m_s2),
             });
         }
+        let urdf = params.convention == DhConvention::Urdf;
         for (k, l) in params.links.iter().enumerate() {
-            validate_link(k, l)?;
+            validate_link(k, l, urdf)?;
         }
         let modified = params.convention == DhConvention::ModifiedDh;
         let links: [LinkConst; N] = std::array::from_fn(|i| link_const(modified, &params.links[i]));
@@ -488,6 +561,7 @@ mod tests {
                 coulomb_friction_nm: 0.2,
                 torque_limit_nm: 10.0,
                 joint_limits_rad: [-1.0, 1.0],
+                joint_origin: None,
             }],
         }
     }

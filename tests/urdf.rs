@@ -1,0 +1,224 @@
+//! URDF arms through the binary (docs/model.md §1.4): the UR5 and the Franka Panda of the
+//! PyPI package example-robot-data, loaded by `"model": "urdf"` scenarios, give the same
+//! M(q), g(q), C(q, q') q' and inverse dynamics as Pinocchio (PyPI `pin`) at random states, to
+//! 1e-9 relative; scenario errors name the urdf fields. The reference numbers come from
+//! Pinocchio (`tests/support/pinocchio_dynamics.py`), run by the Python of
+//! `SFC_TUNE_PYTHON` (.ci/run sets it to a virtual environment with pinned `pin` and
+//! `example-robot-data`); without it the cross-check is skipped loudly.
+
+use std::path::Path;
+use std::process::Command;
+
+mod support;
+use support::{run_bin, skip, write_json};
+
+fn python() -> Option<String> {
+    let py = std::env::var("SFC_TUNE_PYTHON").unwrap_or_else(|_| "python3".into());
+    let ok = Command::new(&py)
+        .args(["-c", "import pinocchio"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    ok.then_some(py)
+}
+
+/// A scenario for the URDF arm at `urdf` between `base` and `tip`: joints held at `hold` by a
+/// quintic move of zero length (inside the joint limits), torque limits from the URDF.
+fn scenario(
+    dir: &Path,
+    name: &str,
+    urdf: &str,
+    base: &str,
+    tip: &str,
+    hold: &[f64],
+) -> std::path::PathBuf {
+    let model = serde_json::json!({
+        "model": "urdf",
+        "urdf": {"path": urdf, "base_link": base, "tip_link": tip}
+    });
+    let mut plant = model.clone();
+    plant["coulomb_friction"] = false.into();
+    let joints: Vec<serde_json::Value> = hold
+        .iter()
+        .map(|q| serde_json::json!({"q0_rad": q, "qf_rad": q, "t0_s": 0.0, "tf_s": 1.0}))
+        .collect();
+    let doc = serde_json::json!({
+        "format": "sfc-tune/scenario@1",
+        "name": name,
+        "plant": plant,
+        "controller_model": model,
+        "trajectory": {"kind": "quintic", "joints": joints},
+        "initial_state": {"q_rad": hold, "qd_rad_s": vec![0.0; hold.len()]},
+        "simulation": {
+            "duration_s": 1.0, "step_s": 0.0025, "integrator": {"kind": "dp5"},
+            "controller_mode": {"kind": "continuous"}, "steady_state_start_s": 0.5
+        }
+    });
+    write_json(dir, &format!("{name}.json"), &doc)
+}
+
+fn list(v: &serde_json::Value) -> String {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| format!("{:?}", x.as_f64().unwrap()))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn ur5_and_panda_dynamics_match_pinocchio() {
+    let Some(py) = python() else {
+        return skip(
+            "ur5_and_panda_dynamics_match_pinocchio",
+            "no Python with pinocchio (set SFC_TUNE_PYTHON; .ci/run installs pin and example-robot-data)",
+        );
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let script = support::support("pinocchio_dynamics.py");
+    let o = Command::new(&py)
+        .arg(&script)
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let reference: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for r in reference["robots"].as_array().unwrap() {
+        let n = r["joints"].as_u64().unwrap() as usize;
+        // Hold the arm mid-range (the Panda's joint 4 range excludes 0).
+        let hold: Vec<f64> = match r["name"].as_str().unwrap() {
+            "panda" => vec![0.0, 0.0, 0.0, -1.5, 0.0, 1.5, 0.0],
+            _ => vec![0.0; n],
+        };
+        let sc = scenario(
+            dir.path(),
+            r["name"].as_str().unwrap(),
+            r["urdf"].as_str().unwrap(),
+            r["base"].as_str().unwrap(),
+            r["tip"].as_str().unwrap(),
+            &hold,
+        );
+        for s in r["states"].as_array().unwrap() {
+            let out = run_bin(
+                &[
+                    "dynamics",
+                    "--scenario",
+                    sc.to_str().unwrap(),
+                    "--q",
+                    &list(&s["q"]),
+                    "--qd",
+                    &list(&s["qd"]),
+                    "--qdd",
+                    &list(&s["qdd"]),
+                    "--json",
+                    "-",
+                ],
+                None,
+            );
+            assert_eq!(out.code, 0, "{}", out.stderr);
+            let d: serde_json::Value = serde_json::from_str(&out.stdout).unwrap();
+            let close = |what: &str, ours: &[f64], pin: &[f64], scale: f64| {
+                for (k, (a, b)) in ours.iter().zip(pin).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-9 * scale,
+                        "{} {what}[{k}]: sfc-tune {a:?}, Pinocchio {b:?} (scale {scale})",
+                        r["name"]
+                    );
+                }
+            };
+            let vec_scale = |v: &[f64]| v.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+            let m_pin: Vec<f64> = s["M"].as_array().unwrap().iter().flat_map(floats).collect();
+            let m_ours: Vec<f64> = d["mass_matrix"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .flat_map(floats)
+                .collect();
+            assert_eq!(m_ours.len(), n * n);
+            close("M", &m_ours, &m_pin, vec_scale(&m_pin));
+            for (ours, pin) in [
+                ("gravity_nm", "g"),
+                ("coriolis_times_qd_nm", "c"),
+                ("inverse_dynamics_nm", "tau"),
+            ] {
+                let p = floats(&s[pin]);
+                close(ours, &floats(&d[ours]), &p, vec_scale(&p));
+            }
+        }
+    }
+}
+
+#[test]
+fn urdf_scenario_errors_name_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = dir.path().join("arm.urdf");
+    std::fs::write(
+        &urdf,
+        r#"<robot name="r"><link name="a"/><link name="b"><inertial><origin xyz="0.1 0 0" rpy="0 0 0"/>
+<mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+<joint name="j" type="prismatic"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>
+<limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let sc = scenario(dir.path(), "bad", "arm.urdf", "a", "b", &[0.0]);
+    let o = run_bin(
+        &[
+            "dynamics",
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--q",
+            "0",
+            "--qd",
+            "0",
+        ],
+        None,
+    );
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(
+        o.stderr.contains("plant.urdf") && o.stderr.contains("\"j\" is prismatic"),
+        "{}",
+        o.stderr
+    );
+    let sc = scenario(dir.path(), "missing", "nope.urdf", "a", "b", &[0.0]);
+    let o = run_bin(
+        &[
+            "dynamics",
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--q",
+            "0",
+            "--qd",
+            "0",
+        ],
+        None,
+    );
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(
+        o.stderr.contains("plant.urdf.path") && o.stderr.contains("nope.urdf"),
+        "{}",
+        o.stderr
+    );
+    let sc = scenario(dir.path(), "tip", "arm.urdf", "a", "c", &[0.0]);
+    let o = run_bin(
+        &[
+            "dynamics",
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--q",
+            "0",
+            "--qd",
+            "0",
+        ],
+        None,
+    );
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(o.stderr.contains("plant.urdf.tip_link"), "{}", o.stderr);
+}
