@@ -168,8 +168,8 @@ fn assert_close(
 }
 
 fn python_with_fuzzylite() -> Option<String> {
-    // .ci/run's virtual environment first (SFC_TUNE_PYTHON), then the system's.
-    let venv = std::env::var("SFC_TUNE_PYTHON").ok();
+    // .ci/run's virtual environment first (SFC_TUNE_FUZZYLITE_PYTHON), then the system's.
+    let venv = std::env::var("SFC_TUNE_FUZZYLITE_PYTHON").ok();
     for py in venv.iter().map(String::as_str).chain(["python3", "python"]) {
         let mut cmd = Command::new(py);
         cmd.arg(support("fuzzylite_eval.py")).arg("probe");
