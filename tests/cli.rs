@@ -762,10 +762,11 @@ fn simulate_and_compare_write_svg_figures() {
         None,
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
-    for d in [&sim_dir, &cmp_dir] {
+    // compare's figures carry a prefix, so the two commands can share a directory.
+    for (d, prefix) in [(&sim_dir, ""), (&cmp_dir, "compare-")] {
         for j in 1..=2 {
             for what in ["position", "error", "torque"] {
-                let p = d.join(format!("joint{j}-{what}.svg"));
+                let p = d.join(format!("{prefix}joint{j}-{what}.svg"));
                 let svg =
                     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
                 assert!(
@@ -777,7 +778,7 @@ fn simulate_and_compare_write_svg_figures() {
         }
     }
     // One curve per controller: both names appear in the comparison's legend.
-    let svg = std::fs::read_to_string(cmp_dir.join("joint1-error.svg")).unwrap();
+    let svg = std::fs::read_to_string(cmp_dir.join("compare-joint1-error.svg")).unwrap();
     assert!(
         svg.contains("Paper SFC+ff") && svg.contains("Paper PD+ff"),
         "legend lacks a controller"

@@ -315,7 +315,7 @@ fn init_writes_tuning_documents_that_tune_accepts_for_three_arms() {
             doc["cost"]["rms_error_weight"].as_array().unwrap().len(),
             joints
         );
-        // The singleton bounds scale with the torque limit L (docs/tuning.md §8.12):
+        // The singleton bounds scale with the torque limit L (docs/tuning.md §8.15):
         // Y1 in [L/150, L] and Y_max = 3 L, L from the scenario.
         let limits = read_json(&scenario)["torque_limits_nm"].clone();
         for j in 0..joints {

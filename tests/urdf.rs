@@ -222,3 +222,68 @@ fn urdf_scenario_errors_name_the_field() {
     assert_eq!(o.code, 2, "{}", o.stderr);
     assert!(o.stderr.contains("plant.urdf.tip_link"), "{}", o.stderr);
 }
+
+#[test]
+fn the_shipped_urdf_fixtures_reproduce_and_every_command_runs_on_them() {
+    let dir = tempfile::tempdir().unwrap();
+    for arm in ["ur5", "panda"] {
+        let fx = support::root().join("fixtures").join(arm);
+        let sc = fx.join("scenario.json");
+        let sc = sc.to_str().unwrap();
+        // The tuning document is init's output for the scenario, byte for byte.
+        let o = run_bin(&["init", "--scenario", sc], None);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        let shipped = std::fs::read_to_string(fx.join("tuning.json")).unwrap();
+        // init names the scenario as given; the shipped one was written from the repository root.
+        let rel = format!("fixtures/{arm}/scenario.json");
+        assert_eq!(
+            o.stdout.replace(sc, &rel),
+            shipped,
+            "{arm}: init output differs"
+        );
+        // Each tuned controller's recorded metrics are what simulate gives now.
+        for ctrl in ["sfc-ff.json", "pd-ff.json"] {
+            let c = fx.join(ctrl);
+            let doc = support::read_json(&c);
+            let o = run_bin(
+                &[
+                    "simulate",
+                    "--scenario",
+                    sc,
+                    "--controller",
+                    c.to_str().unwrap(),
+                    "--json",
+                    "-",
+                ],
+                None,
+            );
+            assert_eq!(o.code, 0, "{}", o.stderr);
+            let m: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+            assert_eq!(
+                m["joints"], doc["provenance"]["metrics"],
+                "{arm} {ctrl}: metrics differ from the tune that produced it"
+            );
+        }
+        let sfc = fx.join("sfc-ff.json");
+        let o = run_bin(&["check", sfc.to_str().unwrap(), "--scenario", sc], None);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        assert!(o.stdout.contains("verdict: NOT certified"), "{}", o.stdout);
+        let html = dir.path().join(format!("{arm}.html"));
+        let o = run_bin(
+            &[
+                "report",
+                "--scenario",
+                sc,
+                "--controller",
+                sfc.to_str().unwrap(),
+                fx.join("pd-ff.json").to_str().unwrap(),
+                "--out",
+                html.to_str().unwrap(),
+            ],
+            None,
+        );
+        assert_eq!(o.code, 0, "{}", o.stderr);
+        let text = std::fs::read_to_string(&html).unwrap();
+        assert!(text.contains("URDF joint frames"), "{arm} report");
+    }
+}

@@ -1,5 +1,5 @@
 //! `sfc-tune init`: writes a starting tuning document for a scenario's arm, with search bounds
-//! scaled from its torque limits and desired trajectory (docs/tuning.md §8.12), so a user does
+//! scaled from its torque limits and desired trajectory (docs/tuning.md §8.15), so a user does
 //! not adapt another arm's file by hand.
 
 use crate::common::{self, write_file};

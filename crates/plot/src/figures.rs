@@ -715,7 +715,9 @@ mod tests {
         );
         let svg = convergence_svg(&h, "");
         assert!(svg.contains("cost (log scale)"));
-        assert_eq!(svg.matches("<polyline").count(), 3);
+        // best, median and mean, then best again in the panel fitted to it.
+        assert_eq!(svg.matches("<polyline").count(), 4);
+        assert!(svg.contains("best cost, axis fitted to it"));
         let e = parse_history_csv("generation,best,mean\n").unwrap_err();
         assert!(e.to_string().contains("median"), "{e}");
         let e = parse_history_csv("generation,best,mean,median\n0,x,1,1\n").unwrap_err();

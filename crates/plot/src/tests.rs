@@ -163,6 +163,8 @@ fn the_checks_section_passes_the_paper_sfc_and_flags_an_invalid_one() {
         problems: Vec::new(),
         run: Some(Err("not simulated here".into())),
         maps,
+        certificate: None,
+        tuning: None,
     };
     let mut page = Page::new("t");
     // The failed run alone makes the report not ok.

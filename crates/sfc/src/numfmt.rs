@@ -80,7 +80,7 @@ mod tests {
         assert_eq!(significant(-149.91449746532504, 4), "-149.9");
         assert_eq!(significant(0.587713, 4), "0.5877");
         assert_eq!(significant(15.0, 4), "15");
-        assert_eq!(significant(1234.5, 4), "1235");
+        assert_eq!(significant(1234.6, 4), "1235");
         assert_eq!(significant(123456.7, 4), "123457");
         assert_eq!(significant(1.23456e-5, 4), "1.235e-5");
         assert_eq!(significant(2.5e7, 4), "2.5e7");

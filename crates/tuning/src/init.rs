@@ -1,5 +1,5 @@
 //! `sfc-tune init`: a starting tuning document for any scenario's arm, its search bounds
-//! scaled from the arm's torque limits and its desired trajectory (docs/tuning.md §8.12).
+//! scaled from the arm's torque limits and its desired trajectory (docs/tuning.md §8.15).
 
 use crate::doc::{LoadedTuning, PdJointSpace, SfcJointSpace, TuningDoc};
 use sfc_docs::LoadedScenario;
@@ -61,7 +61,7 @@ fn round3(x: f64) -> f64 {
     format!("{x:.2e}").parse().unwrap_or(x)
 }
 
-/// The SFC search space of one joint (docs/tuning.md §8.12): with E, V and L of `s`,
+/// The SFC search space of one joint (docs/tuning.md §8.15): with E, V and L of `s`,
 /// P1 in [E/300, E/3], later q~ increments in [E/150, E] then [E/150, 2E]; q~' increments in
 /// [V/30, 4V], then [V/150, 4V], then [V/150, 10V]; singleton increments in [L/150, L]
 /// then [L/150, 2L], and Y_max = 3L. `pos`, `vel` and `out` are the counts of each.
@@ -110,7 +110,7 @@ pub fn sfc_space(s: &JointScale, pos: usize, vel: usize, out: usize) -> SfcJoint
     }
 }
 
-/// The PD search space of one joint (docs/tuning.md §8.12): around the gains that give the
+/// The PD search space of one joint (docs/tuning.md §8.15): around the gains that give the
 /// full torque L at the error E (Kp0 = L / E[rad]) and at the speed V (Kv0 = L / V[rad/s]),
 /// Kp in [Kp0/100, 100 Kp0] and Kv in [Kv0/100, 100 Kv0].
 pub fn pd_space(s: &JointScale) -> PdJointSpace {
@@ -151,7 +151,7 @@ pub fn init_tuning(sc: &LoadedScenario) -> TuningDoc {
     doc.description = Some(format!(
         "Written by sfc-tune init for {} (sha256 {}): the default cost and GA per joint, search \
          bounds scaled from each joint's torque limit L, largest position error E and desired \
-         speed V (docs/tuning.md §8.12): {}.",
+         speed V (docs/tuning.md §8.15): {}.",
         sc.source,
         sc.digest,
         scales

@@ -571,6 +571,7 @@ mod tests {
                     rx(p.alpha_rad) * rz(th),
                     Vector3::new(p.a_m, 0.0, 0.0) + rx(p.alpha_rad) * Vector3::new(0.0, 0.0, p.d_m),
                 ),
+                DhConvention::Urdf => unreachable!("the loop lists the DH conventions only"),
             };
             assert!((rot - want_rot).amax() < 1e-15, "{convention:?}");
             assert!((r - want_r).amax() < 1e-15, "{convention:?}");
