@@ -1,7 +1,8 @@
-//! The GA executor: owns the generational loop, termination, observers and checkpointing
-//! (after argmin's `Executor`); the problem is only ever asked for costs.
+//! The executor: owns the generational loop, termination, observers and checkpointing
+//! (after argmin's `Executor`) for any search [`Strategy`] (the GA's [`GaStep`] by default);
+//! the problem is only ever asked for costs.
 //!
-//! Per generation the executor asks the [`GaStep`] for the genomes that need a cost,
+//! Per generation the executor asks the strategy for the genomes that need a cost,
 //! evaluates them in parallel (rayon, into index-aligned slots, in chunks of
 //! [`Problem::batch_size`]), tells the step their costs, then calls the observers and the
 //! checkpoint sink. Every random number is drawn by the step on the calling thread from the
@@ -17,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use crate::bounds::Bounds;
 use crate::operators::{Crossover, Mutation, Selection};
 use crate::step::{GaSettings, GaState, GaStep};
+use crate::strategy::Strategy;
 use crate::GaError;
 
 /// An optimisation problem: the cost of a genome, lower is better.
@@ -49,8 +51,8 @@ impl<F: Fn(&[f64]) -> f64 + Sync> Problem for F {
     }
 }
 
-/// When to stop. Checked before each generation, in the order target, generations, stall,
-/// wall clock.
+/// When to stop. Checked before each generation, in the order target, generations,
+/// evaluations, stall, wall clock (and, last, a strategy with nothing left to try).
 ///
 /// The wall-clock limit makes the number of generations depend on the machine's speed, so
 /// a run stopped by it is not reproducible byte for byte (everything else is).
@@ -68,13 +70,18 @@ pub struct Termination {
     /// Stop when this call of [`Executor::run`] has run this long, s (not reproducible).
     #[serde(default)]
     pub wall_clock_s: Option<f64>,
+    /// Stop before a generation whose evaluations would take the run's total above this
+    /// (so a run never exceeds it): the budget stated the same way for strategies of
+    /// different population sizes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_evaluations: Option<u64>,
 }
 
 impl Termination {
-    /// Checks the budget against the documented limits for a run of `population`:
-    /// `max_generations` at most [`crate::MAX_GENERATIONS`] and `max_generations` x
-    /// `population` at most [`crate::MAX_EVALUATIONS`]; the error names
-    /// `max_generations`.
+    /// Checks the budget against the documented limits for a run of `population` (the
+    /// largest batch of the strategy): `max_generations` at most [`crate::MAX_GENERATIONS`],
+    /// and the evaluations at most [`crate::MAX_EVALUATIONS`]: `max_evaluations` if given,
+    /// else `max_generations` x `population`. The error names the field.
     pub fn check(&self, population: usize) -> Result<(), GaError> {
         let bad = |message: String| GaError::InvalidSettings {
             field: "max_generations".into(),
@@ -87,7 +94,17 @@ impl Termination {
                 crate::MAX_GENERATIONS
             )));
         }
-        if g.saturating_mul(population as u64) > crate::MAX_EVALUATIONS {
+        if let Some(m) = self.max_evaluations {
+            if m > crate::MAX_EVALUATIONS {
+                return Err(GaError::InvalidSettings {
+                    field: "max_evaluations".into(),
+                    message: format!(
+                        "must be at most {} (ga::MAX_EVALUATIONS), got {m}",
+                        crate::MAX_EVALUATIONS
+                    ),
+                });
+            }
+        } else if g.saturating_mul(population as u64) > crate::MAX_EVALUATIONS {
             return Err(bad(format!(
                 "generations x population must be at most {} (ga::MAX_EVALUATIONS), got {g} x {population}",
                 crate::MAX_EVALUATIONS
@@ -103,6 +120,7 @@ impl Termination {
             stall_generations: None,
             target_cost: None,
             wall_clock_s: None,
+            max_evaluations: None,
         }
     }
 }
@@ -113,6 +131,10 @@ impl Termination {
 pub enum TerminationReason {
     /// `max_generations` reached.
     MaxGenerations,
+    /// `max_evaluations` would be exceeded by the next generation.
+    MaxEvaluations,
+    /// The strategy has nothing left to try (CMA-ES after its last allowed restart).
+    Converged,
     /// `stall_generations` without improvement.
     Stalled,
     /// `target_cost` reached.
@@ -162,17 +184,18 @@ pub struct GaOutcome {
     pub elapsed: Duration,
 }
 
-/// The run loop. Build it, attach observers and a checkpoint sink, call [`Executor::run`].
-pub struct Executor<'a, P: Problem + ?Sized> {
+/// The run loop over a [`Strategy`] (the GA by default). Build it, attach observers and a
+/// checkpoint sink, call [`Executor::run`].
+pub struct Executor<'a, P: Problem + ?Sized, S: Strategy = GaStep> {
     problem: &'a P,
-    step: GaStep,
+    step: S,
     termination: Termination,
     observers: Vec<(Box<dyn Observer + 'a>, ObserverMode)>,
     checkpoint: Option<(u64, Box<dyn CheckpointSink + 'a>)>,
     pool: Option<&'a rayon::ThreadPool>,
 }
 
-impl<'a, P: Problem + ?Sized> Executor<'a, P> {
+impl<'a, P: Problem + ?Sized> Executor<'a, P, GaStep> {
     /// Validates the settings and builds the configured operators.
     pub fn new(
         problem: &'a P,
@@ -189,20 +212,7 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
 
     /// Drives an already built step (e.g. one with user-defined operators).
     pub fn from_step(problem: &'a P, step: GaStep, termination: Termination) -> Self {
-        Executor {
-            problem,
-            step,
-            termination,
-            observers: Vec::new(),
-            checkpoint: None,
-            pool: None,
-        }
-    }
-
-    /// Seeds the initial population ([`GaStep::with_seeds`]).
-    pub fn with_seeds(mut self, seeds: Vec<Vec<f64>>) -> Result<Self, GaError> {
-        self.step = self.step.with_seeds(seeds)?;
-        Ok(self)
+        Executor::from_strategy(problem, step, termination)
     }
 
     /// Replaces the selection operator (e.g. a user-defined one).
@@ -221,6 +231,26 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
     pub fn with_mutation(mut self, m: Box<dyn Mutation>) -> Self {
         self.step = self.step.with_mutation(m);
         self
+    }
+}
+
+impl<'a, P: Problem + ?Sized, S: Strategy> Executor<'a, P, S> {
+    /// Drives any strategy (e.g. the one [`crate::strategy::build_strategy`] chose).
+    pub fn from_strategy(problem: &'a P, step: S, termination: Termination) -> Self {
+        Executor {
+            problem,
+            step,
+            termination,
+            observers: Vec::new(),
+            checkpoint: None,
+            pool: None,
+        }
+    }
+
+    /// Seeds the initial population ([`Strategy::set_seeds`], [`GaStep::with_seeds`]).
+    pub fn with_seeds(mut self, seeds: Vec<Vec<f64>>) -> Result<Self, GaError> {
+        self.step.set_seeds(seeds)?;
+        Ok(self)
     }
 
     /// Adds an observer.
@@ -243,7 +273,7 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
     }
 
     /// A description of the operators and settings, stable across runs (for digests and
-    /// provenance); that of the step, [`GaStep::describe`].
+    /// provenance); that of the step, [`Strategy::describe`] ([`GaStep::describe`]).
     pub fn describe(&self) -> String {
         self.step.describe()
     }
@@ -251,12 +281,12 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
     /// Evaluates the initial population (or continues `resume`) until termination.
     pub fn run(mut self, resume: Option<GaState>) -> Result<GaOutcome, GaError> {
         let start = Instant::now();
-        let n = self.step.settings().population;
-        self.termination.check(n)?;
+        self.termination.check(self.step.max_batch_len())?;
         let (problem, pool) = (self.problem, self.pool);
         let mut state = match resume {
             Some(s) => {
-                crate::step::check_state(&s, self.step.settings(), self.step.bounds())
+                self.step
+                    .check_state(&s)
                     .map_err(|(field, rule)| GaError::StateMismatch(format!("{field}: {rule}")))?;
                 s
             }
@@ -270,12 +300,13 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
         for (o, _) in &mut self.observers {
             o.observe_init(&state, &self.termination);
         }
-        let mut costs = vec![0.0; self.step.batch_len()];
+        let mut costs = Vec::new();
         let reason = loop {
             if let Some(r) = self.should_stop(&state, start) {
                 break r;
             }
             let genomes = self.step.ask(&state)?;
+            costs.resize(genomes.len(), 0.0);
             evaluate_on(pool, problem, genomes, &mut costs);
             self.step.tell(&mut state, &costs)?;
             let improved = state.stall == 0;
@@ -315,6 +346,11 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
             Some(TerminationReason::TargetReached)
         } else if s.generation >= t.max_generations {
             Some(TerminationReason::MaxGenerations)
+        } else if t
+            .max_evaluations
+            .is_some_and(|m| s.evaluations.saturating_add(self.step.batch_len(s) as u64) > m)
+        {
+            Some(TerminationReason::MaxEvaluations)
         } else if t.stall_generations.is_some_and(|k| s.stall >= k) {
             Some(TerminationReason::Stalled)
         } else if t
@@ -322,6 +358,8 @@ impl<'a, P: Problem + ?Sized> Executor<'a, P> {
             .is_some_and(|w| start.elapsed().as_secs_f64() >= w)
         {
             Some(TerminationReason::WallClock)
+        } else if self.step.finished(s) {
+            Some(TerminationReason::Converged)
         } else {
             None
         }

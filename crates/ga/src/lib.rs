@@ -1,7 +1,10 @@
-//! `ga`: a generic real-coded genetic algorithm: box [`Bounds`], [`operators`], the
-//! generation step as ask/tell ([`GaStep`]), and an [`Executor`] with termination,
-//! [`Observer`]s and [`checkpoint`]s, after argmin (the step only advances the state, the
-//! executor owns the loop).
+//! `ga`: a generic optimiser crate: box [`Bounds`], [`operators`], the real-coded GA's
+//! generation step as ask/tell ([`GaStep`]), further search strategies behind the same
+//! ask/tell interface ([`Strategy`]: differential evolution and SHADE in [`de`], CMA-ES with
+//! IPOP restarts in [`cmaes`]), and an [`Executor`] with termination, [`Observer`]s and
+//! [`checkpoint`]s that runs any of them, after argmin (the step only advances the state,
+//! the executor owns the loop). Multi-objective: NSGA-II ([`nsga2`]) with the Pareto tools
+//! of [`pareto`] (non-dominated sort, crowding, exact hypervolume, knee point).
 //!
 //! The crate knows nothing about robots or simulations: a [`Problem`] is only asked for the
 //! costs of genomes, and a driver other than the executor (another optimiser, process or
@@ -11,17 +14,26 @@
 
 pub mod bounds;
 pub mod checkpoint;
+pub mod cmaes;
+pub mod de;
 pub mod executor;
+pub mod nsga2;
 pub mod operators;
+pub mod pareto;
 pub mod step;
+pub mod strategy;
 
 pub use bounds::{BoundHandling, Bounds};
 pub use checkpoint::{CheckpointFile, FileCheckpoint, CHECKPOINT_FORMAT};
+pub use cmaes::{CmaesSettings, CmaesState, CmaesStep};
+pub use de::{DeSettings, DeState, DeStep, ShadeSettings};
 pub use executor::{
     evaluate, CheckpointSink, Executor, GaOutcome, Observer, ObserverMode, Problem, Termination,
     TerminationReason,
 };
+pub use nsga2::{run_nsga2, MultiProblem, Nsga2Settings, Nsga2State, Nsga2Step};
 pub use step::{GaSettings, GaState, GaStep, GenerationStats};
+pub use strategy::{build_strategy, effective_settings, Algorithm, Strategy, StrategyState};
 
 /// Largest population a run accepts ([`GaSettings::validate`]): every generation holds two
 /// populations of genomes and their costs, so the size drives allocations made before the

@@ -19,9 +19,12 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::{BoundHandling, Bounds};
+use crate::cmaes::CmaesSettings;
+use crate::de::{DeSettings, ShadeSettings};
 use crate::operators::{
     Crossover, CrossoverConfig, Mutation, MutationConfig, Selection, SelectionConfig,
 };
+use crate::strategy::{Algorithm, StrategyState};
 use crate::GaError;
 
 /// Settings that shape the search (all enter the checkpoint digest).
@@ -45,6 +48,20 @@ pub struct GaSettings {
     pub bound_handling: BoundHandling,
     /// Seed of the run's `ChaCha8Rng`.
     pub seed: u64,
+    /// The search strategy ([`crate::strategy::Algorithm`]); absent: the GA, configured by
+    /// the fields above. The other strategies use `seed` and, unless their own section sets
+    /// it, `population`.
+    #[serde(default, skip_serializing_if = "Algorithm::is_ga")]
+    pub algorithm: Algorithm,
+    /// Settings of `"algorithm": "de"` (absent: the defaults of [`DeSettings`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub de: Option<DeSettings>,
+    /// Settings of `"algorithm": "shade"` (absent: the defaults of [`ShadeSettings`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shade: Option<ShadeSettings>,
+    /// Settings of `"algorithm": "cmaes"` (absent: the defaults of [`CmaesSettings`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cmaes: Option<CmaesSettings>,
 }
 
 impl Default for GaSettings {
@@ -66,12 +83,17 @@ impl Default for GaSettings {
             },
             bound_handling: BoundHandling::Reflect,
             seed: 1,
+            algorithm: Algorithm::Ga,
+            de: None,
+            shade: None,
+            cmaes: None,
         }
     }
 }
 
 impl GaSettings {
-    /// Checks the plain numeric settings; errors name the field.
+    /// Checks the plain numeric settings, and the sections of the other strategies that are
+    /// present; errors name the field (`de.f`, `cmaes.sigma0`, ...).
     pub fn validate(&self) -> Result<(), GaError> {
         let bad = |field: &str, message: &str| GaError::InvalidSettings {
             field: field.into(),
@@ -97,6 +119,15 @@ impl GaSettings {
             && (0.0..=1.0).contains(&self.crossover_probability))
         {
             return Err(bad("crossover_probability", "must be in [0, 1]"));
+        }
+        if let Some(d) = &self.de {
+            d.validate(self.population)?;
+        }
+        if let Some(d) = &self.shade {
+            d.validate(self.population)?;
+        }
+        if let Some(c) = &self.cmaes {
+            c.validate()?;
         }
         Ok(())
     }
@@ -140,6 +171,10 @@ pub struct GaState {
     pub rng: ChaCha8Rng,
     /// One entry per generation, 0..=generation.
     pub history: Vec<GenerationStats>,
+    /// What only the run's strategy keeps (a DE archive, CMA-ES's distribution); absent for
+    /// the GA, whose checkpoints therefore keep their format.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strategy: Option<StrategyState>,
 }
 
 impl GaState {
@@ -173,6 +208,12 @@ pub fn check_state(
 ) -> Result<(), (String, String)> {
     let (n, e, dim) = (settings.population, settings.elitism, bounds.dim());
     let fail = |field: String, rule: String| Err((field, rule));
+    if state.strategy.is_some() {
+        return fail(
+            "strategy".into(),
+            "holds the state of another search strategy; a GA run has none".into(),
+        );
+    }
     let genes = |field: &str, g: &[f64]| -> Result<(), (String, String)> {
         if g.len() != dim {
             return fail(
@@ -387,31 +428,15 @@ impl GaStep {
     /// bounds' dimension and lie within them; at most `population` seeds. With elitism >= 1
     /// the best cost of a run can then never be worse than the best seed's.
     pub fn with_seeds(mut self, seeds: Vec<Vec<f64>>) -> Result<Self, GaError> {
-        let bad = |message: String| GaError::InvalidSettings {
-            field: "seeds".into(),
-            message,
-        };
-        if seeds.len() > self.settings.population {
-            return Err(bad(format!(
-                "{} seeds for a population of {}",
-                seeds.len(),
-                self.settings.population
-            )));
-        }
-        for (i, g) in seeds.iter().enumerate() {
-            if g.len() != self.bounds.dim() {
-                return Err(bad(format!(
-                    "seed {i} has {} genes, the bounds {}",
-                    g.len(),
-                    self.bounds.dim()
-                )));
-            }
-            if !self.bounds.contains(g) {
-                return Err(bad(format!("seed {i} lies outside the bounds")));
-            }
-        }
-        self.seeds = seeds;
+        self.set_seeds(seeds)?;
         Ok(self)
+    }
+
+    /// [`GaStep::with_seeds`] in place.
+    pub fn set_seeds(&mut self, seeds: Vec<Vec<f64>>) -> Result<(), GaError> {
+        crate::strategy::check_seeds(&seeds, self.settings.population, &self.bounds)?;
+        self.seeds = seeds;
+        Ok(())
     }
 
     /// Replaces the selection operator (e.g. a user-defined one).
@@ -513,6 +538,7 @@ impl GaStep {
             evaluations: n as u64,
             rng: self.rng.clone(),
             history: vec![stats],
+            strategy: None,
         })
     }
 
@@ -638,7 +664,7 @@ fn finite_or_max(c: f64) -> f64 {
     }
 }
 
-fn argmin(costs: &[f64]) -> usize {
+pub(crate) fn argmin(costs: &[f64]) -> usize {
     let mut b = 0;
     for (i, &c) in costs.iter().enumerate() {
         if c < costs[b] {
@@ -648,7 +674,12 @@ fn argmin(costs: &[f64]) -> usize {
     b
 }
 
-fn stats(generation: u64, costs: &[f64], sorted: &mut [f64], evaluations: u64) -> GenerationStats {
+pub(crate) fn stats(
+    generation: u64,
+    costs: &[f64],
+    sorted: &mut [f64],
+    evaluations: u64,
+) -> GenerationStats {
     sorted.copy_from_slice(costs);
     sorted.sort_by(f64::total_cmp);
     let n = sorted.len();

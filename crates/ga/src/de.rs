@@ -1,0 +1,727 @@
+//! Differential evolution as an ask/tell [`Strategy`]: classic rand/1/bin (Storn and Price
+//! 1997) and SHADE (Tanabe and Fukunaga 2013), i.e. current-to-pbest/1/bin with an external
+//! archive of replaced parents (JADE, Zhang and Sanderson 2009) and success-history
+//! adaptation of the scale factor F and the crossover rate CR.
+//!
+//! One generation: for every member x_i of the population build a mutant v_i, cross it with
+//! x_i into a trial u_i (binomial crossover: each gene from v_i with probability CR_i, one
+//! gene j_rand always), repair the genes that left the box (JADE's rule: halfway between the
+//! parent's gene and the violated bound, so every trial lies inside by construction), hand
+//! out the trials ([`DeStep::ask`]); then keep u_i if f(u_i) <= f(x_i) ([`DeStep::tell`]).
+//!
+//! - rand/1: v_i = x_r1 + F (x_r2 - x_r3), r1, r2, r3 distinct and not i; F and CR fixed.
+//! - current-to-pbest/1 (SHADE): v_i = x_i + F_i (x_pbest - x_i) + F_i (x_r1 - x_r2), x_pbest
+//!   uniform among the ceil-rounded p_i NP best (p_i uniform in [2/NP, p_max]), x_r1 from the
+//!   population, x_r2 from the population and the archive, all distinct and not i. Per
+//!   member, r uniform in 0..H picks a memory slot: CR_i ~ N(M_CR[r], 0.1) clipped to [0, 1],
+//!   F_i ~ Cauchy(M_F[r], 0.1) redrawn while <= 0 and cut at 1. Parents beaten strictly go to
+//!   the archive (kept at archive_rate x NP members by removing random ones); the successful
+//!   F and CR update one memory slot per generation (cyclically) to their Lehmer mean
+//!   (F) and arithmetic mean (CR), weighted by the cost improvements.
+//!
+//! Every random number is drawn on the calling thread from the state's `ChaCha8Rng` (the
+//! trials in `ask`, the archive's removals in `tell`), so a seeded run is the same for any
+//! number of threads; the archive and memories are in [`GaState::strategy`] and checkpointed.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use crate::bounds::Bounds;
+use crate::step::{GaState, GenerationStats};
+use crate::strategy::{Algorithm, Strategy, StrategyState};
+use crate::GaError;
+
+/// Settings of classic DE, rand/1/bin (`"algorithm": "de"`; Storn and Price 1997).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DeSettings {
+    /// Population size NP (>= 4); `null`: the GA's `population`.
+    #[serde(default)]
+    pub population: Option<usize>,
+    /// Scale factor F of the difference vector, in (0, 2]; 0.5 (Storn and Price).
+    #[serde(default = "half")]
+    pub f: f64,
+    /// Crossover rate CR in [0, 1]; 0.9 (Storn and Price's choice for non-separable
+    /// problems).
+    #[serde(default = "point_nine")]
+    pub cr: f64,
+}
+
+impl Default for DeSettings {
+    fn default() -> Self {
+        DeSettings {
+            population: None,
+            f: 0.5,
+            cr: 0.9,
+        }
+    }
+}
+
+/// Settings of SHADE (`"algorithm": "shade"`; Tanabe and Fukunaga 2013).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ShadeSettings {
+    /// Population size NP (>= 4); `null`: the GA's `population`.
+    #[serde(default)]
+    pub population: Option<usize>,
+    /// Largest greedy fraction p_max of current-to-pbest/1, in (0, 1]; 0.2 (SHADE draws
+    /// p_i uniformly in [2/NP, 0.2]; a p_max below 2/NP acts as 2/NP).
+    #[serde(default = "point_two")]
+    pub p_max: f64,
+    /// Archive size as a multiple of NP, >= 0 (0: no archive); 1 (JADE, SHADE).
+    #[serde(default = "one")]
+    pub archive_rate: f64,
+    /// Number H of success-history memory slots, >= 1; 6 (the setting of L-SHADE, Tanabe and
+    /// Fukunaga 2014; SHADE 2013 used H = NP).
+    #[serde(default = "six")]
+    pub memory_size: usize,
+    /// Initial value of every M_F slot, in (0, 1]; 0.5.
+    #[serde(default = "half")]
+    pub initial_f: f64,
+    /// Initial value of every M_CR slot, in [0, 1]; 0.5.
+    #[serde(default = "half")]
+    pub initial_cr: f64,
+}
+
+impl Default for ShadeSettings {
+    fn default() -> Self {
+        ShadeSettings {
+            population: None,
+            p_max: 0.2,
+            archive_rate: 1.0,
+            memory_size: 6,
+            initial_f: 0.5,
+            initial_cr: 0.5,
+        }
+    }
+}
+
+fn half() -> f64 {
+    0.5
+}
+fn point_nine() -> f64 {
+    0.9
+}
+fn point_two() -> f64 {
+    0.2
+}
+fn one() -> f64 {
+    1.0
+}
+fn six() -> usize {
+    6
+}
+
+fn invalid(field: &str, message: String) -> GaError {
+    GaError::InvalidSettings {
+        field: field.into(),
+        message,
+    }
+}
+
+fn check_population(field: &str, np: usize, dim: usize) -> Result<(), GaError> {
+    if np < 4 {
+        return Err(invalid(
+            field,
+            format!("differential evolution needs at least 4 members, got {np}"),
+        ));
+    }
+    if np > crate::MAX_POPULATION {
+        return Err(invalid(
+            field,
+            format!(
+                "must be at most {} (ga::MAX_POPULATION), got {np}",
+                crate::MAX_POPULATION
+            ),
+        ));
+    }
+    if np.saturating_mul(dim) > crate::MAX_POPULATION_GENES {
+        return Err(invalid(
+            field,
+            format!(
+                "population x genome dimension must be at most {} (ga::MAX_POPULATION_GENES), got {np} x {dim}",
+                crate::MAX_POPULATION_GENES
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl DeSettings {
+    /// Checks the settings (the population falling back to `population`); errors name the
+    /// field (`de.f`).
+    pub fn validate(&self, population: usize) -> Result<(), GaError> {
+        check_population("de.population", self.population.unwrap_or(population), 0)?;
+        if !(self.f.is_finite() && self.f > 0.0 && self.f <= 2.0) {
+            return Err(invalid(
+                "de.f",
+                format!("must be in (0, 2], got {}", self.f),
+            ));
+        }
+        if !(self.cr.is_finite() && (0.0..=1.0).contains(&self.cr)) {
+            return Err(invalid(
+                "de.cr",
+                format!("must be in [0, 1], got {}", self.cr),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl ShadeSettings {
+    /// Checks the settings (the population falling back to `population`); errors name the
+    /// field (`shade.p_max`).
+    pub fn validate(&self, population: usize) -> Result<(), GaError> {
+        let np = self.population.unwrap_or(population);
+        check_population("shade.population", np, 0)?;
+        if !(self.p_max.is_finite() && self.p_max > 0.0 && self.p_max <= 1.0) {
+            return Err(invalid(
+                "shade.p_max",
+                format!("must be in (0, 1], got {}", self.p_max),
+            ));
+        }
+        if !(self.archive_rate.is_finite() && (0.0..=100.0).contains(&self.archive_rate)) {
+            return Err(invalid(
+                "shade.archive_rate",
+                format!("must be in [0, 100], got {}", self.archive_rate),
+            ));
+        }
+        if !(1..=1_000).contains(&self.memory_size) {
+            return Err(invalid(
+                "shade.memory_size",
+                format!("must be in 1..=1000, got {}", self.memory_size),
+            ));
+        }
+        if !(self.initial_f.is_finite() && self.initial_f > 0.0 && self.initial_f <= 1.0) {
+            return Err(invalid(
+                "shade.initial_f",
+                format!("must be in (0, 1], got {}", self.initial_f),
+            ));
+        }
+        if !(self.initial_cr.is_finite() && (0.0..=1.0).contains(&self.initial_cr)) {
+            return Err(invalid(
+                "shade.initial_cr",
+                format!("must be in [0, 1], got {}", self.initial_cr),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What DE keeps between generations besides the population (in [`GaState::strategy`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeState {
+    /// Parents replaced by strictly better trials (SHADE; empty for rand/1/bin).
+    pub archive: Vec<Vec<f64>>,
+    /// Success-history memory of F, H slots (SHADE; empty for rand/1/bin).
+    pub memory_f: Vec<f64>,
+    /// Success-history memory of CR, H slots (SHADE; empty for rand/1/bin).
+    pub memory_cr: Vec<f64>,
+    /// The memory slot the next successful generation updates.
+    pub memory_index: usize,
+}
+
+/// The variant and its resolved parameters.
+#[derive(Clone, Debug, PartialEq)]
+enum Variant {
+    Rand1 {
+        f: f64,
+        cr: f64,
+    },
+    Shade {
+        p_max: f64,
+        archive_cap: usize,
+        memory_size: usize,
+        initial_f: f64,
+        initial_cr: f64,
+    },
+}
+
+/// What the step has handed out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pending {
+    Nothing,
+    Initial,
+    Generation(u64),
+}
+
+/// The DE generation step (rand/1/bin or SHADE): settings and one generation's buffers,
+/// no problem and no loop. The protocol is [`Strategy`]'s.
+pub struct DeStep {
+    bounds: Bounds,
+    variant: Variant,
+    np: usize,
+    seed: u64,
+    seeds: Vec<Vec<f64>>,
+    rng: ChaCha8Rng,
+    trials: Vec<Vec<f64>>,
+    f: Vec<f64>,
+    cr: Vec<f64>,
+    order: Vec<usize>,
+    sorted: Vec<f64>,
+    pending: Pending,
+}
+
+impl DeStep {
+    /// rand/1/bin with `settings` on `bounds`; the population is `settings.population` or
+    /// else `population`; `seed` seeds the run's `ChaCha8Rng`.
+    pub fn rand1bin(
+        bounds: Bounds,
+        settings: &DeSettings,
+        population: usize,
+        seed: u64,
+    ) -> Result<DeStep, GaError> {
+        settings.validate(population)?;
+        let np = settings.population.unwrap_or(population);
+        check_population("de.population", np, bounds.dim())?;
+        Ok(DeStep::build(
+            bounds,
+            Variant::Rand1 {
+                f: settings.f,
+                cr: settings.cr,
+            },
+            np,
+            seed,
+        ))
+    }
+
+    /// SHADE with `settings` on `bounds`; the population is `settings.population` or else
+    /// `population`; `seed` seeds the run's `ChaCha8Rng`.
+    pub fn shade(
+        bounds: Bounds,
+        settings: &ShadeSettings,
+        population: usize,
+        seed: u64,
+    ) -> Result<DeStep, GaError> {
+        settings.validate(population)?;
+        let np = settings.population.unwrap_or(population);
+        check_population("shade.population", np, bounds.dim())?;
+        Ok(DeStep::build(
+            bounds,
+            Variant::Shade {
+                p_max: settings.p_max,
+                archive_cap: (settings.archive_rate * np as f64).round() as usize,
+                memory_size: settings.memory_size,
+                initial_f: settings.initial_f,
+                initial_cr: settings.initial_cr,
+            },
+            np,
+            seed,
+        ))
+    }
+
+    fn build(bounds: Bounds, variant: Variant, np: usize, seed: u64) -> DeStep {
+        let dim = bounds.dim();
+        DeStep {
+            bounds,
+            variant,
+            np,
+            seed,
+            seeds: Vec::new(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            trials: vec![vec![0.0; dim]; np],
+            f: vec![0.0; np],
+            cr: vec![0.0; np],
+            order: (0..np).collect(),
+            sorted: vec![0.0; np],
+            pending: Pending::Nothing,
+        }
+    }
+
+    fn out_of_turn(&self, call: &str) -> GaError {
+        GaError::AskTell(match self.pending {
+            Pending::Nothing => format!("{call} without a pending ask"),
+            Pending::Initial => {
+                format!("{call} while the initial population is pending (tell_initial)")
+            }
+            Pending::Generation(g) => format!(
+                "{call} does not answer the pending ask, which was on the state after {g} generations"
+            ),
+        })
+    }
+
+    fn de_state<'s>(&self, state: &'s GaState) -> Result<&'s DeState, GaError> {
+        match &state.strategy {
+            Some(StrategyState::De(d)) => Ok(d),
+            _ => Err(GaError::StateMismatch(
+                "strategy: a differential evolution run needs its archive and memories".into(),
+            )),
+        }
+    }
+
+    /// A uniform index in 0..n that is not in `not`.
+    fn pick(rng: &mut ChaCha8Rng, n: usize, not: &[usize]) -> usize {
+        loop {
+            let r = rng.gen_range(0..n);
+            if !not.contains(&r) {
+                return r;
+            }
+        }
+    }
+}
+
+impl Strategy for DeStep {
+    fn algorithm(&self) -> Algorithm {
+        match self.variant {
+            Variant::Rand1 { .. } => Algorithm::De,
+            Variant::Shade { .. } => Algorithm::Shade,
+        }
+    }
+
+    fn describe(&self) -> String {
+        let v = match &self.variant {
+            Variant::Rand1 { f, cr } => format!("de(rand/1/bin,f={f:?},cr={cr:?})"),
+            Variant::Shade {
+                p_max,
+                archive_cap,
+                memory_size,
+                initial_f,
+                initial_cr,
+            } => format!(
+                "shade(current-to-pbest/1/bin,p_max={p_max:?},archive={archive_cap},memory={memory_size},initial_f={initial_f:?},initial_cr={initial_cr:?},repair=midpoint)"
+            ),
+        };
+        format!(
+            "{v};population={};seed={};dim={};lo={:?};hi={:?}",
+            self.np,
+            self.seed,
+            self.bounds.dim(),
+            self.bounds.lo(),
+            self.bounds.hi()
+        )
+    }
+
+    fn bounds(&self) -> &Bounds {
+        &self.bounds
+    }
+
+    fn initial_len(&self) -> usize {
+        self.np
+    }
+
+    fn max_batch_len(&self) -> usize {
+        self.np
+    }
+
+    fn batch_len(&self, _state: &GaState) -> usize {
+        self.np
+    }
+
+    fn set_seeds(&mut self, seeds: Vec<Vec<f64>>) -> Result<(), GaError> {
+        crate::strategy::check_seeds(&seeds, self.np, &self.bounds)?;
+        self.seeds = seeds;
+        Ok(())
+    }
+
+    fn ask_initial(&mut self) -> &[Vec<f64>] {
+        self.rng = ChaCha8Rng::seed_from_u64(self.seed);
+        for g in &mut self.trials {
+            self.bounds.sample_into(&mut self.rng, g);
+        }
+        for (g, s) in self.trials.iter_mut().zip(&self.seeds) {
+            g.copy_from_slice(s);
+        }
+        self.pending = Pending::Initial;
+        &self.trials
+    }
+
+    fn tell_initial(&mut self, costs: &[f64]) -> Result<GaState, GaError> {
+        if self.pending != Pending::Initial {
+            return Err(self.out_of_turn("tell_initial"));
+        }
+        if costs.len() != self.np {
+            return Err(GaError::AskTell(format!(
+                "{} costs for the {} genomes of the initial population",
+                costs.len(),
+                self.np
+            )));
+        }
+        let costs: Vec<f64> = costs.iter().map(|&c| finite_or_max(c)).collect();
+        let population = self.trials.clone();
+        let row: GenerationStats = crate::step::stats(0, &costs, &mut self.sorted, self.np as u64);
+        let b = crate::step::argmin(&costs);
+        let de = match self.variant {
+            Variant::Rand1 { .. } => DeState {
+                archive: Vec::new(),
+                memory_f: Vec::new(),
+                memory_cr: Vec::new(),
+                memory_index: 0,
+            },
+            Variant::Shade {
+                memory_size,
+                initial_f,
+                initial_cr,
+                ..
+            } => DeState {
+                archive: Vec::new(),
+                memory_f: vec![initial_f; memory_size],
+                memory_cr: vec![initial_cr; memory_size],
+                memory_index: 0,
+            },
+        };
+        self.pending = Pending::Nothing;
+        Ok(GaState {
+            generation: 0,
+            best_genome: population[b].clone(),
+            best_cost: costs[b],
+            population,
+            costs,
+            stall: 0,
+            evaluations: self.np as u64,
+            rng: self.rng.clone(),
+            history: vec![row],
+            strategy: Some(StrategyState::De(de)),
+        })
+    }
+
+    fn ask(&mut self, state: &GaState) -> Result<&[Vec<f64>], GaError> {
+        let (np, dim) = (self.np, self.bounds.dim());
+        state.check_shape(np, dim)?;
+        let de = self.de_state(state)?.clone();
+        self.rng.clone_from(&state.rng);
+        let rng = &mut self.rng;
+        let pop = &state.population;
+        if let Variant::Shade { .. } = self.variant {
+            for (i, o) in self.order.iter_mut().enumerate() {
+                *o = i;
+            }
+            let costs = &state.costs;
+            self.order
+                .sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        }
+        for i in 0..np {
+            let x = &pop[i];
+            let (f, cr) = match &self.variant {
+                Variant::Rand1 { f, cr } => {
+                    let r1 = Self::pick(rng, np, &[i]);
+                    let r2 = Self::pick(rng, np, &[i, r1]);
+                    let r3 = Self::pick(rng, np, &[i, r1, r2]);
+                    let v = &mut self.trials[i];
+                    for j in 0..dim {
+                        v[j] = pop[r1][j] + f * (pop[r2][j] - pop[r3][j]);
+                    }
+                    (*f, *cr)
+                }
+                Variant::Shade { p_max, .. } => {
+                    let h = de.memory_f.len();
+                    let r = rng.gen_range(0..h);
+                    let z: f64 = StandardNormal.sample(rng);
+                    let cr = (de.memory_cr[r] + 0.1 * z).clamp(0.0, 1.0);
+                    let mut f = 0.0;
+                    for _ in 0..1000 {
+                        let u: f64 = rng.gen();
+                        f = de.memory_f[r] + 0.1 * (std::f64::consts::PI * (u - 0.5)).tan();
+                        if f > 0.0 {
+                            break;
+                        }
+                    }
+                    let f = if f > 0.0 { f.min(1.0) } else { 1e-3 };
+                    let pmin = 2.0 / np as f64;
+                    let p = pmin + (p_max - pmin).max(0.0) * rng.gen::<f64>();
+                    let top = ((p * np as f64).round() as usize).clamp(2, np);
+                    let pbest = self.order[rng.gen_range(0..top)];
+                    let r1 = Self::pick(rng, np, &[i]);
+                    let na = de.archive.len();
+                    let r2 = loop {
+                        let r = rng.gen_range(0..np + na);
+                        if r != i && r != r1 {
+                            break r;
+                        }
+                    };
+                    let x2 = if r2 < np {
+                        &pop[r2]
+                    } else {
+                        &de.archive[r2 - np]
+                    };
+                    let v = &mut self.trials[i];
+                    for j in 0..dim {
+                        v[j] = x[j] + f * (pop[pbest][j] - x[j]) + f * (pop[r1][j] - x2[j]);
+                    }
+                    (f, cr)
+                }
+            };
+            self.f[i] = f;
+            self.cr[i] = cr;
+            let jrand = rng.gen_range(0..dim);
+            let u = &mut self.trials[i];
+            for j in 0..dim {
+                let take = rng.gen::<f64>() < cr || j == jrand;
+                if !take {
+                    u[j] = x[j];
+                }
+                // JADE's repair: halfway between the parent and the violated bound.
+                let (lo, hi) = (self.bounds.lo()[j], self.bounds.hi()[j]);
+                if !(u[j] >= lo) {
+                    u[j] = 0.5 * (lo + x[j]);
+                } else if u[j] > hi {
+                    u[j] = 0.5 * (hi + x[j]);
+                }
+                u[j] = u[j].clamp(lo, hi);
+            }
+        }
+        self.pending = Pending::Generation(state.generation);
+        Ok(&self.trials)
+    }
+
+    fn tell(&mut self, state: &mut GaState, costs: &[f64]) -> Result<(), GaError> {
+        if self.pending != Pending::Generation(state.generation) {
+            return Err(self.out_of_turn("tell"));
+        }
+        let np = self.np;
+        if costs.len() != np {
+            return Err(GaError::AskTell(format!(
+                "{} costs for the {np} genomes handed out",
+                costs.len()
+            )));
+        }
+        state.check_shape(np, self.bounds.dim())?;
+        let mut de = self.de_state(state)?.clone();
+        let mut success: Vec<(f64, f64, f64)> = Vec::new();
+        for i in 0..np {
+            let c = finite_or_max(costs[i]);
+            if c <= state.costs[i] {
+                if c < state.costs[i] {
+                    success.push((self.f[i], self.cr[i], state.costs[i] - c));
+                    if let Variant::Shade { archive_cap, .. } = self.variant {
+                        if archive_cap > 0 {
+                            de.archive.push(state.population[i].clone());
+                        }
+                    }
+                }
+                std::mem::swap(&mut state.population[i], &mut self.trials[i]);
+                state.costs[i] = c;
+            }
+        }
+        if let Variant::Shade { archive_cap, .. } = self.variant {
+            while de.archive.len() > archive_cap {
+                let k = self.rng.gen_range(0..de.archive.len());
+                de.archive.swap_remove(k);
+            }
+            if !success.is_empty() {
+                // Weights proportional to the improvements (scaled by the largest, so sums
+                // of huge improvements stay finite).
+                let big = success.iter().map(|s| s.2).fold(0.0, f64::max);
+                let w: Vec<f64> = success
+                    .iter()
+                    .map(|s| if big > 0.0 { s.2 / big } else { 1.0 })
+                    .collect();
+                let sw: f64 = w.iter().sum();
+                let (mut f2, mut f1, mut crm) = (0.0, 0.0, 0.0);
+                for (s, w) in success.iter().zip(&w) {
+                    f2 += w * s.0 * s.0;
+                    f1 += w * s.0;
+                    crm += w * s.1;
+                }
+                let k = de.memory_index;
+                if f1 > 0.0 {
+                    de.memory_f[k] = f2 / f1;
+                }
+                de.memory_cr[k] = crm / sw;
+                de.memory_index = (k + 1) % de.memory_f.len();
+            }
+        }
+        std::mem::swap(&mut state.rng, &mut self.rng);
+        state.strategy = Some(StrategyState::De(de));
+        crate::strategy::record_generation(state, np, &mut self.sorted);
+        self.pending = Pending::Nothing;
+        Ok(())
+    }
+
+    fn check_state(&self, state: &GaState) -> Result<(), (String, String)> {
+        crate::strategy::check_common(state, &self.bounds, Some(self.np))?;
+        let fail = |field: &str, rule: String| Err((field.to_string(), rule));
+        let Some(StrategyState::De(de)) = &state.strategy else {
+            return fail(
+                "strategy",
+                "must hold the differential evolution state (kind \"de\")".into(),
+            );
+        };
+        let g = state.generation as u128;
+        if state.evaluations as u128 != (g + 1) * self.np as u128 {
+            return fail(
+                "evaluations",
+                format!(
+                    "must be {} after generation {g} (population {})",
+                    (g + 1) * self.np as u128,
+                    self.np
+                ),
+            );
+        }
+        match &self.variant {
+            Variant::Rand1 { .. } => {
+                if !(de.archive.is_empty() && de.memory_f.is_empty() && de.memory_cr.is_empty()) {
+                    return fail(
+                        "strategy",
+                        "a rand/1/bin run keeps no archive and no memories".into(),
+                    );
+                }
+            }
+            Variant::Shade {
+                archive_cap,
+                memory_size,
+                ..
+            } => {
+                if de.archive.len() > *archive_cap {
+                    return fail(
+                        "strategy.archive",
+                        format!(
+                            "has {} members, the archive holds at most {archive_cap}",
+                            de.archive.len()
+                        ),
+                    );
+                }
+                for (k, a) in de.archive.iter().enumerate() {
+                    crate::strategy::check_genes(
+                        &format!("strategy.archive[{k}]"),
+                        a,
+                        &self.bounds,
+                    )?;
+                }
+                if de.memory_f.len() != *memory_size || de.memory_cr.len() != *memory_size {
+                    return fail(
+                        "strategy.memory_f",
+                        format!("memories must have {memory_size} slots"),
+                    );
+                }
+                if let Some(k) = de
+                    .memory_f
+                    .iter()
+                    .position(|f| !(f.is_finite() && *f > 0.0 && *f <= 1.0))
+                {
+                    return fail(
+                        &format!("strategy.memory_f[{k}]"),
+                        "must be in (0, 1]".into(),
+                    );
+                }
+                if let Some(k) = de
+                    .memory_cr
+                    .iter()
+                    .position(|c| !(c.is_finite() && (0.0..=1.0).contains(c)))
+                {
+                    return fail(
+                        &format!("strategy.memory_cr[{k}]"),
+                        "must be in [0, 1]".into(),
+                    );
+                }
+                if de.memory_index >= *memory_size {
+                    return fail(
+                        "strategy.memory_index",
+                        format!("must be below {memory_size}"),
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+fn finite_or_max(c: f64) -> f64 {
+    if c.is_finite() {
+        c
+    } else {
+        f64::MAX
+    }
+}

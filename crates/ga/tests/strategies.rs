@@ -1,0 +1,460 @@
+//! Tests of the search strategies behind the ask/tell interface (DE rand/1/bin, SHADE,
+//! CMA-ES-IPOP) run by the executor: known optima of sphere, Rosenbrock (2-D, 10-D),
+//! Rastrigin and Ackley within stated budgets and tolerances, determinism for a seed,
+//! byte-identical resume from a checkpoint file, independence of the thread count, the
+//! evaluation budget, bounds, and validation errors that name the field.
+
+use ga::checkpoint::{CheckpointFile, FileCheckpoint};
+use ga::{
+    build_strategy, Algorithm, Bounds, CmaesSettings, DeSettings, Executor, GaError, GaSettings,
+    GaState, ShadeSettings, StrategyState, Termination, TerminationReason,
+};
+
+/// Shifted sphere: minimum 0 at (0.5, ..., 0.5).
+fn sphere(g: &[f64]) -> f64 {
+    g.iter().map(|x| (x - 0.5) * (x - 0.5)).sum()
+}
+
+/// Rosenbrock: minimum 0 at (1, ..., 1).
+fn rosenbrock(g: &[f64]) -> f64 {
+    g.windows(2)
+        .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
+        .sum()
+}
+
+/// Rastrigin: minimum 0 at the origin, a local minimum near every integer point.
+fn rastrigin(g: &[f64]) -> f64 {
+    10.0 * g.len() as f64
+        + g.iter()
+            .map(|x| x * x - 10.0 * (2.0 * std::f64::consts::PI * x).cos())
+            .sum::<f64>()
+}
+
+/// Ackley: minimum 0 at the origin.
+fn ackley(g: &[f64]) -> f64 {
+    let n = g.len() as f64;
+    let s2 = g.iter().map(|x| x * x).sum::<f64>() / n;
+    let sc = g
+        .iter()
+        .map(|x| (2.0 * std::f64::consts::PI * x).cos())
+        .sum::<f64>()
+        / n;
+    -20.0 * (-0.2 * s2.sqrt()).exp() - sc.exp() + 20.0 + std::f64::consts::E
+}
+
+fn cube(dim: usize, lo: f64, hi: f64) -> Bounds {
+    Bounds::new(vec![lo; dim], vec![hi; dim]).unwrap()
+}
+
+fn settings(algorithm: Algorithm, population: usize, seed: u64) -> GaSettings {
+    GaSettings {
+        algorithm,
+        population,
+        elitism: 1,
+        seed,
+        ..GaSettings::default()
+    }
+}
+
+fn budget(evaluations: u64) -> Termination {
+    Termination {
+        max_evaluations: Some(evaluations),
+        ..Termination::generations(1_000_000)
+    }
+}
+
+fn run(
+    threads: usize,
+    f: impl Fn(&[f64]) -> f64 + Sync,
+    bounds: Bounds,
+    s: &GaSettings,
+    t: Termination,
+    resume: Option<GaState>,
+) -> GaState {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let step = build_strategy(bounds, s).unwrap();
+    Executor::from_strategy(&f, step, t)
+        .with_pool(&pool)
+        .run(resume)
+        .unwrap()
+        .state
+}
+
+const ALL: [Algorithm; 3] = [Algorithm::De, Algorithm::Shade, Algorithm::Cmaes];
+
+/// Budgets (evaluations) and tolerances on the best cost, per strategy and problem.
+fn check(
+    alg: Algorithm,
+    name: &str,
+    f: fn(&[f64]) -> f64,
+    b: Bounds,
+    pop: usize,
+    evals: u64,
+    tol: f64,
+) {
+    let s = settings(alg, pop, 3);
+    let st = run(2, f, b, &s, budget(evals), None);
+    assert!(
+        st.best_cost < tol,
+        "{} on {name}: best {} after {} evaluations (tolerance {tol})",
+        alg.name(),
+        st.best_cost,
+        st.evaluations
+    );
+    assert!(st.evaluations <= evals);
+}
+
+#[test]
+fn every_strategy_finds_the_sphere_optimum() {
+    // 10-D on [-5, 5]^10: 1e-8 within 20,000 evaluations (CMA-ES needs about 2,000).
+    for alg in ALL {
+        check(alg, "sphere", sphere, cube(10, -5.0, 5.0), 40, 20_000, 1e-8);
+    }
+}
+
+#[test]
+fn every_strategy_finds_the_rosenbrock_optimum_in_2d() {
+    for alg in ALL {
+        check(
+            alg,
+            "rosenbrock-2",
+            rosenbrock,
+            cube(2, -5.0, 5.0),
+            20,
+            10_000,
+            1e-8,
+        );
+    }
+}
+
+#[test]
+fn shade_and_cmaes_find_the_rosenbrock_optimum_in_10d() {
+    // The 10-D valley: CMA-ES 1e-8 within 20,000 evaluations, SHADE 1e-4 within 200,000.
+    check(
+        Algorithm::Cmaes,
+        "rosenbrock-10",
+        rosenbrock,
+        cube(10, -5.0, 5.0),
+        40,
+        20_000,
+        1e-8,
+    );
+    check(
+        Algorithm::Shade,
+        "rosenbrock-10",
+        rosenbrock,
+        cube(10, -5.0, 5.0),
+        60,
+        200_000,
+        1e-4,
+    );
+}
+
+#[test]
+fn de_finds_the_rosenbrock_optimum_in_10d() {
+    // rand/1/bin with Storn and Price's NP = 10 D: 1e-8 within 250,000 evaluations (with
+    // NP = 30 it stagnates, NP = 60 needs about 850,000).
+    check(
+        Algorithm::De,
+        "rosenbrock-10",
+        rosenbrock,
+        cube(10, -5.0, 5.0),
+        100,
+        250_000,
+        1e-8,
+    );
+}
+
+#[test]
+fn every_strategy_finds_the_rastrigin_and_ackley_optima() {
+    // Rastrigin 5-D on [-5.12, 5.12]^5 (a local minimum costs about 1): below 1e-6 within
+    // 100,000 evaluations for DE and SHADE (population 50); CMA-ES-IPOP needs its restarts
+    // to reach a population of about 512 (the 7th run, near 160,000 evaluations with this
+    // seed), so 300,000. Ackley 10-D on [-32, 32]^10: below 1e-6 within 60,000.
+    for alg in ALL {
+        let evals = if alg == Algorithm::Cmaes {
+            300_000
+        } else {
+            100_000
+        };
+        check(
+            alg,
+            "rastrigin-5",
+            rastrigin,
+            cube(5, -5.12, 5.12),
+            50,
+            evals,
+            1e-6,
+        );
+        check(
+            alg,
+            "ackley-10",
+            ackley,
+            cube(10, -32.0, 32.0),
+            40,
+            60_000,
+            1e-6,
+        );
+    }
+}
+
+#[test]
+fn a_seed_gives_one_run_and_another_seed_another() {
+    let j = |s: &GaState| serde_json::to_string(s).unwrap();
+    for alg in ALL {
+        let b = cube(4, -2.0, 2.0);
+        let a = run(
+            1,
+            rosenbrock,
+            b.clone(),
+            &settings(alg, 12, 5),
+            budget(2_000),
+            None,
+        );
+        let again = run(
+            1,
+            rosenbrock,
+            b.clone(),
+            &settings(alg, 12, 5),
+            budget(2_000),
+            None,
+        );
+        let other = run(1, rosenbrock, b, &settings(alg, 12, 6), budget(2_000), None);
+        assert_eq!(j(&a), j(&again), "{}", alg.name());
+        assert_ne!(j(&a), j(&other), "{}", alg.name());
+    }
+}
+
+#[test]
+fn identical_for_any_thread_count() {
+    let j = |s: &GaState| serde_json::to_string(s).unwrap();
+    for alg in ALL {
+        let b = cube(6, -5.12, 5.12);
+        let s = settings(alg, 16, 9);
+        let one = run(1, rastrigin, b.clone(), &s, budget(3_000), None);
+        let two = run(2, rastrigin, b.clone(), &s, budget(3_000), None);
+        let eight = run(8, rastrigin, b, &s, budget(3_000), None);
+        assert_eq!(j(&one), j(&two), "{}", alg.name());
+        assert_eq!(j(&one), j(&eight), "{}", alg.name());
+    }
+}
+
+#[test]
+fn resume_from_a_checkpoint_file_is_byte_identical() {
+    // CMA-ES on a 2-D sphere converges (TolFun) and restarts within the run, so the
+    // checkpoint carries restart bookkeeping and a grown population.
+    for alg in ALL {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ck.json");
+        let (b, gens) = (cube(2, -3.0, 3.0), 400);
+        let s = settings(alg, 8, 11);
+        let full = run(
+            2,
+            sphere,
+            b.clone(),
+            &s,
+            Termination::generations(gens),
+            None,
+        );
+        {
+            let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
+            let step = build_strategy(b.clone(), &s).unwrap();
+            let out = Executor::from_strategy(&sphere, step, Termination::generations(170))
+                .with_checkpoint(50, sink)
+                .run(None)
+                .unwrap();
+            assert_eq!(out.state.generation, 170);
+        }
+        let file = CheckpointFile::load(&path).unwrap();
+        let state = file.state_for("run", "d", &path).unwrap().unwrap();
+        assert_eq!(state.generation, 170);
+        let resumed = run(
+            1,
+            sphere,
+            b,
+            &s,
+            Termination::generations(gens),
+            Some(state),
+        );
+        assert_eq!(
+            serde_json::to_string(&full).unwrap(),
+            serde_json::to_string(&resumed).unwrap(),
+            "{}",
+            alg.name()
+        );
+        if alg == Algorithm::Cmaes {
+            let Some(StrategyState::Cmaes(c)) = &full.strategy else {
+                panic!("no CMA-ES state");
+            };
+            assert!(!c.restarts.is_empty(), "no restart in {gens} generations");
+            assert!(c.lambda > 8, "IPOP doubles the population: {}", c.lambda);
+            assert!(
+                c.restarts.iter().any(|r| r.generation < 170),
+                "{:?}",
+                c.restarts
+            );
+        }
+    }
+}
+
+#[test]
+fn a_state_of_another_strategy_or_shape_is_refused() {
+    let b = cube(3, -2.0, 2.0);
+    let de = run(
+        1,
+        sphere,
+        b.clone(),
+        &settings(Algorithm::Shade, 10, 1),
+        budget(200),
+        None,
+    );
+    let ga = run(
+        1,
+        sphere,
+        b.clone(),
+        &settings(Algorithm::Ga, 10, 1),
+        budget(200),
+        None,
+    );
+    for (alg, state) in [
+        (Algorithm::Cmaes, de.clone()),
+        (Algorithm::Ga, de),
+        (Algorithm::Shade, ga),
+    ] {
+        let step = build_strategy(b.clone(), &settings(alg, 10, 1)).unwrap();
+        let e = Executor::from_strategy(&sphere, step, budget(400))
+            .run(Some(state))
+            .unwrap_err();
+        assert!(matches!(e, GaError::StateMismatch(_)), "{e}");
+        assert!(e.to_string().contains("strategy"), "{e}");
+    }
+}
+
+#[test]
+fn the_evaluation_budget_is_never_exceeded_and_genomes_stay_in_bounds() {
+    struct InBounds(Bounds);
+    impl ga::Problem for InBounds {
+        fn cost(&self, g: &[f64]) -> f64 {
+            assert!(self.0.contains(g), "{g:?} outside the bounds");
+            // Optimum outside the box, at a corner: pulls the search onto the bounds.
+            g.iter().map(|x| (x - 3.0).powi(2)).sum()
+        }
+    }
+    let b = Bounds::new(vec![-1.0, 0.0, 10.0], vec![1.0, 0.5, 11.0]).unwrap();
+    for alg in ALL {
+        let step = build_strategy(b.clone(), &settings(alg, 10, 2)).unwrap();
+        let out = Executor::from_strategy(&InBounds(b.clone()), step, budget(1_234))
+            .run(None)
+            .unwrap();
+        assert_eq!(
+            out.reason,
+            TerminationReason::MaxEvaluations,
+            "{}",
+            alg.name()
+        );
+        assert!(out.state.evaluations <= 1_234);
+        let next = match &out.state.strategy {
+            Some(StrategyState::Cmaes(c)) => c.lambda as u64,
+            _ => 10,
+        };
+        assert!(out.state.evaluations + next > 1_234);
+        // The best point is the corner nearest (3, 3, 3).
+        let best = &out.state.best_genome;
+        assert!(
+            (best[0] - 1.0).abs() < 1e-3 && (best[1] - 0.5).abs() < 1e-3,
+            "{best:?}"
+        );
+    }
+}
+
+#[test]
+fn cmaes_stops_after_its_last_restart() {
+    let s = GaSettings {
+        cmaes: Some(CmaesSettings {
+            max_restarts: Some(1),
+            ..CmaesSettings::default()
+        }),
+        ..settings(Algorithm::Cmaes, 6, 4)
+    };
+    let step = build_strategy(cube(2, -1.0, 1.0), &s).unwrap();
+    let out = Executor::from_strategy(&sphere, step, Termination::generations(100_000))
+        .run(None)
+        .unwrap();
+    assert_eq!(out.reason, TerminationReason::Converged);
+    let Some(StrategyState::Cmaes(c)) = &out.state.strategy else {
+        panic!("no CMA-ES state");
+    };
+    assert_eq!(c.restarts.len(), 1);
+    assert_eq!(c.lambda, 12);
+    assert!(out.state.best_cost < 1e-12, "{}", out.state.best_cost);
+}
+
+#[test]
+fn invalid_settings_name_the_field() {
+    let b = cube(2, -1.0, 1.0);
+    let cases: Vec<(GaSettings, &str)> = vec![
+        (
+            GaSettings {
+                de: Some(DeSettings {
+                    f: 0.0,
+                    ..DeSettings::default()
+                }),
+                ..settings(Algorithm::De, 10, 1)
+            },
+            "de.f",
+        ),
+        (
+            GaSettings {
+                shade: Some(ShadeSettings {
+                    memory_size: 0,
+                    ..ShadeSettings::default()
+                }),
+                ..settings(Algorithm::Shade, 10, 1)
+            },
+            "shade.memory_size",
+        ),
+        (settings(Algorithm::Shade, 3, 1), "shade.population"),
+        (
+            GaSettings {
+                cmaes: Some(CmaesSettings {
+                    sigma0: 2.0,
+                    ..CmaesSettings::default()
+                }),
+                ..settings(Algorithm::Cmaes, 10, 1)
+            },
+            "cmaes.sigma0",
+        ),
+    ];
+    for (s, field) in cases {
+        let e = build_strategy(b.clone(), &s).err().expect("refused");
+        match e {
+            GaError::InvalidSettings { field: f, .. } => assert_eq!(f, field),
+            other => panic!("{other}"),
+        }
+    }
+}
+
+#[test]
+fn the_ga_through_the_strategy_interface_is_the_ga() {
+    // build_strategy("ga") driven by from_strategy gives exactly Executor::new's run, and its
+    // state has no strategy part (the checkpoint format is unchanged).
+    let b = cube(3, -2.0, 2.0);
+    let s = GaSettings::default();
+    let direct = Executor::new(
+        &rosenbrock,
+        b.clone(),
+        s.clone(),
+        Termination::generations(20),
+    )
+    .unwrap()
+    .run(None)
+    .unwrap()
+    .state;
+    let via = run(1, rosenbrock, b, &s, Termination::generations(20), None);
+    assert_eq!(direct, via);
+    assert!(via.strategy.is_none());
+    assert!(!serde_json::to_string(&via).unwrap().contains("strategy"));
+}
