@@ -371,7 +371,7 @@ fn resumed_state(r: &TuneRun, file: &CheckpointFile, path: &Path) -> Result<Opti
     let Some(state) = r.resume_state(file, path)? else {
         return Ok(None);
     };
-    if let Err((field, rule)) = ga::step::check_state(&state, r.settings(), r.encoding().bounds()) {
+    if let Err((field, rule)) = r.check_state(&state) {
         bail!(
             "checkpoint {}: runs.{}.state.{field}: {rule}",
             path.display(),

@@ -296,7 +296,6 @@ pub(crate) fn check_common(
     bounds: &Bounds,
     population: Option<usize>,
 ) -> Result<(), (String, String)> {
-    let dim = bounds.dim();
     let fail = |field: String, rule: String| Err((field, rule));
     if let Some(n) = population {
         if state.population.len() != n {
@@ -326,7 +325,6 @@ pub(crate) fn check_common(
             ),
         );
     }
-    let _ = dim;
     let g = state.generation;
     if g > crate::MAX_GENERATIONS {
         return fail(

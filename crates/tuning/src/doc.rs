@@ -118,7 +118,9 @@ pub struct TuningDoc {
     pub description: Option<String>,
     /// The cost both controller kinds are scored with.
     pub cost: CostSpec,
-    /// GA settings shared by both runs (population, operators, seed).
+    /// Search settings shared by both runs: the GA's population, operators and seed, and
+    /// the search strategy (`algorithm`: `"ga"` by default, or `"de"`, `"shade"`, `"cmaes"`
+    /// with their own sections `de`, `shade`, `cmaes`; docs/tuning.md §8.12).
     pub ga: GaSettings,
     /// Checkpoint every this many generations (when checkpointing is on).
     #[serde(default = "default_checkpoint_every")]
@@ -257,6 +259,22 @@ impl TuningDoc {
             }
             other => err(source, "ga", other.to_string()),
         })?;
+        for (name, present, algorithm) in [
+            ("de", self.ga.de.is_some(), ga::Algorithm::De),
+            ("shade", self.ga.shade.is_some(), ga::Algorithm::Shade),
+            ("cmaes", self.ga.cmaes.is_some(), ga::Algorithm::Cmaes),
+        ] {
+            if present && self.ga.algorithm != algorithm {
+                return Err(err(
+                    source,
+                    format!("ga.{name}"),
+                    format!(
+                        "holds the settings of \"{name}\" but ga.algorithm is \"{}\": set \"algorithm\": \"{name}\" or remove the section",
+                        self.ga.algorithm.name()
+                    ),
+                ));
+            }
+        }
         for (name, c) in [
             ("selection", self.ga.selection.build().err()),
             ("crossover", self.ga.crossover.build().err()),

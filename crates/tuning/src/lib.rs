@@ -17,8 +17,8 @@ use std::fmt::Write as _;
 
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use ga::{
-    Executor, GaError, GaOutcome, GaSettings, GaState, GaStep, Observer, ObserverMode, Problem,
-    Termination, TerminationReason,
+    build_strategy, Algorithm, Executor, GaError, GaOutcome, GaSettings, GaState, Observer,
+    ObserverMode, Problem, Strategy, Termination, TerminationReason,
 };
 use robot::{RobotModel, TwoLinkArm, Vector};
 use serde_json::{json, Value};
@@ -76,7 +76,9 @@ pub enum TuneError {
 pub struct Overrides {
     /// Replaces `ga.seed`.
     pub seed: Option<u64>,
-    /// Replaces `ga.population` (elitism is capped to population - 1).
+    /// Replaces `ga.population` (elitism is capped to population - 1), and the population of
+    /// the chosen strategy's section (`ga.de`, `ga.shade`, `ga.cmaes`) when it sets one or the
+    /// strategy is CMA-ES (whose default population is not the GA's).
     pub population: Option<usize>,
     /// Replaces `termination.max_generations` of the run.
     pub generations: Option<u64>,
@@ -526,6 +528,25 @@ impl TuneRun {
         if let Some(p) = overrides.population {
             settings.population = p;
             settings.elitism = settings.elitism.min(p.saturating_sub(1));
+            match settings.algorithm {
+                Algorithm::Ga => {}
+                Algorithm::De => {
+                    if let Some(d) = settings.de.as_mut().filter(|d| d.population.is_some()) {
+                        d.population = Some(p);
+                    }
+                }
+                Algorithm::Shade => {
+                    if let Some(d) = settings.shade.as_mut().filter(|d| d.population.is_some()) {
+                        d.population = Some(p);
+                    }
+                }
+                Algorithm::Cmaes => {
+                    settings
+                        .cmaes
+                        .get_or_insert_with(Default::default)
+                        .population = Some(p);
+                }
+            }
         }
         if let Some(g) = overrides.generations {
             termination.max_generations = g;
@@ -533,7 +554,7 @@ impl TuneRun {
         settings.validate()?;
         // The digest covers everything that shapes the search, but not the budget, so a
         // finished run can be resumed with more generations.
-        let step = GaStep::new(encoding.bounds().clone(), settings.clone())?;
+        let step = build_strategy(encoding.bounds().clone(), &settings)?;
         let digest = ga::checkpoint::sha256_hex(
             format!(
                 "sfc-tune/run@1\nkind={}\nscenario={}\ntuning={}\nencoding={}\nga={}\ncost={}\n{}",
@@ -617,9 +638,27 @@ impl TuneRun {
         &self.encoding
     }
 
-    /// Effective GA settings.
+    /// Effective GA settings (with the strategy choice and its section).
     pub fn settings(&self) -> &GaSettings {
         &self.settings
+    }
+
+    /// The search strategy of this run ([`ga::build_strategy`] of the settings on the
+    /// encoding's bounds).
+    pub fn strategy(&self) -> Result<Box<dyn Strategy>, TuneError> {
+        Ok(build_strategy(
+            self.encoding.bounds().clone(),
+            &self.settings,
+        )?)
+    }
+
+    /// Checks a checkpointed state against this run's strategy, population and bounds; the
+    /// error is `(field, rule)` with the field's path inside the state.
+    pub fn check_state(&self, state: &GaState) -> Result<(), (String, String)> {
+        match self.strategy() {
+            Ok(s) => s.check_state(state),
+            Err(e) => Err(("".into(), e.to_string())),
+        }
     }
 
     /// Effective termination.
@@ -741,12 +780,7 @@ impl TuneRun {
         checkpoint: Option<(u64, FileCheckpoint)>,
         observers: Vec<(Box<dyn Observer + 'o>, ObserverMode)>,
     ) -> Result<GaOutcome, TuneError> {
-        let mut ex = Executor::new(
-            problem,
-            self.encoding.bounds().clone(),
-            self.settings.clone(),
-            self.termination.clone(),
-        )?;
+        let mut ex = Executor::from_strategy(problem, self.strategy()?, self.termination.clone());
         if let Some(p) = pool {
             ex = ex.with_pool(p);
         }
@@ -806,7 +840,10 @@ impl TuneRun {
                     ControllerKind::Pd => "PD+ff",
                 },
                 self.settings.seed,
-                match &self.focus {
+                match self.settings.algorithm {
+                    Algorithm::Ga => String::new(),
+                    a => format!(", {}", a.name()),
+                } + &match &self.focus {
                     Some(f) => format!(", joint {} only", f.joint + 1),
                     None => String::new(),
                 } + &match &self.robust {
@@ -885,6 +922,23 @@ impl TuneRun {
         });
         if let (Some(_), Some(obj)) = (&self.focus, v.as_object_mut()) {
             obj.insert("base_seeded".into(), self.base_genome().is_some().into());
+        }
+        // The GA's settings are `ga` itself; another strategy records its name and effective
+        // settings (defaults filled in, population resolved), and its restarts for CMA-ES.
+        let dim = self.encoding.bounds().dim();
+        if let (Some(eff), Some(obj)) = (
+            ga::effective_settings(&self.settings, dim),
+            v.as_object_mut(),
+        ) {
+            let mut a = json!({ "name": self.settings.algorithm.name(), "settings": eff });
+            if let Some(ga::StrategyState::Cmaes(c)) = &outcome.state.strategy {
+                a["restarts"] = json!(c
+                    .restarts
+                    .iter()
+                    .map(|r| json!({"generation": r.generation, "reason": r.reason, "lambda": r.lambda}))
+                    .collect::<Vec<_>>());
+            }
+            obj.insert("algorithm".into(), a);
         }
         if let (Some(_), Some(obj)) = (&self.initial, v.as_object_mut()) {
             obj.insert("initial_seeded".into(), true.into());

@@ -12,6 +12,8 @@ pub(super) struct Progress {
     label: &'static str,
     start: Instant,
     evals0: u64,
+    /// Counts evaluations, not generations (the budget is `max_evaluations`).
+    by_evaluations: bool,
 }
 
 impl Progress {
@@ -21,6 +23,15 @@ impl Progress {
             label,
             start: Instant::now(),
             evals0: 0,
+            by_evaluations: false,
+        }
+    }
+
+    fn position(&self, s: &GaState) -> u64 {
+        if self.by_evaluations {
+            s.evaluations
+        } else {
+            s.generation
         }
     }
 
@@ -38,19 +49,26 @@ impl Observer for Progress {
     fn observe_init(&mut self, s: &GaState, t: &Termination) {
         self.start = Instant::now();
         self.evals0 = s.evaluations;
-        self.bar = ProgressBar::new(t.max_generations);
+        self.by_evaluations = t.max_evaluations.is_some();
+        let (len, unit) = match t.max_evaluations {
+            Some(m) => (m, "evals"),
+            None => (t.max_generations, "gen"),
+        };
+        self.bar = ProgressBar::new(len);
         self.bar.set_style(
-            ProgressStyle::with_template("{prefix} [{bar:25}] gen {pos}/{len}, {msg}, ETA {eta}")
-                .expect("valid template")
-                .progress_chars("=> "),
+            ProgressStyle::with_template(&format!(
+                "{{prefix}} [{{bar:25}}] {unit} {{pos}}/{{len}}, {{msg}}, ETA {{eta}}"
+            ))
+            .expect("valid template")
+            .progress_chars("=> "),
         );
         self.bar.set_prefix(self.label);
-        self.bar.set_position(s.generation);
+        self.bar.set_position(self.position(s));
         self.bar.set_message(self.message(s));
     }
 
     fn observe_iter(&mut self, s: &GaState) {
-        self.bar.set_position(s.generation);
+        self.bar.set_position(self.position(s));
         self.bar.set_message(self.message(s));
     }
 

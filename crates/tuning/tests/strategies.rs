@@ -1,0 +1,155 @@
+//! The search strategy of a tuning document (`ga.algorithm`): parsing and validation with
+//! errors naming the field, the default document unchanged, distinct run digests, and a
+//! SHADE and a CMA-ES tune of the paper arm's PD problem that resume from a checkpoint file
+//! byte-identical to an uninterrupted run, on any thread count, with the algorithm recorded
+//! in the provenance.
+
+use ga::checkpoint::{CheckpointFile, FileCheckpoint};
+use sfc_tuning::doc::default_tuning_text;
+use sfc_tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
+
+fn with_ga(extra: &str) -> String {
+    default_tuning_text().replace("\"seed\": 1\n", &format!("\"seed\": 1, {extra}\n"))
+}
+
+fn parse_err(text: &str) -> String {
+    match LoadedTuning::parse(text, "t.json") {
+        Ok(_) => panic!("accepted an invalid document"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn the_algorithm_and_its_settings_are_validated_naming_the_field() {
+    let ok = LoadedTuning::parse(&with_ga("\"algorithm\": \"shade\""), "t.json").unwrap();
+    assert_eq!(ok.doc.ga.algorithm, ga::Algorithm::Shade);
+    let ok = LoadedTuning::parse(
+        &with_ga("\"algorithm\": \"cmaes\", \"cmaes\": {\"sigma0\": 0.2}"),
+        "t.json",
+    )
+    .unwrap();
+    assert_eq!(ok.doc.ga.cmaes.unwrap().sigma0, 0.2);
+    let cases = [
+        ("\"algorithm\": \"pso\"", "ga.algorithm"),
+        ("\"cmaes\": {\"sigma0\": 0.2}", "ga.cmaes"),
+        (
+            "\"algorithm\": \"shade\", \"shade\": {\"memory_size\": 0}",
+            "ga.shade.memory_size",
+        ),
+        ("\"algorithm\": \"de\", \"de\": {\"cr\": 1.5}", "ga.de.cr"),
+        (
+            "\"algorithm\": \"cmaes\", \"cmaes\": {\"sigma0\": 0.2, \"colour\": 1}",
+            "colour",
+        ),
+        (
+            "\"algorithm\": \"cmaes\", \"cmaes\": {\"population_factor\": 0.5}",
+            "ga.cmaes.population_factor",
+        ),
+    ];
+    for (extra, field) in cases {
+        let e = parse_err(&with_ga(extra));
+        assert!(e.contains(field), "{field}: {e}");
+    }
+    // The default document has no algorithm and serialises its GA settings without one.
+    let d = LoadedTuning::default_doc();
+    assert!(d.doc.ga.algorithm.is_ga());
+    assert!(!serde_json::to_string(&d.doc.ga)
+        .unwrap()
+        .contains("algorithm"));
+}
+
+#[test]
+fn run_digests_separate_the_algorithms_and_keep_the_ga_s() {
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let digest = |text: &str| {
+        let t = LoadedTuning::parse(text, "t.json").unwrap();
+        TuneRun::new(&scenario, &t, ControllerKind::Sfc, &Overrides::default())
+            .unwrap()
+            .digest()
+            .to_string()
+    };
+    let ga = digest(default_tuning_text());
+    let explicit = digest(&with_ga("\"algorithm\": \"ga\""));
+    let shade = digest(&with_ga("\"algorithm\": \"shade\""));
+    let cmaes = digest(&with_ga("\"algorithm\": \"cmaes\""));
+    // The explicit "ga" document differs in bytes (so in the tuning digest), not in the search.
+    assert_ne!(ga, explicit);
+    assert_ne!(shade, cmaes);
+    assert_ne!(ga, shade);
+    let t = LoadedTuning::default_doc();
+    let r = TuneRun::new(&scenario, &t, ControllerKind::Sfc, &Overrides::default()).unwrap();
+    assert!(r
+        .strategy()
+        .unwrap()
+        .describe()
+        .starts_with("population=40;elitism=2"));
+}
+
+/// A short PD tune of `algorithm` (480 evaluations), optionally checkpointed after 6
+/// generations and resumed; the tuned controller document's JSON.
+fn tune(algorithm: &str, threads: usize, interrupt: bool) -> (String, serde_json::Value) {
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let text = with_ga(&format!("\"algorithm\": \"{algorithm}\"")).replace(
+        "\"termination\": { \"max_generations\": 50 }",
+        "\"termination\": { \"max_generations\": 100000, \"max_evaluations\": 480 }",
+    );
+    let tuning = LoadedTuning::parse(&text, "t.json").unwrap();
+    let run = TuneRun::new(
+        &scenario,
+        &tuning,
+        ControllerKind::Pd,
+        &Overrides::default(),
+    )
+    .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ck.json");
+    let resume = if interrupt {
+        let short = Overrides {
+            generations: Some(6),
+            ..Overrides::default()
+        };
+        let first = TuneRun::new(&scenario, &tuning, ControllerKind::Pd, &short).unwrap();
+        // The budget is not part of the setup digest, so the longer run may resume it.
+        assert_eq!(first.digest(), run.digest());
+        let sink = FileCheckpoint::new(&path, "pd", first.digest(), CheckpointFile::default());
+        first
+            .run(&scenario, Some(&pool), None, Some((5, sink)), Vec::new())
+            .unwrap();
+        let file = CheckpointFile::load(&path).unwrap();
+        let state = run.resume_state(&file, &path).unwrap().unwrap();
+        assert_eq!(state.generation, 6);
+        run.check_state(&state).unwrap();
+        Some(state)
+    } else {
+        None
+    };
+    let res = run
+        .run(&scenario, Some(&pool), resume, None, Vec::new())
+        .unwrap();
+    let doc = res.doc.to_json_pretty();
+    let v: serde_json::Value = serde_json::from_str(&doc).unwrap();
+    (doc, v)
+}
+
+#[test]
+fn shade_and_cmaes_tunes_resume_byte_identical_on_any_thread_count() {
+    for algorithm in ["shade", "cmaes"] {
+        let (full, v) = tune(algorithm, 2, false);
+        let (resumed, _) = tune(algorithm, 1, true);
+        assert_eq!(full, resumed, "{algorithm}");
+        let p = &v["provenance"];
+        assert_eq!(p["algorithm"]["name"], algorithm);
+        assert_eq!(p["termination_reason"], "max_evaluations");
+        assert!(p["evaluations"].as_u64().unwrap() <= 480);
+        assert!(p["algorithm"]["settings"]["population"].as_u64().unwrap() >= 4);
+        assert!(
+            v["name"].as_str().unwrap().contains(algorithm),
+            "{}",
+            v["name"]
+        );
+    }
+}
