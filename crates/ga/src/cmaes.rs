@@ -32,6 +32,9 @@
 //! (the normal draws of `ask`, the restart means of `tell`) comes from the state's
 //! `ChaCha8Rng` on the calling thread; the whole distribution is in [`GaState::strategy`].
 
+// Index loops mirror the tutorial's vector and matrix sums.
+#![allow(clippy::needless_range_loop)]
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};

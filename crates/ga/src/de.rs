@@ -554,7 +554,7 @@ impl Strategy for DeStep {
                 }
                 // JADE's repair: halfway between the parent and the violated bound.
                 let (lo, hi) = (self.bounds.lo()[j], self.bounds.hi()[j]);
-                if !(u[j] >= lo) {
+                if u[j].is_nan() || u[j] < lo {
                     u[j] = 0.5 * (lo + x[j]);
                 } else if u[j] > hi {
                     u[j] = 0.5 * (hi + x[j]);
@@ -580,8 +580,8 @@ impl Strategy for DeStep {
         state.check_shape(np, self.bounds.dim())?;
         let mut de = self.de_state(state)?.clone();
         let mut success: Vec<(f64, f64, f64)> = Vec::new();
-        for i in 0..np {
-            let c = finite_or_max(costs[i]);
+        for (i, &c) in costs.iter().enumerate() {
+            let c = finite_or_max(c);
             if c <= state.costs[i] {
                 if c < state.costs[i] {
                     success.push((self.f[i], self.cr[i], state.costs[i] - c));

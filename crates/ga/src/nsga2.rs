@@ -308,7 +308,7 @@ impl Nsga2Step {
             let d = crowding_distance(&all_o, &front);
             if chosen.len() + front.len() <= n {
                 chosen.extend(&front);
-                rank.extend(std::iter::repeat(r).take(front.len()));
+                rank.resize(rank.len() + front.len(), r);
                 crowd.extend(d);
             } else {
                 let mut idx: Vec<usize> = (0..front.len()).collect();

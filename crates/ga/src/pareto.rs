@@ -57,6 +57,7 @@ pub fn non_dominated_sort(objectives: &[Vec<f64>]) -> Vec<Vec<usize>> {
 /// Crowding distances of the members `front` of `objectives` (index-aligned with `front`):
 /// per objective, sort the front by it (ties by index), give the two ends infinity and every
 /// other member the gap between its neighbours normalised by the objective's range; sum.
+#[allow(clippy::needless_range_loop)] // j indexes the objective inside every row
 pub fn crowding_distance(objectives: &[Vec<f64>], front: &[usize]) -> Vec<f64> {
     let k = front.len();
     let mut d = vec![0.0; k];
