@@ -282,6 +282,15 @@ impl<'a, P: Problem + ?Sized, S: Strategy> Executor<'a, P, S> {
     pub fn run(mut self, resume: Option<GaState>) -> Result<GaOutcome, GaError> {
         let start = Instant::now();
         self.termination.check(self.step.max_batch_len())?;
+        let first = self.step.initial_len() as u64;
+        if resume.is_none() && self.termination.max_evaluations.is_some_and(|m| m < first) {
+            return Err(GaError::InvalidSettings {
+                field: "max_evaluations".into(),
+                message: format!(
+                    "must be at least the initial population ({first}), which is always evaluated"
+                ),
+            });
+        }
         let (problem, pool) = (self.problem, self.pool);
         let mut state = match resume {
             Some(s) => {

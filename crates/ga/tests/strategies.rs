@@ -371,6 +371,28 @@ fn the_evaluation_budget_is_never_exceeded_and_genomes_stay_in_bounds() {
 }
 
 #[test]
+fn a_budget_below_the_initial_population_is_refused() {
+    for alg in [
+        Algorithm::Ga,
+        Algorithm::De,
+        Algorithm::Shade,
+        Algorithm::Cmaes,
+    ] {
+        let step = build_strategy(cube(8, -1.0, 1.0), &settings(alg, 12, 1)).unwrap();
+        let e = Executor::from_strategy(&sphere, step, budget(5))
+            .run(None)
+            .unwrap_err();
+        match e {
+            GaError::InvalidSettings { field, message } => {
+                assert_eq!(field, "max_evaluations");
+                assert!(message.contains("initial population"), "{message}");
+            }
+            other => panic!("{other}"),
+        }
+    }
+}
+
+#[test]
 fn cmaes_stops_after_its_last_restart() {
     let s = GaSettings {
         cmaes: Some(CmaesSettings {

@@ -555,6 +555,18 @@ impl TuneRun {
         // The digest covers everything that shapes the search, but not the budget, so a
         // finished run can be resumed with more generations.
         let step = build_strategy(encoding.bounds().clone(), &settings)?;
+        if let Some(m) = termination.max_evaluations {
+            let first = step.initial_len();
+            if m < first as u64 {
+                return Err(TuneError::Tuning {
+                    source_name: tuning.source.clone(),
+                    field: format!("{}.termination.max_evaluations", kind.name()),
+                    message: format!(
+                        "must be at least the initial population ({first}), which is always evaluated, got {m}"
+                    ),
+                });
+            }
+        }
         let digest = ga::checkpoint::sha256_hex(
             format!(
                 "sfc-tune/run@1\nkind={}\nscenario={}\ntuning={}\nencoding={}\nga={}\ncost={}\n{}",

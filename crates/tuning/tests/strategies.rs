@@ -59,6 +59,24 @@ fn the_algorithm_and_its_settings_are_validated_naming_the_field() {
 }
 
 #[test]
+fn a_budget_below_the_initial_population_names_its_field() {
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let text = default_tuning_text().replace(
+        "\"termination\": { \"max_generations\": 50 }",
+        "\"termination\": { \"max_generations\": 50, \"max_evaluations\": 39 }",
+    );
+    let t = LoadedTuning::parse(&text, "t.json").unwrap();
+    let e = TuneRun::new(&scenario, &t, ControllerKind::Pd, &Overrides::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("pd.termination.max_evaluations") && e.contains("(40)"),
+        "{e}"
+    );
+}
+
+#[test]
 fn run_digests_separate_the_algorithms_and_keep_the_ga_s() {
     let scenario = sfc_docs::load_scenario(None).unwrap();
     let digest = |text: &str| {
