@@ -669,7 +669,11 @@ impl TuneRun {
     pub fn check_state(&self, state: &GaState) -> Result<(), (String, String)> {
         match self.strategy() {
             Ok(s) => s.check_state(state),
-            Err(e) => Err(("".into(), e.to_string())),
+            // Not reached for a run built by `TuneRun::new`, which built the strategy.
+            Err(e) => Err((
+                "strategy".into(),
+                format!("the run's settings are invalid: {e}"),
+            )),
         }
     }
 
