@@ -215,10 +215,11 @@ pub fn chain_from_urdf(
                 let pos = p_acc + r_acc * p_o;
                 let continuous = j.joint_type == urdf_rs::JointType::Continuous;
                 let (lo, hi) = (j.limit.lower, j.limit.upper);
-                let limits = if continuous || !(lo < hi) {
-                    [f64::NEG_INFINITY, f64::INFINITY]
-                } else {
+                // URDF 1.0 leaves a missing limit at 0..0: unlimited, as a continuous joint.
+                let limits = if !continuous && lo < hi {
                     [lo, hi]
+                } else {
+                    [f64::NEG_INFINITY, f64::INFINITY]
                 };
                 let dynamics = j.dynamics.clone().unwrap_or_default();
                 moving.push(Moving {

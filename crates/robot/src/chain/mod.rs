@@ -322,18 +322,17 @@ fn validate_link(k: usize, l: &LinkParams, urdf: bool) -> Result<(), ChainError>
     }
     check_nonneg(k, "viscous_friction_nm_s_rad", l.viscous_friction_nm_s_rad)?;
     check_nonneg(k, "coulomb_friction_nm", l.coulomb_friction_nm)?;
-    if !(l.torque_limit_nm.is_finite() && l.torque_limit_nm > 0.0) && !urdf {
+    // A URDF joint without an effort limit has an infinite one.
+    let positive = l.torque_limit_nm > 0.0;
+    if !(positive && (urdf || l.torque_limit_nm.is_finite())) {
         return Err(link_err(
             k,
             "torque_limit_nm",
-            format!("must be finite and > 0, found {}", l.torque_limit_nm),
-        ));
-    }
-    if urdf && !(l.torque_limit_nm > 0.0) {
-        return Err(link_err(
-            k,
-            "torque_limit_nm",
-            format!("must be > 0, found {}", l.torque_limit_nm),
+            format!(
+                "must be {}> 0, found {}",
+                if urdf { "" } else { "finite and " },
+                l.torque_limit_nm
+            ),
         ));
     }
     let [lo, hi] = l.joint_limits_rad;
