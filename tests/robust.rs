@@ -981,3 +981,607 @@ fn the_adaptive_step_budget_is_a_scenario_setting() {
     );
     assert_refused(&o, &["simulation.integrator.max_steps", "at least 1"]);
 }
+
+// ---------------------------------------------------------------------------------------
+// Unknown fields inside tagged enums.
+
+#[test]
+fn unknown_fields_inside_tagged_enums_are_refused_naming_the_path() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    type Edit = fn(&mut serde_json::Value);
+    // Scenario: every tagged enum, unit-like variants (no settings) and variants with settings.
+    let scenario_cases: Vec<(Edit, &str, &str)> = vec![
+        (
+            |s| {
+                s["simulation"]["controller_mode"] =
+                    serde_json::json!({"kind": "continuous", "Name": 1})
+            },
+            "simulation.controller_mode",
+            "Name",
+        ),
+        (
+            |s| s["simulation"]["integrator"] = serde_json::json!({"kind": "rk4", "order": 4}),
+            "simulation.integrator",
+            "order",
+        ),
+        (
+            |s| s["simulation"]["integrator"] = serde_json::json!({"kind": "dp5", "order": 5}),
+            "simulation.integrator",
+            "order",
+        ),
+        (
+            |s| {
+                s["simulation"]["integrator"] = serde_json::json!({
+                    "kind": "dp45", "rtol": 1e-6, "atol": 1e-8, "h_min_s": 1e-9, "order": 5
+                })
+            },
+            "simulation.integrator",
+            "order",
+        ),
+        (
+            |s| {
+                s["simulation"]["controller_mode"] =
+                    serde_json::json!({"kind": "sampled", "period_s": 0.0025, "hold": 1})
+            },
+            "simulation.controller_mode",
+            "hold",
+        ),
+        (
+            |s| s["trajectory"]["smooth"] = serde_json::json!(true),
+            "trajectory",
+            "smooth",
+        ),
+    ];
+    for (edit, field, key) in scenario_cases {
+        let mut sc = support::read_json(&fixture("scenario.json"));
+        edit(&mut sc);
+        let p = support::write_json(d, "s.json", &sc);
+        let o = run_bin(
+            &[
+                "simulate",
+                "--controller",
+                s(&fixture("sfc-ff.json")),
+                "--scenario",
+                s(&p),
+            ],
+            None,
+        );
+        assert_refused(&o, &["s.json", field, key, "unknown field"]);
+    }
+    // The rig's velocity estimators (a scenario with a rig section).
+    let rig = support::root().join("fixtures/paper-rig/scenario.json");
+    for (estimator, key) in [
+        (serde_json::json!({"kind": "exact", "gain": 1}), "gain"),
+        (
+            serde_json::json!({"kind": "backward_difference", "gain": 1}),
+            "gain",
+        ),
+        (
+            serde_json::json!({"kind": "filtered_difference", "cutoff_rad_s": 50.0, "gain": 1}),
+            "gain",
+        ),
+    ] {
+        let mut sc = support::read_json(&rig);
+        sc["rig"]["joints"][0]["velocity"] = estimator;
+        let p = support::write_json(d, "rig.json", &sc);
+        let o = run_bin(
+            &[
+                "simulate",
+                "--controller",
+                s(&fixture("sfc-ff.json")),
+                "--scenario",
+                s(&p),
+            ],
+            None,
+        );
+        assert_refused(&o, &["rig.json", "rig.joints[0].velocity", key]);
+    }
+    // Tuning: the robust aggregate and the GA operators.
+    let robust = support::root().join("fixtures/paper-rig/tuning-robust.json");
+    let aggregates = [
+        serde_json::json!({"kind": "mean", "level": 0.5}),
+        serde_json::json!({"kind": "worst", "level": 0.5}),
+        serde_json::json!({"kind": "cvar", "level": 0.5, "factor": 1}),
+    ];
+    for a in aggregates {
+        let mut t = support::read_json(&robust);
+        t["robust"]["aggregate"] = a;
+        let p = support::write_json(d, "t.json", &t);
+        let o = run_bin(
+            &[
+                "tune",
+                "--quiet",
+                "--scenario",
+                s(&support::root().join("fixtures/paper-rig/scenario.json")),
+                "--tuning",
+                s(&p),
+                "--out",
+                s(&d.join("out")),
+            ],
+            None,
+        );
+        assert_refused(&o, &["t.json", "robust.aggregate", "unknown field"]);
+    }
+    let mut t: serde_json::Value =
+        serde_json::from_str(sfc_tuning::doc::default_tuning_text()).unwrap();
+    t["ga"]["selection"]["extra"] = serde_json::json!(1);
+    let p = support::write_json(d, "t.json", &t);
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--tuning",
+            s(&p),
+            "--out",
+            s(&d.join("out")),
+        ],
+        None,
+    );
+    assert_refused(&o, &["t.json", "ga.selection", "extra"]);
+}
+
+// ---------------------------------------------------------------------------------------
+// A closed, full or broken standard error.
+
+/// Runs `sh -c SCRIPT` with the binary in `$B` and the SFC fixture in `$F`; returns the
+/// exit code (standard output discarded, standard error as the script redirects it).
+fn sh_with_bin(script: &str) -> i32 {
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg(script)
+        .env("B", env!("CARGO_BIN_EXE_sfc-tune"))
+        .env("F", fixture("sfc-ff.json"))
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    o.code().expect("sh exited normally")
+}
+
+#[test]
+fn a_closed_full_or_broken_standard_error_never_panics() {
+    // An error (exit 2) and a success that writes to standard error (the created-directory
+    // note), each with standard error closed, full, and a pipe whose reader has gone.
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("new-dir/m.json");
+    let commands = [
+        ("\"$B\" simulate --controller /nonexistent.json", 2),
+        (
+            &*format!(
+                "\"$B\" simulate --controller \"$F\" --json {} --force",
+                out.display()
+            ),
+            0,
+        ),
+    ];
+    for (cmd, code) in commands {
+        for redirect in ["2>&-", "2>/dev/full"] {
+            let _ = std::fs::remove_dir_all(tmp.path().join("new-dir"));
+            let got = sh_with_bin(&format!("{cmd} {redirect}"));
+            assert_eq!(got, code, "{cmd} {redirect}");
+        }
+        // A pipe whose reader has gone: the read end is closed before the binary writes.
+        let _ = std::fs::remove_dir_all(tmp.path().join("new-dir"));
+        let mut child = support::bin();
+        let args: Vec<String> = if code == 2 {
+            vec![
+                "simulate".into(),
+                "--controller".into(),
+                "/nonexistent.json".into(),
+            ]
+        } else {
+            vec![
+                "simulate".into(),
+                "--controller".into(),
+                fixture("sfc-ff.json").display().to_string(),
+                "--json".into(),
+                out.display().to_string(),
+            ]
+        };
+        child
+            .args(&args)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped());
+        let mut c = child.spawn().unwrap();
+        drop(c.stderr.take());
+        let status = c.wait().unwrap();
+        assert_eq!(
+            status.code(),
+            Some(code),
+            "{args:?} with a broken stderr pipe"
+        );
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Inputs that are not regular files are refused, never opened (a FIFO would block).
+
+/// Runs the binary with `args` in `dir`, killing it after 20 s (a hang fails the test).
+fn run_with_timeout(dir: &Path, args: &[&str]) -> Out {
+    let mut cmd = support::bin();
+    cmd.current_dir(dir)
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    let mut child = cmd.spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if t0.elapsed() > std::time::Duration::from_secs(20) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{args:?} still running after 20 s (blocked on a FIFO?)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let o = child.wait_with_output().unwrap();
+    Out {
+        code: o.status.code().expect("exited normally"),
+        stdout: String::from_utf8_lossy(&o.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&o.stderr).into_owned(),
+    }
+}
+
+#[test]
+fn a_fifo_or_device_given_as_an_input_is_refused_without_blocking() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let fifo = d.join("ck.fifo");
+    if !mkfifo(&fifo) {
+        return;
+    }
+    let f = s(&fifo);
+    let sfc = fixture("sfc-ff.json");
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["tune", "--quiet", "--resume", f, "--out", "o1"],
+        vec!["simulate", "--controller", f],
+        vec!["simulate", "--controller", s(&sfc), "--scenario", f],
+        vec!["check", f],
+        vec!["tune", "--quiet", "--tuning", f, "--out", "o2"],
+        vec!["report", "--controller", f, "--out", "r.html"],
+        vec!["simulate", "--controller", "/dev/zero"],
+        vec!["simulate", "--controller", "."],
+    ];
+    for a in cases {
+        let o = run_with_timeout(d, &a);
+        let path = a[a
+            .iter()
+            .position(|x| *x == f || *x == "/dev/zero" || *x == ".")
+            .unwrap()];
+        assert_refused(&o, &[path, "not a regular file"]);
+    }
+    assert!(is_fifo(&fifo), "the FIFO is left as it was");
+}
+
+// ---------------------------------------------------------------------------------------
+// Errors name the file and the field.
+
+#[test]
+fn a_non_finite_trajectory_names_the_scenario_file_and_the_trajectory() {
+    let tmp = tempfile::tempdir().unwrap();
+    for integrator in [
+        serde_json::json!({"kind": "dp5"}),
+        serde_json::json!({"kind": "dp45", "rtol": 1e-6, "atol": 1e-8, "h_min_s": 1e-9}),
+    ] {
+        let mut sc = support::read_json(&fixture("scenario.json"));
+        sc["trajectory"]["joints"][0]["b_rad"] = serde_json::json!(1e308);
+        sc["trajectory"]["joints"][0]["c_rad"] = serde_json::json!(1e308);
+        sc["simulation"]["integrator"] = integrator;
+        let p = support::write_json(tmp.path(), "traj.json", &sc);
+        let o = run_bin(
+            &[
+                "simulate",
+                "--controller",
+                s(&fixture("sfc-ff.json")),
+                "--scenario",
+                s(&p),
+            ],
+            None,
+        );
+        assert_refused(&o, &["traj.json", "trajectory", "not finite"]);
+    }
+}
+
+#[test]
+fn a_base_controller_of_another_arm_names_the_base_file_and_the_scenario() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut c = support::read_json(&fixture("sfc-ff.json"));
+    c["joints"].as_array_mut().unwrap().truncate(1);
+    let base = support::write_json(tmp.path(), "one-joint.json", &c);
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "sfc",
+            "--joint",
+            "1",
+            "--base",
+            s(&base),
+            "--out",
+            s(&tmp.path().join("out")),
+        ],
+        None,
+    );
+    assert_refused(
+        &o,
+        &[
+            "--base",
+            "one-joint.json",
+            "1 joint",
+            "embedded paper scenario",
+            "2",
+        ],
+    );
+}
+
+#[test]
+fn dynamics_with_the_wrong_number_of_values_says_how_many_and_names_the_scenario() {
+    let o = run_bin(&["dynamics", "--q", "0 0 0", "--qd", "0 0"], None);
+    assert_refused(
+        &o,
+        &[
+            "--q",
+            "3 values given",
+            "embedded paper scenario",
+            "2 joints",
+        ],
+    );
+    let puma = support::root().join("fixtures/puma560/scenario.json");
+    let o = run_bin(
+        &[
+            "dynamics",
+            "--scenario",
+            s(&puma),
+            "--q",
+            "0 0 0 0 0 0",
+            "--qd",
+            "0",
+        ],
+        None,
+    );
+    assert_refused(
+        &o,
+        &["--qd", "1 value given", "puma560/scenario.json", "6 joints"],
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// Full devices: a small tmpfs mounted by the test.
+
+/// A tmpfs of `size` mounted on a fresh temporary directory; unmounted on drop.
+struct Tmpfs {
+    dir: tempfile::TempDir,
+}
+
+impl Tmpfs {
+    /// Mounts one, or prints a loud skip and returns None where mounting is not possible
+    /// (not root, no mount(8), a container without the capability).
+    fn mount(size: &str) -> Option<Tmpfs> {
+        let dir = tempfile::tempdir().unwrap();
+        let ok = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(dir.path())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        if !ok {
+            eprintln!(
+                "*** SKIPPED *** cannot mount a tmpfs on {} (needs root and mount(8)): the \
+                 full-device tests did not run",
+                dir.path().display()
+            );
+            return None;
+        }
+        Some(Tmpfs { dir })
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// Fills the device but for `free_pages` pages of 4 KiB, with the file `.filler`.
+    fn fill(&self, free_pages: usize) {
+        use std::io::Write;
+        let filler = self.path().join(".filler");
+        let _ = std::fs::remove_file(&filler);
+        let mut f = std::fs::File::create(&filler).unwrap();
+        let page = [0u8; 4096];
+        let mut pages = 0usize;
+        while f.write_all(&page).is_ok() {
+            pages += 1;
+        }
+        drop(f);
+        let keep = pages.saturating_sub(free_pages);
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&filler)
+            .unwrap()
+            .set_len((keep * 4096) as u64)
+            .unwrap();
+    }
+
+    /// Frees the device again.
+    fn empty(&self) {
+        let _ = std::fs::remove_file(self.path().join(".filler"));
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount")
+            .arg(self.dir.path())
+            .status();
+    }
+}
+
+/// Every entry under `dir` (recursively, relative), sorted, but the filler.
+fn tree(dir: &Path) -> Vec<String> {
+    fn walk(base: &Path, d: &Path, out: &mut Vec<String>) {
+        for e in std::fs::read_dir(d).unwrap() {
+            let p = e.unwrap().path();
+            let rel = p.strip_prefix(base).unwrap().display().to_string();
+            if rel == ".filler" {
+                continue;
+            }
+            if p.is_dir() {
+                walk(base, &p, out);
+            }
+            out.push(rel);
+        }
+    }
+    let mut out = Vec::new();
+    walk(dir, dir, &mut out);
+    out.sort();
+    out
+}
+
+#[test]
+fn writes_to_a_full_device_exit_2_naming_the_path_and_leave_the_previous_file() {
+    let Some(fs) = Tmpfs::mount("64k") else {
+        return;
+    };
+    let d = fs.path();
+    let f = fixture("sfc-ff.json");
+    let ck_out = tempfile::tempdir().unwrap();
+    std::fs::create_dir(d.join("fll")).unwrap();
+    let cases: Vec<(&str, Vec<String>)> = vec![
+        ("m.json", vec!["simulate", "--controller", s(&f), "--json"]),
+        (
+            "j1.fll",
+            vec![
+                "export",
+                "--controller",
+                s(&f),
+                "--format",
+                "fll",
+                "--joint",
+                "1",
+                "--out",
+            ],
+        ),
+        (
+            "fll/joint1.fll",
+            vec!["export", "--controller", s(&f), "--format", "fll", "--out"],
+        ),
+        ("r.html", vec!["report", "--controller", s(&f), "--out"]),
+        (
+            "ck.json",
+            vec![
+                "tune",
+                "--quiet",
+                "--controller",
+                "pd",
+                "--population",
+                "8",
+                "--generations",
+                "2",
+                "--out",
+                s(ck_out.path()),
+                "--checkpoint",
+            ],
+        ),
+    ]
+    .into_iter()
+    .map(|(file, a)| (file, a.into_iter().map(String::from).collect()))
+    .collect();
+    for (file, args) in cases {
+        let target = d.join(file);
+        std::fs::write(&target, "previous\n").unwrap();
+        let before = tree(d);
+        let mut a: Vec<&str> = args.iter().map(|x| x.as_str()).collect();
+        // export into a directory gives the directory.
+        let given = if file == "fll/joint1.fll" {
+            d.join("fll")
+        } else {
+            target.clone()
+        };
+        a.push(s(&given));
+        a.push("--force");
+        fs.fill(0);
+        let o = run_bin(&a, None);
+        fs.empty();
+        assert_refused(&o, &[s(&target)]);
+        assert_eq!(
+            std::fs::read_to_string(&target).unwrap(),
+            "previous\n",
+            "{file}: the previous file is intact"
+        );
+        assert_eq!(tree(d), before, "{file}: no temporary file is left");
+    }
+}
+
+#[test]
+fn a_tune_whose_out_fills_up_leaves_the_previous_complete_set() {
+    let Some(fs) = Tmpfs::mount("256k") else {
+        return;
+    };
+    let out = fs.path().join("out");
+    let tune = |seed: &str| {
+        run_bin(
+            &[
+                "tune",
+                "--quiet",
+                "--controller",
+                "both",
+                "--population",
+                "6",
+                "--generations",
+                "2",
+                "--threads",
+                "1",
+                "--seed",
+                seed,
+                "--force",
+                "--out",
+                s(&out),
+            ],
+            None,
+        )
+    };
+    let o = tune("1");
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let read_set = || {
+        tree(&out)
+            .into_iter()
+            .map(|n| {
+                let bytes = std::fs::read(out.join(&n)).unwrap_or_default();
+                (n, bytes)
+            })
+            .collect::<Vec<_>>()
+    };
+    let previous = read_set();
+    assert_eq!(previous.len(), 6, "{:?}", tree(&out));
+    // No room at all, then room for a page or a few: the device fills at the first file or
+    // mid-way through the set.
+    let mut failed = Vec::new();
+    for free in [0, 1, 2, 4] {
+        fs.fill(free);
+        let o = tune("2");
+        fs.empty();
+        if o.code == 0 {
+            // It all fitted: the new complete set, then; put the previous one back.
+            assert_eq!(tree(&out).len(), 6);
+            let o = tune("1");
+            assert_eq!(o.code, 0, "{}", o.stderr);
+            continue;
+        }
+        assert_refused(&o, &[s(&out), "previous complete set"]);
+        assert_eq!(
+            read_set(),
+            previous,
+            "free pages {free}: the previous set is intact"
+        );
+        failed.push(free);
+    }
+    // With no page free the first file fails; with one, a later one (mid-way).
+    assert!(
+        failed.contains(&0) && failed.contains(&1),
+        "the device did not fill as planned: failed with {failed:?} free pages"
+    );
+}

@@ -46,7 +46,7 @@ pub struct Args {
 /// Runs `sfc-tune check`.
 pub fn run(args: Args) -> Result<ExitCode> {
     let source = args.file.display().to_string();
-    let text = std::fs::read_to_string(&args.file)
+    let text = sfc_json::read_document(&args.file)
         .map_err(|e| anyhow::anyhow!("{source}: cannot read file: {e}"))?;
     let (doc, problems) = match ControllerDoc::parse_lenient(&text, &source) {
         Ok(x) => x,
@@ -62,7 +62,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 "{}",
                 sfc_docs::unsupported_text(&source, condition, &e.field, &e.message)
             )?;
-            eprintln!("sfc-tune: {e}");
+            crate::common::errln!("sfc-tune: {e}");
             return Ok(ExitCode::from(1));
         }
         Err(e) => return Err(e.into()),

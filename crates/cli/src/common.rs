@@ -168,6 +168,23 @@ macro_rules! outln {
 }
 pub(crate) use outln;
 
+/// Writes `text` to standard error, ignoring failure: a closed, broken or full standard
+/// error (`2>&-`, `2>/dev/full`, a reader that has gone) loses the message but never
+/// panics, where `eprint!` would. Use through [`errln!`].
+pub fn err_str(text: &str) {
+    let _ = std::io::stderr().lock().write_all(text.as_bytes());
+}
+
+/// `eprintln!` that never panics ([`err_str`]).
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        let mut line = format!($($arg)*);
+        line.push('\n');
+        $crate::common::err_str(&line)
+    }};
+}
+pub(crate) use errln;
+
 /// Whether `path` names standard output (`-`).
 fn is_stdout(path: &Path) -> bool {
     path.as_os_str() == "-"
@@ -203,7 +220,7 @@ pub fn write_file(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
         if !dir.as_os_str().is_empty() && std::fs::symlink_metadata(dir).is_err() {
             std::fs::create_dir_all(dir)
                 .with_context(|| format!("cannot create directory {}", dir.display()))?;
-            eprintln!(
+            crate::common::errln!(
                 "sfc-tune: created directory {} for {}",
                 dir.display(),
                 path.display()

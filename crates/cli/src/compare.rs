@@ -58,7 +58,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
             plan.metrics(ctrl)
         };
         if let Err(e) = &r {
-            eprintln!(
+            crate::common::errln!(
                 "sfc-tune: simulation of {name} ({}) failed: {e}",
                 path.display()
             );

@@ -48,7 +48,7 @@ pub struct Args {
 }
 
 /// Parses `n` finite numbers separated by commas and/or whitespace.
-fn values(flag: &str, text: &str, n: usize) -> Result<Vec<f64>> {
+fn values(flag: &str, text: &str, n: usize, scenario: &str) -> Result<Vec<f64>> {
     let mut v = Vec::new();
     for tok in text
         .split(|c: char| c == ',' || c.is_whitespace())
@@ -61,7 +61,8 @@ fn values(flag: &str, text: &str, n: usize) -> Result<Vec<f64>> {
     }
     if v.len() != n {
         bail!(
-            "--{flag}: the arm has {n} joints, got {} value{}",
+            "--{flag}: {} value{} given, but the arm of scenario {scenario} has {n} joints: \
+             give one value per joint",
             v.len(),
             if v.len() == 1 { "" } else { "s" }
         );
@@ -75,10 +76,10 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     sc: &LoadedScenario,
     args: &Args,
 ) -> Result<ExitCode> {
-    let q = values("q", &args.q, N)?;
-    let qd = values("qd", &args.qd, N)?;
+    let q = values("q", &args.q, N, &sc.source)?;
+    let qd = values("qd", &args.qd, N, &sc.source)?;
     let qdd = match &args.qdd {
-        Some(t) => values("qdd", t, N)?,
+        Some(t) => values("qdd", t, N, &sc.source)?,
         None => vec![0.0; N],
     };
     let (model, kind): (&dyn RobotModel<N>, String) = match args.model {
@@ -109,7 +110,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     ];
     for (name, values) in terms {
         if let Some(x) = values.iter().find(|x| !x.is_finite()) {
-            eprintln!(
+            crate::common::errln!(
                 "sfc-tune: {}: {kind}: {name} is not finite ({x}) at --q {q:?} --qd {qd:?} \
                  --qdd {qdd:?}: the terms overflow (a diverged evaluation)",
                 sc.source

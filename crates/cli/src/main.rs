@@ -82,7 +82,7 @@ fn main() -> ExitCode {
         // quietly, as ripgrep does: the reader has what it wanted.
         Err(e) if broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("sfc-tune: error: {e:#}");
+            crate::common::errln!("sfc-tune: error: {e:#}");
             ExitCode::from(2)
         }
     }

@@ -50,7 +50,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     for path in &args.controller {
         let source = path.display().to_string();
         let text =
-            std::fs::read_to_string(path).with_context(|| format!("{source}: cannot read"))?;
+            sfc_json::read_document(path).with_context(|| format!("{source}: cannot read"))?;
         let (doc, problems) = ControllerDoc::parse_lenient(&text, &source)?;
         let mut name = doc.display_name();
         let dup = entries
@@ -90,7 +90,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     for path in &args.history {
         let source = path.display().to_string();
         let text =
-            std::fs::read_to_string(path).with_context(|| format!("{source}: cannot read"))?;
+            sfc_json::read_document(path).with_context(|| format!("{source}: cannot read"))?;
         let points =
             sfc_plot::parse_history_csv(&text).map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
         histories.push((source, points));

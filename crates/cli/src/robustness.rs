@@ -76,7 +76,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         ));
     }
     if args.seed == robust.seed {
-        eprintln!(
+        crate::common::errln!(
             "sfc-tune: warning: --seed {} is the tuning's robust.seed: these are the variants \
              the design was tuned on, not held-out ones",
             args.seed
@@ -90,7 +90,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let variants =
         sfc_docs::variants::variants(&sc, &robust.parameters, args.variants, args.seed, false)
             .map_err(|e| anyhow!("{}: robust.{e}", tuning.source))?;
-    eprintln!(
+    crate::common::errln!(
         "sfc-tune: {} controller(s) on {} plant variants ({} simulations)",
         docs.len(),
         variants.len(),

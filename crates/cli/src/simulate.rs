@@ -45,7 +45,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     let out = match common::simulate(plan, &ctrl, &name) {
         Ok(o) => o,
         Err(e) => {
-            eprintln!("sfc-tune: {e}");
+            crate::common::errln!("sfc-tune: {e}");
             return Ok(ExitCode::from(1));
         }
     };

@@ -13,16 +13,18 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use ga::checkpoint::{write_atomic, CheckpointFile, FileCheckpoint, RunCheckpoint};
+use ga::checkpoint::{CheckpointFile, FileCheckpoint, RunCheckpoint};
 use ga::{Observer, ObserverMode};
 use sfc_tuning::{history_csv, ControllerKind, LoadedTuning, Overrides, TuneResult, TuneRun};
 use sim::batch::Simd;
 
 mod lock;
+mod outset;
 mod progress;
 mod table;
 
 use lock::Lock;
+use outset::OutputSet;
 use progress::Progress;
 use table::print_table;
 
@@ -169,7 +171,18 @@ pub fn run(args: Args) -> Result<ExitCode> {
             if args.controller == Which::Both {
                 bail!("--joint/--base tune one controller kind: give --controller sfc or --controller pd");
             }
-            Some(sfc_docs::load_controller(p)?)
+            let base = sfc_docs::load_controller(p)?;
+            if base.joints() != scenario.dof() {
+                bail!(
+                    "--base {}: the controller has {} joint{}, the arm of scenario {} has {}",
+                    p.display(),
+                    base.joints(),
+                    if base.joints() == 1 { "" } else { "s" },
+                    scenario.source,
+                    scenario.dof()
+                );
+            }
+            Some(base)
         }
         None => None,
     };
@@ -277,6 +290,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
     }
     let show_bar = !args.quiet && std::io::stderr().is_terminal();
+    // Every output file is staged here and put in place together at the end.
+    let mut set = OutputSet::new(&args.out)?;
 
     let mut results: Vec<TuneResult> = Vec::new();
     let mut carried = resume.as_ref().map(|(_, f)| f.clone()).unwrap_or_default();
@@ -303,7 +318,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
         } else {
             Vec::new()
         };
-        let res = r.run(&scenario, Some(&pool), state, sink, observers)?;
+        let res = r
+            .run(&scenario, Some(&pool), state, sink, observers)
+            .map_err(|e| match (&e, &resume) {
+                // The state came from the resumed file: name it and the run.
+                (sfc_tuning::TuneError::Ga(ga::GaError::StateMismatch(why)), Some((p, _))) => {
+                    anyhow::anyhow!(
+                        "checkpoint {}: runs.{}.state: does not fit this run: {why}",
+                        p.display(),
+                        r.kind().name()
+                    )
+                }
+                _ => anyhow::Error::new(e),
+            })?;
         carried.runs.insert(
             r.kind().name().to_string(),
             RunCheckpoint {
@@ -312,12 +339,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             },
         );
         let stem = file_stem(r.kind());
-        write_out(
-            &args.out.join(format!("{stem}.json")),
-            res.doc.to_json_pretty().as_bytes(),
-        )?;
-        write_out(
-            &args.out.join(format!("history-{}.csv", r.kind().name())),
+        set.stage(&format!("{stem}.json"), res.doc.to_json_pretty().as_bytes())?;
+        set.stage(
+            &format!("history-{}.csv", r.kind().name()),
             history_csv(&res.outcome.state).as_bytes(),
         )?;
         // The convergence plot beside the CSV (log-scale cost per generation).
@@ -333,14 +357,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 median: h.median,
             })
             .collect();
-        write_out(
-            &args.out.join(format!("history-{}.svg", r.kind().name())),
+        set.stage(
+            &format!("history-{}.svg", r.kind().name()),
             sfc_plot::convergence_svg(&points, &format!("GA convergence: {label}")).as_bytes(),
         )?;
         if !args.quiet {
             let s = &res.outcome.state;
             let secs = res.outcome.elapsed.as_secs_f64();
-            eprintln!(
+            crate::common::errln!(
                 "{label}: {} generations ({:?}), {} evaluations, {:.2} s in this call, {:.0} evaluations/s on {threads} thread(s), cost {:.6}",
                 s.generation,
                 res.outcome.reason,
@@ -353,9 +377,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
         results.push(res);
     }
 
+    set.commit()?;
     print_table(&scenario, &tuning, &results)?;
     if !args.quiet {
-        eprintln!(
+        crate::common::errln!(
             "wrote {} in {:.2} s",
             args.out.display(),
             t0.elapsed().as_secs_f64()
@@ -413,7 +438,7 @@ fn check_other_run(out: &Path, r: &TuneRun) -> Result<()> {
     let Some(present) = files.iter().find(|f| std::fs::symlink_metadata(f).is_ok()) else {
         return Ok(());
     };
-    let digest = std::fs::read_to_string(&files[0])
+    let digest = sfc_json::read_document(&files[0])
         .ok()
         .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         .and_then(|v| v["provenance"]["run_digest"].as_str().map(String::from));
@@ -434,8 +459,4 @@ fn check_other_run(out: &Path, r: &TuneRun) -> Result<()> {
             present.display()
         ),
     }
-}
-
-fn write_out(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic(path, bytes).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -9,7 +9,7 @@ use std::path::Path;
 
 /// Reads a whole document; an unreadable file is a `DocError` with an empty field.
 pub(crate) fn read_file(path: &Path) -> Result<String, DocError> {
-    std::fs::read_to_string(path).map_err(|e| {
+    sfc_json::read_document(path).map_err(|e| {
         DocError::new(
             &path.display().to_string(),
             "",

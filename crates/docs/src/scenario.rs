@@ -211,10 +211,12 @@ pub struct SimulationDoc {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum IntegratorDoc {
-    /// Fixed-step Dormand-Prince 5 ("ode5"), the paper's.
-    Dp5,
+    /// Fixed-step Dormand-Prince 5 ("ode5"), the paper's. (The variants without settings are
+    /// empty struct variants, not unit variants: serde ignores every other field of an
+    /// internally tagged unit variant, and `{"kind": "dp5", "order": 4}` must be refused.)
+    Dp5 {},
     /// Classical fixed-step Runge-Kutta 4.
-    Rk4,
+    Rk4 {},
     /// Adaptive Dormand-Prince 4(5) with error control (reference runs).
     Dp45 {
         /// Relative tolerance.
@@ -234,8 +236,9 @@ pub enum IntegratorDoc {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum ModeDoc {
-    /// Law evaluated at every integrator stage.
-    Continuous,
+    /// Law evaluated at every integrator stage. (An empty struct variant, so that another
+    /// field beside `kind` is refused, as it is not for a unit variant.)
+    Continuous {},
     /// Law evaluated every `period_s` and held (zero-order hold), like the real arm.
     Sampled {
         /// Controller period, s; an integer multiple of the step.
@@ -610,8 +613,8 @@ fn sim_config<const N: usize>(source: &str, doc: &ScenarioDoc) -> Result<SimConf
         ));
     }
     let integrator = match s.integrator {
-        IntegratorDoc::Dp5 => IntegratorKind::Dp5,
-        IntegratorDoc::Rk4 => IntegratorKind::Rk4,
+        IntegratorDoc::Dp5 {} => IntegratorKind::Dp5,
+        IntegratorDoc::Rk4 {} => IntegratorKind::Rk4,
         IntegratorDoc::Dp45 {
             rtol,
             atol,
@@ -624,7 +627,7 @@ fn sim_config<const N: usize>(source: &str, doc: &ScenarioDoc) -> Result<SimConf
         },
     };
     let mode = match s.controller_mode {
-        ModeDoc::Continuous => ControllerMode::Continuous,
+        ModeDoc::Continuous {} => ControllerMode::Continuous,
         ModeDoc::Sampled { period_s } => ControllerMode::Sampled {
             period: positive(source, "simulation.controller_mode.period_s", period_s)?,
         },
@@ -850,6 +853,15 @@ fn sim_error(source: &str, e: SimError) -> DocError {
             };
             DocError::new(source, doc_field, message)
         }
+        SimError::NonFiniteReference { t } => DocError::new(
+            source,
+            "trajectory",
+            format!(
+                "the desired trajectory or its feedforward (inverse dynamics of \
+                 controller_model) is not finite at t = {t} s: check the trajectory's \
+                 parameters (trajectory.joints) and the controller model's"
+            ),
+        ),
         other => DocError::new(source, "", other.to_string()),
     }
 }

@@ -54,14 +54,24 @@ impl Default for CheckpointFile {
 impl CheckpointFile {
     /// Reads and parses a checkpoint file strictly: a syntax error or a repeated key names
     /// its field (`sfc_json`), unknown fields are refused, and so is another format tag.
+    /// A path that is not a regular file (a FIFO, a device) is refused before it is opened.
     pub fn load(path: &Path) -> Result<CheckpointFile, GaError> {
-        let fail = |message: String| GaError::Checkpoint {
+        let text = sfc_json::read_document(path).map_err(|e| GaError::Checkpoint {
             path: path.display().to_string(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    /// Parses the text of a checkpoint file as [`CheckpointFile::load`] does; `source` names
+    /// it in errors.
+    pub fn parse(text: &str, source: &str) -> Result<CheckpointFile, GaError> {
+        let fail = |message: String| GaError::Checkpoint {
+            path: source.to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(format!("cannot read: {e}")))?;
         let value =
-            sfc_json::parse(&text).map_err(|e| fail(format!("not a checkpoint file: {e}")))?;
+            sfc_json::parse(text).map_err(|e| fail(format!("not a checkpoint file: {e}")))?;
         match value.get("format") {
             Some(serde_json::Value::String(f)) if f == CHECKPOINT_FORMAT => {}
             other => {

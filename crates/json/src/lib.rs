@@ -309,3 +309,58 @@ mod tests {
         assert!(parse("{} x").is_err());
     }
 }
+
+/// Reads the document file `path` as UTF-8 text, refusing anything but a regular file
+/// (after following symlinks) before opening it: a FIFO would block the reader for ever
+/// (`--checkpoint fifo`), a character device (`/dev/zero`) never ends, a directory is no
+/// document. The error says what the path is instead; callers put the path in front.
+pub fn read_document(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let not_regular = |meta: &std::fs::Metadata| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "not a regular file ({}); documents are read from regular files only",
+                file_kind(meta)
+            ),
+        )
+    };
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let mut file = std::fs::File::open(path)?;
+    // Swapped for something else between the two calls: refuse that too.
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let mut text = String::new();
+    file.read_to_string(&mut text)?;
+    Ok(text)
+}
+
+/// What kind of file `meta` describes, for messages ("a FIFO", "a directory").
+fn file_kind(meta: &std::fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_dir() {
+        return "a directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    "not a regular file"
+}

@@ -306,8 +306,8 @@ pub fn scenario_section(page: &mut Page, sc: &LoadedScenario) {
     rows.push((
         "integrator",
         match sim.integrator {
-            IntegratorDoc::Dp5 => "fixed-step Dormand-Prince 5 (ode5)".into(),
-            IntegratorDoc::Rk4 => "fixed-step RK4".into(),
+            IntegratorDoc::Dp5 {} => "fixed-step Dormand-Prince 5 (ode5)".into(),
+            IntegratorDoc::Rk4 {} => "fixed-step RK4".into(),
             IntegratorDoc::Dp45 {
                 rtol,
                 atol,
@@ -321,7 +321,7 @@ pub fn scenario_section(page: &mut Page, sc: &LoadedScenario) {
     rows.push((
         "controller mode",
         match sim.controller_mode {
-            ModeDoc::Continuous => "continuous (law evaluated at every stage)".into(),
+            ModeDoc::Continuous {} => "continuous (law evaluated at every stage)".into(),
             ModeDoc::Sampled { period_s } => {
                 format!("sampled, period {period_s} s, zero-order hold")
             }

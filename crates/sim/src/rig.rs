@@ -53,19 +53,28 @@ impl Encoder {
 }
 
 /// How the sampled controller's velocity is obtained (docs/rig.md §9.3).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+///
+/// The variants without settings are empty struct variants, not unit variants: serde ignores
+/// the other fields of an internally tagged unit variant, and `{"kind": "exact", "x": 1}`
+/// must be refused as an unknown field.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum VelocityEstimator {
-    /// The true joint velocity q'(t_k) (an ideal tachometer).
-    #[default]
-    Exact,
+    /// The true joint velocity q'(t_k) (an ideal tachometer); the default.
+    Exact {},
     /// `v_k = (y_k - y_{k-1}) / Ts` from the measured positions.
-    BackwardDifference,
+    BackwardDifference {},
     /// `v_k = a v_{k-1} + (1 - a) (y_k - y_{k-1}) / Ts`, `a = exp(-w_c Ts)`.
     FilteredDifference {
         /// Cutoff w_c, rad/s (> 0).
         cutoff_rad_s: f64,
     },
+}
+
+impl Default for VelocityEstimator {
+    fn default() -> Self {
+        VelocityEstimator::Exact {}
+    }
 }
 
 /// The state of one joint's velocity estimator between samples.
@@ -217,7 +226,7 @@ impl Default for JointRig {
             encoder: None,
             offset_rad: 0.0,
             noise_std_rad: 0.0,
-            velocity: VelocityEstimator::Exact,
+            velocity: VelocityEstimator::Exact {},
             dac_bits: None,
             amplifier_gain: 1.0,
             lag_time_constant_s: 0.0,
@@ -233,7 +242,7 @@ impl JointRig {
         self.encoder.is_some()
             || self.offset_rad != 0.0
             || self.noise_std_rad != 0.0
-            || self.velocity != VelocityEstimator::Exact
+            || self.velocity != VelocityEstimator::Exact {}
             || self.lag_time_constant_s != 0.0
     }
 }
@@ -340,7 +349,7 @@ mod tests {
             assert!((v - want).abs() < 1e-12, "k {k}: {v} vs {want}");
         }
         // Backward difference: exactly the slope from k = 1 on.
-        let mut b = VelocityState::new(&VelocityEstimator::BackwardDifference, ts, v0);
+        let mut b = VelocityState::new(&VelocityEstimator::BackwardDifference {}, ts, v0);
         assert_eq!(b.update(true, 0.0), v0);
         for k in 1..50 {
             let v = b.update(false, r * k as f64 * ts);

@@ -410,6 +410,23 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                     refs.push(r);
                 }
             }
+        } else {
+            // The adaptive integrator samples the reference where its steps fall; check it
+            // on the output grid now, so that a trajectory that is not finite is an error
+            // of the scenario (naming its file) rather than of a run.
+            for k in 0..=n_steps {
+                let t = k as f64 * h;
+                let r = reference(&*controller_model, &*trajectory, t);
+                if !(r
+                    .q
+                    .iter()
+                    .chain(r.v.iter())
+                    .chain(r.ff.iter())
+                    .all(|x| x.is_finite()))
+                {
+                    return Err(SimError::NonFiniteReference { t });
+                }
+            }
         }
         Ok(SimPlan {
             dp5: Dp5Weights::new(config.step),
@@ -1200,7 +1217,7 @@ mod tests {
                 j.encoder = None;
                 j.offset_rad = 1e-3;
             }
-            rig.joints[1].velocity = VelocityEstimator::Exact;
+            rig.joints[1].velocity = VelocityEstimator::Exact {};
         }
         rig
     }

@@ -73,7 +73,7 @@ fn true_source_rig() -> Rig<2> {
     rig.delay_samples = 0.5;
     rig.joints[0].offset_rad = 0.01;
     rig.joints[1].encoder = None;
-    rig.joints[1].velocity = VelocityEstimator::Exact;
+    rig.joints[1].velocity = VelocityEstimator::Exact {};
     rig.joints[0].lag_time_constant_s = 4e-3;
     rig.joints[1].dac_bits = Some(12);
     rig

@@ -169,7 +169,7 @@ impl LoadedTuning {
             None => Ok(Self::default_doc()),
             Some(p) => {
                 let name = p.display().to_string();
-                let text = std::fs::read_to_string(p)
+                let text = sfc_json::read_document(p)
                     .map_err(|e| err(&name, "", format!("cannot read file: {e}")))?;
                 Self::parse(&text, &name)
             }

@@ -948,7 +948,7 @@ fn focus(
     }
     if base.joints() != n {
         return Err(format!(
-            "the base controller has {} joints, the arm has {n}",
+            "the base controller (--base) has {} joint(s), the arm has {n}",
             base.joints()
         ));
     }

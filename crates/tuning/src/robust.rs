@@ -11,10 +11,11 @@ use crate::TuneError;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Aggregate {
-    /// The mean cost.
-    Mean,
+    /// The mean cost. (`Mean` and `Worst` are empty struct variants, not unit variants, so
+    /// that another field beside `kind` is refused: serde ignores those of a unit variant.)
+    Mean {},
     /// The largest cost.
-    Worst,
+    Worst {},
     /// Conditional value at risk: the mean of the worst `(1 - level)` fraction of the costs
     /// (at least one), `0 <= level < 1`; 0 is the mean, near 1 the worst.
     Cvar {
@@ -34,8 +35,8 @@ impl Aggregate {
         let n = costs.len() as f64;
         let mean = costs.iter().sum::<f64>() / n;
         match *self {
-            Aggregate::Mean => mean,
-            Aggregate::Worst => costs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            Aggregate::Mean {} => mean,
+            Aggregate::Worst {} => costs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             Aggregate::Cvar { level } => {
                 scratch.clear();
                 scratch.extend_from_slice(costs);
@@ -109,8 +110,8 @@ mod tests {
     fn aggregates_by_hand() {
         let c = [4.0, 1.0, 3.0, 2.0, 10.0];
         let mut s = Vec::new();
-        assert_eq!(Aggregate::Mean.of(&c, &mut s), 4.0);
-        assert_eq!(Aggregate::Worst.of(&c, &mut s), 10.0);
+        assert_eq!(Aggregate::Mean {}.of(&c, &mut s), 4.0);
+        assert_eq!(Aggregate::Worst {}.of(&c, &mut s), 10.0);
         // Worst 40 % of 5 costs: the two largest, 10 and 4.
         assert_eq!(Aggregate::Cvar { level: 0.6 }.of(&c, &mut s), 7.0);
         assert_eq!(Aggregate::Cvar { level: 0.0 }.of(&c, &mut s), 4.0);

@@ -57,9 +57,12 @@ impl Lock {
             if !same_file(&file, path) {
                 continue;
             }
-            file.set_len(0)?;
-            write!(file, "pid {}", std::process::id())?;
-            file.flush()?;
+            // The holder's pid is information for the second tune's message only: a full
+            // device that refuses it does not stop the run (the lock is held either way).
+            let _ = file
+                .set_len(0)
+                .and_then(|()| write!(file, "pid {}", std::process::id()))
+                .and_then(|()| file.flush());
             return Ok(Lock {
                 path: path.to_path_buf(),
                 _file: file,

@@ -141,7 +141,7 @@ fn print_inert(r: &TuneResult) -> Result<()> {
         )?;
     }
     for b in &r.near_bounds {
-        eprintln!(
+        crate::common::errln!(
             "sfc-tune: warning: tuned {} joint {} {}[{}] = {} sits at its {} search bound {} \
              (within {} % of the range): the bound, not the arm, may have chosen it",
             r.kind.name(),

@@ -297,7 +297,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 let mut ed = Vector::<N>::zeros();
                 for (i, j) in rig.joints.iter().enumerate() {
                     let v = match j.velocity {
-                        VelocityEstimator::Exact => y.v[i],
+                        VelocityEstimator::Exact {} => y.v[i],
                         _ => vel[i].update(k == 0, ym[i]),
                     };
                     e[i] = r0.q[i] - ym[i];
@@ -472,7 +472,7 @@ impl<'a, const N: usize, const K: usize> RigLanes<'a, N, K> {
         for (i, j) in self.rp.rig.joints.iter().enumerate() {
             for l in 0..K {
                 let v = match j.velocity {
-                    VelocityEstimator::Exact => qd[i][l],
+                    VelocityEstimator::Exact {} => qd[i][l],
                     _ => self.vel[i][l].update(first, ym[i][l]),
                 };
                 e[i][l] = r.q[i] - ym[i][l];
