@@ -1585,3 +1585,34 @@ fn a_tune_whose_out_fills_up_leaves_the_previous_complete_set() {
         "the device did not fill as planned: failed with {failed:?} free pages"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// Found by the in-project fuzzer (crates/fuzz).
+
+#[test]
+fn check_on_an_arm_whose_parameters_overflow_ends() {
+    // An inertia of -1e308 off the diagonal: the arm's matrices hold infinities, on which
+    // the eigenvalue and SVD solvers of the certificate never converged (check hung).
+    let tmp = tempfile::tempdir().unwrap();
+    let puma = support::root().join("fixtures/puma560");
+    let mut sc = support::read_json(&puma.join("scenario.json"));
+    for part in ["plant", "controller_model"] {
+        sc[part]["chain"]["links"][2]["inertia_kg_m2"][3] = serde_json::json!(-1e308);
+    }
+    sc["simulation"]["duration_s"] = serde_json::json!(0.1);
+    sc["simulation"]["steady_state_start_s"] = serde_json::json!(0.05);
+    let p = support::write_json(tmp.path(), "overflow.json", &sc);
+    let o = run_with_timeout(
+        tmp.path(),
+        &[
+            "check",
+            s(&puma.join("sfc-ff.json")),
+            "--scenario",
+            s(&p),
+            "--samples",
+            "500",
+        ],
+    );
+    assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
+    assert!(o.code <= 2, "{}\n{}", o.stdout, o.stderr);
+}

@@ -30,9 +30,9 @@ pub(crate) fn parse_typed<T: DeserializeOwned>(text: &str, source: &str) -> Resu
     let mut de = serde_json::Deserializer::from_str(text);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
-        let inner = e.into_inner();
-        let field = if path == "." { String::new() } else { path };
-        DocError::new(source, field, strip_position(&inner.to_string()))
+        let message = e.into_inner().to_string();
+        let field = sfc_json::serde_field(&path, &message);
+        DocError::new(source, field, strip_position(&message))
     })
 }
 

@@ -82,8 +82,14 @@ impl CheckpointFile {
             }
         }
         serde_path_to_error::deserialize(&value).map_err(|e| {
-            let field = e.path().to_string();
-            fail(format!("{field}: {}", e.into_inner()))
+            let path = e.path().to_string();
+            let message = e.into_inner().to_string();
+            let field = sfc_json::serde_field(&path, &message);
+            if field.is_empty() {
+                fail(message)
+            } else {
+                fail(format!("{field}: {message}"))
+            }
         })
     }
 

@@ -364,3 +364,25 @@ fn file_kind(meta: &std::fs::Metadata) -> &'static str {
     }
     "not a regular file"
 }
+
+/// The field a serde error names, from the path `serde_path_to_error` reports (`.` for the
+/// document itself) and the error's message: a missing or unknown key of the document
+/// itself is that key (`joints` for "missing field `joints`"; `""` for an empty key), so
+/// every error in an object names a field; elsewhere the path as given.
+pub fn serde_field(path: &str, message: &str) -> String {
+    if path != "." && !path.is_empty() {
+        return path.to_string();
+    }
+    for prefix in ["missing field `", "unknown field `", "duplicate field `"] {
+        if let Some(rest) = message.strip_prefix(prefix) {
+            if let Some((name, _)) = rest.split_once('`') {
+                return if name.is_empty() {
+                    "\"\"".to_string()
+                } else {
+                    name.to_string()
+                };
+            }
+        }
+    }
+    String::new()
+}

@@ -243,15 +243,34 @@ fn to_dmatrix<const N: usize>(m: &Matrix<N>) -> DMatrix<f64> {
     DMatrix::from_column_slice(N, N, m.as_slice())
 }
 
-/// (lambda_min, lambda_max) of a symmetric matrix.
+/// Iterations nalgebra's eigenvalue and SVD solvers may take (its default, 0, is "until
+/// convergence", which never comes for a matrix of infinities or NaNs: `check` then hung).
+const SOLVER_ITERATIONS: usize = 10_000;
+
+/// (lambda_min, lambda_max) of a symmetric matrix; (-inf, +inf) for a matrix that is not
+/// finite (an arm whose parameters overflow) or on which the solver does not converge, so
+/// that the bounds it feeds are unbounded and nothing is certified.
 fn sym_extremes<const N: usize>(m: &Matrix<N>) -> (f64, f64) {
-    let ev = to_dmatrix(m).symmetric_eigenvalues();
-    (ev.min(), ev.max())
+    let unbounded = (f64::NEG_INFINITY, f64::INFINITY);
+    if !m.iter().all(|x| x.is_finite()) {
+        return unbounded;
+    }
+    match nalgebra::SymmetricEigen::try_new(to_dmatrix(m), f64::EPSILON, SOLVER_ITERATIONS) {
+        Some(e) => (e.eigenvalues.min(), e.eigenvalues.max()),
+        None => unbounded,
+    }
 }
 
-/// Largest singular value.
+/// Largest singular value; +inf for a matrix that is not finite or on which the solver does
+/// not converge (see [`sym_extremes`]).
 fn sigma_max<const N: usize>(m: &Matrix<N>) -> f64 {
-    to_dmatrix(m).singular_values().max()
+    if !m.iter().all(|x| x.is_finite()) {
+        return f64::INFINITY;
+    }
+    match nalgebra::SVD::try_new(to_dmatrix(m), false, false, f64::EPSILON, SOLVER_ITERATIONS) {
+        Some(svd) => svd.singular_values.max(),
+        None => f64::INFINITY,
+    }
 }
 
 fn vec_of<const N: usize>(x: &[f64]) -> Vector<N> {

@@ -191,11 +191,8 @@ impl LoadedTuning {
         }
         let doc: TuningDoc = serde_path_to_error::deserialize(&value).map_err(|e| {
             let path = e.path().to_string();
-            err(
-                source,
-                if path == "." { String::new() } else { path },
-                e.inner().to_string(),
-            )
+            let message = e.inner().to_string();
+            err(source, sfc_json::serde_field(&path, &message), message)
         })?;
         doc.validate(source)?;
         Ok(LoadedTuning {
