@@ -1616,3 +1616,30 @@ fn check_on_an_arm_whose_parameters_overflow_ends() {
     assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
     assert!(o.code <= 2, "{}\n{}", o.stdout, o.stderr);
 }
+
+#[test]
+fn a_controller_with_more_joints_than_any_arm_is_refused_at_once() {
+    // 3002 copies of a joint: check analysed every one (minutes) before the joint count was
+    // limited to the largest arm's.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut c = support::read_json(&fixture("sfc-ff.json"));
+    let j = c["joints"][0].clone();
+    c["joints"] = serde_json::Value::Array(vec![j; 3002]);
+    let p = support::write_json(tmp.path(), "many.json", &c);
+    for args in [
+        vec!["check", s(&p)],
+        vec!["simulate", "--controller", s(&p)],
+        vec![
+            "export",
+            "--controller",
+            s(&p),
+            "--format",
+            "fll",
+            "--out",
+            "x",
+        ],
+    ] {
+        let o = run_with_timeout(tmp.path(), &args);
+        assert_refused(&o, &["many.json", "joints", "3002", "at most 7"]);
+    }
+}

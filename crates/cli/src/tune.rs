@@ -5,7 +5,9 @@
 //! Output files (byte-identical for the same inputs, seed and settings, whatever
 //! `--threads`, and after `--resume`): `sfc-ff.json`, `pd-ff.json` (controller definitions
 //! with provenance) and `history-sfc.csv`, `history-pd.csv`
-//! (`generation,evaluations,best,mean,median`). Timing goes to standard error only.
+//! (`generation,evaluations,best,mean,median`). Timing goes to standard error only. The
+//! files of one invocation are staged and put in place as a set ([`outset`]): a failure
+//! leaves the previous complete set or the new one.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

@@ -394,7 +394,9 @@ fn sfc_doc_error(source: &str, i: usize, e: &sfc::SfcError) -> DocError {
     )
 }
 
-/// The document with joints of type `J`; at least one joint.
+/// The document with joints of type `J`; at least one joint, and no more than the largest
+/// arm has ([`crate::MAX_DOF`]): every joint costs an analysis in `check` and a map in each
+/// simulation step, and more joints than that fit no scenario.
 fn parse_joints<J: serde::de::DeserializeOwned>(
     text: &str,
     source: &str,
@@ -405,6 +407,18 @@ fn parse_joints<J: serde::de::DeserializeOwned>(
             source,
             "joints",
             "must list at least one joint",
+        ));
+    }
+    if raw.joints.len() > crate::MAX_DOF {
+        return Err(DocError::new(
+            source,
+            "joints",
+            format!(
+                "lists {} joints; at most {} (sfc_docs::MAX_DOF, the largest arm a scenario \
+                 may describe)",
+                raw.joints.len(),
+                crate::MAX_DOF
+            ),
         ));
     }
     Ok(raw)

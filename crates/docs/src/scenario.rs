@@ -211,9 +211,10 @@ pub struct SimulationDoc {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum IntegratorDoc {
-    /// Fixed-step Dormand-Prince 5 ("ode5"), the paper's. (The variants without settings are
-    /// empty struct variants, not unit variants: serde ignores every other field of an
-    /// internally tagged unit variant, and `{"kind": "dp5", "order": 4}` must be refused.)
+    // The variants without settings are empty struct variants, not unit variants: serde
+    // ignores every other field of an internally tagged unit variant, and
+    // `{"kind": "dp5", "order": 4}` must be refused (issue 12).
+    /// Fixed-step Dormand-Prince 5 ("ode5"), the paper's.
     Dp5 {},
     /// Classical fixed-step Runge-Kutta 4.
     Rk4 {},
@@ -236,8 +237,9 @@ pub enum IntegratorDoc {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
 pub enum ModeDoc {
-    /// Law evaluated at every integrator stage. (An empty struct variant, so that another
-    /// field beside `kind` is refused, as it is not for a unit variant.)
+    // An empty struct variant, not a unit variant, so that another field beside `kind` is
+    // refused (serde ignores them for a unit variant).
+    /// Law evaluated at every integrator stage.
     Continuous {},
     /// Law evaluated every `period_s` and held (zero-order hold), like the real arm.
     Sampled {

@@ -8,8 +8,8 @@
 //! and case number to reproduce it), on a case whose live allocations exceed the limit, and
 //! on a rejection that does not name the file or, for a document that parses as JSON, the
 //! field. Environment: `SFC_FUZZ_CASES` (number of documents), `SFC_FUZZ_SEED` (default 12),
-//! `SFC_FUZZ_CASE` (run that one case only, printing the document), `SFC_FUZZ_THREADS`
-//! (default 2). The `cargo fuzz` target in `fuzz/` drives the loaders for longer runs.
+//! `SFC_FUZZ_CASE` (run that one case only, printing the document; `SFC_FUZZ_OUT=FILE` writes
+//! it whole to FILE), `SFC_FUZZ_THREADS` (default 2). The `cargo fuzz` target in `fuzz/` drives the loaders for longer runs.
 
 pub mod mutate;
 pub mod targets;

@@ -101,6 +101,11 @@ impl<'a> Mutator<'a> {
         let mut raw = None;
         for _ in 0..n {
             let ptrs = pointers(&v);
+            // Repeated growth (an array of 3000 copies of an array of 3000 copies) would
+            // make the harness, not the loaders, run out of memory: stop growing.
+            if ptrs.len() > 100_000 {
+                break;
+            }
             let at = ptrs.choose(self.rng).cloned().unwrap_or_default();
             match self.rng.gen_range(0..12) {
                 0 => self.delete_key(&mut v, &ptrs),
@@ -219,6 +224,10 @@ impl<'a> Mutator<'a> {
                     }
                     2 if !a.is_empty() => {
                         let x = a[0].clone();
+                        // At most about 4 MB of copies (the harness's memory, not the
+                        // loaders', is what a huge element would exhaust).
+                        let size = x.to_string().len().max(1);
+                        let count = count.min((4 << 20) / size).max(1);
                         a.extend(std::iter::repeat_n(x, count));
                     }
                     3 => a.push(Value::Null),

@@ -48,26 +48,34 @@ fn decimal(mut n: u64, buf: &mut [u8; 20]) -> &[u8] {
     }
 }
 
+/// Reports (once) a request of `size` bytes that would take the live total beyond LIMIT,
+/// with the cases running; the allocation then fails and the process aborts.
+fn over_limit(size: usize) {
+    if !OVER.swap(true, Ordering::Relaxed) {
+        let mut buf = [0u8; 20];
+        write_stderr(b"\nfuzz: a request of ");
+        write_stderr(decimal(size as u64, &mut buf));
+        write_stderr(
+            b" bytes takes the live allocations beyond the limit of 2 GiB; cases running:",
+        );
+        for r in &RUNNING {
+            let c = r.load(Ordering::Relaxed);
+            if c != u64::MAX {
+                write_stderr(b" ");
+                write_stderr(decimal(c, &mut buf));
+            }
+        }
+        write_stderr(b" (rerun one with SFC_FUZZ_CASE=N)\n");
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         let size = layout.size();
         let live = LIVE.fetch_add(size, Ordering::Relaxed) + size;
         if live > LIMIT {
             LIVE.fetch_sub(size, Ordering::Relaxed);
-            if !OVER.swap(true, Ordering::Relaxed) {
-                let mut buf = [0u8; 20];
-                write_stderr(b"\nfuzz: allocation of ");
-                write_stderr(decimal(size as u64, &mut buf));
-                write_stderr(b" bytes beyond the limit of 2 GiB; cases running:");
-                for r in &RUNNING {
-                    let c = r.load(Ordering::Relaxed);
-                    if c != u64::MAX {
-                        write_stderr(b" ");
-                        write_stderr(decimal(c, &mut buf));
-                    }
-                }
-                write_stderr(b" (rerun one with SFC_FUZZ_CASE=N)\n");
-            }
+            over_limit(size);
             return std::ptr::null_mut();
         }
         PEAK.fetch_max(live, Ordering::Relaxed);
@@ -86,8 +94,7 @@ unsafe impl GlobalAlloc for Counting {
             let live = LIVE.fetch_add(grow, Ordering::Relaxed) + grow;
             if live > LIMIT {
                 LIVE.fetch_sub(grow, Ordering::Relaxed);
-                OVER.store(true, Ordering::Relaxed);
-                write_stderr(b"\nfuzz: reallocation beyond the limit of 2 GiB\n");
+                over_limit(new_size);
                 return std::ptr::null_mut();
             }
             PEAK.fetch_max(live, Ordering::Relaxed);
@@ -221,7 +228,12 @@ fn mutated_documents_never_panic_stay_within_memory_and_name_file_and_field() {
                 &c.text
             }
         );
+        if let Ok(path) = std::env::var("SFC_FUZZ_OUT") {
+            std::fs::write(&path, &c.text).unwrap();
+            eprintln!("(the whole document is in {path})");
+        }
         let mut tally = Tally::default();
+        RUNNING[0].store(case, Ordering::Relaxed);
         let r = run_case(&ctx, seed, case, &mut tally);
         eprintln!("result: {r:?}");
         assert!(r.is_ok());
@@ -251,6 +263,14 @@ fn mutated_documents_never_panic_stay_within_memory_and_name_file_and_field() {
                                  (reproduce: SFC_FUZZ_SEED={seed} SFC_FUZZ_CASE={case})"
                             );
                             s.push(case);
+                        }
+                        // A case that does not end at all would hang the test: fail it.
+                        if now.saturating_sub(since) > 6 * CASE_SECONDS * 1000 {
+                            eprintln!(
+                                "fuzz: case {case} has run for {} s: giving up (a hang)",
+                                6 * CASE_SECONDS
+                            );
+                            std::process::exit(101);
                         }
                     }
                 }

@@ -53,14 +53,13 @@ impl Encoder {
 }
 
 /// How the sampled controller's velocity is obtained (docs/rig.md §9.3).
-///
-/// The variants without settings are empty struct variants, not unit variants: serde ignores
-/// the other fields of an internally tagged unit variant, and `{"kind": "exact", "x": 1}`
-/// must be refused as an unknown field.
+// The variants without settings are empty struct variants, not unit variants: serde ignores
+// the other fields of an internally tagged unit variant, and `{"kind": "exact", "x": 1}`
+// must be refused as an unknown field.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum VelocityEstimator {
-    /// The true joint velocity q'(t_k) (an ideal tachometer); the default.
+    /// The true joint velocity q'(t_k) (an ideal tachometer).
     Exact {},
     /// `v_k = (y_k - y_{k-1}) / Ts` from the measured positions.
     BackwardDifference {},
@@ -72,6 +71,7 @@ pub enum VelocityEstimator {
 }
 
 impl Default for VelocityEstimator {
+    /// [`VelocityEstimator::Exact`].
     fn default() -> Self {
         VelocityEstimator::Exact {}
     }

@@ -11,8 +11,9 @@ use crate::TuneError;
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Aggregate {
-    /// The mean cost. (`Mean` and `Worst` are empty struct variants, not unit variants, so
-    /// that another field beside `kind` is refused: serde ignores those of a unit variant.)
+    // `Mean` and `Worst` are empty struct variants, not unit variants, so that another field
+    // beside `kind` is refused (serde ignores those of a unit variant).
+    /// The mean cost.
     Mean {},
     /// The largest cost.
     Worst {},

@@ -8,7 +8,8 @@
 //! fails there replaces nothing. Commit: for each file, the previous one (if any) is moved
 //! aside into the staging directory, then the new one is renamed into place; renames need
 //! no data blocks, and if one fails every move made so far is undone. The staging directory
-//! (with the replaced files) is removed at the end and on every error path. A target that
+//! (with the replaced files) is removed at the end and on every error path; one left by a
+//! killed tune is removed by the next tune on the same `--out` (which holds its lock). A target that
 //! exists and is not a regular file (a FIFO, a character device) is written in place, as
 //! the other writers do.
 
@@ -16,6 +17,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Result};
+
+/// The name prefix of staging directories.
+const PREFIX: &str = ".sfc-tune-new-";
 
 /// The staged files of one invocation (see the module documentation).
 pub(super) struct OutputSet {
@@ -25,10 +29,20 @@ pub(super) struct OutputSet {
 }
 
 impl OutputSet {
-    /// Starts an empty set for the output directory `out` (which exists).
+    /// Starts an empty set for the output directory `out` (which exists, and whose lock
+    /// the caller holds). Staging directories left there by a killed tune are removed.
     pub(super) fn new(out: &Path) -> Result<OutputSet> {
+        if let Ok(entries) = std::fs::read_dir(out) {
+            for e in entries.flatten() {
+                let stale = e.file_name().to_string_lossy().starts_with(PREFIX)
+                    && e.file_type().is_ok_and(|t| t.is_dir());
+                if stale {
+                    let _ = std::fs::remove_dir_all(e.path());
+                }
+            }
+        }
         let staging = tempfile::Builder::new()
-            .prefix(".sfc-tune-new-")
+            .prefix(PREFIX)
             .tempdir_in(out)
             .map_err(|e| {
                 anyhow!(
