@@ -1283,7 +1283,8 @@ fn a_non_finite_trajectory_names_the_scenario_file_and_the_trajectory() {
             ],
             None,
         );
-        assert_refused(&o, &["traj.json", "trajectory", "not finite"]);
+        // The file, then the field (before: no field for dp5, a failed run for dp45).
+        assert_refused(&o, &["traj.json: trajectory: ", "not finite"]);
     }
 }
 
