@@ -265,51 +265,6 @@ pub fn path_at(text: &str, line: usize, column: usize) -> String {
     path
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn path_at_names_nested_fields_and_indices() {
-        let text = "{\n  \"a\": {\"b\": [1, 2, NaN]},\n  \"c\": 3\n}";
-        // NaN sits on line 2; find its column.
-        let col = text.lines().nth(1).unwrap().find("NaN").unwrap() + 1;
-        assert_eq!(path_at(text, 2, col), "a.b[2]");
-        let col_c = text.lines().nth(2).unwrap().find('3').unwrap() + 1;
-        assert_eq!(path_at(text, 3, col_c), "c");
-    }
-
-    #[test]
-    fn duplicate_keys_are_refused_with_their_path() {
-        let e = parse("{\"ga\": {\"population\": 40, \"population\": 6}}").unwrap_err();
-        assert_eq!(e.field, "ga.population");
-        assert!(e.message.contains("duplicate key \"population\""), "{e}");
-        let e = parse("[{\"a\": 1}, {\"b\": [{\"c\": 1, \"c\": 2}]}]").unwrap_err();
-        assert_eq!(e.field, "[1].b[0].c");
-        // The same key in different objects is fine, and the value is serde_json's.
-        let text =
-            "{\"a\": {\"k\": 1.5}, \"b\": {\"k\": [true, null, \"x\", -3, 18446744073709551615]}}";
-        assert_eq!(
-            parse(text).unwrap(),
-            serde_json::from_str::<Value>(text).unwrap()
-        );
-    }
-
-    #[test]
-    fn syntax_errors_name_the_field_they_sit_in() {
-        let e = parse("{\"x\": {\"y\": [0.5, NaN]}}").unwrap_err();
-        assert_eq!(e.field, "x.y[1]");
-        assert!(e.message.contains("finite"), "{}", e.message);
-        let e = parse("{\"x\": 1e999}").unwrap_err();
-        assert_eq!(e.field, "x");
-        assert!(e.message.contains("finite"), "{}", e.message);
-        let e = parse("{\"x\": {\"y\": tru}}").unwrap_err();
-        assert_eq!(e.field, "x.y");
-        assert!(e.message.starts_with("not valid JSON"), "{}", e.message);
-        assert!(parse("{} x").is_err());
-    }
-}
-
 /// Reads the document file `path` as UTF-8 text, refusing anything but a regular file
 /// (after following symlinks) before opening it: a FIFO would block the reader for ever
 /// (`--checkpoint fifo`), a character device (`/dev/zero`) never ends, a directory is no
@@ -385,4 +340,49 @@ pub fn serde_field(path: &str, message: &str) -> String {
         }
     }
     String::new()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn path_at_names_nested_fields_and_indices() {
+        let text = "{\n  \"a\": {\"b\": [1, 2, NaN]},\n  \"c\": 3\n}";
+        // NaN sits on line 2; find its column.
+        let col = text.lines().nth(1).unwrap().find("NaN").unwrap() + 1;
+        assert_eq!(path_at(text, 2, col), "a.b[2]");
+        let col_c = text.lines().nth(2).unwrap().find('3').unwrap() + 1;
+        assert_eq!(path_at(text, 3, col_c), "c");
+    }
+
+    #[test]
+    fn duplicate_keys_are_refused_with_their_path() {
+        let e = parse("{\"ga\": {\"population\": 40, \"population\": 6}}").unwrap_err();
+        assert_eq!(e.field, "ga.population");
+        assert!(e.message.contains("duplicate key \"population\""), "{e}");
+        let e = parse("[{\"a\": 1}, {\"b\": [{\"c\": 1, \"c\": 2}]}]").unwrap_err();
+        assert_eq!(e.field, "[1].b[0].c");
+        // The same key in different objects is fine, and the value is serde_json's.
+        let text =
+            "{\"a\": {\"k\": 1.5}, \"b\": {\"k\": [true, null, \"x\", -3, 18446744073709551615]}}";
+        assert_eq!(
+            parse(text).unwrap(),
+            serde_json::from_str::<Value>(text).unwrap()
+        );
+    }
+
+    #[test]
+    fn syntax_errors_name_the_field_they_sit_in() {
+        let e = parse("{\"x\": {\"y\": [0.5, NaN]}}").unwrap_err();
+        assert_eq!(e.field, "x.y[1]");
+        assert!(e.message.contains("finite"), "{}", e.message);
+        let e = parse("{\"x\": 1e999}").unwrap_err();
+        assert_eq!(e.field, "x");
+        assert!(e.message.contains("finite"), "{}", e.message);
+        let e = parse("{\"x\": {\"y\": tru}}").unwrap_err();
+        assert_eq!(e.field, "x.y");
+        assert!(e.message.starts_with("not valid JSON"), "{}", e.message);
+        assert!(parse("{} x").is_err());
+    }
 }
