@@ -1644,3 +1644,30 @@ fn a_controller_with_more_joints_than_any_arm_is_refused_at_once() {
         assert_refused(&o, &["many.json", "joints", "3002", "at most 7"]);
     }
 }
+
+#[test]
+fn a_missing_or_unknown_top_level_key_is_named_as_the_field() {
+    // Found by the fuzzer: "missing field `joints`" named no field.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut c = support::read_json(&fixture("sfc-ff.json"));
+    c.as_object_mut().unwrap().remove("joints");
+    let p = support::write_json(tmp.path(), "nojoints.json", &c);
+    let o = run_bin(&["simulate", "--controller", s(&p)], None);
+    assert_refused(&o, &["nojoints.json: joints: missing field `joints`"]);
+    let mut t: serde_json::Value =
+        serde_json::from_str(sfc_tuning::doc::default_tuning_text()).unwrap();
+    t.as_object_mut().unwrap().remove("cost");
+    let p = support::write_json(tmp.path(), "nocost.json", &t);
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--tuning",
+            s(&p),
+            "--out",
+            s(&tmp.path().join("o")),
+        ],
+        None,
+    );
+    assert_refused(&o, &["nocost.json: cost: missing field `cost`"]);
+}
