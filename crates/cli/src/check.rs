@@ -54,7 +54,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         None => anyhow::bail!("give the controller definition to check: check FILE"),
     };
     let source = file.display().to_string();
-    let text = std::fs::read_to_string(&file)
+    let text = sfc_json::read_document(&file)
         .map_err(|e| anyhow::anyhow!("{source}: cannot read file: {e}"))?;
     let (doc, problems) = match ControllerDoc::parse_lenient(&text, &source) {
         Ok(x) => x,
@@ -70,7 +70,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 "{}",
                 sfc_docs::unsupported_text(&source, condition, &e.field, &e.message)
             )?;
-            eprintln!("sfc-tune: {e}");
+            crate::common::errln!("sfc-tune: {e}");
             return Ok(ExitCode::from(1));
         }
         Err(e) => return Err(e.into()),

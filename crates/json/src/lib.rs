@@ -265,6 +265,83 @@ pub fn path_at(text: &str, line: usize, column: usize) -> String {
     path
 }
 
+/// Reads the document file `path` as UTF-8 text, refusing anything but a regular file
+/// (after following symlinks) before opening it: a FIFO would block the reader for ever
+/// (`--checkpoint fifo`), a character device (`/dev/zero`) never ends, a directory is no
+/// document. The error says what the path is instead; callers put the path in front.
+pub fn read_document(path: &std::path::Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let not_regular = |meta: &std::fs::Metadata| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "not a regular file ({}); documents are read from regular files only",
+                file_kind(meta)
+            ),
+        )
+    };
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let mut file = std::fs::File::open(path)?;
+    // Swapped for something else between the two calls: refuse that too.
+    let meta = file.metadata()?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let mut text = String::new();
+    file.read_to_string(&mut text)?;
+    Ok(text)
+}
+
+/// What kind of file `meta` describes, for messages ("a FIFO", "a directory").
+fn file_kind(meta: &std::fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_dir() {
+        return "a directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    "not a regular file"
+}
+
+/// The field a serde error names, from the path `serde_path_to_error` reports (`.` for the
+/// document itself) and the error's message: a missing or unknown key of the document
+/// itself is that key (`joints` for "missing field `joints`"; `""` for an empty key), so
+/// every error in an object names a field; elsewhere the path as given.
+pub fn serde_field(path: &str, message: &str) -> String {
+    if path != "." && !path.is_empty() {
+        return path.to_string();
+    }
+    for prefix in ["missing field `", "unknown field `", "duplicate field `"] {
+        if let Some(rest) = message.strip_prefix(prefix) {
+            if let Some((name, _)) = rest.split_once('`') {
+                return if name.is_empty() {
+                    "\"\"".to_string()
+                } else {
+                    name.to_string()
+                };
+            }
+        }
+    }
+    String::new()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -171,7 +171,7 @@ impl LoadedTuning {
             None => Ok(Self::default_doc()),
             Some(p) => {
                 let name = p.display().to_string();
-                let text = std::fs::read_to_string(p)
+                let text = sfc_json::read_document(p)
                     .map_err(|e| err(&name, "", format!("cannot read file: {e}")))?;
                 Self::parse(&text, &name)
             }
@@ -193,11 +193,8 @@ impl LoadedTuning {
         }
         let doc: TuningDoc = serde_path_to_error::deserialize(&value).map_err(|e| {
             let path = e.path().to_string();
-            err(
-                source,
-                if path == "." { String::new() } else { path },
-                e.inner().to_string(),
-            )
+            let message = e.inner().to_string();
+            err(source, sfc_json::serde_field(&path, &message), message)
         })?;
         doc.validate(source)?;
         Ok(LoadedTuning {
