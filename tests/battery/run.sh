@@ -101,6 +101,9 @@ for k in controller scenario tuning metrics comparison check dynamics; do
   run "schema-$k" -- schema "$k"
 done
 # tune
+run init-puma -- init --scenario $U/scenario.json --out @OUT@/tuning.json
+run simulate-ur5-json -- simulate --scenario fixtures/ur5/scenario.json --controller fixtures/ur5/sfc-ff.json --json @OUT@/metrics.json
+run dynamics-panda -- dynamics --scenario fixtures/panda/scenario.json --q 0.1,0.2,0.3,-1.5,0.4,1.6,0.5 --qd 0.1,0.1,0.1,0.1,0.1,0.1,0.1 --json -
 run tune-default -- tune --quiet --out @OUT@/out
 run tune-sfc-small -- tune --quiet --controller sfc --population 16 --generations 5 --seed 7 --threads 1 --out @OUT@/out
 run tune-pd-checkpoint -- tune --quiet --controller pd --population 12 --generations 6 --checkpoint @OUT@/ckpt.json --checkpoint-every 2 --out @OUT@/out
