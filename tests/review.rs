@@ -413,6 +413,15 @@ fn metrics_say_undefined_never_and_at_the_limit() {
     assert!(!o.stdout.contains("never"), "{}", o.stdout);
 }
 
+/// `simulate` of the PUMA's tuned PD+ff on the scenario at `path`.
+fn simulate_puma_pd(path: &Path) -> Out {
+    let pd = root_fixture("puma560/pd-ff.json");
+    run_bin(
+        &["simulate", "--scenario", p(path), "--controller", p(&pd)],
+        None,
+    )
+}
+
 #[test]
 fn chain_trajectories_and_initial_states_outside_the_joint_limits_are_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -431,16 +440,7 @@ fn chain_trajectories_and_initial_states_outside_the_joint_limits_are_refused() 
         .collect();
     sc["trajectory"] = serde_json::json!({"kind": "quintic", "joints": joints});
     let path = support::write_json(dir.path(), "far.json", &sc);
-    let o = run_bin(
-        &[
-            "simulate",
-            "--scenario",
-            p(&path),
-            "--controller",
-            p(&root_fixture("puma560/pd-ff.json")),
-        ],
-        None,
-    );
+    let o = simulate_puma_pd(&path);
     assert_eq!(o.code, 2, "{}", o.stderr);
     assert!(o.stderr.contains("trajectory.joints[1]"), "{}", o.stderr);
     assert!(
@@ -453,16 +453,7 @@ fn chain_trajectories_and_initial_states_outside_the_joint_limits_are_refused() 
     let mut sc = base.clone();
     sc["initial_state"]["q_rad"][1] = (limit + 0.5).into();
     let path = support::write_json(dir.path(), "start.json", &sc);
-    let o = run_bin(
-        &[
-            "simulate",
-            "--scenario",
-            p(&path),
-            "--controller",
-            p(&root_fixture("puma560/pd-ff.json")),
-        ],
-        None,
-    );
+    let o = simulate_puma_pd(&path);
     assert_eq!(o.code, 2, "{}", o.stderr);
     assert!(o.stderr.contains("initial_state.q_rad[1]"), "{}", o.stderr);
     // A 450 m link loads (the dynamics are defined) but draws a warning.

@@ -1671,3 +1671,60 @@ fn a_missing_or_unknown_top_level_key_is_named_as_the_field() {
     );
     assert_refused(&o, &["nocost.json: cost: missing field `cost`"]);
 }
+
+// ---------------------------------------------------------------------------------------
+// Findings of the fuzzer on the strategy and robust-tuning fixtures.
+
+#[test]
+fn a_strategy_setting_refused_at_run_time_names_the_tuning_file_and_field() {
+    // SHADE with no section of its own takes the GA's population, here 3: below DE's 4.
+    let dir = tempfile::tempdir().unwrap();
+    let t = tuning_with(
+        dir.path(),
+        "\"population\": 40,",
+        "\"algorithm\": \"shade\", \"population\": 3,",
+    );
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "sfc",
+            "--tuning",
+            s(&t),
+            "--out",
+            s(&dir.path().join("o")),
+        ],
+        None,
+    );
+    assert_refused(&o, &[s(&t), "ga.shade.population", "at least 4"]);
+}
+
+#[test]
+fn a_relative_perturbation_too_wide_to_sample_is_refused_naming_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = fixture("").parent().unwrap().to_path_buf();
+    let text = std::fs::read_to_string(root.join("paper-rig/tuning-robust.json")).unwrap();
+    let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // The fuzzer's case: an upper end of 1.8e308 made the sampler's range overflow (a panic).
+    let params = doc["robust"]["parameters"].as_array_mut().unwrap();
+    params[0]["relative"] = serde_json::json!([-0.1, 1.7976931348623157e308]);
+    let t = dir.path().join("t.json");
+    std::fs::write(&t, serde_json::to_string(&doc).unwrap()).unwrap();
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--scenario",
+            s(&root.join("paper-rig/scenario.json")),
+            "--tuning",
+            s(&t),
+            "--generations",
+            "1",
+            "--out",
+            s(&dir.path().join("o")),
+        ],
+        None,
+    );
+    assert_refused(&o, &[s(&t), "robust.parameters[0].relative", "hi <= 1000"]);
+}

@@ -168,59 +168,34 @@ fn urdf_scenario_errors_name_the_field() {
 <limit lower="-1" upper="1" effort="10" velocity="1"/></joint></robot>"#,
     )
     .unwrap();
-    let sc = scenario(dir.path(), "bad", "arm.urdf", "a", "b", &[0.0]);
-    let o = run_bin(
-        &[
-            "dynamics",
-            "--scenario",
-            sc.to_str().unwrap(),
-            "--q",
-            "0",
-            "--qd",
-            "0",
-        ],
-        None,
-    );
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(
-        o.stderr.contains("plant.urdf") && o.stderr.contains("\"j\" is prismatic"),
-        "{}",
-        o.stderr
-    );
-    let sc = scenario(dir.path(), "missing", "nope.urdf", "a", "b", &[0.0]);
-    let o = run_bin(
-        &[
-            "dynamics",
-            "--scenario",
-            sc.to_str().unwrap(),
-            "--q",
-            "0",
-            "--qd",
-            "0",
-        ],
-        None,
-    );
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(
-        o.stderr.contains("plant.urdf.path") && o.stderr.contains("nope.urdf"),
-        "{}",
-        o.stderr
-    );
-    let sc = scenario(dir.path(), "tip", "arm.urdf", "a", "c", &[0.0]);
-    let o = run_bin(
-        &[
-            "dynamics",
-            "--scenario",
-            sc.to_str().unwrap(),
-            "--q",
-            "0",
-            "--qd",
-            "0",
-        ],
-        None,
-    );
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(o.stderr.contains("plant.urdf.tip_link"), "{}", o.stderr);
+    // (scenario name, URDF path, tip link, what the message must say)
+    let cases: [(&str, &str, &str, &[&str]); 3] = [
+        (
+            "bad",
+            "arm.urdf",
+            "b",
+            &["plant.urdf", "\"j\" is prismatic"],
+        ),
+        (
+            "missing",
+            "nope.urdf",
+            "b",
+            &["plant.urdf.path", "nope.urdf"],
+        ),
+        ("tip", "arm.urdf", "c", &["plant.urdf.tip_link"]),
+    ];
+    for (name, path, tip, says) in cases {
+        let sc = scenario(dir.path(), name, path, "a", tip, &[0.0]);
+        let sc = sc.to_str().unwrap();
+        let o = run_bin(
+            &["dynamics", "--scenario", sc, "--q", "0", "--qd", "0"],
+            None,
+        );
+        assert_eq!(o.code, 2, "{name}: {}", o.stderr);
+        for s in says {
+            assert!(o.stderr.contains(s), "{name}: {}", o.stderr);
+        }
+    }
 }
 
 #[test]

@@ -120,10 +120,12 @@ pub fn validate_perturbations(
                 return err("", "give exactly one of `relative` and `values`".into())
             }
             (_, Some([lo, hi]), None) => {
-                if !(lo.is_finite() && hi.is_finite() && *lo > -1.0 && lo <= hi) {
+                if !(lo.is_finite() && *hi <= MAX_RELATIVE && *lo > -1.0 && lo <= hi) {
                     return err(
                         ".relative",
-                        format!("must be finite with -1 < lo <= hi, got [{lo}, {hi}]"),
+                        format!(
+                            "must be finite with -1 < lo <= hi <= {MAX_RELATIVE}, got [{lo}, {hi}]"
+                        ),
                     );
                 }
             }
@@ -146,6 +148,10 @@ pub fn validate_perturbations(
     }
     Ok(())
 }
+
+/// Largest upper end of a `relative` range: a parameter at most 1001 times its nominal value
+/// (a wider range is a typing error, and its width would overflow the sampler).
+pub const MAX_RELATIVE: f64 = 1000.0;
 
 /// The value a perturbation gives for nominal value `x`.
 fn draw(p: &Perturbation, x: f64, rng: &mut ChaCha8Rng) -> f64 {

@@ -136,8 +136,28 @@ pub fn shortened(scenario: &Value, duration: f64) -> Value {
 }
 
 fn load_value(p: &Path) -> Value {
-    sfc_json::parse(&std::fs::read_to_string(p).expect("fixture readable"))
-        .unwrap_or_else(|e| panic!("fixture {} is not JSON: {e}", p.display()))
+    let mut v = sfc_json::parse(&std::fs::read_to_string(p).expect("fixture readable"))
+        .unwrap_or_else(|e| panic!("fixture {} is not JSON: {e}", p.display()));
+    inline_urdf(&mut v, p.parent().unwrap_or(Path::new("")));
+    v
+}
+
+/// Replaces a scenario's `urdf.path` (plant and controller model) by the file's `text`, so
+/// that the cases parse in-process under any source name without reading files.
+fn inline_urdf(v: &mut Value, dir: &Path) {
+    for part in ["plant", "controller_model"] {
+        let Some(u) = v.get_mut(part).and_then(|m| m.get_mut("urdf")) else {
+            continue;
+        };
+        let Some(path) = u.get("path").and_then(|x| x.as_str()).map(str::to_string) else {
+            continue;
+        };
+        let text = std::fs::read_to_string(dir.join(&path)).expect("fixture URDF readable");
+        if let Some(o) = u.as_object_mut() {
+            o.remove("path");
+            o.insert("text".into(), text.into());
+        }
+    }
 }
 
 fn json_files(dir: &Path, out: &mut Vec<PathBuf>) {

@@ -42,6 +42,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::bounds::{BoundHandling, Bounds};
 use crate::step::GaState;
+use crate::step::Pending;
 use crate::strategy::{Algorithm, Strategy, StrategyState};
 use crate::GaError;
 
@@ -257,13 +258,6 @@ impl Params {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Pending {
-    Nothing,
-    Initial,
-    Generation(u64),
-}
-
 /// The CMA-ES generation step: settings and one generation's buffers, no problem and no
 /// loop. The protocol is [`Strategy`]'s.
 pub struct CmaesStep {
@@ -327,15 +321,7 @@ impl CmaesStep {
     }
 
     fn out_of_turn(&self, call: &str) -> GaError {
-        GaError::AskTell(match self.pending {
-            Pending::Nothing => format!("{call} without a pending ask"),
-            Pending::Initial => {
-                format!("{call} while the initial population is pending (tell_initial)")
-            }
-            Pending::Generation(g) => format!(
-                "{call} does not answer the pending ask, which was on the state after {g} generations"
-            ),
-        })
+        self.pending.out_of_turn(call)
     }
 
     fn cma<'s>(&self, state: &'s GaState) -> Result<&'s CmaesState, GaError> {

@@ -29,6 +29,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::Bounds;
+use crate::step::Pending;
 use crate::step::{GaState, GenerationStats};
 use crate::strategy::{Algorithm, Strategy, StrategyState};
 use crate::GaError;
@@ -240,14 +241,6 @@ enum Variant {
     },
 }
 
-/// What the step has handed out.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Pending {
-    Nothing,
-    Initial,
-    Generation(u64),
-}
-
 /// The DE generation step (rand/1/bin or SHADE): settings and one generation's buffers,
 /// no problem and no loop. The protocol is [`Strategy`]'s.
 pub struct DeStep {
@@ -332,15 +325,7 @@ impl DeStep {
     }
 
     fn out_of_turn(&self, call: &str) -> GaError {
-        GaError::AskTell(match self.pending {
-            Pending::Nothing => format!("{call} without a pending ask"),
-            Pending::Initial => {
-                format!("{call} while the initial population is pending (tell_initial)")
-            }
-            Pending::Generation(g) => format!(
-                "{call} does not answer the pending ask, which was on the state after {g} generations"
-            ),
-        })
+        self.pending.out_of_turn(call)
     }
 
     fn de_state<'s>(&self, state: &'s GaState) -> Result<&'s DeState, GaError> {

@@ -19,6 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::bounds::{BoundHandling, Bounds};
 use crate::operators::{Crossover, CrossoverConfig, Mutation, MutationConfig};
 use crate::pareto::{crowding_distance, non_dominated_sort};
+use crate::step::Pending;
 use crate::GaError;
 
 /// NSGA-II settings.
@@ -87,13 +88,6 @@ impl Nsga2State {
             .filter(|&i| self.rank[i] == 0)
             .collect()
     }
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Pending {
-    Nothing,
-    Initial,
-    Generation(u64),
 }
 
 /// The NSGA-II generation step: operators, settings and one generation's buffers.

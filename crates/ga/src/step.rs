@@ -323,9 +323,9 @@ pub fn check_state(
     Ok(())
 }
 
-/// What the step has handed out and waits for costs of.
+/// What a step has handed out and waits for costs of (every strategy's protocol state).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Pending {
+pub(crate) enum Pending {
     /// Nothing: the next call is an ask.
     Nothing,
     /// The initial population ([`GaStep::ask_initial`]).
@@ -643,7 +643,14 @@ impl GaStep {
     }
 
     fn out_of_turn(&self, call: &str) -> GaError {
-        GaError::AskTell(match self.pending {
+        self.pending.out_of_turn(call)
+    }
+}
+
+impl Pending {
+    /// The error of a `call` (ask or tell) that does not fit this pending state.
+    pub(crate) fn out_of_turn(self, call: &str) -> GaError {
+        GaError::AskTell(match self {
             Pending::Nothing => format!("{call} without a pending ask"),
             Pending::Initial => {
                 format!("{call} while the initial population is pending (tell_initial)")

@@ -552,10 +552,24 @@ impl TuneRun {
         if let Some(g) = overrides.generations {
             termination.max_generations = g;
         }
-        settings.validate()?;
+        // A setting that the command line's overrides or the strategy's own checks refuse is
+        // the tuning document's field (with --population, say so).
+        let named = |e: GaError| match e {
+            GaError::InvalidSettings { field, message } => TuneError::Tuning {
+                source_name: tuning.source.clone(),
+                field: format!("ga.{field}"),
+                message: if overrides.population.is_some() {
+                    format!("{message} (with --population)")
+                } else {
+                    message
+                },
+            },
+            other => TuneError::Ga(other),
+        };
+        settings.validate().map_err(named)?;
         // The digest covers everything that shapes the search, but not the budget, so a
         // finished run can be resumed with more generations.
-        let step = build_strategy(encoding.bounds().clone(), &settings)?;
+        let step = build_strategy(encoding.bounds().clone(), &settings).map_err(named)?;
         if let Some(m) = termination.max_evaluations {
             let first = step.initial_len();
             if m < first as u64 {
