@@ -251,27 +251,17 @@ impl Nsga2Step {
             };
             let a = pick(rng);
             let b = pick(rng);
-            let cross = rng.gen::<f64>() < self.settings.crossover_probability;
             let (head, tail) = self.offspring.split_at_mut(i + 1);
-            let c1 = &mut head[i];
-            let c2 = &mut tail[0];
-            if cross {
-                self.crossover.crossover(
-                    &state.population[a],
-                    &state.population[b],
-                    &self.bounds,
-                    rng,
-                    c1,
-                    c2,
-                );
-            } else {
-                c1.copy_from_slice(&state.population[a]);
-                c2.copy_from_slice(&state.population[b]);
-            }
-            self.mutation.mutate(c1, &self.bounds, rng);
-            self.mutation.mutate(c2, &self.bounds, rng);
-            self.bounds.repair(c1, self.settings.bound_handling);
-            self.bounds.repair(c2, self.settings.bound_handling);
+            crate::operators::breed_pair(
+                self.crossover.as_ref(),
+                self.mutation.as_ref(),
+                &self.bounds,
+                self.settings.bound_handling,
+                self.settings.crossover_probability,
+                (&state.population[a], &state.population[b]),
+                rng,
+                (&mut head[i], &mut tail[0]),
+            );
             i += 2;
         }
         self.pending = Pending::Generation(state.generation);

@@ -48,6 +48,32 @@ pub trait Mutation: Send + Sync {
     fn mutate(&self, g: &mut [f64], bounds: &Bounds, rng: &mut ChaCha8Rng);
 }
 
+/// The variation of two children from parents `a` and `b`, shared by the GA and NSGA-II:
+/// crossover with probability `crossover_probability` (one draw of `rng`, else copies of
+/// the parents), then mutation of each child, then the bound repair.
+#[allow(clippy::too_many_arguments)] // the operators, the rates and the four genomes
+pub(crate) fn breed_pair(
+    crossover: &dyn Crossover,
+    mutation: &dyn Mutation,
+    bounds: &Bounds,
+    handling: crate::BoundHandling,
+    crossover_probability: f64,
+    (a, b): (&[f64], &[f64]),
+    rng: &mut ChaCha8Rng,
+    (c1, c2): (&mut [f64], &mut [f64]),
+) {
+    if rng.gen::<f64>() < crossover_probability {
+        crossover.crossover(a, b, bounds, rng, c1, c2);
+    } else {
+        c1.copy_from_slice(a);
+        c2.copy_from_slice(b);
+    }
+    mutation.mutate(c1, bounds, rng);
+    mutation.mutate(c2, bounds, rng);
+    bounds.repair(c1, handling);
+    bounds.repair(c2, handling);
+}
+
 /// k-tournament with replacement: the best of `size` uniformly drawn individuals; ties go
 /// to the lower index.
 #[derive(Clone, Debug)]

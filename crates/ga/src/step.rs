@@ -206,7 +206,7 @@ pub fn check_state(
     settings: &GaSettings,
     bounds: &Bounds,
 ) -> Result<(), (String, String)> {
-    let (n, e, dim) = (settings.population, settings.elitism, bounds.dim());
+    let (n, e) = (settings.population, settings.elitism);
     let fail = |field: String, rule: String| Err((field, rule));
     if state.strategy.is_some() {
         return fail(
@@ -214,24 +214,7 @@ pub fn check_state(
             "holds the state of another search strategy; a GA run has none".into(),
         );
     }
-    let genes = |field: &str, g: &[f64]| -> Result<(), (String, String)> {
-        if g.len() != dim {
-            return fail(
-                field.to_string(),
-                format!("has {} genes, this run's genomes have {dim}", g.len()),
-            );
-        }
-        for (k, &x) in g.iter().enumerate() {
-            let (lo, hi) = (bounds.lo()[k], bounds.hi()[k]);
-            if !(x.is_finite() && lo <= x && x <= hi) {
-                return fail(
-                    format!("{field}[{k}]"),
-                    format!("gene {x:?} is outside its bounds [{lo:?}, {hi:?}]"),
-                );
-            }
-        }
-        Ok(())
-    };
+    let genes = |field: &str, g: &[f64]| crate::strategy::check_genes(field, g, bounds);
     if state.population.len() != n {
         return fail(
             "population".into(),
@@ -261,35 +244,8 @@ pub fn check_state(
             ),
         );
     }
+    crate::strategy::check_counters(state)?;
     let g = state.generation;
-    if g > crate::MAX_GENERATIONS {
-        return fail(
-            "generation".into(),
-            format!(
-                "must be at most {} (ga::MAX_GENERATIONS), got {g}",
-                crate::MAX_GENERATIONS
-            ),
-        );
-    }
-    if state.stall > g {
-        return fail(
-            "stall".into(),
-            format!(
-                "{} generations without improvement in {g} generations",
-                state.stall
-            ),
-        );
-    }
-    if state.history.len() as u64 != g + 1 {
-        return fail(
-            "history".into(),
-            format!(
-                "has {} rows, generation {g} needs one per generation ({})",
-                state.history.len(),
-                g + 1
-            ),
-        );
-    }
     // A run evaluates the initial population, then population - elitism per generation.
     let evaluations_at = |k: u64| (k as u128) * ((n - e) as u128) + n as u128;
     for (k, h) in state.history.iter().enumerate() {
@@ -566,30 +522,22 @@ impl GaStep {
         while i < n {
             let a = self.selection.select(&state.costs, rng);
             let b = self.selection.select(&state.costs, rng);
-            let cross = rand::Rng::gen::<f64>(rng) < self.settings.crossover_probability;
             let (head, tail) = self.next.split_at_mut(i + 1);
             let c1 = &mut head[i];
             let c2: &mut [f64] = match tail.first_mut() {
                 Some(g) => g,
                 None => &mut self.scratch,
             };
-            if cross {
-                self.crossover.crossover(
-                    &state.population[a],
-                    &state.population[b],
-                    &self.bounds,
-                    rng,
-                    c1,
-                    c2,
-                );
-            } else {
-                c1.copy_from_slice(&state.population[a]);
-                c2.copy_from_slice(&state.population[b]);
-            }
-            self.mutation.mutate(c1, &self.bounds, rng);
-            self.mutation.mutate(c2, &self.bounds, rng);
-            self.bounds.repair(c1, self.settings.bound_handling);
-            self.bounds.repair(c2, self.settings.bound_handling);
+            crate::operators::breed_pair(
+                self.crossover.as_ref(),
+                self.mutation.as_ref(),
+                &self.bounds,
+                self.settings.bound_handling,
+                self.settings.crossover_probability,
+                (&state.population[a], &state.population[b]),
+                rng,
+                (c1, c2),
+            );
             i += 2;
         }
         self.pending = Pending::Generation(state.generation);

@@ -325,35 +325,7 @@ pub(crate) fn check_common(
             ),
         );
     }
-    let g = state.generation;
-    if g > crate::MAX_GENERATIONS {
-        return fail(
-            "generation".into(),
-            format!(
-                "must be at most {} (ga::MAX_GENERATIONS), got {g}",
-                crate::MAX_GENERATIONS
-            ),
-        );
-    }
-    if state.stall > g {
-        return fail(
-            "stall".into(),
-            format!(
-                "{} generations without improvement in {g} generations",
-                state.stall
-            ),
-        );
-    }
-    if state.history.len() as u64 != g + 1 {
-        return fail(
-            "history".into(),
-            format!(
-                "has {} rows, generation {g} needs one per generation ({})",
-                state.history.len(),
-                g + 1
-            ),
-        );
-    }
+    check_counters(state)?;
     let mut last = 0;
     for (k, h) in state.history.iter().enumerate() {
         if h.generation != k as u64 {
@@ -386,6 +358,43 @@ pub(crate) fn check_common(
             format!(
                 "{} is above the population's lowest cost {lowest}",
                 state.best_cost
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// Checks the counters every state carries: the generation within
+/// [`crate::MAX_GENERATIONS`], the stall count no larger than it, one history row per
+/// generation.
+pub(crate) fn check_counters(state: &GaState) -> Result<(), (String, String)> {
+    let fail = |field: String, rule: String| Err((field, rule));
+    let g = state.generation;
+    if g > crate::MAX_GENERATIONS {
+        return fail(
+            "generation".into(),
+            format!(
+                "must be at most {} (ga::MAX_GENERATIONS), got {g}",
+                crate::MAX_GENERATIONS
+            ),
+        );
+    }
+    if state.stall > g {
+        return fail(
+            "stall".into(),
+            format!(
+                "{} generations without improvement in {g} generations",
+                state.stall
+            ),
+        );
+    }
+    if state.history.len() as u64 != g + 1 {
+        return fail(
+            "history".into(),
+            format!(
+                "has {} rows, generation {g} needs one per generation ({})",
+                state.history.len(),
+                g + 1
             ),
         );
     }
