@@ -564,3 +564,21 @@ fn every_command_takes_controller_and_checks_outputs_before_running() {
     assert!(o.stdout.is_empty(), "printed before failing: {}", o.stdout);
     assert!(o.stderr.contains("is a directory"), "{}", o.stderr);
 }
+
+#[test]
+fn with_json_on_standard_output_the_figure_list_goes_to_standard_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let plots = dir.path().join("plots");
+    let o = ok(&[
+        "simulate",
+        "--controller",
+        p(&fixture("sfc-ff.json")),
+        "--json",
+        "-",
+        "--plot",
+        p(&plots),
+    ]);
+    let doc: serde_json::Value = serde_json::from_str(&o.stdout).expect("stdout is the document");
+    assert_eq!(doc["format"], "sfc-tune/metrics@1");
+    assert!(o.stderr.contains("joint1-position.svg"), "{}", o.stderr);
+}

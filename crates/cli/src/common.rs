@@ -120,13 +120,15 @@ pub fn simulate<P: RobotModel<N>, const N: usize>(
 /// Writes the tracking figures of `runs` (per joint: desired vs actual position, error with a
 /// steady-state zoom, applied torque with the scenario's actuator limits) into `dir`
 /// ([`write_in_dir`]), each file name after `prefix` (`compare-` for compare, so that it
-/// and simulate can share a directory), and prints each path written.
+/// and simulate can share a directory), and prints each path written (on standard error
+/// when `to_stderr`: standard output carries a JSON document).
 pub fn write_tracking_figures<const N: usize>(
     dir: &Path,
     prefix: &str,
     runs: &[(&str, &SimLog<N>)],
     sc: &LoadedScenario,
     force: bool,
+    to_stderr: bool,
 ) -> Result<()> {
     let figures = sfc_plot::tracking_figures(
         runs,
@@ -135,7 +137,13 @@ pub fn write_tracking_figures<const N: usize>(
     );
     for (file, svg) in figures {
         let path = write_in_dir(dir, &format!("{prefix}{file}"), svg.as_bytes(), force)?;
-        outln!("wrote {}", path.display())?;
+        // With `--json -` standard output carries the document alone: the list goes to
+        // standard error instead.
+        if to_stderr {
+            errln!("wrote {}", path.display());
+        } else {
+            outln!("wrote {}", path.display())?;
+        }
     }
     Ok(())
 }

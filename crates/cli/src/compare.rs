@@ -96,7 +96,8 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     if let Some(dir) = &args.plot {
         let runs: Vec<(&str, &sim::SimLog<N>)> =
             logs.iter().map(|(n, l)| (n.as_str(), l)).collect();
-        common::write_tracking_figures(dir, "compare-", &runs, sc, args.force)?;
+        let json_out = common::json_to_stdout(args.json.as_deref());
+        common::write_tracking_figures(dir, "compare-", &runs, sc, args.force, json_out)?;
     }
     if let Some(path) = &args.json {
         let entries: Vec<ComparisonEntry> = loaded

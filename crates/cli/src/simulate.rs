@@ -75,7 +75,15 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         )?;
     }
     if let Some(dir) = &args.plot {
-        common::write_tracking_figures(dir, "", &[(name.as_str(), &out.log)], sc, args.force)?;
+        let json_out = common::json_to_stdout(args.json.as_deref());
+        common::write_tracking_figures(
+            dir,
+            "",
+            &[(name.as_str(), &out.log)],
+            sc,
+            args.force,
+            json_out,
+        )?;
     }
     if let Some(path) = &args.csv {
         common::write_file(path, common::log_csv(&out).as_bytes(), args.force)?;
