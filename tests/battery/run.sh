@@ -53,6 +53,7 @@ run() {
 
 printf '0 0\n10 -50\n200 1000\n-3.5 12\n' >"$work/eval-points.txt"
 printf 'not numbers\n' >"$work/eval-bad.txt"
+printf '[1, 0.5, 2, 1.5]\n{"id": "b", "genome": [5, 3, 4, 2]}\n\n[0.1, 0.2, 0.3, 0.4]\n' >"$work/genomes-pd.txt"
 printf '{"format": "sfc-tune/controller@1", "kind": "sfc_ff"' >"$work/truncated.json"
 sed "0,/53.77/s//5.1/" "$P/sfc-ff.json" >"$work/bad-field.json"
 
@@ -76,6 +77,11 @@ run eval-j1 --stdin "$work/eval-points.txt" -- eval --controller $P/sfc-ff.json 
 run eval-j2 --stdin "$work/eval-points.txt" -- eval --controller $P/sfc-ff.json --joint 2
 run eval-bad-input --stdin "$work/eval-bad.txt" -- eval --controller $P/sfc-ff.json --joint 1
 run eval-bad-joint --stdin "$work/eval-points.txt" -- eval --controller $P/sfc-ff.json --joint 3
+
+# evaluate (the tuner's fitness of genomes)
+run evaluate-describe-sfc -- evaluate --describe
+run evaluate-pd --stdin "$work/genomes-pd.txt" -- evaluate --controller pd --metrics
+run evaluate-pd-decode --stdin "$work/genomes-pd.txt" -- evaluate --controller pd --decode
 # check
 run check-sfc -- check $P/sfc-ff.json
 run check-sfc-uncertainty-json -- check $P/sfc-ff.json --uncertainty 0.1 --json @OUT@/check.json

@@ -5,6 +5,7 @@ mod common;
 mod compare;
 mod dynamics;
 mod eval;
+mod evaluate;
 mod export;
 mod init;
 mod plot;
@@ -34,6 +35,9 @@ enum Command {
     Compare(compare::Args),
     /// Evaluate one joint's SFC map phi(x1, x2) on lines "x1 x2" (deg, deg/s) read from stdin.
     Eval(eval::Args),
+    /// The tuner's fitness of genomes read as JSON lines (for outside optimisers and
+    /// schedulers).
+    Evaluate(evaluate::Args),
     /// Validate a controller definition against the sectorial conditions.
     Check(check::Args),
     /// Write a starting tuning document for a scenario's arm (bounds scaled from the arm).
@@ -68,6 +72,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => common::on_plan!(simulate, a),
         Command::Compare(a) => common::on_plan!(compare, a),
         Command::Eval(a) => eval::run(a),
+        Command::Evaluate(a) => evaluate::run(a),
         Command::Check(a) => check::run(a),
         Command::Init(a) => init::run(a),
         Command::Tune(a) => tune::run(a),

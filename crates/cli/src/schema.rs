@@ -13,6 +13,8 @@ pub enum Which {
     Scenario,
     /// Tuning document, sfc-tune/tuning@1.
     Tuning,
+    /// Problem document of `evaluate`, sfc-tune/problem@1.
+    Problem,
     /// Metrics of one controller (`simulate --json`), sfc-tune/metrics@1.
     Metrics,
     /// Metrics of several controllers (`compare --json`), sfc-tune/comparison@1.
@@ -39,6 +41,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         Which::Controller => sfc_docs::controller_schema(),
         Which::Scenario => sfc_docs::scenario_schema(),
         Which::Tuning => sfc_tuning::tuning_schema(),
+        Which::Problem => sfc_tuning::problem_schema(),
         Which::Metrics => sfc_docs::metrics_schema(),
         Which::Comparison => sfc_docs::comparison_schema(),
         Which::Check => sfc_docs::check_schema(),

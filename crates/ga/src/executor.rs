@@ -10,12 +10,13 @@
 //! threads. A checkpoint holds the state (population, costs, RNG, history), never the
 //! problem.
 
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::Bounds;
+use crate::driver::{Driver, Told};
 use crate::operators::{Crossover, Mutation, Selection};
 use crate::step::{GaSettings, GaState, GaStep};
 use crate::strategy::Strategy;
@@ -278,47 +279,30 @@ impl<'a, P: Problem + ?Sized, S: Strategy> Executor<'a, P, S> {
         self.step.describe()
     }
 
-    /// Evaluates the initial population (or continues `resume`) until termination.
+    /// Evaluates the initial population (or continues `resume`) until termination: the
+    /// ask/tell loop of [`Driver`] with parallel evaluation, observers and checkpoints.
     pub fn run(mut self, resume: Option<GaState>) -> Result<GaOutcome, GaError> {
-        let start = Instant::now();
-        self.termination.check(self.step.max_batch_len())?;
-        let first = self.step.initial_len() as u64;
-        if resume.is_none() && self.termination.max_evaluations.is_some_and(|m| m < first) {
-            return Err(GaError::InvalidSettings {
-                field: "max_evaluations".into(),
-                message: format!(
-                    "must be at least the initial population ({first}), which is always evaluated"
-                ),
-            });
-        }
         let (problem, pool) = (self.problem, self.pool);
-        let mut state = match resume {
-            Some(s) => {
-                self.step
-                    .check_state(&s)
-                    .map_err(|(field, rule)| GaError::StateMismatch(format!("{field}: {rule}")))?;
-                s
+        let resumed = resume.is_some();
+        let mut driver = Driver::new(self.step, self.termination.clone(), resume)?;
+        if !resumed {
+            let genomes = driver.ask()?.unwrap_or_default();
+            let mut costs = vec![0.0; genomes.len()];
+            evaluate_on(pool, problem, genomes, &mut costs);
+            driver.tell(&costs)?;
+        }
+        if let Some(s) = driver.state() {
+            for (o, _) in &mut self.observers {
+                o.observe_init(s, &self.termination);
             }
-            None => {
-                let genomes = self.step.ask_initial();
-                let mut costs = vec![0.0; genomes.len()];
-                evaluate_on(pool, problem, genomes, &mut costs);
-                self.step.tell_initial(&costs)?
-            }
-        };
-        for (o, _) in &mut self.observers {
-            o.observe_init(&state, &self.termination);
         }
         let mut costs = Vec::new();
-        let reason = loop {
-            if let Some(r) = self.should_stop(&state, start) {
-                break r;
-            }
-            let genomes = self.step.ask(&state)?;
+        while let Some(genomes) = driver.ask()? {
             costs.resize(genomes.len(), 0.0);
             evaluate_on(pool, problem, genomes, &mut costs);
-            self.step.tell(&mut state, &costs)?;
-            let improved = state.stall == 0;
+            let told = driver.tell(&costs)?;
+            let improved = told == Told::Generation { improved: true };
+            let Some(state) = driver.state() else { break };
             for (o, mode) in &mut self.observers {
                 let show = match *mode {
                     ObserverMode::Always => true,
@@ -327,51 +311,23 @@ impl<'a, P: Problem + ?Sized, S: Strategy> Executor<'a, P, S> {
                     ObserverMode::Never => false,
                 };
                 if show {
-                    o.observe_iter(&state);
+                    o.observe_iter(state);
                 }
             }
             if let Some((every, sink)) = &mut self.checkpoint {
                 if state.generation % *every == 0 {
-                    sink.save(&state)?;
+                    sink.save(state)?;
                 }
             }
-        };
+        }
+        let outcome = driver.outcome()?;
         if let Some((_, sink)) = &mut self.checkpoint {
-            sink.save(&state)?;
+            sink.save(&outcome.state)?;
         }
         for (o, _) in &mut self.observers {
-            o.observe_final(&state, reason);
+            o.observe_final(&outcome.state, outcome.reason);
         }
-        Ok(GaOutcome {
-            state,
-            reason,
-            elapsed: start.elapsed(),
-        })
-    }
-
-    fn should_stop(&self, s: &GaState, start: Instant) -> Option<TerminationReason> {
-        let t = &self.termination;
-        if t.target_cost.is_some_and(|c| s.best_cost <= c) {
-            Some(TerminationReason::TargetReached)
-        } else if s.generation >= t.max_generations {
-            Some(TerminationReason::MaxGenerations)
-        } else if t
-            .max_evaluations
-            .is_some_and(|m| s.evaluations.saturating_add(self.step.batch_len(s) as u64) > m)
-        {
-            Some(TerminationReason::MaxEvaluations)
-        } else if t.stall_generations.is_some_and(|k| s.stall >= k) {
-            Some(TerminationReason::Stalled)
-        } else if t
-            .wall_clock_s
-            .is_some_and(|w| start.elapsed().as_secs_f64() >= w)
-        {
-            Some(TerminationReason::WallClock)
-        } else if self.step.finished(s) {
-            Some(TerminationReason::Converged)
-        } else {
-            None
-        }
+        Ok(outcome)
     }
 }
 

@@ -16,6 +16,7 @@ pub mod bounds;
 pub mod checkpoint;
 pub mod cmaes;
 pub mod de;
+pub mod driver;
 pub mod executor;
 pub mod nsga2;
 pub mod operators;
@@ -27,6 +28,7 @@ pub use bounds::{BoundHandling, Bounds};
 pub use checkpoint::{CheckpointFile, FileCheckpoint, CHECKPOINT_FORMAT};
 pub use cmaes::{CmaesSettings, CmaesState, CmaesStep};
 pub use de::{DeSettings, DeState, DeStep, ShadeSettings};
+pub use driver::{Driver, Told};
 pub use executor::{
     evaluate, CheckpointSink, Executor, GaOutcome, Observer, ObserverMode, Problem, Termination,
     TerminationReason,

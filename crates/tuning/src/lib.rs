@@ -12,6 +12,7 @@ pub mod encoding;
 pub mod init;
 pub mod robust;
 pub mod rules;
+pub mod session;
 
 use std::any::Any;
 use std::fmt::Write as _;
@@ -34,6 +35,9 @@ pub use encoding::{
     ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
 };
 pub use robust::{Aggregate, RobustSpec};
+pub use session::{
+    problem_schema, Evaluator, LoadedProblem, ProblemDoc, ProblemKind, Session, PROBLEM_FORMAT,
+};
 
 /// Errors of the tuning layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -742,16 +746,38 @@ impl TuneRun {
         checkpoint: Option<(u64, FileCheckpoint)>,
         observers: Vec<(Box<dyn Observer + 'o>, ObserverMode)>,
     ) -> Result<TuneResult, TuneError> {
-        let outcome = match &self.robust {
-            None => sfc_docs::with_plan!(&scenario.plan, |p| self.run_problem(
-                &self.problem(p),
-                pool,
-                resume,
-                checkpoint,
-                observers
-            ))?,
-            Some(r) => {
-                let variants = self.variants(scenario, r)?;
+        let variants = match &self.robust {
+            Some(r) => Some(self.variants(scenario, r)?),
+            None => None,
+        };
+        let outcome = self.with_problem(scenario, variants.as_deref(), |p| {
+            self.run_problem(p, pool, resume, checkpoint, observers)
+        })?;
+        self.finish_checked(scenario, outcome)
+    }
+
+    /// The tuned controller of `outcome` with provenance, checked as `sfc-tune check` checks
+    /// it ([`TuneError::Unverified`] if it fails).
+    pub(crate) fn finish_checked(
+        &self,
+        scenario: &LoadedScenario,
+        outcome: GaOutcome,
+    ) -> Result<TuneResult, TuneError> {
+        let res = self.finish(scenario, outcome);
+        verify(&res.doc)?;
+        Ok(res)
+    }
+
+    /// Calls `f` with this run's fitness problem on `scenario`: the plan's own problem, or
+    /// for a robust run the aggregate over the plant `variants` ([`TuneRun::variants`]).
+    pub(crate) fn with_problem<R>(
+        &self,
+        scenario: &LoadedScenario,
+        variants: Option<&[LoadedScenario]>,
+        f: impl FnOnce(&dyn Problem) -> R,
+    ) -> R {
+        match (&self.robust, variants) {
+            (Some(r), Some(variants)) => {
                 let problem = RobustProblem {
                     parts: variants
                         .iter()
@@ -762,12 +788,16 @@ impl TuneRun {
                         .collect(),
                     aggregate: r.aggregate,
                 };
-                self.run_problem(&problem, pool, resume, checkpoint, observers)?
+                f(&problem)
             }
-        };
-        let res = self.finish(scenario, outcome);
-        verify(&res.doc)?;
-        Ok(res)
+            _ => sfc_docs::with_plan!(&scenario.plan, |p| f(&self.problem(p))),
+        }
+    }
+
+    /// The genome that seeds the initial population: the base controller's joint in a
+    /// joint-by-joint run, else the `--initial` controller's.
+    pub(crate) fn seed_genome(&self) -> Option<Vec<f64>> {
+        self.base_genome().or_else(|| self.initial.clone())
     }
 
     /// The plant variants of a robust run (the nominal scenario first when asked).
@@ -803,7 +833,7 @@ impl TuneRun {
         self.robust.as_ref()
     }
 
-    fn run_problem<'o, Q: Problem>(
+    fn run_problem<'o, Q: Problem + ?Sized>(
         &self,
         problem: &Q,
         pool: Option<&'o rayon::ThreadPool>,
@@ -821,7 +851,7 @@ impl TuneRun {
         if let Some((every, sink)) = checkpoint {
             ex = ex.with_checkpoint(every, sink);
         }
-        if let Some(seed) = self.base_genome().or_else(|| self.initial.clone()) {
+        if let Some(seed) = self.seed_genome() {
             ex = ex.with_seeds(vec![seed])?;
         }
         Ok(ex.run(resume)?)
