@@ -7,9 +7,7 @@
 
 use crate::common;
 use anyhow::Result;
-use sfc::analysis::{self, Constants};
-use sfc::{Sfc, SfcSpec};
-use sfc_docs::{CheckDoc, ControllerBody, ControllerDoc, JointCheck, Violation};
+use sfc_docs::ControllerDoc;
 use stability::SamplingSettings;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -90,82 +88,24 @@ pub fn run(args: Args) -> Result<ExitCode> {
         None => None,
     };
 
-    let mut joints = Vec::new();
-    match &doc.body {
-        ControllerBody::SfcFf(specs) => {
-            for (i, spec) in specs.iter().enumerate() {
-                joints.push(sfc_joint(i, spec));
-            }
-        }
-        ControllerBody::PdFf { kp, kv } => {
-            for (i, (p, v)) in kp.iter().zip(kv).enumerate() {
-                let violations: Vec<Violation> = problems
-                    .iter()
-                    .filter(|e| e.field.starts_with(&format!("joints[{i}]")))
-                    .map(|e| Violation {
-                        condition: 0,
-                        field: e.field.clone(),
-                        message: e.message.clone(),
-                    })
-                    .collect();
-                joints.push(JointCheck {
-                    joint: i + 1,
-                    valid: violations.is_empty(),
-                    violations,
-                    analysis: None,
-                    kp: Some(*p),
-                    kv: Some(*v),
-                });
-            }
-        }
-    }
-    let conditions_hold = joints.iter().all(|j| j.valid);
-    let properties_hold = joints
-        .iter()
-        .all(|j| j.analysis.as_ref().is_none_or(|a| a.properties_hold));
-
-    // The robot half needs the scenario; only meaningful for a complete, valid SFC+ff.
-    let mut certificate = None;
-    let mut scenario_name = None;
-    let is_sfc = matches!(doc.body, ControllerBody::SfcFf(_));
-    if is_sfc && conditions_hold {
-        let sc = match given_scenario.take() {
-            Some(sc) => sc,
-            None => common::scenario(None)?,
-        };
-        scenario_name = Some(sc.display_name());
-        // Every joint is valid here, so every joint has its analysis.
-        let constants: Vec<&Constants> = joints
-            .iter()
-            .filter_map(|j| j.analysis.as_ref().map(|a| &a.constants))
-            .collect();
-        let settings = SamplingSettings {
-            samples: args.samples,
-            ..SamplingSettings::default()
-        };
-        certificate = Some(
-            sfc_docs::certify_design(&sc, &source, &constants, args.uncertainty, &settings)
-                .map_err(|e| anyhow::anyhow!(e))?,
-        );
-    }
-    let certified = certificate.as_ref().map(|c| c.theorem.certified);
-    let fails = !conditions_hold
-        || !properties_hold
-        || (args.require_certificate && certified != Some(true));
-    let exit_code: u8 = if fails { 1 } else { 0 };
-
-    let report = CheckDoc {
-        format: sfc_docs::CHECK_FORMAT,
-        file: source.clone(),
-        kind: doc.kind(),
-        joints,
-        certificate,
-        scenario: scenario_name,
-        sectorial_conditions_hold: conditions_hold,
-        properties_hold,
-        certified,
-        exit_code,
+    let settings = SamplingSettings {
+        samples: args.samples,
+        ..SamplingSettings::default()
     };
+    let report = sfc_docs::check_design(
+        &doc,
+        &problems,
+        &source,
+        || match given_scenario.take() {
+            Some(sc) => Ok(sc),
+            None => common::scenario(None).map_err(|e| format!("{e:#}")),
+        },
+        args.uncertainty,
+        &settings,
+        args.require_certificate,
+    )
+    .map_err(|e| anyhow::anyhow!(e))?;
+    let exit_code = report.exit_code;
     if !common::json_to_stdout(args.json.as_deref()) {
         common::out!("{}", report.text(args.require_certificate))?;
     }
@@ -173,29 +113,4 @@ pub fn run(args: Args) -> Result<ExitCode> {
         common::write_json(path, &report, args.force)?;
     }
     Ok(ExitCode::from(exit_code))
-}
-
-fn sfc_joint(i: usize, spec: &SfcSpec) -> JointCheck {
-    let errors = sfc::check_spec(spec);
-    let violations: Vec<Violation> = errors
-        .iter()
-        .map(|e| Violation {
-            condition: e.condition(),
-            field: format!("joints[{i}].{}", sfc_docs::doc_field(e.field())),
-            message: e.to_string(),
-        })
-        .collect();
-    let analysis = if violations.is_empty() {
-        Sfc::new(spec.clone()).ok().map(|s| analysis::analyse(&s))
-    } else {
-        None
-    };
-    JointCheck {
-        joint: i + 1,
-        valid: violations.is_empty() && analysis.is_some(),
-        violations,
-        analysis,
-        kp: None,
-        kv: None,
-    }
 }

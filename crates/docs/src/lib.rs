@@ -19,7 +19,7 @@ mod schema;
 pub mod variants;
 
 pub use anyplan::{AnyPlan, PlanVisitor, MAX_DOF};
-pub use certify::certify_design;
+pub use certify::{certify_design, check_design};
 pub use check::{unsupported_text, CheckDoc, JointCheck, Violation, CHECK_FORMAT};
 pub use controller::{
     load_controller, AnyController, ControllerBody, ControllerDoc, CONTROLLER_FORMAT,
