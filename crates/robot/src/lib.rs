@@ -11,10 +11,12 @@
 //!   [`quintic`]: quintic point-to-point segments.
 //! - [`fastmath`]: an allocation-free, inlinable `sin_cos` used in the hot loop.
 //! - [`linalg`]: the [`Vector`] / [`Matrix`] aliases.
+//! - [`codegen`]: a chain's RNEA constants as plain arrays, for code generators (the C export).
 
 #![warn(missing_docs)]
 
 pub mod chain;
+pub mod codegen;
 pub mod fastmath;
 pub mod linalg;
 pub mod model;
@@ -23,6 +25,7 @@ pub mod trajectory;
 pub mod urdf;
 
 pub use chain::{ChainError, ChainParams, DhConvention, JointOrigin, LinkParams, SerialChain};
+pub use codegen::{LinkTransform, RneaLink};
 pub use linalg::{Matrix, Vector};
 pub use model::{RobotModel, TwoLinkArm, TwoLinkParams};
 pub use trajectory::{ExpSine, ExpSineJoint, TrajPoint, Trajectory};
