@@ -6,6 +6,7 @@
 //! A test whose external tool is missing skips with a loud message on stderr.
 
 use robot::{RobotModel, TwoLinkArm, TwoLinkParams, Vector};
+use sfc_docs::PlanVisitor;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -565,6 +566,18 @@ int main(int argc, char **argv)
 /// Exports `controller` as C into `dir`, compiles it with the harness under the strict flags,
 /// and returns the executable.
 fn build_c(cc: &str, dir: &Path, controller: &Path, extra: &[&str]) -> PathBuf {
+    build_c_with(cc, dir, controller, extra, HARNESS, &[])
+}
+
+/// [`build_c`] with another harness and extra compiler flags.
+fn build_c_with(
+    cc: &str,
+    dir: &Path,
+    controller: &Path,
+    extra: &[&str],
+    harness: &str,
+    cflags: &[&str],
+) -> PathBuf {
     let mut args = vec![
         "export",
         "--controller",
@@ -576,7 +589,7 @@ fn build_c(cc: &str, dir: &Path, controller: &Path, extra: &[&str]) -> PathBuf {
     ];
     args.extend(extra);
     ok(&args);
-    std::fs::write(dir.join("harness.c"), HARNESS).unwrap();
+    std::fs::write(dir.join("harness.c"), harness).unwrap();
     let exe = dir.join("harness");
     let o = Command::new(cc)
         .args([
@@ -586,8 +599,9 @@ fn build_c(cc: &str, dir: &Path, controller: &Path, extra: &[&str]) -> PathBuf {
             "-Werror",
             "-pedantic",
             "-O2",
-            "-o",
         ])
+        .args(cflags)
+        .arg("-o")
         .arg(&exe)
         .arg(dir.join("harness.c"))
         .arg(dir.join("sfc_controller.c"))
@@ -1166,4 +1180,490 @@ fn c_guarded_control_returns_a_fault_code_and_zero_torque_on_non_finite_values()
     cmd.arg("control");
     let raw = run_cmd(cmd, Some(&format!("{}\n", lines[1])));
     assert!(raw.stdout.to_lowercase().contains("nan"), "{}", raw.stdout);
+}
+
+// ---------------------------------------------------------------------------------------
+// C99 feedforward of serial chains
+
+/// Harness for an export of any joint count n: `ff` reads lines of 3n numbers (qd, qd', qd''),
+/// `control` and `guarded` lines of 5n (qd, qd', qd'', q, q'); each prints the n torques,
+/// `guarded` its return code first.
+const CHAIN_HARNESS: &str = r#"
+#include <stdio.h>
+#include <string.h>
+#include "sfc_controller.h"
+
+#define N SFC_CONTROLLER_JOINTS
+
+static int read_values(double *a, int n)
+{
+    int i;
+    for (i = 0; i < n; ++i) {
+        if (scanf("%lf", &a[i]) != 1) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int main(int argc, char **argv)
+{
+    double a[5 * N];
+    sfc_controller_real x[5][N], t[N];
+    int mode, groups, i, k;
+    if (argc < 2) return 2;
+    mode = strcmp(argv[1], "ff") == 0 ? 0
+        : strcmp(argv[1], "control") == 0 ? 1
+        : strcmp(argv[1], "guarded") == 0 ? 2 : -1;
+    if (mode < 0) return 2;
+    groups = mode == 0 ? 3 : 5;
+    while (read_values(a, groups * N)) {
+        for (k = 0; k < groups; ++k) {
+            for (i = 0; i < N; ++i) {
+                x[k][i] = (sfc_controller_real)a[k * N + i];
+            }
+        }
+        if (mode == 0) {
+            sfc_controller_feedforward(x[0], x[1], x[2], t);
+        } else if (mode == 1) {
+            sfc_controller_control(x[0], x[1], x[2], x[3], x[4], t);
+        } else {
+            printf("%d ", sfc_controller_control_guarded(x[0], x[1], x[2], x[3], x[4], t));
+        }
+        for (i = 0; i < N; ++i) {
+            printf("%.17g%s", (double)t[i], i + 1 < N ? " " : "\n");
+        }
+    }
+    return 0;
+}
+"#;
+
+/// `sin` and `cos` as the simulator evaluates them (`robot::fastmath::sin_cos`: one Cody-Waite
+/// reduction by pi/2, the fdlibm kernels), in C: linked into a harness in place of the C
+/// library's, they show whether the generated feedforward repeats the Rust arithmetic bit for
+/// bit apart from the sine and cosine (for |x| <= 1e5, all the states here).
+const FASTMATH_SIN_COS: &str = r#"
+static const double PIO2_1 = 1.57079632673412561417e+00;
+static const double PIO2_2 = 6.07710050630396597660e-11;
+static const double PIO2_2T = 2.02226624879595063154e-21;
+static const double ROUND_MAGIC = 6755399441055744.0;
+static const double INV_PIO2 = 6.36619772367581382433e-01;
+static const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+    S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+    S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+static const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+    C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+    C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+
+static double kernel_sin(double x, double y)
+{
+    double z = x * x, w = z * z;
+    double r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    double v = z * x;
+    return x - ((z * (0.5 * y - v * r) - y) - v * S1);
+}
+
+static double kernel_cos(double x, double y)
+{
+    double z = x * x, w = z * z;
+    double r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    double hz = 0.5 * z, w1 = 1.0 - hz;
+    return w1 + (((1.0 - w1) - hz) + (z * r - x * y));
+}
+
+static void sin_cos(double x, double *s, double *c)
+{
+    double n = (x * INV_PIO2 + ROUND_MAGIC) - ROUND_MAGIC;
+    double t = x - n * PIO2_1, w = n * PIO2_2, r = t - w, hi, lo, ks, kc;
+    w = n * PIO2_2T - ((t - r) - w);
+    hi = r - w;
+    lo = (r - hi) - w;
+    ks = kernel_sin(hi, lo);
+    kc = kernel_cos(hi, lo);
+    switch ((long)n & 3) {
+    case 0: *s = ks; *c = kc; break;
+    case 1: *s = kc; *c = -ks; break;
+    case 2: *s = -ks; *c = -kc; break;
+    default: *s = -kc; *c = ks; break;
+    }
+}
+
+double sin(double x)
+{
+    double s, c;
+    sin_cos(x, &s, &c);
+    return s;
+}
+
+double cos(double x)
+{
+    double s, c;
+    sin_cos(x, &s, &c);
+    return c;
+}
+"#;
+
+/// The simulator's side at each state `[qd, qd', qd'', q, q']` (5n values): the feedforward
+/// of the scenario plan's controller model (what `simulate` adds to the feedback), and the
+/// full law, the controller document's feedback plus that feedforward saturated to the
+/// plan's torque limits.
+struct ChainReference<'a> {
+    controller: &'a sfc_docs::ControllerDoc,
+    states: &'a [Vec<f64>],
+}
+
+impl PlanVisitor for ChainReference<'_> {
+    type Output = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+    fn visit<P: RobotModel<N>, const N: usize>(self, plan: &sim::SimPlan<P, N>) -> Self::Output {
+        use sim::Controller;
+        let law = self.controller.build::<N>("fixture").unwrap();
+        let lim = plan.config().torque_limits;
+        let part = |s: &[f64], k: usize| Vector::<N>::from_column_slice(&s[k * N..(k + 1) * N]);
+        self.states
+            .iter()
+            .map(|s| {
+                let (qd, v, acc, q, qv) =
+                    (part(s, 0), part(s, 1), part(s, 2), part(s, 3), part(s, 4));
+                let ff = plan.controller_model().feedforward(&qd, &v, &acc);
+                let u = law.feedback(&(qd - q), &(v - qv)) + ff;
+                let tau = (0..N).map(|i| u[i].clamp(-lim[i], lim[i])).collect();
+                (ff.as_slice().to_vec(), tau)
+            })
+            .unzip()
+    }
+}
+
+/// Runs the harness in `mode` on `lines` (one state per line) and returns each line's numbers.
+fn c_rows(exe: &Path, mode: &str, lines: &[String]) -> Vec<Vec<f64>> {
+    let mut cmd = Command::new(exe);
+    cmd.arg(mode);
+    let o = run_cmd(cmd, Some(&(lines.join("\n") + "\n")));
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let rows: Vec<Vec<f64>> = o
+        .stdout
+        .lines()
+        .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), lines.len(), "{}", o.stdout);
+    rows
+}
+
+fn state_line(s: &[f64]) -> String {
+    s.iter()
+        .map(|x| format!("{x:?}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Asserts |C - Rust| <= rel * max(|Rust|, 1 N m) for every torque; returns the worst
+/// relative error and how many torques are bitwise equal.
+fn compare_torques(what: &str, want: &[Vec<f64>], got: &[Vec<f64>], rel: f64) -> (f64, usize) {
+    assert_eq!(want.len(), got.len(), "{what}: number of states");
+    let (mut worst, mut same) = (0.0_f64, 0);
+    for (k, (w, g)) in want.iter().zip(got).enumerate() {
+        assert_eq!(w.len(), g.len(), "{what} state {k}: number of torques");
+        for (i, (w, g)) in w.iter().zip(g).enumerate() {
+            let err = (w - g).abs() / w.abs().max(1.0);
+            assert!(
+                err <= rel,
+                "{what} state {k} joint {}: Rust {w:?}, C {g:?} (relative error {err:e})",
+                i + 1
+            );
+            worst = worst.max(err);
+            same += usize::from(w.to_bits() == g.to_bits());
+        }
+    }
+    (worst, same)
+}
+
+/// Random states `[qd, qd', qd'', q, q']` of an n-joint arm: angles anywhere in [-pi, pi],
+/// speeds to 2 rad/s, accelerations to 10 rad/s^2; the arm off the reference by up to 0.05
+/// rad and 0.5 rad/s in the first half of the states (mostly unsaturated), by up to 1 rad and
+/// 5 rad/s in the second (mostly saturated).
+fn chain_states(n: usize, count: usize, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = Rng(seed);
+    let pi = std::f64::consts::PI;
+    (0..count)
+        .map(|k| {
+            let big = k >= count / 2;
+            let (de, dv) = if big { (1.0, 5.0) } else { (0.05, 0.5) };
+            let qd: Vec<f64> = (0..n).map(|_| rng.range(-pi, pi)).collect();
+            let v: Vec<f64> = (0..n).map(|_| rng.range(-2.0, 2.0)).collect();
+            let acc: Vec<f64> = (0..n).map(|_| rng.range(-10.0, 10.0)).collect();
+            let q: Vec<f64> = qd.iter().map(|x| x + rng.range(-de, de)).collect();
+            let qv: Vec<f64> = v.iter().map(|x| x + rng.range(-dv, dv)).collect();
+            [qd, v, acc, q, qv].concat()
+        })
+        .collect()
+}
+
+/// `sfc-tune dynamics --model controller`: the controller model's inverse-dynamics torque
+/// (its feedforward) at one state.
+fn dynamics_cli(scenario: &Path, s: &[f64], n: usize) -> Vec<f64> {
+    let text = |k: usize| state_line(&s[k * n..(k + 1) * n]);
+    let o = ok(&[
+        "dynamics",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--model",
+        "controller",
+        "--q",
+        &text(0),
+        "--qd",
+        &text(1),
+        "--qdd",
+        &text(2),
+        "--json",
+        "-",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+    v["inverse_dynamics_nm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// The chain scenarios of the C feedforward tests, each with its tuned controllers: the PUMA
+/// 560 (standard DH), the UR5 and the Panda (URDF), the paper's arm as a 2-joint chain, and the
+/// PUMA scenario with its controller model's links read as modified DH (another arm, but a
+/// valid one: the reference is the simulator's feedforward of the same model).
+fn chain_cases(tmp: &Path) -> Vec<(String, PathBuf, Vec<PathBuf>)> {
+    let fixtures = support::root().join("fixtures");
+    let tuned = |arm: &str| {
+        vec![
+            fixtures.join(arm).join("sfc-ff.json"),
+            fixtures.join(arm).join("pd-ff.json"),
+        ]
+    };
+    let puma = fixtures.join("puma560/scenario.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&puma).unwrap()).unwrap();
+    v["controller_model"]["chain"]["convention"] = "modified_dh".into();
+    let modified = tmp.join("puma560-modified-dh.json");
+    std::fs::write(&modified, v.to_string()).unwrap();
+    let mut cases: Vec<(String, PathBuf, Vec<PathBuf>)> = ["puma560", "ur5", "panda"]
+        .iter()
+        .map(|arm| {
+            (
+                arm.to_string(),
+                fixtures.join(arm).join("scenario.json"),
+                tuned(arm),
+            )
+        })
+        .collect();
+    cases.push((
+        "paper-dh".into(),
+        fixtures.join("paper-dh/scenario.json"),
+        vec![fixture("sfc-ff.json"), fixture("pd-ff-ga.json")],
+    ));
+    cases.push(("puma560-modified-dh".into(), modified, tuned("puma560")));
+    cases
+}
+
+/// The exported C feedforward and full law of each chain scenario against the simulator's
+/// (docs/export.md §11.4): within 1e-12 relative (the C library's sin and cos against the
+/// simulator's), and bitwise equal once the simulator's sin and cos are linked in, which shows
+/// that the generated recursion repeats `robot::SerialChain::rnea` operation for operation.
+#[test]
+fn c_chain_feedforward_and_control_law_match_the_simulator() {
+    let Some(cc) = cc() else {
+        return skip(
+            "c_chain_feedforward_and_control_law_match_the_simulator",
+            "no C compiler",
+        );
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let fm_src = dir.path().join("fastmath.c");
+    std::fs::write(&fm_src, FASTMATH_SIN_COS).unwrap();
+    for (arm, scenario, controllers) in chain_cases(dir.path()) {
+        let sc = sfc_docs::load_scenario(Some(&scenario)).unwrap();
+        let n = sc.dof();
+        let states = chain_states(n, 48, 7 + n as u64);
+        let lines: Vec<String> = states.iter().map(|s| state_line(s)).collect();
+        let ff_lines: Vec<String> = states.iter().map(|s| state_line(&s[..3 * n])).collect();
+        for (k, ctrl) in controllers.iter().enumerate() {
+            let doc = sfc_docs::load_controller(ctrl).unwrap();
+            let what = format!("{arm} {}", ctrl.file_name().unwrap().to_string_lossy());
+            let (ff_ref, law_ref) = sc.plan.visit(ChainReference {
+                controller: &doc,
+                states: &states,
+            });
+            if k == 0 {
+                // The simulator's feedforward is what `sfc-tune dynamics` prints for the
+                // controller model.
+                for (s, want) in states.iter().zip(&ff_ref).take(12) {
+                    assert_eq!(&dynamics_cli(&scenario, s, n), want, "{arm}: dynamics CLI");
+                }
+            }
+            let out = dir.path().join(format!("{arm}-{k}"));
+            let sc_arg = ["--scenario", scenario.to_str().unwrap()];
+            let exe = build_c_with(
+                &cc,
+                &out,
+                ctrl,
+                &sc_arg,
+                CHAIN_HARNESS,
+                &["-ffp-contract=off"],
+            );
+            let src = std::fs::read_to_string(out.join("sfc_controller.c")).unwrap();
+            assert!(
+                src.contains("_feedforward") && !src.contains("malloc"),
+                "{what}"
+            );
+            for (mode, want, input) in [("ff", &ff_ref, &ff_lines), ("control", &law_ref, &lines)] {
+                let (worst, same) = compare_torques(
+                    &format!("{what} {mode}"),
+                    want,
+                    &c_rows(&exe, mode, input),
+                    1e-12,
+                );
+                eprintln!(
+                    "{what} {mode}: {} torques, worst relative error {worst:e}, {same} bitwise \
+                     equal",
+                    n * states.len()
+                );
+            }
+            // The same source with the simulator's sin and cos in place of the C library's.
+            let fm = build_c_with(
+                &cc,
+                &dir.path().join(format!("{arm}-{k}-fastmath")),
+                ctrl,
+                &sc_arg,
+                CHAIN_HARNESS,
+                &[
+                    "-ffp-contract=off",
+                    "-fno-builtin",
+                    fm_src.to_str().unwrap(),
+                ],
+            );
+            // (The full law is compared to 1e-12 only: the exported SFC map sums its four
+            // rules in another order than sfc::Sfc::phi does now.)
+            let got = c_rows(&fm, "ff", &ff_lines);
+            let (_, same) = compare_torques(&format!("{what} ff"), &ff_ref, &got, 1e-12);
+            assert_eq!(
+                same,
+                n * states.len(),
+                "{what} ff with the simulator's sin/cos: not every torque is bitwise equal, so \
+                 the C no longer repeats robot::SerialChain::rnea operation for operation \
+                 (crates/export/src/c/chain.rs follows its order)"
+            );
+            let lim = &sc.doc.torque_limits_nm;
+            let saturated: usize = law_ref
+                .iter()
+                .flat_map(|t| t.iter().zip(lim).map(|(x, l)| usize::from(x.abs() == *l)))
+                .sum();
+            assert!(
+                saturated > 0 && saturated < n * states.len(),
+                "{what}: the states exercise both saturated and free torques ({saturated})"
+            );
+            // The guarded law on finite states: code OK and the plain law's torques.
+            let control = c_rows(&exe, "control", &lines);
+            for (g, c) in c_rows(&exe, "guarded", &lines).iter().zip(&control) {
+                assert_eq!((g[0], &g[1..]), (0.0, &c[..]), "{what}: guarded law");
+            }
+            if k == 0 {
+                // float: a 24-bit mantissa through the whole recursion.
+                let fl = build_c_with(
+                    &cc,
+                    &dir.path().join(format!("{arm}-float")),
+                    ctrl,
+                    &[&sc_arg[..], &["--float"]].concat(),
+                    CHAIN_HARNESS,
+                    &["-ffp-contract=off"],
+                );
+                let got = c_rows(&fl, "ff", &ff_lines);
+                let (worst, _) = compare_float(&format!("{what} float ff"), &ff_ref, &got, 1e-4);
+                eprintln!("{what} float ff: worst error {worst:e} of the state's largest torque");
+            }
+        }
+    }
+}
+
+/// Asserts |C - Rust| <= rel * max(largest |torque| of the state, 1 N m) (float rounding
+/// scales with the largest terms of the recursion, not with each joint's torque).
+fn compare_float(what: &str, want: &[Vec<f64>], got: &[Vec<f64>], rel: f64) -> (f64, usize) {
+    let mut worst = 0.0_f64;
+    for (k, (w, g)) in want.iter().zip(got).enumerate() {
+        let scale = w.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+        for (i, (w, g)) in w.iter().zip(g).enumerate() {
+            let err = (w - g).abs() / scale;
+            assert!(
+                err <= rel,
+                "{what} state {k} joint {}: Rust {w:?}, C {g:?}",
+                i + 1
+            );
+            worst = worst.max(err);
+        }
+    }
+    (worst, want.len())
+}
+
+/// The guarded law of a chain export: a NaN or an infinity in any input group gives
+/// FAULT_INPUT and zero torques; a finite state whose recursion overflows into a NaN gives
+/// FAULT_OUTPUT and zero torques (the plain law lets the NaN through).
+#[test]
+fn c_chain_guarded_control_faults_on_non_finite_values() {
+    let Some(cc) = cc() else {
+        return skip(
+            "c_chain_guarded_control_faults_on_non_finite_values",
+            "no C compiler",
+        );
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let fixtures = support::root().join("fixtures");
+    for arm in ["puma560", "panda"] {
+        let scenario = fixtures.join(arm).join("scenario.json");
+        let exe = build_c_with(
+            &cc,
+            &dir.path().join(arm),
+            &fixtures.join(arm).join("sfc-ff.json"),
+            &["--scenario", scenario.to_str().unwrap()],
+            CHAIN_HARNESS,
+            &[],
+        );
+        let n = sfc_docs::load_scenario(Some(&scenario)).unwrap().dof();
+        let finite = chain_states(n, 1, 3).remove(0);
+        let mut lines = vec![state_line(&finite)];
+        for (group, bad) in [
+            (0, f64::NAN),
+            (1, f64::INFINITY),
+            (2, f64::NEG_INFINITY),
+            (3, f64::NAN),
+            (4, f64::INFINITY),
+        ] {
+            let mut s = finite.clone();
+            s[group * n + n - 1] = bad;
+            lines.push(state_line(&s).replace("NaN", "nan"));
+        }
+        // Joint speeds of 1e200 rad/s: the velocity products overflow to +-inf and their
+        // sums to NaN.
+        let mut s = finite.clone();
+        for x in &mut s[n..2 * n] {
+            *x = 1e200;
+        }
+        lines.push(state_line(&s));
+        let rows = c_rows(&exe, "guarded", &lines);
+        let plain = c_rows(&exe, "control", &lines);
+        assert_eq!(
+            (rows[0][0], &rows[0][1..]),
+            (0.0, &plain[0][..]),
+            "{arm}: finite state"
+        );
+        let zeros = vec![0.0; n];
+        for (k, row) in rows.iter().enumerate().skip(1).take(5) {
+            assert_eq!(
+                (row[0], &row[1..]),
+                (1.0, &zeros[..]),
+                "{arm} line {k}: FAULT_INPUT"
+            );
+        }
+        assert!(plain[6].iter().any(|x| x.is_nan()), "{arm}: {:?}", plain[6]);
+        assert_eq!(
+            (rows[6][0], &rows[6][1..]),
+            (2.0, &zeros[..]),
+            "{arm}: FAULT_OUTPUT"
+        );
+    }
 }

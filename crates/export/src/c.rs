@@ -1,6 +1,8 @@
 //! C99 export for embedded targets (the paper's DSP/FPGA motivation): a header and a source
 //! file holding the SFC maps of all joints (or the PD gains) as constant data, the
-//! feedback law, and optionally the 2-DOF feedforward of (11)/(16).
+//! feedback law, and optionally the feedforward of (11)/(16) with the full law and saturation:
+//! the 2-DOF closed form for a `two_link_arm` controller model, or the recursive Newton-Euler
+//! pass of any serial chain (`serial_chain`, `urdf`; [`ChainFeedforward`], docs/export.md §11.4).
 //!
 //! The generated evaluation follows [`sfc::Sfc::phi`] operation for operation (same
 //! breakpoints, same precomputed reciprocal widths, same order of the four-rule sums of (37)),
@@ -9,17 +11,90 @@
 //! mutable state (reentrant) and no libm at all for the feedback; the feedforward needs `sin`
 //! and `cos` from `<math.h>` (link with `-lm`). `float` instead of `double` is an option.
 
+mod chain;
+
+pub use chain::ChainFeedforward;
+
 use crate::shapes::set_labels;
 use crate::{num, plain, ExportError};
 use sfc::{Family, Inference, Input, Sfc, SfcSpec};
 use sfc_docs::{ControllerBody, ControllerDoc, ScenarioDoc};
 use std::fmt::Write;
 
+/// The feedforward of (11)/(16) with a scenario's controller model (docs/control-laws.md §3.4:
+/// viscous friction only, Coulomb levels dropped), and the scenario's actuator limits.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Feedforward {
+    /// The paper's 2-DOF arm in closed form (`"model": "two_link_arm"`).
+    TwoLink(TwoLinkFeedforward),
+    /// A serial chain of revolute joints by recursive Newton-Euler (`"serial_chain"`,
+    /// `"urdf"`).
+    Chain(ChainFeedforward),
+}
+
+impl Feedforward {
+    /// The feedforward of a scenario's `controller_model` with its `torque_limits_nm`. The
+    /// document should come from [`sfc_docs::load_scenario`] (which fills a `urdf` model's
+    /// chain from its URDF); every model a scenario can load is supported.
+    pub fn from_scenario(doc: &ScenarioDoc) -> Result<Feedforward, ExportError> {
+        match doc.controller_model.model.as_str() {
+            "two_link_arm" => TwoLinkFeedforward::from_scenario(doc).map(Feedforward::TwoLink),
+            "serial_chain" | "urdf" => ChainFeedforward::from_scenario(doc).map(Feedforward::Chain),
+            other => Err(ExportError::BadScenario {
+                field: "controller_model.model".into(),
+                message: format!(
+                    "the C feedforward knows \"two_link_arm\", \"serial_chain\" and \"urdf\", \
+                     got {other:?}"
+                ),
+            }),
+        }
+    }
+
+    /// Number of joints of the controller model.
+    pub fn joints(&self) -> usize {
+        match self {
+            Feedforward::TwoLink(_) => 2,
+            Feedforward::Chain(c) => c.links.len(),
+        }
+    }
+
+    /// Actuator limits, N m, one per joint.
+    pub fn torque_limits(&self) -> &[f64] {
+        match self {
+            Feedforward::TwoLink(t) => &t.torque_limits,
+            Feedforward::Chain(c) => &c.torque_limits,
+        }
+    }
+}
+
+/// The scenario's `torque_limits_nm`, which must be `n` finite positive values (the C source
+/// writes them as literals).
+fn torque_limits(doc: &ScenarioDoc, n: usize) -> Result<Vec<f64>, ExportError> {
+    let l = &doc.torque_limits_nm;
+    if l.len() != n {
+        return Err(ExportError::BadScenario {
+            field: "torque_limits_nm".into(),
+            message: format!("needs {n} values, got {}", l.len()),
+        });
+    }
+    if let Some((j, x)) = l
+        .iter()
+        .enumerate()
+        .find(|(_, x)| !(x.is_finite() && **x > 0.0))
+    {
+        return Err(ExportError::BadScenario {
+            field: format!("torque_limits_nm[{j}]"),
+            message: format!("must be finite and positive, got {x}"),
+        });
+    }
+    Ok(l.clone())
+}
+
 /// The 2-DOF arm's controller model for the feedforward (docs/model.md §1.1, docs/control-laws.md §3), as the products the
 /// closed form needs: M11 = a + 2 b cos q2, M12 = d + b cos q2, M22 = d, h = b sin q2,
 /// g1 = ga sin q1 + gb sin(q1 + q2), g2 = gb sin(q1 + q2).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Feedforward {
+pub struct TwoLinkFeedforward {
     /// m1 lc1^2 + m2 (l1^2 + lc2^2) + I1 + I2, kg m^2.
     pub a: f64,
     /// m2 l1 lc2, kg m^2.
@@ -36,25 +111,20 @@ pub struct Feedforward {
     pub torque_limits: [f64; 2],
 }
 
-impl Feedforward {
-    /// The controller model of a scenario (its `controller_model`, Coulomb friction ignored
-    /// as in docs/model.md §1) and its actuator limits.
-    pub fn from_scenario(doc: &ScenarioDoc) -> Result<Feedforward, ExportError> {
+impl TwoLinkFeedforward {
+    /// The controller model of a scenario whose `controller_model` is a `two_link_arm`
+    /// (Coulomb friction ignored as in docs/model.md §1) and its actuator limits.
+    pub fn from_scenario(doc: &ScenarioDoc) -> Result<TwoLinkFeedforward, ExportError> {
         if doc.controller_model.model != "two_link_arm" {
             return Err(ExportError::BadScenario {
                 field: "controller_model.model".into(),
                 message: format!(
-                    "the C feedforward knows the two_link_arm only, got {:?}",
+                    "the closed-form feedforward is the two_link_arm's, got {:?}",
                     doc.controller_model.model
                 ),
             });
         }
-        if doc.torque_limits_nm.len() != 2 {
-            return Err(ExportError::BadScenario {
-                field: "torque_limits_nm".into(),
-                message: format!("needs 2 values, got {}", doc.torque_limits_nm.len()),
-            });
-        }
+        let limits = torque_limits(doc, 2)?;
         let Some(p) = doc.controller_model.params.as_ref() else {
             return Err(ExportError::BadScenario {
                 field: "controller_model.params".into(),
@@ -62,7 +132,7 @@ impl Feedforward {
             });
         };
         // The same expressions, in the same order, as robot::TwoLinkArm::new.
-        Ok(Feedforward {
+        Ok(TwoLinkFeedforward {
             a: p.m1_kg * p.lc1_m * p.lc1_m
                 + p.m2_kg * (p.l1_m * p.l1_m + p.lc2_m * p.lc2_m)
                 + p.i1_kg_m2
@@ -72,7 +142,7 @@ impl Feedforward {
             ga: (p.m1_kg * p.lc1_m + p.m2_kg * p.l1_m) * p.g_m_s2,
             gb: p.m2_kg * p.lc2_m * p.g_m_s2,
             fv: p.viscous_friction_nm_s_rad,
-            torque_limits: [doc.torque_limits_nm[0], doc.torque_limits_nm[1]],
+            torque_limits: [limits[0], limits[1]],
         })
     }
 }
@@ -190,13 +260,17 @@ pub fn c_source(doc: &ControllerDoc, opts: &COptions) -> Result<CFiles, ExportEr
         });
     }
     let joints = doc.joints();
-    if opts.feedforward.is_some() && joints != 2 {
-        return Err(ExportError::BadOption {
-            option: "--scenario",
-            message: format!(
-                "the feedforward is the 2-DOF arm's; the controller has {joints} joints"
-            ),
-        });
+    if let Some(ff) = &opts.feedforward {
+        if ff.joints() != joints {
+            return Err(ExportError::BadOption {
+                option: "--scenario",
+                message: format!(
+                    "the scenario's controller model has {} joints, the controller {joints}: \
+                     give the scenario of the controller's arm",
+                    ff.joints()
+                ),
+            });
+        }
     }
     if let ControllerBody::SfcFf(specs) = &doc.body {
         for (i, s) in specs.iter().enumerate() {
@@ -342,7 +416,10 @@ int {p}_feedback_guarded(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_ra
 "#,
             &[("p", p), ("up", up)],
         );
-        if let Some(ff) = &opts.feedforward {
+        if let Some(Feedforward::Chain(c)) = &opts.feedforward {
+            self.chain_header(&mut w, c);
+        }
+        if let Some(Feedforward::TwoLink(ff)) = &opts.feedforward {
             let _ = writeln!(w);
             let _ = writeln!(
                 w,
@@ -482,8 +559,10 @@ int {p}_feedback_guarded(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_ra
 "#,
             &[("p", p), ("up", up)],
         );
-        if let Some(ff) = &opts.feedforward {
-            self.ff_part(&mut w, ff);
+        match &opts.feedforward {
+            Some(Feedforward::TwoLink(ff)) => self.ff_part(&mut w, ff),
+            Some(Feedforward::Chain(c)) => self.chain_part(&mut w, c),
+            None => {}
         }
         w
     }
@@ -662,7 +741,7 @@ void {p}_feedback(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_rad_s[{up
         );
     }
 
-    fn ff_part(&self, w: &mut String, ff: &Feedforward) {
+    fn ff_part(&self, w: &mut String, ff: &TwoLinkFeedforward) {
         let (p, up) = (&self.p, &self.up);
         let (sin, cos) = if self.float {
             ("(float)sin", "(float)cos")
@@ -809,7 +888,9 @@ mod tests {
     #[test]
     fn feedforward_constants_match_the_plant_model() {
         let sc = sfc_docs::load_scenario(None).unwrap().doc;
-        let ff = Feedforward::from_scenario(&sc).unwrap();
+        let Feedforward::TwoLink(ff) = Feedforward::from_scenario(&sc).unwrap() else {
+            panic!("the paper scenario's controller model is the two_link_arm");
+        };
         // Hand computation from docs/model.md §1.1: b = m2 l1 lc2 = 3.88 * 0.45 * 0.048.
         assert!((ff.b - 0.083808).abs() < 1e-15);
         assert!((ff.d - (3.88 * 0.048 * 0.048 + 0.093)).abs() < 1e-15);

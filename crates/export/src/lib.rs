@@ -15,7 +15,7 @@ pub mod fis;
 pub mod fll;
 mod shapes;
 
-pub use c::{c_source, CFiles, COptions, Feedforward};
+pub use c::{c_source, CFiles, COptions, ChainFeedforward, Feedforward, TwoLinkFeedforward};
 pub use error::ExportError;
 pub use fis::fis;
 pub use fll::fll;
