@@ -1426,9 +1426,13 @@ fn dynamics_cli(scenario: &Path, s: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// The chain scenarios of the C feedforward tests, each with its tuned controllers: the PUMA
-/// 560 (standard DH), the UR5 and the Panda (URDF), the paper's arm as a 2-joint chain, and the
-/// PUMA scenario with its controller model's links read as modified DH (another arm, but a
-/// valid one: the reference is the simulator's feedforward of the same model).
+/// 560 (standard DH), the UR5 and the Panda (URDF), the paper's arm as a 2-joint chain, and
+/// three variants written into `tmp` whose controller models have joint axes off the frame
+/// axes (so that every product and sum of the recursion matters): the PUMA with its twists
+/// and offsets turned, the same links read as modified DH, and the Panda's URDF chain as an
+/// embedded `serial_chain` with its joint frames turned and its axes tilted. The variants are
+/// other arms than the plants, which is allowed (docs/control-laws.md §3.4); the reference is
+/// the simulator's feedforward of the same controller model.
 fn chain_cases(tmp: &Path) -> Vec<(String, PathBuf, Vec<PathBuf>)> {
     let fixtures = support::root().join("fixtures");
     let tuned = |arm: &str| {
@@ -1437,12 +1441,14 @@ fn chain_cases(tmp: &Path) -> Vec<(String, PathBuf, Vec<PathBuf>)> {
             fixtures.join(arm).join("pd-ff.json"),
         ]
     };
-    let puma = fixtures.join("puma560/scenario.json");
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&puma).unwrap()).unwrap();
-    v["controller_model"]["chain"]["convention"] = "modified_dh".into();
-    let modified = tmp.join("puma560-modified-dh.json");
-    std::fs::write(&modified, v.to_string()).unwrap();
+    let read = |path: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    };
+    let write = |name: &str, v: &serde_json::Value| {
+        let path = tmp.join(name);
+        std::fs::write(&path, v.to_string()).unwrap();
+        path
+    };
     let mut cases: Vec<(String, PathBuf, Vec<PathBuf>)> = ["puma560", "ur5", "panda"]
         .iter()
         .map(|arm| {
@@ -1458,7 +1464,59 @@ fn chain_cases(tmp: &Path) -> Vec<(String, PathBuf, Vec<PathBuf>)> {
         fixtures.join("paper-dh/scenario.json"),
         vec![fixture("sfc-ff.json"), fixture("pd-ff-ga.json")],
     ));
-    cases.push(("puma560-modified-dh".into(), modified, tuned("puma560")));
+    let mut puma = read(&fixtures.join("puma560/scenario.json"));
+    for (i, l) in puma["controller_model"]["chain"]["links"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .enumerate()
+    {
+        let turn = 0.1 * (i + 1) as f64;
+        l["alpha_rad"] = (l["alpha_rad"].as_f64().unwrap() + turn).into();
+        l["theta_offset_rad"] = (0.3 - turn).into();
+    }
+    cases.push((
+        "puma560-turned".into(),
+        write("puma560-turned.json", &puma),
+        tuned("puma560"),
+    ));
+    puma["controller_model"]["chain"]["convention"] = "modified_dh".into();
+    cases.push((
+        "puma560-turned-modified-dh".into(),
+        write("puma560-turned-modified-dh.json", &puma),
+        tuned("puma560"),
+    ));
+    let panda_path = fixtures.join("panda/scenario.json");
+    let chain = sfc_docs::load_scenario(Some(&panda_path))
+        .unwrap()
+        .doc
+        .controller_model
+        .chain
+        .unwrap();
+    let mut chain = serde_json::to_value(chain).unwrap();
+    for (i, l) in chain["links"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .enumerate()
+    {
+        let o = &mut l["joint_origin"];
+        let t = 0.1 * (i + 1) as f64;
+        let axis = [0.3 * t, -0.2 + t, 1.0];
+        let norm = axis.iter().map(|x| x * x).sum::<f64>().sqrt();
+        o["axis"] = serde_json::json!(axis.map(|x| x / norm));
+        for (k, d) in [t, -0.5 * t, 0.7 * t].into_iter().enumerate() {
+            o["rpy_rad"][k] = (o["rpy_rad"][k].as_f64().unwrap() + d).into();
+        }
+    }
+    let mut panda = read(&panda_path);
+    panda["plant"]["urdf"]["path"] = fixtures.join("panda/panda.urdf").to_str().unwrap().into();
+    panda["controller_model"] = serde_json::json!({"model": "serial_chain", "chain": chain});
+    cases.push((
+        "panda-tilted".into(),
+        write("panda-tilted.json", &panda),
+        tuned("panda"),
+    ));
     cases
 }
 
