@@ -1570,6 +1570,9 @@ fn c_chain_feedforward_and_control_law_match_the_simulator() {
                 src.contains("_feedforward") && !src.contains("malloc"),
                 "{what}"
             );
+            if k == 0 {
+                assert_only_sin_cos(&cc, &out, &what);
+            }
             for (mode, want, input) in [("ff", &ff_ref, &ff_lines), ("control", &law_ref, &lines)] {
                 let (worst, same) = compare_torques(
                     &format!("{what} {mode}"),
@@ -1637,6 +1640,36 @@ fn c_chain_feedforward_and_control_law_match_the_simulator() {
             }
         }
     }
+}
+
+/// The generated source, compiled alone, calls nothing but `sin` and `cos` (gcc at -O2 may
+/// fuse the two of one angle into glibc's `sincos`): no allocation, no other library code.
+fn assert_only_sin_cos(cc: &str, dir: &Path, what: &str) {
+    if !has("nm", "--version") {
+        return skip("assert_only_sin_cos", "no nm");
+    }
+    let obj = dir.join("sfc_controller.o");
+    let o = Command::new(cc)
+        .args(["-std=c99", "-O2", "-c", "-o"])
+        .arg(&obj)
+        .arg(dir.join("sfc_controller.c"))
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = Command::new("nm").arg("-u").arg(&obj).output().unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    let undefined: Vec<&str> = text.split_whitespace().filter(|w| *w != "U").collect();
+    assert!(
+        !undefined.is_empty()
+            && undefined
+                .iter()
+                .all(|u| ["sin", "cos", "sincos"].contains(u)),
+        "{what}: undefined symbols {undefined:?}"
+    );
 }
 
 /// Asserts |C - Rust| <= rel * max(largest |torque| of the state, 1 N m) (float rounding

@@ -514,18 +514,34 @@ fn the_report_covers_all_six_joints() {
         );
     }
     assert!(html.contains("serial_chain"));
-    // The C feedforward stays 2-DOF and says so (exit 2, naming the field).
-    let o = run(&[
-        "export",
-        "--controller",
-        path(&fixture("puma560/sfc-ff.json")),
-        "--format",
-        "c",
-        "--scenario",
-        path(&fixture("puma560/scenario.json")),
-        "--out",
-        path(&tmp.path().join("c")),
-    ]);
+    // The C export carries the chain's feedforward (tests/export.rs runs it against the
+    // simulator); a controller for another number of joints is refused, naming the option.
+    let export = |controller: &str, out: &str| {
+        run(&[
+            "export",
+            "--controller",
+            path(&fixture(controller)),
+            "--format",
+            "c",
+            "--scenario",
+            path(&fixture("puma560/scenario.json")),
+            "--out",
+            path(&tmp.path().join(out)),
+        ])
+    };
+    ok(&export("puma560/sfc-ff.json", "c"));
+    let h = std::fs::read_to_string(tmp.path().join("c/sfc_controller.h")).unwrap();
+    assert!(
+        h.contains("#define SFC_CONTROLLER_JOINTS 6")
+            && h.contains("#define SFC_CONTROLLER_HAS_FEEDFORWARD 1"),
+        "{h}"
+    );
+    let o = export("paper/sfc-ff.json", "c2");
     assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(o.stderr.contains("controller_model.model"), "{}", o.stderr);
+    assert!(
+        o.stderr
+            .contains("--scenario: the scenario's controller model has 6 joints, the controller 2"),
+        "{}",
+        o.stderr
+    );
 }

@@ -34,8 +34,9 @@ pub struct Args {
     /// c: use float instead of double.
     #[arg(long)]
     float: bool,
-    /// c: include the 2-DOF feedforward and the full control law with saturation, from this
-    /// scenario's controller model and torque limits (the generated code then needs sin, cos).
+    /// c: include the feedforward and the full control law with saturation, from this
+    /// scenario's controller model (the 2-DOF closed form, or recursive Newton-Euler for a
+    /// serial_chain or urdf model) and torque limits (the generated code then needs sin, cos).
     #[arg(long, value_name = "FILE")]
     scenario: Option<PathBuf>,
     /// c: file stem of NAME.h / NAME.c and prefix of every C identifier.

@@ -4,12 +4,14 @@
 //! the 2-DOF closed form for a `two_link_arm` controller model, or the recursive Newton-Euler
 //! pass of any serial chain (`serial_chain`, `urdf`; [`ChainFeedforward`], docs/export.md §11.4).
 //!
-//! The generated evaluation follows [`sfc::Sfc::phi`] operation for operation (same
-//! breakpoints, same precomputed reciprocal widths, same order of the four-rule sums of (37)),
-//! so in double precision it reproduces the Rust values to the last bit on IEEE targets
-//! without fused multiply-add contraction. It uses no `malloc`, no recursion, no static
-//! mutable state (reentrant) and no libm at all for the feedback; the feedforward needs `sin`
-//! and `cos` from `<math.h>` (link with `-lm`). `float` instead of `double` is an option.
+//! The generated evaluation uses the breakpoints and precomputed reciprocal widths of
+//! [`sfc::Sfc::phi`] and sums the four rules of (37) one weight at a time (`sfc::Sfc::phi` now
+//! factors that sum), so in double precision it agrees with the Rust values to about 1e-14
+//! relative (docs/export.md §11.1). The chain feedforward repeats the Rust recursion operation
+//! for operation and differs only through `sin` and `cos`. The code uses no `malloc`, no
+//! recursion, no static mutable state (reentrant) and no libm at all for the feedback; the
+//! feedforward needs `sin` and `cos` from `<math.h>` (link with `-lm`). `float` instead of
+//! `double` is an option.
 
 mod chain;
 

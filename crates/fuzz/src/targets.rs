@@ -347,8 +347,11 @@ impl Context {
             let _ = sfc_export::fll(&doc, j);
             let _ = sfc_export::fis(&doc, j);
         }
+        // The 2-DOF closed form and the PUMA's chain (RNEA): a controller of either size meets
+        // its own model and the other one's joint-count refusal.
         let ff = sfc_export::Feedforward::from_scenario(&self.paper.doc).ok();
-        for feedforward in [None, ff] {
+        let ff_chain = sfc_export::Feedforward::from_scenario(&self.puma.doc).ok();
+        for feedforward in [None, ff, ff_chain] {
             let _ = sfc_export::c_source(
                 &doc,
                 &sfc_export::COptions {

@@ -130,10 +130,11 @@ impl Gen {
             w,
             r#"extern const {p}_real {p}_torque_limits[{up}_JOINTS];
 
-/* Feedforward of (11)/(16) with the scenario's controller model, a serial chain of
- * {up}_JOINTS revolute joints ({conv}), by one recursive Newton-Euler pass (docs/export.md
- * §11.4): tau = M(qd) qd'' + C(qd, qd') qd' + g(qd) + Fv qd' (rad, rad/s, rad/s^2 -> N m),
- * the reflected rotor inertias in M, viscous friction only (no Coulomb term). */
+/* Feedforward of (11)/(16) with the scenario's controller model by one recursive
+ * Newton-Euler pass (docs/export.md §11.4):
+ * tau = M(qd) qd'' + C(qd, qd') qd' + g(qd) + Fv qd' (rad, rad/s, rad/s^2 -> N m),
+ * the reflected rotor inertias in M, viscous friction only (no Coulomb term).
+ * The model: a serial chain of {up}_JOINTS revolute joints, {conv}. */
 void {p}_feedforward(const {p}_real qd[{up}_JOINTS],
     const {p}_real qd_dot[{up}_JOINTS],
     const {p}_real qd_ddot[{up}_JOINTS],
@@ -335,47 +336,56 @@ static const {p}_link {p}_links[{up}_JOINTS] = {
 "#,
             &[("p", p), ("up", up), ("frame", &frame)],
         );
-        let rows = |m: &[[f64; 3]; 3]| self.list(&m.concat());
-        let links: Vec<String> = c
-            .links
-            .iter()
-            .enumerate()
-            .map(|(k, l)| {
-                let frame = match &l.transform {
-                    LinkTransform::StandardDh {
-                        a_m,
-                        d_m,
-                        cos_alpha,
-                        sin_alpha,
-                    }
-                    | LinkTransform::ModifiedDh {
-                        a_m,
-                        d_m,
-                        cos_alpha,
-                        sin_alpha,
-                    } => format!("        {},\n", self.list(&[*a_m, *d_m, *cos_alpha, *sin_alpha])),
-                    LinkTransform::Urdf { rotation, origin_m } => format!(
-                        "        {{ {} }},\n        {{ {} }},\n",
-                        rows(rotation),
-                        self.list(origin_m)
-                    ),
-                };
-                format!(
-                    "    {{ /* link {} */\n        {},\n{frame}        {},\n        {{ {} }},\n        \
-                     {{ {} }},\n        {{ {} }},\n        {{ {} }},\n        {}, {} }}",
-                    k + 1,
-                    self.lit(l.theta_offset_rad),
-                    self.lit(l.mass_kg),
-                    self.list(&l.first_moment_kg_m),
-                    rows(&l.inertia_kg_m2),
-                    self.list(&l.axis),
-                    self.list(&l.axis_linear_m),
-                    self.lit(l.armature_kg_m2),
-                    self.lit(l.viscous_nm_s_rad),
-                )
-            })
-            .collect();
-        let _ = writeln!(w, "{}", links.join(",\n"));
+        // One field per line, named in a comment; a 3x3 matrix on three lines.
+        let rows = |m: &[[f64; 3]; 3]| {
+            let r: Vec<String> = m.iter().map(|r| self.list(r)).collect();
+            format!("{{ {} }}", r.join(",\n          "))
+        };
+        let vec3 = |v: &[f64; 3]| format!("{{ {} }}", self.list(v));
+        for (k, l) in c.links.iter().enumerate() {
+            let mut fields = vec![(self.lit(l.theta_offset_rad), "offset")];
+            match &l.transform {
+                LinkTransform::StandardDh {
+                    a_m,
+                    d_m,
+                    cos_alpha,
+                    sin_alpha,
+                }
+                | LinkTransform::ModifiedDh {
+                    a_m,
+                    d_m,
+                    cos_alpha,
+                    sin_alpha,
+                } => fields.extend([
+                    (self.lit(*a_m), "a"),
+                    (self.lit(*d_m), "d"),
+                    (self.lit(*cos_alpha), "ca"),
+                    (self.lit(*sin_alpha), "sa"),
+                ]),
+                LinkTransform::Urdf { rotation, origin_m } => {
+                    fields.extend([(rows(rotation), "r0"), (vec3(origin_m), "p0")])
+                }
+            }
+            fields.extend([
+                (self.lit(l.mass_kg), "m"),
+                (vec3(&l.first_moment_kg_m), "h"),
+                (rows(&l.inertia_kg_m2), "i"),
+                (vec3(&l.axis), "sw"),
+                (vec3(&l.axis_linear_m), "sv"),
+                (self.lit(l.armature_kg_m2), "armature"),
+                (self.lit(l.viscous_nm_s_rad), "fv"),
+            ]);
+            let body: Vec<String> = fields
+                .iter()
+                .map(|(value, name)| format!("        {value}, /* {name} */"))
+                .collect();
+            let _ = writeln!(
+                w,
+                "    {{ /* link {} */\n{}\n    }},",
+                k + 1,
+                body.join("\n")
+            );
+        }
         let _ = writeln!(w, "}};");
         emit(
             w,
@@ -454,10 +464,12 @@ void {p}_feedforward(const {p}_real qd[{up}_JOINTS],
     const {p}_real qd_ddot[{up}_JOINTS],
     {p}_real tau_nm[{up}_JOINTS])
 {
-    {p}_real rot[{up}_JOINTS][9], r[{up}_JOINTS][3]; /* frame i in frame i-1 */
-    {p}_real fn[{up}_JOINTS][3], ff[{up}_JOINTS][3]; /* force on link i: moment (N m), force (N) */
-    {p}_real pw[3] = { 0, 0, 0 }, pv[3] = { 0, 0, 0 }; /* velocity of link i-1 (base: 0) */
-    {p}_real aw[3] = { 0, 0, 0 }, av[3]; /* acceleration of link i-1 (base: -gravity) */
+    /* frame i in frame i-1: axes (row-major) and origin (m) */
+    {p}_real rot[{up}_JOINTS][9], r[{up}_JOINTS][3];
+    /* force on link i about its frame origin, link coordinates: moment (N m), force (N) */
+    {p}_real fn[{up}_JOINTS][3], ff[{up}_JOINTS][3];
+    /* velocity (pw, pv) and acceleration (aw, av) of link i-1; the base's: 0 and -gravity */
+    {p}_real pw[3] = { 0, 0, 0 }, pv[3] = { 0, 0, 0 }, aw[3] = { 0, 0, 0 }, av[3];
     int i, k;
     for (k = 0; k < 3; ++k) {
         av[k] = -{p}_gravity[k];
@@ -561,5 +573,117 @@ int {p}_control_guarded(const {p}_real qd[{up}_JOINTS],
 "#,
             &[("p", p), ("up", up)],
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{c_source, COptions, Feedforward};
+
+    fn puma() -> ScenarioDoc {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures/puma560/scenario.json");
+        sfc_docs::load_scenario(Some(&path)).unwrap().doc
+    }
+
+    fn refused(doc: &ScenarioDoc) -> (String, String) {
+        match Feedforward::from_scenario(doc) {
+            Err(ExportError::BadScenario { field, message }) => (field, message),
+            other => panic!("expected a BadScenario error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_puma_gives_its_links_limits_and_an_n_joint_source() {
+        let doc = puma();
+        let Feedforward::Chain(c) = Feedforward::from_scenario(&doc).unwrap() else {
+            panic!("the PUMA's controller model is a serial_chain");
+        };
+        assert_eq!(c.convention, DhConvention::StandardDh);
+        assert_eq!(c.links.len(), 6);
+        assert_eq!(c.torque_limits, doc.torque_limits_nm);
+        assert_eq!(c.gravity_m_s2, [0.0, 0.0, -9.81]);
+        // Link 2: a = 0.4318 m, mass 17.4 kg, first moment m c.
+        let l = &c.links[1];
+        assert!(matches!(l.transform, LinkTransform::StandardDh { a_m, .. } if a_m == 0.4318));
+        assert_eq!(l.first_moment_kg_m[0], 17.4 * -0.3638);
+        let ctrl: sfc_docs::ControllerDoc = sfc_docs::load_controller(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../../fixtures/puma560/pd-ff.json"),
+        )
+        .unwrap();
+        let files = c_source(
+            &ctrl,
+            &COptions {
+                feedforward: Some(Feedforward::Chain(c)),
+                ..COptions::default()
+            },
+        )
+        .unwrap();
+        assert!(files.header.contains("#define SFC_CONTROLLER_JOINTS 6"));
+        assert!(files.header.contains(
+            "extern const sfc_controller_real sfc_controller_torque_limits[SFC_CONTROLLER_JOINTS];"
+        ));
+        assert!(files.source.contains("/* link 6 */") && !files.source.contains("/* link 7 */"));
+        assert!(files.source.contains("#include <math.h>"));
+        // The paper's two-joint controller does not fit the six-joint model.
+        let paper = sfc_docs::fixtures::paper_sfc();
+        let e = c_source(
+            &paper,
+            &COptions {
+                feedforward: Feedforward::from_scenario(&doc).ok(),
+                ..COptions::default()
+            },
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("--scenario: the scenario's controller model has 6 joints"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn unusable_controller_models_name_the_field() {
+        let mut doc = puma();
+        doc.controller_model.chain.as_mut().unwrap().links[2].mass_kg = -1.0;
+        let (field, message) = refused(&doc);
+        assert_eq!(field, "controller_model.chain.links[2].mass_kg");
+        assert!(message.contains("link 3 (mass_kg)"), "{message}");
+
+        let mut doc = puma();
+        doc.controller_model.chain.as_mut().unwrap().gravity_m_s2[2] = f64::NAN;
+        assert_eq!(refused(&doc).0, "controller_model.chain.gravity_m_s2");
+
+        let mut doc = puma();
+        let links = &mut doc.controller_model.chain.as_mut().unwrap().links;
+        links.extend(links.clone());
+        let (field, message) = refused(&doc);
+        assert_eq!(field, "controller_model.chain.links");
+        assert!(message.contains("1 to 7 links, got 12"), "{message}");
+
+        let mut doc = puma();
+        doc.controller_model.model = "urdf".into();
+        doc.controller_model.chain = None;
+        let (field, message) = refused(&doc);
+        assert_eq!(field, "controller_model.chain");
+        assert!(message.contains("load_scenario"), "{message}");
+
+        let mut doc = puma();
+        doc.controller_model.model = "scara".into();
+        assert_eq!(refused(&doc).0, "controller_model.model");
+
+        let mut doc = puma();
+        doc.torque_limits_nm.pop();
+        let (field, message) = refused(&doc);
+        assert_eq!(
+            (field.as_str(), message.as_str()),
+            ("torque_limits_nm", "needs 6 values, got 5")
+        );
+
+        let mut doc = puma();
+        doc.torque_limits_nm[1] = f64::INFINITY;
+        assert_eq!(refused(&doc).0, "torque_limits_nm[1]");
     }
 }
