@@ -22,6 +22,7 @@ use sim::batch::Simd;
 
 mod lock;
 mod outset;
+mod pareto;
 mod progress;
 mod table;
 
@@ -123,6 +124,13 @@ pub struct Args {
     /// always replaced, as a resumed run does.
     #[arg(long)]
     force: bool,
+    /// Multi-objective tuning: NSGA-II over these comma-separated objectives, terms of the
+    /// tuning document's cost (rms_error, rms_error_ss, rms_torque, torque_increment,
+    /// saturation, peak_torque, gain_cap, total); replaces the document's `objectives`
+    /// section. Writes the non-dominated set into --out/front/, front-<kind>.csv and .svg,
+    /// and the knee point as <kind>-ff.json (docs/tuning.md §8.17).
+    #[arg(long, value_name = "A,B,...")]
+    objectives: Option<String>,
 }
 
 fn kinds(w: Which) -> Vec<ControllerKind> {
@@ -229,6 +237,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .into_iter()
         .map(|k| TuneRun::new(&scenario, &tuning, k, &overrides))
         .collect::<Result<_, _>>()?;
+    let objectives = match &args.objectives {
+        Some(list) => Some(
+            sfc_tuning::ObjectivesSpec::from_list(list)
+                .map_err(|e| anyhow::anyhow!("--objectives {list}: {e}"))?,
+        ),
+        None => tuning.doc.objectives.clone(),
+    };
+    if let Some(spec) = &objectives {
+        return pareto::run(&args, &scenario, &tuning, runs, spec, t0);
+    }
 
     let resume = match &args.resume {
         Some(p) => {

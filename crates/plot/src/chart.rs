@@ -12,6 +12,8 @@ pub enum SeriesKind {
     Line,
     /// A vertical stem from y = 0 to each point, with a dot on top.
     Stems,
+    /// A dot at each point (radius 3.5 px, 5 px from a width of 2.5 up), no line: a scatter.
+    Points,
 }
 
 /// One data series.
@@ -503,6 +505,21 @@ fn render_panel(s: &mut String, p: &Panel, a: &Axes, k: usize, place: &LegendPla
                     let _ = writeln!(s, "<polyline class=\"series\" points=\"{}\" stroke=\"{}\" stroke-width=\"{}\"{dash}/>", d.trim_end(), ser.color, px(ser.width));
                 }
             }
+            SeriesKind::Points => {
+                let r = if ser.width >= 2.5 { "5" } else { "3.5" };
+                for (x, y) in ser.x.iter().zip(&ser.y) {
+                    if !(x.is_finite() && y.is_finite() && (!a.log_y || *y > 0.0)) {
+                        continue;
+                    }
+                    let _ = writeln!(
+                        s,
+                        "<circle cx=\"{}\" cy=\"{}\" r=\"{r}\" fill=\"{}\"/>",
+                        px(a.sx(*x)),
+                        px(a.sy(*y)),
+                        ser.color
+                    );
+                }
+            }
             SeriesKind::Stems => {
                 for (x, y) in ser.x.iter().zip(&ser.y) {
                     let (cx, cy, c0) = (px(a.sx(*x)), px(a.sy(*y)), px(a.sy(0.0)));
@@ -620,6 +637,11 @@ fn ink(p: &Panel, a: &Axes) -> Vec<(f64, f64)> {
             SeriesKind::Stems => {
                 for &(x, y) in &pts {
                     seg((x, a.sy(0.0)), (x, y));
+                }
+            }
+            SeriesKind::Points => {
+                for &p in &pts {
+                    seg(p, p);
                 }
             }
         }

@@ -8,6 +8,7 @@
 //! - [`sfc_figures`]: one joint's SFC: membership functions of both inputs, output
 //!   singletons, and the control surface phi(x1, x2) as a heat map with a colour bar.
 //! - [`convergence_svg`]: a GA history (generation vs best / mean / median cost, log y).
+//! - [`pareto_svg`]: a Pareto front of `tune --objectives` (parallel coordinates, scatter plots).
 //! - [`chart`]: the small line-chart engine underneath (axes, ticks, legends, heat maps).
 
 #![warn(missing_docs)]
@@ -15,6 +16,7 @@
 pub mod chart;
 mod figures;
 pub mod html;
+pub mod pareto;
 pub mod report;
 
 pub use chart::{Figure, HLine, Heat, Panel, Series, SeriesKind};
@@ -22,6 +24,7 @@ pub use figures::{
     convergence_svg, histogram_svg, parse_history_csv, sfc_figures, tracking_figures,
     ConvergencePoint, PlotError, PALETTE,
 };
+pub use pareto::{pareto_svg, MarkedDesign};
 
 #[cfg(test)]
 mod tests;

@@ -132,6 +132,11 @@ pub struct TuningDoc {
     /// Robust tuning over plant variants (docs/rig.md §9.6); absent: the scenario alone.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<crate::robust::RobustSpec>,
+    /// Multi-objective tuning with NSGA-II over named cost terms (docs/tuning.md §8.17);
+    /// absent: the single-objective search of `ga`. `tune --objectives a,b` gives the same
+    /// without it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objectives: Option<crate::objectives::ObjectivesSpec>,
 }
 
 fn default_checkpoint_every() -> u64 {
@@ -249,6 +254,9 @@ impl TuningDoc {
         self.cost.validate(source)?;
         if let Some(r) = &self.robust {
             r.validate(source)?;
+        }
+        if let Some(o) = &self.objectives {
+            o.validate(source, &self.cost)?;
         }
         self.ga.validate().map_err(|e| match e {
             ga::GaError::InvalidSettings { field, message } => {

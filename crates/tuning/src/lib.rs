@@ -10,6 +10,7 @@ pub mod cost;
 pub mod doc;
 pub mod encoding;
 pub mod init;
+pub mod objectives;
 pub mod robust;
 pub mod rules;
 pub mod session;
@@ -33,6 +34,10 @@ pub use cost::{CostBreakdown, CostSpec, GainCap};
 pub use doc::{tuning_schema, LoadedTuning, TuningDoc, DEFAULT_TUNING_NAME, TUNING_FORMAT};
 pub use encoding::{
     ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
+};
+pub use objectives::{
+    Objective, ObjectivesSpec, ParetoCheckpoint, ParetoResult, ParetoRun, ParetoRunState,
+    PARETO_CHECKPOINT_FORMAT,
 };
 pub use robust::{Aggregate, RobustSpec};
 pub use session::{

@@ -1,5 +1,6 @@
 //! The output set of one `sfc-tune tune`: every file the invocation writes into `--out`
-//! (controller definitions, history CSVs and SVGs), staged in a fresh temporary directory
+//! (controller definitions, history CSVs and SVGs, the `front/` directory of a
+//! multi-objective run), staged in a fresh temporary directory
 //! and then put in place together, so that a failure (a full device mid-way) leaves either
 //! the previous complete set or the new complete set, and the error says which.
 //!
@@ -94,6 +95,61 @@ impl OutputSet {
         })
     }
 
+    /// Stages the file `name` inside the directory `dir` of the set (`dir` is replaced as a
+    /// whole at the commit, like a file; [`OutputSet::keep_from_previous`] carries files of
+    /// the previous directory over).
+    pub(super) fn stage_in(&mut self, dir: &str, name: &str, bytes: &[u8]) -> Result<()> {
+        self.add_dir(dir)?;
+        let path = self.staging.path().join(dir).join(name);
+        let written = std::fs::File::create_new(&path).and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        });
+        written.map_err(|e| {
+            anyhow!(
+                "cannot write {}: {e}; {}",
+                self.out.join(dir).join(name).display(),
+                self.previous()
+            )
+        })
+    }
+
+    fn add_dir(&mut self, dir: &str) -> Result<()> {
+        if self.names.iter().any(|n| n == dir) {
+            return Ok(());
+        }
+        let path = self.staging.path().join(dir);
+        self.names.push(dir.to_string());
+        std::fs::create_dir(&path).map_err(|e| {
+            anyhow!(
+                "cannot write {}: {e}; {}",
+                self.out.join(dir).display(),
+                self.previous()
+            )
+        })
+    }
+
+    /// Copies the regular files of the existing `OUT/dir` for which `keep(name)` holds into
+    /// the staged `dir` (which then replaces it), e.g. the other controller kind's members.
+    pub(super) fn keep_from_previous(
+        &mut self,
+        dir: &str,
+        keep: impl Fn(&str) -> bool,
+    ) -> Result<()> {
+        let Ok(entries) = std::fs::read_dir(self.out.join(dir)) else {
+            return Ok(());
+        };
+        self.add_dir(dir)?;
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().to_string();
+            if keep(&name) && e.file_type().is_ok_and(|t| t.is_file()) {
+                let bytes = std::fs::read(e.path())?;
+                self.stage_in(dir, &name, &bytes)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Puts every staged file in place (see the module documentation).
     pub(super) fn commit(self) -> Result<()> {
         let aside = self.staging.path().join(".previous");
@@ -111,8 +167,9 @@ impl OutputSet {
             let target = self.out.join(name);
             let staged = self.staging.path().join(name);
             match std::fs::metadata(&target) {
-                // A FIFO or a device: written in place, never renamed over.
-                Ok(m) if !m.is_file() => {
+                // A FIFO or a device: written in place, never renamed over (a directory of
+                // the set is moved aside and replaced like a file).
+                Ok(m) if !m.is_file() && !m.is_dir() => {
                     let bytes = std::fs::read(&staged)?;
                     if let Err(e) = ga::checkpoint::write_file(
                         &target,

@@ -1,0 +1,732 @@
+//! Multi-objective tuning (docs/tuning.md §8.17): the `objectives` section of a tuning
+//! document, the named objectives taken from the cost terms ([`CostBreakdown`]), and the
+//! NSGA-II run of `tune --objectives` ([`ParetoRun`]): the search, its checkpoint, and the
+//! non-dominated set as controller documents with their objective values, a CSV, an SVG and
+//! the knee point.
+//!
+//! Every objective is one term of the tuning document's cost J (§8.8) with the document's
+//! weights, summed over joints, so it is dimensionless like J; `total` is J itself. A run
+//! whose simulation fails (or whose genome gives no controller) scores `diverged_cost` in
+//! every objective, so it is dominated by every completed run.
+
+use std::fmt::Write as _;
+
+use ga::pareto::{knee_point, non_dominated_sort};
+use ga::{Nsga2Settings, Nsga2State, Nsga2Step};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use sfc_docs::{ControllerDoc, LoadedScenario};
+
+use crate::cost::{CostBreakdown, CostSpec};
+use crate::{score_on, verify, ControllerKind, TuneError, TuneRun};
+
+/// One objective: a term of the cost J (docs/tuning.md §8.8), with the document's weights.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// sum_i a_i rms_e_i: RMS tracking error over the whole run (a_i per deg).
+    RmsError,
+    /// sum_i b_i rms_e_ss_i: steady-state RMS tracking error (b_i per deg).
+    RmsErrorSs,
+    /// sum_i c_i rms_tau_i / L_i: RMS applied torque relative to the limit.
+    RmsTorque,
+    /// sum_i d_i rms_dtau_i / L_i: RMS torque increment between controller samples relative
+    /// to the limit (a scenario with a rig, and `cost.torque_increment_weight`).
+    TorqueIncrement,
+    /// sum_i s_i sat_i: the saturated fraction of the samples.
+    Saturation,
+    /// sum_i p_i max(0, max|tau_i| / L_i - rho): the peak torque above rho L_i.
+    PeakTorque,
+    /// The gain-cap penalty (`cost.gain_cap`).
+    GainCap,
+    /// J itself.
+    Total,
+}
+
+/// Every objective, in the order of [`Objective::name`]'s documentation.
+pub const OBJECTIVES: [Objective; 8] = [
+    Objective::RmsError,
+    Objective::RmsErrorSs,
+    Objective::RmsTorque,
+    Objective::TorqueIncrement,
+    Objective::Saturation,
+    Objective::PeakTorque,
+    Objective::GainCap,
+    Objective::Total,
+];
+
+impl Objective {
+    /// The name used in documents, on the command line and in the CSV header.
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::RmsError => "rms_error",
+            Objective::RmsErrorSs => "rms_error_ss",
+            Objective::RmsTorque => "rms_torque",
+            Objective::TorqueIncrement => "torque_increment",
+            Objective::Saturation => "saturation",
+            Objective::PeakTorque => "peak_torque",
+            Objective::GainCap => "gain_cap",
+            Objective::Total => "total",
+        }
+    }
+
+    /// The objective named `name`, if any.
+    pub fn parse(name: &str) -> Option<Objective> {
+        OBJECTIVES.into_iter().find(|o| o.name() == name)
+    }
+
+    /// Its value for the cost terms `b` under `cost` (dimensionless): the term, or
+    /// `diverged_cost` for a failed simulation.
+    pub fn of(self, b: &CostBreakdown, cost: &CostSpec) -> f64 {
+        if b.diverged {
+            return cost.diverged_cost;
+        }
+        match self {
+            Objective::RmsError => b.rms_error,
+            Objective::RmsErrorSs => b.rms_error_ss,
+            Objective::RmsTorque => b.rms_torque,
+            Objective::TorqueIncrement => b.torque_increment,
+            Objective::Saturation => b.saturation,
+            Objective::PeakTorque => b.peak_torque,
+            Objective::GainCap => b.gain_cap,
+            Objective::Total => b.total,
+        }
+    }
+
+    /// Why `cost` makes this objective identically 0, if it does (all its weights 0, or no
+    /// gain cap).
+    fn off_in(self, cost: &CostSpec) -> Option<&'static str> {
+        let zero = |w: &[f64]| w.iter().all(|&x| x == 0.0);
+        match self {
+            Objective::RmsError if zero(&cost.rms_error_weight) => {
+                Some("cost.rms_error_weight is 0 on every joint")
+            }
+            Objective::RmsErrorSs if zero(&cost.rms_error_ss_weight) => {
+                Some("cost.rms_error_ss_weight is 0 on every joint")
+            }
+            Objective::RmsTorque if zero(&cost.rms_torque_weight) => {
+                Some("cost.rms_torque_weight is 0 on every joint")
+            }
+            Objective::TorqueIncrement if zero(&cost.torque_increment_weight) => Some(
+                "cost.torque_increment_weight is absent or 0 on every joint (and only a scenario with a rig has torque increments)",
+            ),
+            Objective::Saturation if zero(&cost.saturation_weight) => {
+                Some("cost.saturation_weight is 0 on every joint")
+            }
+            Objective::PeakTorque if zero(&cost.peak_torque_weight) => {
+                Some("cost.peak_torque_weight is 0 on every joint")
+            }
+            Objective::GainCap if cost.gain_cap.is_none() => Some("the cost has no gain_cap"),
+            _ => None,
+        }
+    }
+}
+
+/// The `objectives` section of a tuning document: a multi-objective search with NSGA-II
+/// over named cost terms instead of the single-objective search of `ga` (docs/tuning.md
+/// §8.17). The operators, crossover probability, bound handling and seed are the `ga`
+/// section's; the budget is each kind's `termination` (`max_generations`, and
+/// `max_evaluations` when given).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectivesSpec {
+    /// The objectives to minimise, 2 to 4 distinct names of [`Objective`].
+    pub names: Vec<Objective>,
+    /// NSGA-II's population N (even, >= 4); default: `ga.population`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population: Option<usize>,
+}
+
+impl ObjectivesSpec {
+    /// Checks the names (2 to 4, distinct, not identically 0 under `cost`) and the
+    /// population; errors name the field (prefixed `objectives.`).
+    pub fn validate(&self, source: &str, cost: &CostSpec) -> Result<(), TuneError> {
+        let e = |field: &str, message: String| TuneError::Tuning {
+            source_name: source.to_string(),
+            field: format!("objectives.{field}"),
+            message,
+        };
+        if !(2..=4).contains(&self.names.len()) {
+            return Err(e(
+                "names",
+                format!(
+                    "needs 2 to 4 objectives (of {}), got {}",
+                    OBJECTIVES.map(|o| o.name()).join(", "),
+                    self.names.len()
+                ),
+            ));
+        }
+        for (i, o) in self.names.iter().enumerate() {
+            if self.names[..i].contains(o) {
+                return Err(e(
+                    &format!("names[{i}]"),
+                    format!("\"{}\" is given twice", o.name()),
+                ));
+            }
+            if let Some(why) = o.off_in(cost) {
+                return Err(e(
+                    &format!("names[{i}]"),
+                    format!(
+                        "\"{}\" is 0 for every design: {why}; give it weights or choose another objective",
+                        o.name()
+                    ),
+                ));
+            }
+        }
+        if let Some(p) = self.population {
+            if p < 4 || p % 2 == 1 || p > ga::MAX_POPULATION {
+                return Err(e(
+                    "population",
+                    format!(
+                        "must be even and in 4..={} (ga::MAX_POPULATION), got {p}",
+                        ga::MAX_POPULATION
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses `a,b,c` (the `--objectives` flag) into a section with the default population.
+    pub fn from_list(list: &str) -> Result<ObjectivesSpec, String> {
+        let names = list
+            .split(',')
+            .map(|s| {
+                let s = s.trim();
+                Objective::parse(s).ok_or_else(|| {
+                    format!(
+                        "unknown objective \"{s}\"; the objectives are {}",
+                        OBJECTIVES.map(|o| o.name()).join(", ")
+                    )
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(ObjectivesSpec {
+            names,
+            population: None,
+        })
+    }
+}
+
+/// The checkpoint file format of multi-objective runs.
+pub const PARETO_CHECKPOINT_FORMAT: &str = "sfc-tune/pareto-checkpoint@1";
+
+/// A multi-objective checkpoint file: per controller kind, the setup digest and the
+/// NSGA-II state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoCheckpoint {
+    /// Always [`PARETO_CHECKPOINT_FORMAT`].
+    pub format: String,
+    /// `"sfc"` / `"pd"` to their run.
+    pub runs: std::collections::BTreeMap<String, ParetoRunState>,
+}
+
+/// One checkpointed multi-objective run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoRunState {
+    /// The run's setup digest ([`ParetoRun::digest`]).
+    pub digest: String,
+    /// The NSGA-II state after the last completed generation.
+    pub state: Nsga2State,
+}
+
+/// One member of the non-dominated set written by `tune --objectives`.
+#[derive(Clone, Debug)]
+pub struct FrontMember {
+    /// Its controller definition, with provenance (objective values, member number, knee).
+    pub doc: ControllerDoc,
+    /// Its objective values, in the order of the run's objectives.
+    pub objectives: Vec<f64>,
+    /// Its cost J and terms on the scenario.
+    pub cost: CostBreakdown,
+}
+
+/// The result of a multi-objective run.
+#[derive(Clone, Debug)]
+pub struct ParetoResult {
+    /// Controller kind.
+    pub kind: ControllerKind,
+    /// The objectives.
+    pub names: Vec<Objective>,
+    /// The distinct non-dominated members, sorted by the objectives (lexicographically).
+    pub members: Vec<FrontMember>,
+    /// Index into `members` of the knee point ([`ga::pareto::knee_point`]).
+    pub knee: usize,
+    /// The final NSGA-II state.
+    pub state: Nsga2State,
+}
+
+/// A multi-objective tuning run: a [`TuneRun`] (encoding, cost, scenario) searched by
+/// NSGA-II over the objectives of an [`ObjectivesSpec`].
+#[derive(Clone, Debug)]
+pub struct ParetoRun {
+    run: TuneRun,
+    names: Vec<Objective>,
+    settings: Nsga2Settings,
+    generations: u64,
+    digest: String,
+}
+
+impl ParetoRun {
+    /// The multi-objective run of `spec` on the single-objective setup `run` (no joint focus,
+    /// no robust section, no `--initial`); NSGA-II takes `ga`'s operators and seed, the
+    /// population of `spec` (else `ga.population`), and `generations` generations.
+    pub fn new(
+        run: TuneRun,
+        spec: &ObjectivesSpec,
+        generations: u64,
+        source: &str,
+    ) -> Result<ParetoRun, TuneError> {
+        spec.validate(source, run.cost())?;
+        let bad = |field: &str, message: &str| TuneError::Tuning {
+            source_name: source.to_string(),
+            field: field.to_string(),
+            message: message.to_string(),
+        };
+        if run.joint().is_some() {
+            return Err(bad(
+                "objectives",
+                "a multi-objective run tunes the whole arm: not with --joint",
+            ));
+        }
+        if run.robust().is_some() {
+            return Err(bad(
+                "objectives",
+                "a multi-objective run with a robust section is not supported yet: remove one of them",
+            ));
+        }
+        if run.initial.is_some() {
+            return Err(bad(
+                "objectives",
+                "a multi-objective run is not seeded: not with --initial",
+            ));
+        }
+        let ga = run.settings();
+        let settings = Nsga2Settings {
+            population: spec.population.unwrap_or(ga.population),
+            crossover_probability: ga.crossover_probability,
+            crossover: ga.crossover.clone(),
+            mutation: ga.mutation.clone(),
+            bound_handling: ga.bound_handling,
+            seed: ga.seed,
+        };
+        // The step validates the population (with ga.population as the default) and operators.
+        Nsga2Step::new(
+            run.encoding().bounds().clone(),
+            settings.clone(),
+            spec.names.len(),
+        )
+        .map_err(|e| match e {
+            ga::GaError::InvalidSettings { field, message } => TuneError::Tuning {
+                source_name: source.to_string(),
+                field: if field == "population" && spec.population.is_none() {
+                    "ga.population".into()
+                } else {
+                    format!("objectives.{field}")
+                },
+                message: format!("{message} (NSGA-II)"),
+            },
+            other => TuneError::Ga(other),
+        })?;
+        if generations > ga::MAX_GENERATIONS {
+            return Err(bad(
+                "termination.max_generations",
+                &format!(
+                    "must be at most {} (ga::MAX_GENERATIONS)",
+                    ga::MAX_GENERATIONS
+                ),
+            ));
+        }
+        let digest = ga::checkpoint::sha256_hex(
+            format!(
+                "sfc-tune/pareto-run@1\nrun={}\nobjectives={}\nnsga2={}\n",
+                run.digest(),
+                spec.names
+                    .iter()
+                    .map(|o| o.name())
+                    .collect::<Vec<_>>()
+                    .join(","),
+                serde_json::to_string(&settings).unwrap_or_default()
+            )
+            .as_bytes(),
+        );
+        Ok(ParetoRun {
+            run,
+            names: spec.names.clone(),
+            settings,
+            generations,
+            digest,
+        })
+    }
+
+    /// The number of NSGA-II generations for a kind's `termination` with population `n`:
+    /// `max_generations`, lowered so that n (1 + generations) <= `max_evaluations` when that
+    /// is given.
+    pub fn generations_for(termination: &ga::Termination, n: usize) -> u64 {
+        let mut g = termination.max_generations;
+        if let Some(m) = termination.max_evaluations {
+            let n = n.max(1) as u64;
+            g = g.min(m.saturating_sub(n) / n);
+        }
+        g
+    }
+
+    /// The single-objective setup underneath.
+    pub fn run(&self) -> &TuneRun {
+        &self.run
+    }
+
+    /// The objectives.
+    pub fn names(&self) -> &[Objective] {
+        &self.names
+    }
+
+    /// NSGA-II's settings.
+    pub fn settings(&self) -> &Nsga2Settings {
+        &self.settings
+    }
+
+    /// Generations to run.
+    pub fn generations(&self) -> u64 {
+        self.generations
+    }
+
+    /// The setup digest: the single-objective run's, the objectives and NSGA-II's settings
+    /// (not the budget, so a finished run can be resumed with more generations).
+    pub fn digest(&self) -> &str {
+        &self.digest
+    }
+
+    /// The objective rows of `genomes` on `scenario`, evaluated on the current rayon pool in
+    /// index order (the result does not depend on its thread count): one simulation per
+    /// genome, the cost terms as `score` computes them (bitwise those of
+    /// `sfc-tune evaluate --metrics`).
+    pub fn objective_rows(&self, scenario: &LoadedScenario, genomes: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let cost = self.run.cost();
+        genomes
+            .par_iter()
+            .map(|g| {
+                let b = self.breakdown(scenario, g);
+                self.names.iter().map(|o| o.of(&b, cost)).collect()
+            })
+            .collect()
+    }
+
+    /// The cost terms of `genome` on `scenario`.
+    fn breakdown(&self, scenario: &LoadedScenario, genome: &[f64]) -> CostBreakdown {
+        let doc = ControllerDoc {
+            name: None,
+            description: None,
+            body: self.run.body(genome),
+            provenance: None,
+        };
+        let cost = self.run.cost();
+        sfc_docs::with_plan!(&scenario.plan, |p| score_on(p, cost, &doc))
+            .map_or_else(|_| cost.diverged(), |s| s.cost)
+    }
+
+    /// Checks a checkpointed state against this run: population size, genes within the
+    /// bounds, one row of objectives per member, counters.
+    pub fn check_state(&self, s: &Nsga2State) -> Result<(), (String, String)> {
+        let n = self.settings.population;
+        let m = self.names.len();
+        let bounds = self.run.encoding().bounds();
+        if s.population.len() != n {
+            return Err((
+                "population".into(),
+                format!(
+                    "has {} members, the run's population is {n}",
+                    s.population.len()
+                ),
+            ));
+        }
+        if let Some(i) = s.population.iter().position(|g| !bounds.contains(g)) {
+            return Err((
+                format!("population[{i}]"),
+                "is not a genome within the run's bounds".into(),
+            ));
+        }
+        for (field, len) in [
+            ("objectives", s.objectives.len()),
+            ("rank", s.rank.len()),
+            ("crowding", s.crowding.len()),
+        ] {
+            if len != n {
+                return Err((field.into(), format!("has {len} entries, expected {n}")));
+            }
+        }
+        if let Some(i) = s.objectives.iter().position(|r| r.len() != m) {
+            return Err((
+                format!("objectives[{i}]"),
+                format!("must hold {m} values, one per objective"),
+            ));
+        }
+        if s.evaluations != (s.generation + 1) * n as u64 {
+            return Err((
+                "evaluations".into(),
+                format!(
+                    "must be population x (generation + 1) = {}, got {}",
+                    (s.generation + 1) * n as u64,
+                    s.evaluations
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Runs NSGA-II (continuing `resume` if given) on `pool` (else the current rayon pool);
+    /// `checkpoint(state)` is called every `every` generations and after the last. The result
+    /// does not depend on the pool's thread count. Every member of the front is checked as
+    /// `sfc-tune check` checks it ([`TuneError::Unverified`] names the member if one fails).
+    pub fn execute(
+        &self,
+        scenario: &LoadedScenario,
+        pool: Option<&rayon::ThreadPool>,
+        resume: Option<Nsga2State>,
+        every: u64,
+        mut checkpoint: impl FnMut(&Nsga2State) -> Result<(), TuneError>,
+        mut progress: impl FnMut(&Nsga2State),
+    ) -> Result<ParetoResult, TuneError> {
+        let eval = |genomes: &[Vec<f64>]| match pool {
+            Some(p) => p.install(|| self.objective_rows(scenario, genomes)),
+            None => self.objective_rows(scenario, genomes),
+        };
+        let mut step = Nsga2Step::new(
+            self.run.encoding().bounds().clone(),
+            self.settings.clone(),
+            self.names.len(),
+        )?;
+        let mut state = match resume {
+            Some(s) => s,
+            None => {
+                let rows = eval(step.ask_initial());
+                step.tell_initial(&rows)?
+            }
+        };
+        progress(&state);
+        let mut saved = None;
+        while state.generation < self.generations {
+            let rows = eval(step.ask(&state)?);
+            step.tell(&mut state, &rows)?;
+            progress(&state);
+            if state.generation % every.max(1) == 0 {
+                checkpoint(&state)?;
+                saved = Some(state.generation);
+            }
+        }
+        if saved != Some(state.generation) {
+            checkpoint(&state)?;
+        }
+        self.finish(scenario, state)
+    }
+
+    /// The front of `state` as controller documents, sorted, with the knee.
+    fn finish(
+        &self,
+        scenario: &LoadedScenario,
+        state: Nsga2State,
+    ) -> Result<ParetoResult, TuneError> {
+        // The distinct rank-0 objective rows (the lowest index of each), sorted by the
+        // objectives, then by index.
+        let mut idx: Vec<usize> = Vec::new();
+        let fronts = non_dominated_sort(&state.objectives);
+        for &i in fronts.first().map_or(&[][..], |f| &f[..]) {
+            if !idx
+                .iter()
+                .any(|&k| state.objectives[k] == state.objectives[i])
+            {
+                idx.push(i);
+            }
+        }
+        idx.sort_by(|&a, &b| {
+            let (oa, ob) = (&state.objectives[a], &state.objectives[b]);
+            oa.iter()
+                .zip(ob)
+                .map(|(x, y)| x.total_cmp(y))
+                .find(|o| o.is_ne())
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then(a.cmp(&b))
+        });
+        let rows: Vec<Vec<f64>> = idx.iter().map(|&i| state.objectives[i].clone()).collect();
+        let knee = knee_point(&rows).unwrap_or(0);
+        let kind_label = match self.run.kind() {
+            ControllerKind::Sfc => "SFC+ff",
+            ControllerKind::Pd => "PD+ff",
+        };
+        let total = idx.len();
+        let mut members = Vec::with_capacity(total);
+        for (k, &i) in idx.iter().enumerate() {
+            let genome = &state.population[i];
+            let mut doc = ControllerDoc {
+                name: Some(format!(
+                    "{kind_label} Pareto member {k:03} of {total} (seed {}, NSGA-II over {}){}",
+                    self.settings.seed,
+                    self.names
+                        .iter()
+                        .map(|o| o.name())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    if k == knee { ", the knee" } else { "" }
+                )),
+                description: None,
+                body: self.run.body(genome),
+                provenance: None,
+            };
+            verify(&doc).map_err(|e| match e {
+                TuneError::Unverified { joint, message } => TuneError::Unverified {
+                    joint,
+                    message: format!("Pareto member {k:03}: {message}"),
+                },
+                other => other,
+            })?;
+            let score = crate::score_doc(scenario, self.run.cost(), &doc).unwrap_or_else(|_| {
+                crate::Score {
+                    cost: self.run.cost().diverged(),
+                    metrics: None,
+                    error: None,
+                }
+            });
+            let gains = crate::doc_gains(&doc);
+            doc.provenance =
+                Some(self.provenance(&state, k, total, k == knee, &rows[k], &score, gains));
+            members.push(FrontMember {
+                doc,
+                objectives: rows[k].clone(),
+                cost: score.cost,
+            });
+        }
+        Ok(ParetoResult {
+            kind: self.run.kind(),
+            names: self.names.clone(),
+            members,
+            knee,
+            state,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn provenance(
+        &self,
+        state: &Nsga2State,
+        member: usize,
+        total: usize,
+        knee: bool,
+        values: &[f64],
+        score: &crate::Score,
+        gains: Option<(Vec<f64>, Vec<f64>)>,
+    ) -> Value {
+        let r = &self.run;
+        let objectives: serde_json::Map<String, Value> = self
+            .names
+            .iter()
+            .zip(values)
+            .map(|(o, v)| (o.name().to_string(), json!(v)))
+            .collect();
+        json!({
+            "tool": "sfc-tune",
+            "version": env!("CARGO_PKG_VERSION"),
+            "command": "tune",
+            "controller": r.kind().name(),
+            "seed": self.settings.seed,
+            "algorithm": { "name": "nsga2", "settings": self.settings },
+            "generations": state.generation,
+            "evaluations": state.evaluations,
+            "scenario": { "source": r.scenario_source, "digest": r.scenario_digest },
+            "tuning": { "source": r.tuning_source, "digest": r.tuning_digest },
+            "run_digest": self.digest,
+            "pareto": {
+                "objectives": objectives,
+                "member": member,
+                "front_size": total,
+                "knee": knee,
+            },
+            "cost": score.cost.total,
+            "cost_terms": score.cost,
+            "metrics": score.metrics.clone().unwrap_or_default(),
+            "gains": gains.map(|(kp, kv)| json!({
+                "kind": match r.kind() {
+                    ControllerKind::Sfc => "local gains of the SFCs at the origin",
+                    ControllerKind::Pd => "PD gains",
+                },
+                "kp_nm_rad": kp,
+                "kv_nm_s_rad": kv,
+            })),
+        })
+    }
+}
+
+impl ParetoResult {
+    /// The file of member `k` inside the output directory, `front/<stem>-NNN.json`.
+    pub fn member_file(&self, k: usize) -> String {
+        format!("front/{}-{k:03}.json", stem(self.kind))
+    }
+
+    /// The front as CSV: `member,file,<objectives...>,cost,knee` (values in shortest
+    /// round-trip form, so the bytes are deterministic).
+    pub fn csv(&self) -> String {
+        let mut s = String::from("member,file,");
+        for o in &self.names {
+            let _ = write!(s, "{},", o.name());
+        }
+        s.push_str("cost,knee\n");
+        for (k, m) in self.members.iter().enumerate() {
+            let _ = write!(s, "{k},{},", self.member_file(k));
+            for v in &m.objectives {
+                let _ = write!(s, "{v},");
+            }
+            let _ = writeln!(s, "{},{}", m.cost.total, u8::from(k == self.knee));
+        }
+        s
+    }
+}
+
+/// The file stem of a kind's controller documents.
+pub fn stem(kind: ControllerKind) -> &'static str {
+    match kind {
+        ControllerKind::Sfc => "sfc-ff",
+        ControllerKind::Pd => "pd-ff",
+    }
+}
+
+/// Reads a front CSV written by `tune --objectives` ([`ParetoResult::csv`]): the objective
+/// names and, per member, its file and objective values.
+#[allow(clippy::type_complexity)]
+pub fn parse_front_csv(text: &str) -> Result<(Vec<Objective>, Vec<(String, Vec<f64>)>), String> {
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().ok_or("empty file")?.split(',').collect();
+    if head.len() < 5
+        || head[0] != "member"
+        || head[1] != "file"
+        || head[head.len() - 2..] != ["cost", "knee"]
+    {
+        return Err("line 1: expected the header member,file,<objectives...>,cost,knee".into());
+    }
+    let names = head[2..head.len() - 2]
+        .iter()
+        .map(|n| Objective::parse(n).ok_or(format!("line 1: unknown objective \"{n}\"")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut rows = Vec::new();
+    for (i, l) in lines.enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        if f.len() != head.len() {
+            return Err(format!(
+                "line {}: {} fields, the header has {}",
+                i + 2,
+                f.len(),
+                head.len()
+            ));
+        }
+        let v = f[2..2 + names.len()]
+            .iter()
+            .map(|x| {
+                x.parse::<f64>()
+                    .map_err(|_| format!("line {}: \"{x}\" is not a number", i + 2))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        rows.push((f[1].to_string(), v));
+    }
+    Ok((names, rows))
+}

@@ -1,0 +1,405 @@
+//! `sfc-tune tune --objectives` through the binary (docs/tuning.md §8.17): the files it writes
+//! (front members, CSV, SVG, knee), every member non-dominated and its objective values
+//! recomputed here from `simulate --json`, the knee recomputed from its definition, the same
+//! bytes on 1 and 2 threads and after a resume, `check` passing on every SFC member, and the
+//! `objectives` section's validation naming its fields.
+
+use std::path::{Path, PathBuf};
+
+mod support;
+use support::{read_json, root, run_bin, write_json};
+
+/// A PD run with two objectives: population 12, `generations` generations.
+fn pd_run(out: &Path, generations: u64, extra: &[&str]) -> support::Out {
+    let g = generations.to_string();
+    let out_s = out.to_str().unwrap();
+    let mut args = vec![
+        "tune",
+        "--quiet",
+        "--controller",
+        "pd",
+        "--objectives",
+        "rms_error,rms_torque",
+        "--population",
+        "12",
+        "--generations",
+        &g,
+        "--out",
+        out_s,
+    ];
+    args.extend_from_slice(extra);
+    run_bin(&args, None)
+}
+
+fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut v: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            let name = e.file_name().to_string_lossy().to_string();
+            if name.starts_with('.') {
+                continue;
+            }
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                v.push((
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// (file, objective values, knee flag) per CSV row.
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<(String, Vec<f64>, bool)>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let m = head.len() - 4;
+    let rows = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[1].to_string(),
+                f[2..2 + m].iter().map(|x| x.parse().unwrap()).collect(),
+                f[head.len() - 1] == "1",
+            )
+        })
+        .collect();
+    (head, rows)
+}
+
+fn dominates(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x <= y) && a.iter().zip(b).any(|(x, y)| x < y)
+}
+
+#[test]
+fn pd_front_files_values_and_knee() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = pd_run(&out, 6, &["--threads", "1"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(o.stdout.contains("PD+ff Pareto front:"), "{}", o.stdout);
+    for f in ["front-pd.csv", "front-pd.svg", "pd-ff.json"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let (head, rows) = csv_rows(&out.join("front-pd.csv"));
+    assert_eq!(
+        head,
+        ["member", "file", "rms_error", "rms_torque", "cost", "knee"]
+    );
+    assert!(rows.len() >= 2, "a front of {} members", rows.len());
+    // One member file per row, and nothing else in front/.
+    let members: Vec<_> = std::fs::read_dir(out.join("front"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(members.len(), rows.len());
+    // No member dominates another (the definition), and the values are distinct.
+    for (i, a) in rows.iter().enumerate() {
+        for (j, b) in rows.iter().enumerate() {
+            if i != j {
+                assert!(!dominates(&a.1, &b.1), "member {i} dominates member {j}");
+                assert_ne!(a.1, b.1);
+            }
+        }
+    }
+    // Each member's objectives recomputed from simulate --json: the default weights are 1 on
+    // the RMS error (deg) and 1 on RMS torque / limit, limits 150 and 15 N m (the paper's).
+    let limits = [150.0, 15.0];
+    for (file, values, _) in rows.iter().step_by(3) {
+        let path = out.join(file);
+        let doc = read_json(&path);
+        let prov = &doc["provenance"]["pareto"]["objectives"];
+        assert_eq!(prov["rms_error"].as_f64().unwrap(), values[0]);
+        assert_eq!(prov["rms_torque"].as_f64().unwrap(), values[1]);
+        let s = run_bin(
+            &[
+                "simulate",
+                "--controller",
+                path.to_str().unwrap(),
+                "--json",
+                "-",
+            ],
+            None,
+        );
+        assert_eq!(s.code, 0, "{}", s.stderr);
+        let m: serde_json::Value = serde_json::from_str(&s.stdout).unwrap();
+        let joints = m["joints"].as_array().unwrap();
+        let e: f64 = joints
+            .iter()
+            .map(|j| j["rms_error_deg"].as_f64().unwrap())
+            .sum();
+        let t: f64 = joints
+            .iter()
+            .zip(limits)
+            .map(|(j, l)| j["rms_torque"].as_f64().unwrap() / l)
+            .sum();
+        assert!(
+            (e - values[0]).abs() <= 1e-9 * e.abs(),
+            "{file}: {e} vs {}",
+            values[0]
+        );
+        assert!(
+            (t - values[1]).abs() <= 1e-9 * t.abs(),
+            "{file}: {t} vs {}",
+            values[1]
+        );
+    }
+    // The knee, from its definition for two objectives: normalise by the front's min and max;
+    // the member farthest below the line through the two extremes, i.e. with the largest
+    // 1 - (f1' + f2') once the extremes sit at (0, 1) and (1, 0).
+    let lo: Vec<f64> = (0..2)
+        .map(|j| rows.iter().map(|r| r.1[j]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let hi: Vec<f64> = (0..2)
+        .map(|j| {
+            rows.iter()
+                .map(|r| r.1[j])
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    let score = |v: &[f64]| {
+        1.0 - (0..2)
+            .map(|j| (v[j] - lo[j]) / (hi[j] - lo[j]))
+            .sum::<f64>()
+    };
+    let best = rows
+        .iter()
+        .enumerate()
+        .fold(None::<(usize, f64)>, |acc, (i, r)| match acc {
+            Some((_, s)) if s >= score(&r.1) => acc,
+            _ => Some((i, score(&r.1))),
+        })
+        .unwrap()
+        .0;
+    let flagged: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].2).collect();
+    assert_eq!(flagged, [best]);
+    let knee = std::fs::read(out.join("pd-ff.json")).unwrap();
+    assert_eq!(knee, std::fs::read(out.join(&rows[best].0)).unwrap());
+    assert_eq!(
+        read_json(&out.join("pd-ff.json"))["provenance"]["pareto"]["knee"],
+        true
+    );
+    let svg = std::fs::read_to_string(out.join("front-pd.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("rms_torque against rms_error"));
+}
+
+#[test]
+fn same_bytes_on_any_thread_count_and_after_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    let c = dir.path().join("c");
+    assert_eq!(pd_run(&a, 6, &["--threads", "1"]).code, 0);
+    assert_eq!(pd_run(&b, 6, &["--threads", "2"]).code, 0);
+    let fa = files(&a);
+    assert!(fa.len() >= 5);
+    assert_eq!(fa, files(&b), "--threads 1 and 2 differ");
+    // 3 generations with a checkpoint, then resumed to 6: the same files.
+    let ck = dir.path().join("ck.json");
+    let ck_s = ck.to_str().unwrap();
+    let o = pd_run(&c, 3, &["--checkpoint", ck_s, "--checkpoint-every", "2"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let saved = read_json(&ck);
+    assert_eq!(saved["format"], "sfc-tune/pareto-checkpoint@1");
+    assert_eq!(saved["runs"]["pd"]["state"]["generation"], 3);
+    let o = pd_run(&c, 6, &["--resume", ck_s, "--threads", "2"]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert_eq!(fa, files(&c), "resumed run differs");
+    // A checkpoint of another setup (another seed) is refused, naming it.
+    let o = pd_run(&dir.path().join("d"), 6, &["--resume", ck_s, "--seed", "2"]);
+    assert_eq!(o.code, 2, "{}", o.stderr);
+    assert!(
+        o.stderr.contains("runs.pd") && o.stderr.contains("another setup"),
+        "{}",
+        o.stderr
+    );
+    // A single-objective checkpoint cannot continue a multi-objective run.
+    let single = dir.path().join("single.json");
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--generations",
+            "1",
+            "--out",
+            dir.path().join("e").to_str().unwrap(),
+            "--checkpoint",
+            single.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = pd_run(
+        &dir.path().join("f"),
+        6,
+        &["--resume", single.to_str().unwrap()],
+    );
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("pareto-checkpoint@1"), "{}", o.stderr);
+}
+
+#[test]
+fn sfc_members_pass_check_and_both_kinds_share_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let out_s = out.to_str().unwrap();
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "both",
+            "--objectives",
+            "rms_error,rms_torque,saturation",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+            "--out",
+            out_s,
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (head, rows) = csv_rows(&out.join("front-sfc.csv"));
+    assert_eq!(&head[2..5], ["rms_error", "rms_torque", "saturation"]);
+    for (file, _, _) in &rows {
+        assert!(file.starts_with("front/sfc-ff-"), "{file}");
+        let c = run_bin(
+            &["check", "--controller", out.join(file).to_str().unwrap()],
+            None,
+        );
+        assert_eq!(c.code, 0, "check {file}: {}{}", c.stdout, c.stderr);
+    }
+    let (_, pd) = csv_rows(&out.join("front-pd.csv"));
+    let n = std::fs::read_dir(out.join("front")).unwrap().count();
+    assert_eq!(n, rows.len() + pd.len());
+    // A later PD-only run into the same --out keeps the SFC members.
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--objectives",
+            "rms_error,rms_torque,saturation",
+            "--population",
+            "8",
+            "--generations",
+            "3",
+            "--out",
+            out_s,
+            "--force",
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (_, pd) = csv_rows(&out.join("front-pd.csv"));
+    let n = std::fs::read_dir(out.join("front")).unwrap().count();
+    assert_eq!(n, rows.len() + pd.len());
+}
+
+#[test]
+fn objectives_section_validation_names_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let base: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("fixtures/tuning/default.json")).unwrap(),
+    )
+    .unwrap();
+    let cases: &[(serde_json::Value, &str)] = &[
+        (
+            serde_json::json!({"names": ["rms_error", "rms_error"]}),
+            "objectives.names[1]",
+        ),
+        (
+            serde_json::json!({"names": ["rms_error"]}),
+            "objectives.names",
+        ),
+        (
+            serde_json::json!({"names": ["rms_error", "chatter"]}),
+            "objectives.names[1]",
+        ),
+        (
+            serde_json::json!({"names": ["rms_error", "torque_increment"]}),
+            "torque_increment_weight",
+        ),
+        (
+            serde_json::json!({"names": ["rms_error", "rms_torque"], "population": 7}),
+            "objectives.population",
+        ),
+        (
+            serde_json::json!({"names": ["rms_error", "rms_torque"], "pop": 8}),
+            "objectives",
+        ),
+    ];
+    for (i, (section, field)) in cases.iter().enumerate() {
+        let mut doc = base.clone();
+        doc["objectives"] = section.clone();
+        let p = write_json(dir.path(), &format!("t{i}.json"), &doc);
+        let o = run_bin(
+            &[
+                "tune",
+                "--quiet",
+                "--controller",
+                "pd",
+                "--tuning",
+                p.to_str().unwrap(),
+                "--out",
+                dir.path().join(format!("o{i}")).to_str().unwrap(),
+            ],
+            None,
+        );
+        assert_eq!(o.code, 2, "case {i}: {}", o.stderr);
+        assert!(o.stderr.contains(field), "case {i}: {}", o.stderr);
+    }
+    // The section itself drives the run, as --objectives does.
+    let mut doc = base.clone();
+    doc["objectives"] = serde_json::json!({"names": ["rms_error", "rms_torque"], "population": 12});
+    let p = write_json(dir.path(), "ok.json", &doc);
+    let a = dir.path().join("via-doc");
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--tuning",
+            p.to_str().unwrap(),
+            "--generations",
+            "2",
+            "--out",
+            a.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    assert!(a.join("front-pd.csv").is_file());
+    let o = run_bin(
+        &[
+            "tune",
+            "--quiet",
+            "--controller",
+            "pd",
+            "--objectives",
+            "rms_error,nope",
+            "--out",
+            dir.path().join("x").to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr.contains("unknown objective \"nope\""),
+        "{}",
+        o.stderr
+    );
+}
