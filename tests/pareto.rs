@@ -55,8 +55,11 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     v
 }
 
-/// (file, objective values, knee flag) per CSV row.
-fn csv_rows(path: &Path) -> (Vec<String>, Vec<(String, Vec<f64>, bool)>) {
+/// One CSV row: file, objective values, knee flag.
+type Row = (String, Vec<f64>, bool);
+
+/// The header and the rows of a front CSV.
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<Row>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
