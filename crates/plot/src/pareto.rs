@@ -114,11 +114,30 @@ pub fn pareto_svg(
                 2.5,
             ));
         }
+        // Every point inside the frame: the data's range (marked designs too), padded 5 %.
+        let range = |k: usize| {
+            let v = rows
+                .iter()
+                .map(|r| r[k])
+                .chain(marked.iter().map(|d| d.objectives[k]))
+                .filter(|v| v.is_finite());
+            let (a, b) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+            let pad = if b > a {
+                0.05 * (b - a)
+            } else {
+                a.abs().max(1.0) * 0.1
+            };
+            (a.is_finite() && b.is_finite()).then_some((a - pad, b + pad))
+        };
         panels.push(Panel {
             title: format!("{} against {}", names[j], names[0]),
             x_label: names[0].to_string(),
             y_label: names[j].to_string(),
             series,
+            x_range: range(0),
+            y_range: range(j),
             ..Panel::default()
         });
     }
