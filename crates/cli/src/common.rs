@@ -351,3 +351,15 @@ pub fn log_csv<const N: usize>(out: &SimOutput<N>) -> String {
     }
     s
 }
+
+/// The worker threads of the fitness evaluations: `threads` of them (default: every core
+/// the machine has), with the count.
+pub fn worker_pool(threads: Option<usize>) -> Result<(rayon::ThreadPool, usize)> {
+    let threads =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the worker threads")?;
+    Ok((pool, threads))
+}

@@ -92,13 +92,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         crate::common::outln!("{}", serde_json::to_string_pretty(&ev.describe())?)?;
         return Ok(ExitCode::SUCCESS);
     }
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start the worker threads")?;
+    let (pool, _) = crate::common::worker_pool(args.threads)?;
 
     let stdin = std::io::stdin().lock();
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());

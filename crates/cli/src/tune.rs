@@ -282,13 +282,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
     let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
 
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start the worker threads")?;
+    let (pool, threads) = crate::common::worker_pool(args.threads)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
     // Held until the end of the run: a second tune on the same outputs exits 2.

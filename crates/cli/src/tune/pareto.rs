@@ -140,13 +140,7 @@ pub(super) fn run(
         .clone()
         .or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
     let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start the worker threads")?;
+    let (pool, _) = crate::common::worker_pool(args.threads)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
     let _locks = super::take_locks(&args.out, ck_path.as_deref())?;
