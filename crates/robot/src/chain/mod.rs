@@ -7,7 +7,10 @@
 //! spirit of Pinocchio's model/data split the algorithms never allocate: every workspace is a
 //! stack array sized by the const DOF `N`.
 //!
-//! Algorithms (Featherstone's spatial algebra, written with 3-vectors, in link coordinates):
+//! Algorithms (Featherstone's spatial algebra, written with 3-vectors, in link coordinates),
+//! one per file as in Pinocchio: `spatial.rs` (motions, forces, inertias), `kinematics.rs`
+//! (link transforms, frames), `rnea.rs`, `crba.rs`, `partials.rs` (dM/dq), `coriolis.rs`,
+//! `forward.rs` (CRBA + Cholesky), `aba.rs`, `energy.rs`:
 //! - [`SerialChain::rnea`]: recursive Newton-Euler inverse dynamics, `M q'' + C q' + g` in one
 //!   pass, optionally without gravity (with q' = 0 it gives `M q''`, with q'' = 0 `C q' + g`).
 //! - `mass_matrix` ([`RobotModel`](crate::RobotModel)): the composite-rigid-body algorithm (CRBA).
@@ -31,9 +34,17 @@
 //! **Friction** parameters are link side (motor-side values reflected through the gear:
 //! viscous `B G^2`, Coulomb `Tc |G|`); they enter (2) and never the rigid-body algorithms.
 
-mod dynamics;
+mod aba;
+mod coriolis;
+mod crba;
+mod energy;
+mod forward;
+mod kinematics;
+mod partials;
+mod rnea;
+mod spatial;
 
-pub use dynamics::LinkFrame;
+pub use kinematics::LinkFrame;
 
 use crate::{Matrix, Vector};
 use nalgebra::{Matrix3, Vector3};
@@ -493,12 +504,7 @@ impl<const N: usize> crate::RobotModel<N> for SerialChain<N> {
 
     /// Christoffel symbols of the first kind from the exact dM/dq (module docs), N m s/rad.
     fn coriolis_matrix(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
-        let dm = self.mass_matrix_partials(q);
-        Matrix::<N>::from_fn(|i, j| {
-            (0..N)
-                .map(|k| 0.5 * (dm[k][(i, j)] + dm[j][(i, k)] - dm[i][(j, k)]) * qd[k])
-                .sum()
-        })
+        self.coriolis(q, qd)
     }
 
     /// RNEA with q'' = 0 and no gravity, N m.
@@ -528,13 +534,7 @@ impl<const N: usize> crate::RobotModel<N> for SerialChain<N> {
     /// The link transforms once, RNEA bias `C q' + g`, CRBA `M`, Cholesky solve; NaN if M is
     /// not positive definite, rad/s^2.
     fn forward_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
-        let kin = self.kinematics(q);
-        let bias = self.rnea_kin(&kin, qd, None, true);
-        let rhs = tau - bias - crate::RobotModel::friction(self, qd);
-        match self.crba(&kin).cholesky() {
-            Some(ch) => ch.solve(&rhs),
-            None => Vector::<N>::repeat(f64::NAN),
-        }
+        self.forward_dynamics_crba(q, qd, tau)
     }
 }
 
