@@ -199,11 +199,14 @@ fn time(rounds: usize, ms: f64, mut f: impl FnMut()) -> f64 {
     ns[rounds / 2]
 }
 
+/// A kernel's name and one call of it.
+type Kernel<'a> = (&'static str, Box<dyn Fn() + 'a>);
+
 fn bench<const N: usize>(name: &str, p: &ChainParams, rounds: usize, ms: f64) {
     let chain = SerialChain::<N>::new(p.clone()).expect("valid chain");
     let [q, qd, qdd, tau] = state::<N>();
     let c = &chain;
-    let kernels: [(&str, Box<dyn Fn()>); 5] = [
+    let kernels: [Kernel; 5] = [
         (
             "rnea",
             Box::new(|| {
