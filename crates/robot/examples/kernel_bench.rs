@@ -4,9 +4,11 @@
 //!
 //! ```text
 //! cargo run --release -p robot --example kernel_bench -- [--models DIR] [--rounds R] [--ms T]
+//!     [--only MODEL/KERNEL] [--count K]
 //! ```
 //!
-//! Prints one line per model and kernel, `rust MODEL KERNEL NS`, the median over R rounds
+//! `--only MODEL/KERNEL` keeps one kernel; `--count K` calls it K times without timing (for
+//! `perf stat -e instructions`). Prints one line per model and kernel, `rust MODEL KERNEL NS`, the median over R rounds
 //! (default 31) of the mean time per call (ns) of a batch of calls lasting about T ms
 //! (default 20). With `--models DIR` it first writes DIR/MODEL.model: the chain as
 //! Pinocchio joints (placement of each joint frame in its parent's, axis, inertia in the joint
@@ -202,7 +204,15 @@ fn time(rounds: usize, ms: f64, mut f: impl FnMut()) -> f64 {
 /// A kernel's name and one call of it.
 type Kernel<'a> = (&'static str, Box<dyn Fn() + 'a>);
 
-fn bench<const N: usize>(name: &str, p: &ChainParams, rounds: usize, ms: f64) {
+/// Times the kernels of one model (or, with `count`, calls the `only` one that many times, for
+/// an instruction count under `perf stat`).
+fn bench<const N: usize>(
+    name: &str,
+    p: &ChainParams,
+    (rounds, ms): (usize, f64),
+    only: Option<&str>,
+    count: Option<u64>,
+) {
     let chain = SerialChain::<N>::new(p.clone()).expect("valid chain");
     let [q, qd, qdd, tau] = state::<N>();
     let c = &chain;
@@ -251,20 +261,31 @@ fn bench<const N: usize>(name: &str, p: &ChainParams, rounds: usize, ms: f64) {
         ),
     ];
     for (kernel, f) in &kernels {
-        println!("rust {name} {kernel} {:.1}", time(rounds, ms, f));
+        if only.is_some_and(|o| o != format!("{name}/{kernel}")) {
+            continue;
+        }
+        match count {
+            Some(k) => (0..k).for_each(|_| f()),
+            None => println!("rust {name} {kernel} {:.1}", time(rounds, ms, f)),
+        }
     }
 }
 
 fn main() {
     let mut args = std::env::args().skip(1);
     let (mut models, mut rounds, mut ms) = (None, 31usize, 20.0f64);
+    let (mut only, mut count) = (None::<String>, None::<u64>);
     while let Some(a) = args.next() {
         let mut value = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
         match a.as_str() {
             "--models" => models = Some(PathBuf::from(value())),
             "--rounds" => rounds = value().parse().expect("--rounds: a count"),
             "--ms" => ms = value().parse().expect("--ms: milliseconds"),
-            _ => panic!("unknown argument {a} (--models DIR, --rounds R, --ms T)"),
+            "--only" => only = Some(value()),
+            "--count" => count = Some(value().parse().expect("--count: a count")),
+            _ => panic!(
+                "unknown argument {a} (--models DIR, --rounds R, --ms T, --only MODEL/KERNEL, --count K)"
+            ),
         }
     }
     let (puma, panda) = (puma(), panda());
@@ -273,6 +294,7 @@ fn main() {
         write_model::<6>(&dir, "puma560", &puma);
         write_model::<7>(&dir, "panda", &panda);
     }
-    bench::<6>("puma560", &puma, rounds, ms);
-    bench::<7>("panda", &panda, rounds, ms);
+    let only = only.as_deref();
+    bench::<6>("puma560", &puma, (rounds, ms), only, count);
+    bench::<7>("panda", &panda, (rounds, ms), only, count);
 }

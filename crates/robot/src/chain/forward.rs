@@ -16,7 +16,7 @@ impl<const N: usize> SerialChain<N> {
         let kin = self.kinematics(q);
         let bias = self.rnea_kin(&kin, qd, None, true);
         let rhs = tau - bias - crate::RobotModel::friction(self, qd);
-        match self.crba(&kin).cholesky() {
+        match self.crba(&kin.rz).cholesky() {
             Some(ch) => ch.solve(&rhs),
             None => Vector::<N>::repeat(f64::NAN),
         }

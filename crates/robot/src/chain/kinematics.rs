@@ -1,6 +1,7 @@
 //! Forward kinematics of the chain: the parent-to-child link transforms at q, link frames and
 //! centres of mass in base coordinates.
 
+use super::frames::Planar;
 use super::spatial::{skew, Force, Motion, M3, V3};
 use super::{LinkConst, SerialChain};
 use crate::fastmath::sin_cos;
@@ -21,6 +22,8 @@ pub struct LinkFrame {
 pub(super) struct Kin<const N: usize> {
     pub(super) rot: [M3; N],
     pub(super) r: [V3; N],
+    /// The joint rotations of the joint frames (frames.rs).
+    pub(super) rz: [Planar; N],
 }
 
 impl<const N: usize> Kin<N> {
@@ -46,8 +49,15 @@ impl<const N: usize> Kin<N> {
 }
 
 #[inline(always)]
+#[cfg(test)]
 pub(super) fn link_transform(l: &LinkConst, q: f64) -> (M3, V3) {
     let (st, ct) = sin_cos(q + l.offset);
+    link_transform_sc(l, st, ct)
+}
+
+/// [`link_transform`] from `sin`, `cos` of the joint angle `q + offset`.
+#[inline(always)]
+pub(super) fn link_transform_sc(l: &LinkConst, st: f64, ct: f64) -> (M3, V3) {
     if let Some((r0, p0)) = &l.origin {
         // URDF: the joint frame, then Rodrigues' rotation by q about the unit axis k:
         // R = I + sin q [k] + (1 - cos q) [k]^2.
@@ -75,10 +85,22 @@ impl<const N: usize> SerialChain<N> {
     pub(super) fn kinematics(&self, q: &Vector<N>) -> Kin<N> {
         let mut rot = [M3::zeros(); N];
         let mut r = [V3::zeros(); N];
+        let mut rz = [Planar::new(0.0, 1.0); N];
         for i in 0..N {
-            (rot[i], r[i]) = link_transform(&self.links[i], q[i]);
+            let (st, ct) = sin_cos(q[i] + self.links[i].offset);
+            (rot[i], r[i]) = link_transform_sc(&self.links[i], st, ct);
+            rz[i] = Planar::new(st, ct);
         }
-        Kin { rot, r }
+        Kin { rot, r, rz }
+    }
+
+    /// The joint rotations `Rz(q_i + offset_i)` of the joint frames (frames.rs).
+    #[inline(always)]
+    pub(super) fn joint_rotations(&self, q: &Vector<N>) -> [Planar; N] {
+        std::array::from_fn(|i| {
+            let (st, ct) = sin_cos(q[i] + self.links[i].offset);
+            Planar::new(st, ct)
+        })
     }
 
     /// Link frames in base coordinates at `q` (forward kinematics).

@@ -39,6 +39,7 @@ mod coriolis;
 mod crba;
 mod energy;
 mod forward;
+mod frames;
 mod kinematics;
 mod partials;
 mod rnea;
@@ -224,6 +225,10 @@ pub(crate) struct LinkConst {
 pub struct SerialChain<const N: usize> {
     params: ChainParams,
     pub(crate) links: [LinkConst; N],
+    /// The same links in joint frames (frames.rs), for the lean kernels.
+    pub(crate) joints: [frames::JointConst; N],
+    /// Every joint placement rotates about x only (the kernels' fast path).
+    pub(crate) placements_x: bool,
     pub(crate) gravity: Vector3<f64>,
     pub(crate) armature: Vector<N>,
     fv: Vector<N>,
@@ -452,8 +457,11 @@ impl<const N: usize> SerialChain<N> {
         let modified = params.convention == DhConvention::ModifiedDh;
         let links: [LinkConst; N] = std::array::from_fn(|i| link_const(modified, &params.links[i]));
         let col = |f: fn(&LinkParams) -> f64| Vector::<N>::from_fn(|i, _| f(&params.links[i]));
+        let joints = frames::joint_consts(&params, &links);
         let chain = SerialChain {
             links,
+            placements_x: frames::all_x(&joints),
+            joints,
             gravity: Vector3::from(params.gravity_m_s2),
             armature: col(|l| l.gear_ratio * l.gear_ratio * l.motor_inertia_kg_m2),
             fv: col(|l| l.viscous_friction_nm_s_rad),
@@ -499,7 +507,7 @@ impl<const N: usize> SerialChain<N> {
 impl<const N: usize> crate::RobotModel<N> for SerialChain<N> {
     /// CRBA (with the armature on the diagonal), kg m^2.
     fn mass_matrix(&self, q: &Vector<N>) -> Matrix<N> {
-        self.crba(&self.kinematics(q))
+        self.crba(&self.joint_rotations(q))
     }
 
     /// Christoffel symbols of the first kind from the exact dM/dq (module docs), N m s/rad.
