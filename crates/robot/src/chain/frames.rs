@@ -50,7 +50,6 @@ impl Sym3 {
         )
     }
 
-    #[allow(dead_code)] // for the joint-frame ABA and Coriolis kernels
     #[inline(always)]
     pub(super) fn mul(&self, v: &V3) -> V3 {
         V3::new(
@@ -294,6 +293,28 @@ impl JointConst {
         } else {
             s.rot(&self.r)
         }
+    }
+
+    /// The axes of `J_i` in base coordinates from those of `J_{i-1}`: `rot P_i Rz`.
+    #[inline(always)]
+    pub(super) fn rotate_frame<const X: bool>(&self, rot: &M3, rz: &Planar) -> M3 {
+        let (c0, c1, c2) = if X {
+            let (c1, c2) = (rot.column(1), rot.column(2));
+            let r = &self.rx;
+            (
+                rot.column(0).into_owned(),
+                c1 * r.c + c2 * r.s,
+                c2 * r.c - c1 * r.s,
+            )
+        } else {
+            let m = rot * self.r;
+            (
+                m.column(0).into_owned(),
+                m.column(1).into_owned(),
+                m.column(2).into_owned(),
+            )
+        };
+        M3::from_columns(&[c0 * rz.c + c1 * rz.s, c1 * rz.c - c0 * rz.s, c2])
     }
 
     /// A force `(n, f)` in `J_i` coordinates (`rz` = Rz(theta_i)) to `J_{i-1}` coordinates.

@@ -16,9 +16,13 @@
 //! - `mass_matrix` ([`RobotModel`](crate::RobotModel)): the composite-rigid-body algorithm (CRBA).
 //! - [`SerialChain::mass_matrix_partials`]: the exact derivatives dM/dq_k, from the
 //!   composite inertias in base coordinates (method in its docs).
-//! - `coriolis_matrix` (trait): the Christoffel symbols of the first kind
+//! - `coriolis_matrix` (trait): the matrix of the Christoffel symbols of the first kind
 //!   `Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`, `C_ij = sum_k Gamma_ijk q'_k`,
-//!   so that `M' = C + C^T` (5)-(6) holds exactly.
+//!   so that `M' = C + C^T` (5)-(6) holds exactly; computed in O(N^2) from composite
+//!   inertias, their rates and momenta (coriolis.rs); `mass_matrix_partials` gives the same
+//!   C from its definition (tests/kernels.rs).
+//! - CRBA, the Coriolis matrix and ABA run in joint frames where every joint turns about z
+//!   (frames.rs), as Pinocchio models a chain; RNEA and the energies in the link frames.
 //! - `forward_dynamics` (trait): CRBA + RNEA bias + Cholesky (nalgebra, static size), and
 //!   [`SerialChain::forward_dynamics_aba`], the articulated-body algorithm, as a second
 //!   algorithm to cross-check it (slower at these sizes with its 6x6 articulated inertias).
