@@ -152,7 +152,6 @@ impl Planar {
     }
 
     /// `Rz^T v`.
-    #[allow(dead_code)] // for the joint-frame ABA and Coriolis kernels
     #[inline(always)]
     pub(super) fn z_t(&self, v: &V3) -> V3 {
         V3::new(
@@ -173,7 +172,6 @@ impl Planar {
     }
 
     /// `Rx^T v`.
-    #[allow(dead_code)] // for the joint-frame ABA and Coriolis kernels
     #[inline(always)]
     pub(super) fn x_t(&self, v: &V3) -> V3 {
         V3::new(
@@ -276,7 +274,6 @@ impl JointConst {
         }
     }
 
-    #[allow(dead_code)] // for the joint-frame ABA and Coriolis kernels
     #[inline(always)]
     fn rot_t<const X: bool>(&self, v: &V3) -> V3 {
         if X {
@@ -326,7 +323,6 @@ impl JointConst {
     }
 
     /// A motion `(w, v)` in `J_{i-1}` coordinates to `J_i` coordinates.
-    #[allow(dead_code)] // for the joint-frame ABA and Coriolis kernels
     #[inline(always)]
     pub(super) fn motion_from_parent<const X: bool>(
         &self,

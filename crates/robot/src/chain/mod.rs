@@ -25,7 +25,7 @@
 //!   (frames.rs), as Pinocchio models a chain; RNEA and the energies in the link frames.
 //! - `forward_dynamics` (trait): CRBA + RNEA bias + Cholesky (nalgebra, static size), and
 //!   [`SerialChain::forward_dynamics_aba`], the articulated-body algorithm, as a second
-//!   algorithm to cross-check it (slower at these sizes with its 6x6 articulated inertias).
+//!   algorithm to cross-check it (in joint frames with 3x3 blocks, aba.rs).
 //! - [`SerialChain::kinetic_energy`], [`SerialChain::potential_energy`],
 //!   [`SerialChain::link_frames`], [`SerialChain::com_positions`]: for energy checks and plots.
 //!

@@ -1,11 +1,12 @@
-//! Spatial algebra of the chain algorithms: motions, forces, rigid-body inertias, 6x6 forms.
+//! Spatial algebra of the link-frame algorithms (RNEA, energies, dM/dq): motions, forces,
+//! rigid-body inertias.
 //!
 //! Spatial vectors are written as pairs of 3-vectors (Featherstone's notation): a motion
 //! `(w, v)` is an angular velocity and the linear velocity of the point at the frame origin; a
 //! force `(n, f)` is a moment about the frame origin and a force.
 
 use super::LinkConst;
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3};
 
 pub(super) type V3 = Vector3<f64>;
 pub(super) type M3 = Matrix3<f64>;
@@ -103,18 +104,6 @@ impl Inertia {
         }
     }
 
-    /// The 6x6 matrix `[[I_O, [h]], [[h]^T, m 1]]` acting on `(w, v)`.
-    pub(super) fn matrix(&self) -> Matrix6<f64> {
-        let hx = skew(&self.h);
-        let mut x = Matrix6::zeros();
-        x.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.i);
-        x.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
-        x.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
-        x.fixed_view_mut::<3, 3>(3, 3)
-            .copy_from(&M3::from_diagonal_element(self.m));
-        x
-    }
-
     /// Momentum `I v`.
     #[inline(always)]
     pub(super) fn mul(&self, v: &Motion) -> Force {
@@ -150,33 +139,10 @@ impl Inertia {
     }
 }
 
-/// `(w, v)` as a 6-vector.
-#[inline(always)]
-pub(super) fn six(m: &Motion) -> Vector6<f64> {
-    Vector6::new(m.w.x, m.w.y, m.w.z, m.v.x, m.v.y, m.v.z)
-}
-
-/// `(n, f)` as a 6-vector.
-#[inline(always)]
-pub(super) fn six_f(f: &Force) -> Vector6<f64> {
-    Vector6::new(f.n.x, f.n.y, f.n.z, f.f.x, f.f.y, f.f.z)
-}
-
 /// Skew matrix `[x]` with `[x] y = x cross y`.
 #[inline(always)]
 pub(super) fn skew(x: &V3) -> M3 {
     M3::new(0.0, -x.z, x.y, x.z, 0.0, -x.x, -x.y, x.x, 0.0)
-}
-
-/// 6x6 motion transform parent -> child, `[[R^T, 0], [-R^T [r], R^T]]`.
-#[inline(always)]
-pub(super) fn motion_transform(rot: &M3, r: &V3) -> Matrix6<f64> {
-    let e = rot.transpose();
-    let mut x = Matrix6::zeros();
-    x.fixed_view_mut::<3, 3>(0, 0).copy_from(&e);
-    x.fixed_view_mut::<3, 3>(3, 3).copy_from(&e);
-    x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-e * skew(r)));
-    x
 }
 
 #[inline(always)]
