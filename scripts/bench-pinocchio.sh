@@ -68,9 +68,13 @@ for _ in $(seq "$repeat"); do
     2>/dev/null >>"$out/times.txt"
 done
 
-isa="$(grep -o -m1 -w 'avx512f\|avx2' /proc/cpuinfo | head -1 || true)"
+flags="$(grep -m1 '^flags' /proc/cpuinfo || true)"
+isa=none
+for f in avx2 avx512f; do
+  case " $flags " in *" $f "*) isa="$f" ;; esac
+done
 cpu="$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')"
-echo "machine: $cpu, $(nproc) cores, widest vector extension: ${isa:-none}; Pinocchio 4.1.0 (g++ $(g++ -dumpfullversion) -O3 -march=native)"
+echo "machine: $cpu, $(nproc) cores, widest vector extension: $isa; Pinocchio 4.1.0 (g++ $(g++ -dumpfullversion) -O3 -march=native)"
 python3 - "$out/times.txt" <<'EOF'
 import statistics, sys
 t = {}
