@@ -7,18 +7,25 @@
 //! spirit of Pinocchio's model/data split the algorithms never allocate: every workspace is a
 //! stack array sized by the const DOF `N`.
 //!
-//! Algorithms (Featherstone's spatial algebra, written with 3-vectors, in link coordinates):
+//! Algorithms (Featherstone's spatial algebra, written with 3-vectors, in link coordinates),
+//! one per file as in Pinocchio: `spatial.rs` (motions, forces, inertias), `kinematics.rs`
+//! (link transforms, frames), `rnea.rs`, `crba.rs`, `partials.rs` (dM/dq), `coriolis.rs`,
+//! `forward.rs` (CRBA + Cholesky), `aba.rs`, `energy.rs`:
 //! - [`SerialChain::rnea`]: recursive Newton-Euler inverse dynamics, `M q'' + C q' + g` in one
 //!   pass, optionally without gravity (with q' = 0 it gives `M q''`, with q'' = 0 `C q' + g`).
 //! - `mass_matrix` ([`RobotModel`](crate::RobotModel)): the composite-rigid-body algorithm (CRBA).
 //! - [`SerialChain::mass_matrix_partials`]: the exact derivatives dM/dq_k, from the
 //!   composite inertias in base coordinates (method in its docs).
-//! - `coriolis_matrix` (trait): the Christoffel symbols of the first kind
+//! - `coriolis_matrix` (trait): the matrix of the Christoffel symbols of the first kind
 //!   `Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`, `C_ij = sum_k Gamma_ijk q'_k`,
-//!   so that `M' = C + C^T` (5)-(6) holds exactly.
+//!   so that `M' = C + C^T` (5)-(6) holds exactly; computed in O(N^2) from composite
+//!   inertias, their rates and momenta (coriolis.rs); `mass_matrix_partials` gives the same
+//!   C from its definition (tests/kernels.rs).
+//! - CRBA, the Coriolis matrix and ABA run in joint frames where every joint turns about z
+//!   (frames.rs), as Pinocchio models a chain; RNEA and the energies in the link frames.
 //! - `forward_dynamics` (trait): CRBA + RNEA bias + Cholesky (nalgebra, static size), and
 //!   [`SerialChain::forward_dynamics_aba`], the articulated-body algorithm, as a second
-//!   algorithm to cross-check it (slower at these sizes with its 6x6 articulated inertias).
+//!   algorithm to cross-check it (in joint frames with 3x3 blocks, aba.rs).
 //! - [`SerialChain::kinetic_energy`], [`SerialChain::potential_energy`],
 //!   [`SerialChain::link_frames`], [`SerialChain::com_positions`]: for energy checks and plots.
 //!
@@ -31,9 +38,18 @@
 //! **Friction** parameters are link side (motor-side values reflected through the gear:
 //! viscous `B G^2`, Coulomb `Tc |G|`); they enter (2) and never the rigid-body algorithms.
 
-mod dynamics;
+mod aba;
+mod coriolis;
+mod crba;
+mod energy;
+mod forward;
+mod frames;
+mod kinematics;
+mod partials;
+mod rnea;
+mod spatial;
 
-pub use dynamics::LinkFrame;
+pub use kinematics::LinkFrame;
 
 use crate::{Matrix, Vector};
 use nalgebra::{Matrix3, Vector3};
@@ -213,6 +229,10 @@ pub(crate) struct LinkConst {
 pub struct SerialChain<const N: usize> {
     params: ChainParams,
     pub(crate) links: [LinkConst; N],
+    /// The same links in joint frames (frames.rs), for the lean kernels.
+    pub(crate) joints: [frames::JointConst; N],
+    /// Every joint placement rotates about x only (the kernels' fast path).
+    pub(crate) placements_x: bool,
     pub(crate) gravity: Vector3<f64>,
     pub(crate) armature: Vector<N>,
     fv: Vector<N>,
@@ -441,8 +461,11 @@ impl<const N: usize> SerialChain<N> {
         let modified = params.convention == DhConvention::ModifiedDh;
         let links: [LinkConst; N] = std::array::from_fn(|i| link_const(modified, &params.links[i]));
         let col = |f: fn(&LinkParams) -> f64| Vector::<N>::from_fn(|i, _| f(&params.links[i]));
+        let joints = frames::joint_consts(&params, &links);
         let chain = SerialChain {
             links,
+            placements_x: frames::all_x(&joints),
+            joints,
             gravity: Vector3::from(params.gravity_m_s2),
             armature: col(|l| l.gear_ratio * l.gear_ratio * l.motor_inertia_kg_m2),
             fv: col(|l| l.viscous_friction_nm_s_rad),
@@ -488,17 +511,12 @@ impl<const N: usize> SerialChain<N> {
 impl<const N: usize> crate::RobotModel<N> for SerialChain<N> {
     /// CRBA (with the armature on the diagonal), kg m^2.
     fn mass_matrix(&self, q: &Vector<N>) -> Matrix<N> {
-        self.crba(&self.kinematics(q))
+        self.crba(&self.joint_rotations(q))
     }
 
     /// Christoffel symbols of the first kind from the exact dM/dq (module docs), N m s/rad.
     fn coriolis_matrix(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
-        let dm = self.mass_matrix_partials(q);
-        Matrix::<N>::from_fn(|i, j| {
-            (0..N)
-                .map(|k| 0.5 * (dm[k][(i, j)] + dm[j][(i, k)] - dm[i][(j, k)]) * qd[k])
-                .sum()
-        })
+        self.coriolis(q, qd)
     }
 
     /// RNEA with q'' = 0 and no gravity, N m.
@@ -528,13 +546,7 @@ impl<const N: usize> crate::RobotModel<N> for SerialChain<N> {
     /// The link transforms once, RNEA bias `C q' + g`, CRBA `M`, Cholesky solve; NaN if M is
     /// not positive definite, rad/s^2.
     fn forward_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
-        let kin = self.kinematics(q);
-        let bias = self.rnea_kin(&kin, qd, None, true);
-        let rhs = tau - bias - crate::RobotModel::friction(self, qd);
-        match self.crba(&kin).cholesky() {
-            Some(ch) => ch.solve(&rhs),
-            None => Vector::<N>::repeat(f64::NAN),
-        }
+        self.forward_dynamics_crba(q, qd, tau)
     }
 }
 
