@@ -1,4 +1,4 @@
-"""Ray scaling of sfc_tune.ray on this machine (docs/python.md §5): a robust PD tune of the
+"""Ray scaling of sfc_tune.ray on this machine (docs/python.md §12.5): a robust PD tune of the
 paper's arm on its rig (16 plant variants, population 40, 5 generations) evaluated locally on
 1 thread and as Ray tasks on a local cluster with 1 and 2 worker processes (a head node with
 no CPUs for tasks plus worker nodes of one CPU each, all on 127.0.0.1), and the overhead of

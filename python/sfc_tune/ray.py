@@ -1,4 +1,4 @@
-"""sfc_tune.ray: the tuner's generations evaluated as Ray tasks (docs/python.md §4).
+"""sfc_tune.ray: the tuner's generations evaluated as Ray tasks (docs/python.md §12.4).
 
 The tuner (an ask/tell :class:`sfc_tune.Tuner`) stays in the driver process; each
 generation's genomes are cut into chunks, each chunk is one Ray task that scores its genomes

@@ -1,7 +1,7 @@
 """An outside optimiser drives the bindings' fitness: pycma (CMA-ES, population 40, in the
 box normalised to [0, 1], as tests/strategies/external.py runs it through `sfc-tune
 evaluate`) on the default PD problem of the paper's arm at the default GA's budget (1,940
-evaluations) reaches the cost docs/python.md §3 states: at most 27.52, the default GA's
+evaluations) reaches the cost docs/python.md §12.3 states: at most 27.52, the default GA's
 median at that budget over 5 seeds (docs/tuning.md §8.13), measured by other runs."""
 
 import numpy as np

@@ -1,6 +1,6 @@
 """Problem.evaluate on a population of 64 paper-arm SFC candidates runs at no less than 90 %
 of the CLI tuner's evaluations per second (`sfc-tune tune` prints them), both on all cores,
-medians of interleaved repeats (docs/python.md §5). SFC_TUNE_SPEED_RATIO overrides the bar
+medians of interleaved repeats (docs/python.md §12.5). SFC_TUNE_SPEED_RATIO overrides the bar
 (e.g. on a loaded machine); CI keeps 0.9."""
 
 import os
