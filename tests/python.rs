@@ -20,7 +20,14 @@ fn the_python_bindings_pass_their_pytest_suite() {
         return;
     };
     let o = Command::new(&py)
-        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "python/tests"])
+        .args([
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "python/tests",
+        ])
         .current_dir(root())
         .env("SFC_TUNE_BIN", env!("CARGO_BIN_EXE_sfc-tune"))
         .output()
