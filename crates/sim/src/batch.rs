@@ -28,7 +28,7 @@ use crate::integrator::{dp5_step, Dp5Weights, OdeState, Slopes, State};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::sim::rig_loop::RigPlan;
 use crate::sim::{
-    clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan, SATURATION_TOLERANCE,
+    clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan,
 };
 use crate::{Controller, PdFf, SfcFf};
 use robot::fastmath::{sin_cos2, sin_cos2_near_lanes, SinCosLanes};
@@ -287,18 +287,18 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     ) -> [Result<Metrics<2>, SimError>; K] {
         let (h, n, w, lim, y0) = self.loop_params();
         let mut y: Lanes<K> = std::array::from_fn(|i| [y0[i]; K]);
-        let mut acc = [MetricsAcc::<2>::new(h, self.k_ss); K];
+        let mut acc = [MetricsAcc::<2>::new(h, self.k_ss, &lim); K];
         let mut err: [Option<SimError>; K] = std::array::from_fn(|_| None);
         let mut live = K;
         for k in 0..=n {
             if k == n {
                 let r0 = &self.refs[k * 5];
                 let (_, tau, u) = stage(arm, cs, lim, r0, &y, &sin_cos_lanes(&y));
-                observe(&mut acc, &err, r0, &y, &tau, &u, lim);
+                observe(&mut acc, &err, r0, &y, &tau, &u);
                 break;
             }
             let (yn, tau, u) = self.step(arm, cs, &w, lim, k, &y);
-            observe(&mut acc, &err, &self.refs[k * 5], &y, &tau, &u, lim);
+            observe(&mut acc, &err, &self.refs[k * 5], &y, &tau, &u);
             y = yn;
             mask_diverged(&mut y, y0, &mut err, &mut live, (k + 1) as f64 * h);
             if live == 0 {
@@ -433,7 +433,6 @@ fn observe<const K: usize>(
     y: &Lanes<K>,
     tau: &[[f64; K]; 2],
     u: &[[f64; K]; 2],
-    lim: [f64; 2],
 ) {
     for l in 0..K {
         if err[l].is_none() {
@@ -441,11 +440,7 @@ fn observe<const K: usize>(
                 (r0.q[0] - y[0][l]).to_degrees(),
                 (r0.q[1] - y[1][l]).to_degrees(),
             ];
-            let sat = [
-                u[0][l].abs() > lim[0] * (1.0 + SATURATION_TOLERANCE),
-                u[1][l].abs() > lim[1] * (1.0 + SATURATION_TOLERANCE),
-            ];
-            acc[l].push(&e, &[tau[0][l], tau[1][l]], &sat);
+            acc[l].push(&e, &[tau[0][l], tau[1][l]], &[u[0][l], u[1][l]]);
         }
     }
 }

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::sim::SATURATION_TOLERANCE;
+
 /// docs/simulation.md §7 figures of one joint over the logged samples `t_k = k h`, k = 0..=N.
 ///
 /// Errors are `e_k = qd(t_k) - q(t_k)` in deg; torques are the applied (saturated) ones.
@@ -49,6 +51,14 @@ pub struct JointMetrics {
     /// for runs with a rig.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rms_torque_increment_nm: Option<f64>,
+    /// RMS over all samples of the commanded torque's excess over the limit, relative to the
+    /// limit: `sqrt(mean_k max(|u_k| - L, 0)^2) / L`, dimensionless (u the command before
+    /// clipping, L the joint's limit; 0 for an infinite limit). A continuous counterpart of
+    /// `saturated_fraction` for the tuning cost (docs/tuning.md §8.8); not serialised, so
+    /// the metrics documents keep their bytes.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub rms_excess_ratio: f64,
 }
 
 /// docs/simulation.md §7 figures of every joint (`joints.len() == N`).
@@ -70,6 +80,11 @@ pub(crate) struct JointAcc {
     sum_t2_ss: f64,
     max_t: f64,
     n_sat: u64,
+    /// Sum of max(|u| - L, 0)^2 over the samples, N m^2.
+    sum_x2: f64,
+    /// The limit L, N m, and the saturation threshold `L (1 + SATURATION_TOLERANCE)`, N m.
+    lim: f64,
+    sat_at: f64,
     e0: f64,
     min_signed: f64,
     prev_e: f64,
@@ -81,9 +96,18 @@ pub(crate) struct JointAcc {
 }
 
 impl JointAcc {
+    /// Before any sample, for a joint with torque limit `lim`, N m.
+    fn with_limit(lim: f64) -> Self {
+        JointAcc {
+            lim,
+            sat_at: lim * (1.0 + SATURATION_TOLERANCE),
+            ..JointAcc::default()
+        }
+    }
+
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // one sample's fields, called from one place
-    fn push(&mut self, first: bool, ss: bool, t: f64, h: f64, e: f64, tau: f64, saturated: bool) {
+    fn push(&mut self, first: bool, ss: bool, t: f64, h: f64, e: f64, tau: f64, u: f64) {
         let e2 = e * e;
         let t2 = tau * tau;
         self.sum_e2 += e2;
@@ -98,7 +122,14 @@ impl JointAcc {
         if at > self.max_t {
             self.max_t = at;
         }
-        self.n_sat += u64::from(saturated);
+        // Counted as saturated when clipped by more than rounding (1e-9 relative): the
+        // paper's joint-2 SFC commands exactly its 15 N m limit plus g2(qd(0)) ~ 1e-16.
+        let au = u.abs();
+        self.n_sat += u64::from(au > self.sat_at);
+        let x = au - self.lim;
+        if x > 0.0 {
+            self.sum_x2 += x * x;
+        }
         if first {
             self.e0 = e;
             self.min_signed = e.abs();
@@ -165,6 +196,7 @@ impl JointAcc {
             settling_time_s: settle,
             initial_error_deg: self.e0,
             rms_torque_increment_nm: None,
+            rms_excess_ratio: rms(self.sum_x2, n) / self.lim,
         }
     }
 }
@@ -193,10 +225,11 @@ pub(crate) struct MetricsAcc<const N: usize> {
 }
 
 impl<const N: usize> MetricsAcc<N> {
-    /// Samples are `t_k = k h`; those with `k >= k_ss` are steady state.
-    pub(crate) fn new(h: f64, k_ss: u64) -> Self {
+    /// Samples are `t_k = k h`; those with `k >= k_ss` are steady state; `lim` are the
+    /// joints' torque limits, N m (> 0, +inf allowed).
+    pub(crate) fn new(h: f64, k_ss: u64, lim: &[f64; N]) -> Self {
         MetricsAcc {
-            joints: [JointAcc::default(); N],
+            joints: std::array::from_fn(|i| JointAcc::with_limit(lim[i])),
             h,
             k_ss,
             n: 0,
@@ -217,14 +250,14 @@ impl<const N: usize> MetricsAcc<N> {
     }
 
     /// Sample k (= number of samples pushed so far): error in deg, applied torque in N m,
-    /// whether each joint's command was clipped.
+    /// commanded torque (the law's output before clipping) in N m.
     #[inline(always)]
-    pub(crate) fn push(&mut self, e_deg: &[f64; N], tau: &[f64; N], sat: &[bool; N]) {
+    pub(crate) fn push(&mut self, e_deg: &[f64; N], tau: &[f64; N], u: &[f64; N]) {
         let k = self.n;
         let ss = k >= self.k_ss;
         let t = k as f64 * self.h;
         for i in 0..N {
-            self.joints[i].push(k == 0, ss, t, self.h, e_deg[i], tau[i], sat[i]);
+            self.joints[i].push(k == 0, ss, t, self.h, e_deg[i], tau[i], u[i]);
         }
         if self.every > 0 && self.tick() {
             if k > 0 {
@@ -274,12 +307,34 @@ impl<const N: usize> MetricsAcc<N> {
 mod tests {
     use super::*;
 
+    /// The figures of errors `e` and applied torques `tau` commanded as they are applied,
+    /// with a limit of 9.5 N m (so only the 10 N m sample counts as saturated).
     fn run(h: f64, k_ss: u64, e: &[f64], tau: &[f64]) -> JointMetrics {
-        let mut acc = MetricsAcc::<1>::new(h, k_ss);
+        let mut acc = MetricsAcc::<1>::new(h, k_ss, &[9.5]);
         for (e, t) in e.iter().zip(tau) {
-            acc.push(&[*e], &[*t], &[t.abs() >= 10.0]);
+            acc.push(&[*e], &[*t], &[*t]);
         }
         acc.finish().joints[0].clone()
+    }
+
+    #[test]
+    fn excess_over_the_limit_by_hand() {
+        // Limit 8 N m; commands 10, -12, 8, 0, 7, 8 (1 + 1e-12) N m: excesses 2, 4, 0, 0, 0
+        // and 8e-12 (below the 1e-9 relative tolerance of the count, but an excess), so
+        // sqrt((4 + 16 + 64e-24) / 6) / 8 and 2 of 6 samples saturated.
+        let mut acc = MetricsAcc::<1>::new(0.1, 0, &[8.0]);
+        for u in [10.0_f64, -12.0, 8.0, 0.0, 7.0, 8.0 * (1.0 + 1e-12)] {
+            let tau = u.clamp(-8.0, 8.0);
+            acc.push(&[0.0], &[tau], &[u]);
+        }
+        let m = &acc.finish().joints[0];
+        assert!((m.rms_excess_ratio - (20.0_f64 / 6.0).sqrt() / 8.0).abs() < 1e-15);
+        assert_eq!(m.saturated_fraction, 2.0 / 6.0);
+        // An infinite limit has no excess.
+        let mut acc = MetricsAcc::<1>::new(0.1, 0, &[f64::INFINITY]);
+        acc.push(&[0.0], &[1e300], &[1e300]);
+        let m = &acc.finish().joints[0];
+        assert_eq!((m.rms_excess_ratio, m.saturated_fraction), (0.0, 0.0));
     }
 
     #[test]

@@ -542,7 +542,8 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
 
     /// The metrics accumulator of this plan (with the torque increments when it has a rig).
     fn metrics_acc(&self) -> MetricsAcc<N> {
-        let acc = MetricsAcc::<N>::new(self.config.step, self.k_ss);
+        let lim = std::array::from_fn(|i| self.config.torque_limits[i]);
+        let acc = MetricsAcc::<N>::new(self.config.step, self.k_ss, &lim);
         match &self.rig {
             Some(_) => acc.with_increments(self.hold.max(1) as u64),
             None => acc,
@@ -553,9 +554,9 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     /// besides the returned `Vec` of N joints.
     pub fn metrics<C: Controller<N> + ?Sized>(&self, c: &C) -> Result<Metrics<N>, SimError> {
         let mut acc = self.metrics_acc();
-        self.simulate(c, |_, qd, y, tau, sat| {
+        self.simulate(c, |_, qd, y, tau, u| {
             let e = std::array::from_fn(|i| (qd[i] - y.q[i]).to_degrees());
-            acc.push(&e, &tau.data.0[0], sat);
+            acc.push(&e, &tau.data.0[0], u);
         })?;
         Ok(acc.finish())
     }
@@ -571,9 +572,9 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             tau: Vec::with_capacity(n),
         };
         let h = self.config.step;
-        self.simulate(c, |k, qd, y, tau, sat| {
+        self.simulate(c, |k, qd, y, tau, u| {
             let e = std::array::from_fn(|i| (qd[i] - y.q[i]).to_degrees());
-            acc.push(&e, &tau.data.0[0], sat);
+            acc.push(&e, &tau.data.0[0], u);
             log.t.push(k as f64 * h);
             log.qd.push(*qd);
             log.q.push(y.q);
@@ -629,27 +630,24 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         }
     }
 
-    /// Saturated torque and clip flags for reference `r` and state `y` (docs/control-laws.md §3).
+    /// Saturated torque and the command before clipping (N m, whose saturation the metrics
+    /// count) for reference `r` and state `y` (docs/control-laws.md §3).
     #[inline(always)]
     fn command<C: Controller<N> + ?Sized>(
         &self,
         c: &C,
         r: &Reference<N>,
         y: &State<N>,
-    ) -> (Vector<N>, [bool; N]) {
+    ) -> (Vector<N>, [f64; N]) {
         let e = r.q - y.q;
         let ed = r.v - y.v;
         let u = c.feedback(&e, &ed) + r.ff;
         let lim = &self.config.torque_limits;
-        let mut sat = [false; N];
         let tau = Vector::<N>::from_fn(|i, _| {
-            // Counted as saturated when clipped by more than rounding (1e-9 relative): the
-            // paper's joint-2 SFC commands exactly its 15 N m limit plus g2(qd(0)) ~ 1e-16.
-            sat[i] = u[i].abs() > lim[i] * (1.0 + SATURATION_TOLERANCE);
             // clamp keeps NaN (so a NaN law shows up as divergence, not as -limit).
             u[i].clamp(-lim[i], lim[i])
         });
-        (tau, sat)
+        (tau, std::array::from_fn(|i| u[i]))
     }
 
     #[inline(always)]
@@ -710,11 +708,12 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         }
     }
 
-    /// The loop; `observe(k, qd(t_k), y(t_k), tau(t_k), clipped)` is called for k = 0..=N.
+    /// The loop; `observe(k, qd(t_k), y(t_k), tau(t_k), u(t_k))` is called for k = 0..=N,
+    /// with tau the applied torque and u the command before clipping (N m).
     fn simulate<C, O>(&self, c: &C, observe: O) -> Result<(), SimError>
     where
         C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
     {
         match self.config.integrator {
             IntegratorKind::Dp5 => self.simulate_fixed(Fixed::Dp5, c, observe),
@@ -739,7 +738,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     fn simulate_fixed<C, O>(&self, method: Fixed, c: &C, mut observe: O) -> Result<(), SimError>
     where
         C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
     {
         if self.rig.is_some() {
             if method == Fixed::Dp5 {
@@ -759,7 +758,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             q: self.config.q0,
             v: self.config.qd0,
         };
-        let mut held = (Vector::<N>::zeros(), [false; N]);
+        let mut held = (Vector::<N>::zeros(), [0.0; N]);
         for k in 0..=self.n_steps {
             let base = k * self.slots_per_step;
             let r0 = &self.refs[base];
@@ -803,7 +802,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     ) -> Result<(), SimError>
     where
         C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
     {
         let h = self.config.step;
         let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
@@ -817,7 +816,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             if k == self.n_steps {
                 let r0 = &self.refs[k * 5];
                 let (_, tau, u) = self.stage2(arm, c, lim, r0, &y, sin_cos2([y[0], y[1]]));
-                observe(k, &r0.q, &state2(&y), &vec2(tau), &saturated(u, lim));
+                observe(k, &r0.q, &state2(&y), &vec2(tau), &commanded(u));
                 break;
             }
             let (yn, tau, u) = self.dp5_two_link_step(arm, c, lim, k, &y);
@@ -826,7 +825,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 &self.refs[k * 5].q,
                 &state2(&y),
                 &vec2(tau),
-                &saturated(u, lim),
+                &commanded(u),
             );
             y = yn;
             // One test for the common case: a sum of finite numbers is finite unless it
@@ -902,7 +901,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     ) -> Result<(), SimError>
     where
         C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
     {
         let h = self.config.step;
         let mut y = State {
@@ -911,7 +910,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         };
         let mut h_adapt = h;
         let mut stats = AdaptiveStats::default();
-        let mut held = (Vector::<N>::zeros(), [false; N]);
+        let mut held = (Vector::<N>::zeros(), [0.0; N]);
         let cm = &*self.controller_model;
         let traj = &*self.trajectory;
         for k in 0..=self.n_steps {
@@ -1038,12 +1037,12 @@ pub(crate) fn clip(u: f64, lim: f64) -> f64 {
     }
 }
 
-/// The saturation flags of [`SimPlan::command`] for commands `u` (only called with N = 2).
+/// The commands `u` (N m) of [`SimPlan::command`] as N values (only called with N = 2).
 #[inline(always)]
-fn saturated<const N: usize>(u: [f64; 2], lim: [f64; 2]) -> [bool; N] {
-    let mut s = [false; N];
-    s[0] = u[0].abs() > lim[0] * (1.0 + SATURATION_TOLERANCE);
-    s[1] = u[1].abs() > lim[1] * (1.0 + SATURATION_TOLERANCE);
+fn commanded<const N: usize>(u: [f64; 2]) -> [f64; N] {
+    let mut s = [0.0; N];
+    s[0] = u[0];
+    s[1] = u[1];
     s
 }
 

@@ -150,6 +150,11 @@ fn configs_edge() {
     for (name, c) in cfgs {
         let p = plan(c);
         all_isas(&p, &refs, name);
+        // The tiny limits clip: the commanded torque's excess is compared with bits too.
+        if name == "tiny lim" {
+            let m = p.metrics(refs[0]).unwrap();
+            assert!(m.joints.iter().all(|j| j.rms_excess_ratio > 0.0));
+        }
     }
 }
 

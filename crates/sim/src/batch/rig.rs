@@ -27,7 +27,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         let hold = self.plan.hold().max(1);
         let cfg = self.plan.config();
         let mut y: Lanes<K> = std::array::from_fn(|i| [y0[i]; K]);
-        let mut acc = [MetricsAcc::<2>::new(h, self.k_ss).with_increments(hold as u64); K];
+        let mut acc = [MetricsAcc::<2>::new(h, self.k_ss, &lim).with_increments(hold as u64); K];
         let mut err: [Option<SimError>; K] = std::array::from_fn(|_| None);
         let mut live = K;
         let mut noise = RigNoise::new(&rp.rig);
@@ -51,7 +51,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             rig.apply(k);
             let tau = rig.torque(0, &lim);
             let qm = if measured { ym } else { [y[0], y[1]] };
-            observe_rig(&mut acc, &err, r0, &qm, &tau, &rig.applied_sat);
+            observe_rig(&mut acc, &err, r0, &qm, &tau, &rig.applied_u);
             if k == n {
                 break;
             }
@@ -98,8 +98,8 @@ impl<const K: usize> Slopes<Lanes<K>> for RigStagesLanes<'_, K> {
 }
 
 /// Pushes sample k of every live lane into its accumulator: the error of the positions
-/// `qm` the metrics use (rad), the applied torques (N m) and the applied command's
-/// saturation flags.
+/// `qm` the metrics use (rad), the applied torques (N m) and the law's output the applied
+/// command came from (N m).
 #[inline(always)]
 fn observe_rig<const K: usize>(
     acc: &mut [MetricsAcc<2>; K],
@@ -107,7 +107,7 @@ fn observe_rig<const K: usize>(
     r0: &Ref,
     qm: &[[f64; K]; 2],
     tau: &[[f64; K]; 2],
-    sat: &[[bool; K]; 2],
+    u: &[[f64; K]; 2],
 ) {
     for l in 0..K {
         if err[l].is_none() {
@@ -115,7 +115,7 @@ fn observe_rig<const K: usize>(
                 (r0.q[0] - qm[0][l]).to_degrees(),
                 (r0.q[1] - qm[1][l]).to_degrees(),
             ];
-            acc[l].push(&e, &[tau[0][l], tau[1][l]], &[sat[0][l], sat[1][l]]);
+            acc[l].push(&e, &[tau[0][l], tau[1][l]], &[u[0][l], u[1][l]]);
         }
     }
 }

@@ -15,7 +15,7 @@ use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes};
 use crate::metrics::{Metrics, MetricsAccV};
 use crate::rig::PositionSource;
 use crate::sim::rig_loop::{RigLanes, RigNoise, RigPlan, Sampler};
-use crate::sim::{SimError, SATURATION_TOLERANCE};
+use crate::sim::SimError;
 use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
 use robot::fastmath::{sin_cos2_near_v, sin_cos2_v};
 use robot::model::{RobotModel, TwoLinkArm};
@@ -83,7 +83,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             v.splat(y0[3]),
         ];
         let mut y = [start; G];
-        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss); G];
+        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss, lim); G];
         let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
         let mut live = K * G;
         for k in 0..=n {
@@ -92,13 +92,13 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                 for g in 0..G {
                     let sc = sin_cos2_v(v, [y[g][0], y[g][1]]);
                     let (_, tau, u) = stage(v, arm, &laws[g], lim, r0, &y[g], &sc);
-                    observe(v, &mut acc[g], r0, &y[g], tau, u, lim);
+                    observe(v, &mut acc[g], r0, &y[g], tau, u);
                 }
                 break;
             }
             let (yn, tau, u) = self.step_v(v, arm, laws, &w, lim, k, &y);
             for g in 0..G {
-                observe(v, &mut acc[g], &self.refs[k * 5], &y[g], tau[g], u[g], lim);
+                observe(v, &mut acc[g], &self.refs[k * 5], &y[g], tau[g], u[g]);
             }
             y = yn;
             for g in 0..G {
@@ -287,20 +287,13 @@ fn observe<T: Isa<K>, const K: usize>(
     y: &Yv<T::V>,
     tau: [T::V; 2],
     u: [T::V; 2],
-    lim: [f64; 2],
 ) {
     let deg = v.splat(1.0f64.to_degrees());
     let e = [
         v.splat(r0.q[0]).sub(y[0]).mul(deg),
         v.splat(r0.q[1]).sub(y[1]).mul(deg),
     ];
-    let sat = [
-        u[0].abs()
-            .gt(v.splat(lim[0] * (1.0 + SATURATION_TOLERANCE))),
-        u[1].abs()
-            .gt(v.splat(lim[1] * (1.0 + SATURATION_TOLERANCE))),
-    ];
-    acc.push(v, e, tau, sat);
+    acc.push(v, e, tau, u);
 }
 
 /// `sim::clip` lane-wise: `u` limited to `[-lim, lim]` (NaN passes through).
@@ -412,7 +405,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             v.splat(y0[3]),
         ];
         let mut y = [start; G];
-        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss).with_increments(hold as u64); G];
+        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss, lim).with_increments(hold as u64); G];
         let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
         let mut live = K * G;
         let zero = v.splat(0.0);
@@ -459,8 +452,8 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                 } else {
                     [y[g][0], y[g][1]]
                 };
-                let sat = [mask(v, &rg.applied_sat[0]), mask(v, &rg.applied_sat[1])];
-                observe_rig(v, &mut acc[g], r0, qm, taus[g][0], sat);
+                let u = [v.load(&rg.applied_u[0]), v.load(&rg.applied_u[1])];
+                observe_rig(v, &mut acc[g], r0, qm, taus[g][0], u);
             }
             if k == n {
                 break;
@@ -535,8 +528,8 @@ impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
 }
 
 /// Pushes sample k of the K lanes with a rig: the error of the positions `qm` the metrics
-/// use (rad), the applied torques (N m), the applied command's saturation `sat` (the
-/// portable `observe_rig`).
+/// use (rad), the applied torques (N m), the law's output `u` the applied command came
+/// from (N m; the portable `observe_rig`).
 #[inline(always)]
 fn observe_rig<T: Isa<K>, const K: usize>(
     v: T,
@@ -544,24 +537,12 @@ fn observe_rig<T: Isa<K>, const K: usize>(
     r0: &Ref,
     qm: [T::V; 2],
     tau: [T::V; 2],
-    sat: [T::M; 2],
+    u: [T::V; 2],
 ) {
     let deg = v.splat(1.0f64.to_degrees());
     let e = [
         v.splat(r0.q[0]).sub(qm[0]).mul(deg),
         v.splat(r0.q[1]).sub(qm[1]).mul(deg),
     ];
-    acc.push(v, e, tau, sat);
-}
-
-/// The mask of the lanes where `b` holds.
-#[inline(always)]
-fn mask<T: Isa<K>, const K: usize>(v: T, b: &[bool; K]) -> T::M {
-    let mut ones = [0.0; K];
-    for l in 0..K {
-        if b[l] {
-            ones[l] = 1.0;
-        }
-    }
-    v.load(&ones).gt(v.splat(0.0))
+    acc.push(v, e, tau, u);
 }

@@ -12,6 +12,7 @@
 //! fields that `JointAcc::finish` ignores for them.
 
 use super::{JointAcc, Metrics, SETTLING_BAND};
+use crate::sim::SATURATION_TOLERANCE;
 use lanes::{Isa, Mask, Vf64};
 
 /// One joint's figures in K lanes (see `JointAcc`).
@@ -24,6 +25,11 @@ struct JointAccV<T: Isa<K>, const K: usize> {
     max_t: T::V,
     /// Saturated samples, counted in f64 (exact below 2^53).
     n_sat: T::V,
+    /// Sum of max(|u| - L, 0)^2, N m^2.
+    sum_x2: T::V,
+    /// The limit L and the saturation threshold `L (1 + SATURATION_TOLERANCE)`, N m.
+    lim: T::V,
+    sat_at: T::V,
     e0: T::V,
     /// `e0.signum()`, constant after the first sample.
     sgn0: T::V,
@@ -43,9 +49,10 @@ struct JointAccV<T: Isa<K>, const K: usize> {
 }
 
 impl<T: Isa<K>, const K: usize> JointAccV<T, K> {
-    /// Before any sample (every field as `JointAcc::default()`).
+    /// Before any sample, for torque limit `lim` (N m; every field as
+    /// `JointAcc::with_limit(lim)`).
     #[inline(always)]
-    fn empty(v: T) -> Self {
+    fn empty(v: T, lim: f64) -> Self {
         let zero = v.splat(0.0);
         let none = zero.lt(zero);
         JointAccV {
@@ -55,6 +62,9 @@ impl<T: Isa<K>, const K: usize> JointAccV<T, K> {
             sum_t2_ss: zero,
             max_t: zero,
             n_sat: zero,
+            sum_x2: zero,
+            lim: v.splat(lim),
+            sat_at: v.splat(lim * (1.0 + SATURATION_TOLERANCE)),
             e0: zero,
             sgn0: zero,
             band: zero,
@@ -72,11 +82,11 @@ impl<T: Isa<K>, const K: usize> JointAccV<T, K> {
     }
 
     /// `JointAcc::push` of sample k at time `t` (s) with step `h` (s): error `e` (deg),
-    /// applied torque `tau` (N m), saturation `sat`; `ss`: whether the sample is in the
+    /// applied torque `tau` (N m), commanded torque `u` (N m); `ss`: whether the sample is in the
     /// steady state, `first`: whether k = 0.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)] // one sample's fields, as the scalar push
-    fn push(&mut self, v: T, first: bool, ss: bool, t: f64, h: f64, e: T::V, tau: T::V, sat: T::M) {
+    fn push(&mut self, v: T, first: bool, ss: bool, t: f64, h: f64, e: T::V, tau: T::V, u: T::V) {
         let e2 = e.mul(e);
         let t2 = tau.mul(tau);
         self.sum_e2 = self.sum_e2.add(e2);
@@ -87,8 +97,11 @@ impl<T: Isa<K>, const K: usize> JointAccV<T, K> {
         }
         let at = tau.abs();
         self.max_t = v.select(at.gt(self.max_t), at, self.max_t);
-        self.n_sat = self.n_sat.add(v.ones(sat));
+        let au = u.abs();
+        self.n_sat = self.n_sat.add(v.ones(au.gt(self.sat_at)));
         let zero = v.splat(0.0);
+        let x = au.sub(self.lim);
+        self.sum_x2 = v.select(x.gt(zero), self.sum_x2.add(x.mul(x)), self.sum_x2);
         let tv = v.splat(t);
         if first {
             self.e0 = e;
@@ -140,6 +153,9 @@ impl<T: Isa<K>, const K: usize> JointAccV<T, K> {
             sum_t2_ss: pick(self.sum_t2_ss),
             max_t: pick(self.max_t),
             n_sat: pick(self.n_sat) as u64,
+            sum_x2: pick(self.sum_x2),
+            lim: pick(self.lim),
+            sat_at: pick(self.sat_at),
             e0: pick(self.e0),
             min_signed: pick(self.min_signed),
             prev_e: pick(self.prev_e),
@@ -178,11 +194,12 @@ pub(crate) struct MetricsAccV<T: Isa<K>, const K: usize> {
 }
 
 impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
-    /// Samples are `t_k = k h`; those with `k >= k_ss` are steady state.
+    /// Samples are `t_k = k h`; those with `k >= k_ss` are steady state; `lim` the joints'
+    /// torque limits, N m.
     #[inline(always)]
-    pub(crate) fn new(v: T, h: f64, k_ss: u64) -> Self {
+    pub(crate) fn new(v: T, h: f64, k_ss: u64, lim: [f64; 2]) -> Self {
         MetricsAccV {
-            joints: [JointAccV::empty(v); 2],
+            joints: [JointAccV::empty(v, lim[0]), JointAccV::empty(v, lim[1])],
             h,
             k_ss,
             n: 0,
@@ -203,15 +220,15 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
         self
     }
 
-    /// Sample k of every lane: errors in deg, applied torques in N m, whether each joint's
-    /// command was clipped (`MetricsAcc::push`).
+    /// Sample k of every lane: errors in deg, applied torques in N m, commanded torques
+    /// (before clipping) in N m (`MetricsAcc::push`).
     #[inline(always)]
-    pub(crate) fn push(&mut self, v: T, e_deg: [T::V; 2], tau: [T::V; 2], sat: [T::M; 2]) {
+    pub(crate) fn push(&mut self, v: T, e_deg: [T::V; 2], tau: [T::V; 2], u: [T::V; 2]) {
         let k = self.n;
         let ss = k >= self.k_ss;
         let t = k as f64 * self.h;
         for i in 0..2 {
-            self.joints[i].push(v, k == 0, ss, t, self.h, e_deg[i], tau[i], sat[i]);
+            self.joints[i].push(v, k == 0, ss, t, self.h, e_deg[i], tau[i], u[i]);
         }
         if self.every > 0 {
             let due = self.left == 0;

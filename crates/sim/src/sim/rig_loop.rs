@@ -16,7 +16,6 @@ use rand_distr::StandardNormal;
 
 use super::{
     clip, invalid, state2, Fixed, IntegratorKind, Reference, SimError, SimPlan,
-    SATURATION_TOLERANCE,
 };
 use crate::integrator::{dp5_step, rk4_step, OdeState, Slopes, State};
 use crate::rig::{dac, Friction, PositionSource, Rig, VelocityEstimator, VelocityState};
@@ -253,7 +252,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     ) -> Result<(), SimError>
     where
         C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
     {
         let Some(rp) = &self.rig else {
             return Ok(());
@@ -271,13 +270,13 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             VelocityState::new(&rig.joints[i].velocity, ts, self.config.qd0[i])
         });
         let mut rng = ChaCha8Rng::seed_from_u64(rig.noise_seed);
-        // Commands in flight: (step from which it applies, command, clipped flags).
-        let mut line: VecDeque<(usize, [f64; N], [bool; N])> =
+        // Commands in flight: (step from which it applies, command, the law's output).
+        let mut line: VecDeque<(usize, [f64; N], [f64; N])> =
             VecDeque::with_capacity((rp.delay_steps / hold).min(64) + 2);
         // The actuator's input (after D/A and gain; zero until the first command arrives)
         // and its output at the start of the step.
         let mut applied = [0.0; N];
-        let mut applied_sat = [false; N];
+        let mut applied_u = [0.0; N];
         let mut act = [0.0; N];
         for k in 0..=self.n_steps {
             let r0 = &self.refs[k * self.slots_per_step];
@@ -305,23 +304,21 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 }
                 let u = c.feedback(&e, &ed) + r0.ff;
                 let mut cmd = [0.0; N];
-                let mut sat = [false; N];
                 for (i, j) in rig.joints.iter().enumerate() {
-                    sat[i] = u[i].abs() > lim[i] * (1.0 + SATURATION_TOLERANCE);
                     let uq = match j.dac_bits {
                         Some(b) => dac(u[i], lim[i], b),
                         None => u[i],
                     };
                     cmd[i] = j.amplifier_gain * uq;
                 }
-                line.push_back((k + rp.delay_steps, cmd, sat));
+                line.push_back((k + rp.delay_steps, cmd, std::array::from_fn(|i| u[i])));
             }
-            while let Some(&(at, cmd, sat)) = line.front() {
+            while let Some(&(at, cmd, u)) = line.front() {
                 if at > k {
                     break;
                 }
                 applied = cmd;
-                applied_sat = sat;
+                applied_u = u;
                 line.pop_front();
             }
             let torque = |d: &[f64; N]| {
@@ -332,7 +329,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 PositionSource::Measured => Vector::<N>::from(ym),
                 PositionSource::True => y.q,
             };
-            observe(k, &r0.q, &State { q: qm, v: y.v }, &tau, &applied_sat);
+            observe(k, &r0.q, &State { q: qm, v: y.v }, &tau, &applied_u);
             if k == self.n_steps {
                 break;
             }
@@ -392,8 +389,8 @@ impl<const N: usize> RigNoise<N> {
 }
 
 /// A command in flight: the step from which it applies, the command per joint and lane
-/// (N m) and its saturation flags.
-type InFlight<const N: usize, const K: usize> = (usize, [[f64; K]; N], [[bool; K]; N]);
+/// (N m) and the law's output it came from (N m, before D/A and gain).
+type InFlight<const N: usize, const K: usize> = (usize, [[f64; K]; N], [[f64; K]; N]);
 
 /// The rig's per-sample work for K lanes of one plan, `[joint][lane]`, lane by lane in
 /// scalar code, in the operations and order of [`SimPlan::simulate_rig`]: measurement,
@@ -407,8 +404,9 @@ pub(crate) struct RigLanes<'a, const N: usize, const K: usize> {
     line: VecDeque<InFlight<N, K>>,
     /// The actuator's input after D/A and gain, N m (0 until the first command arrives).
     pub(crate) applied: [[f64; K]; N],
-    /// The saturation flags of the applied command.
-    pub(crate) applied_sat: [[bool; K]; N],
+    /// The law's output (N m) the applied command came from, whose saturation the metrics
+    /// count (0 until the first command arrives).
+    pub(crate) applied_u: [[f64; K]; N],
     /// The actuator's output at the step's start, N m.
     act: [[f64; K]; N],
 }
@@ -425,7 +423,7 @@ impl<'a, const N: usize, const K: usize> RigLanes<'a, N, K> {
             // At most delay_steps / hold + 1 in flight; a long delay grows the line.
             line: VecDeque::with_capacity(rp.delay_steps.min(64) + 2),
             applied: [[0.0; K]; N],
-            applied_sat: [[false; K]; N],
+            applied_u: [[0.0; K]; N],
             act: [[0.0; K]; N],
         }
     }
@@ -482,15 +480,13 @@ impl<'a, const N: usize, const K: usize> RigLanes<'a, N, K> {
         (e, ed)
     }
 
-    /// Queues the law's output `u` (N m) computed at step `k`: saturation flags against
-    /// `lim` (N m), D/A, amplifier gain; it applies from step k + delay.
+    /// Queues the law's output `u` (N m) computed at step `k`: D/A against `lim` (N m),
+    /// amplifier gain; it applies from step k + delay, and `u` with it.
     #[inline(always)]
     pub(crate) fn command(&mut self, k: usize, u: &[[f64; K]; N], lim: &[f64; N]) {
         let mut cmd = [[0.0; K]; N];
-        let mut sat = [[false; K]; N];
         for (i, j) in self.rp.rig.joints.iter().enumerate() {
             for l in 0..K {
-                sat[i][l] = u[i][l].abs() > lim[i] * (1.0 + SATURATION_TOLERANCE);
                 let uq = match j.dac_bits {
                     Some(b) => dac(u[i][l], lim[i], b),
                     None => u[i][l],
@@ -498,18 +494,18 @@ impl<'a, const N: usize, const K: usize> RigLanes<'a, N, K> {
                 cmd[i][l] = j.amplifier_gain * uq;
             }
         }
-        self.line.push_back((k + self.rp.delay_steps, cmd, sat));
+        self.line.push_back((k + self.rp.delay_steps, cmd, *u));
     }
 
     /// The commands due at step k become the actuator's input.
     #[inline(always)]
     pub(crate) fn apply(&mut self, k: usize) {
-        while let Some(&(at, cmd, sat)) = self.line.front() {
+        while let Some(&(at, cmd, u)) = self.line.front() {
             if at > k {
                 break;
             }
             self.applied = cmd;
-            self.applied_sat = sat;
+            self.applied_u = u;
             self.line.pop_front();
         }
     }
@@ -636,7 +632,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     ) -> Result<(), SimError>
     where
         C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[bool; N]),
+        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
     {
         debug_assert!(N == 2);
         let h = self.config.step;
@@ -667,8 +663,8 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             if measured {
                 s.q = unlane(&ym);
             }
-            let sat: [bool; N] = std::array::from_fn(|i| rig.applied_sat[i][0]);
-            observe(k, &r0.q, &s, &unlane(&tau), &sat);
+            let u: [f64; N] = std::array::from_fn(|i| rig.applied_u[i][0]);
+            observe(k, &r0.q, &s, &unlane(&tau), &u);
             if k == self.n_steps {
                 break;
             }
