@@ -8,7 +8,10 @@
 //! ```
 //! rms_e, rms_e_ss in deg (all samples / t >= steady-state start), rms_tau and max|tau| the
 //! applied torque in N m, L_i the joint's actuator limit (scenario), sat_i the fraction of
-//! samples whose commanded torque exceeded L_i.
+//! samples whose commanded torque exceeded L_i (`saturation_measure: "count"`, the default)
+//! or, with `"excess_rms"`, the RMS over all samples of the commanded torque's excess over
+//! the limit relative to it, `sqrt(mean_k max(|u_k| - L_i, 0)^2) / L_i`, which has no
+//! 1/(N+1) steps (docs/tuning.md §8.8).
 //!
 //! Default weights (fixtures/tuning/default.json) and why:
 //! - a = 1 /deg: the total RMS error is dominated by the transient from the 90 deg initial
@@ -56,7 +59,8 @@ pub struct CostSpec {
     pub rms_error_ss_weight: Vec<f64>,
     /// c_i, per unit of RMS applied torque / actuator limit, per joint.
     pub rms_torque_weight: Vec<f64>,
-    /// s_i, per unit of saturated fraction (0..1) of the samples, per joint.
+    /// s_i, per unit of the saturation figure sat_i (`saturation_measure`: by default the
+    /// saturated fraction, 0..1, of the samples), per joint.
     pub saturation_weight: Vec<f64>,
     /// p_i, per unit of max |applied torque| / limit above `peak_torque_ratio`, per joint.
     pub peak_torque_weight: Vec<f64>,
@@ -71,6 +75,41 @@ pub struct CostSpec {
     /// A penalty on gains above caps (absent: off).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gain_cap: Option<GainCap>,
+    /// What sat_i in the saturation term s_i sat_i measures (absent: `count`, not written
+    /// then, so default documents and their outputs keep their bytes).
+    #[serde(default, skip_serializing_if = "SaturationMeasure::is_count")]
+    pub saturation_measure: SaturationMeasure,
+}
+
+/// The saturation figure sat_i of the cost's term s_i sat_i (docs/tuning.md §8.8).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum SaturationMeasure {
+    /// The fraction (0..=1) of the samples whose commanded torque exceeded the limit
+    /// ([`JointMetrics::saturated_fraction`]): a step of 1/(N+1) per saturated sample.
+    #[default]
+    Count,
+    /// The RMS over all samples of the commanded torque's excess over the limit, relative
+    /// to the limit, `sqrt(mean_k max(|u_k| - L, 0)^2) / L` (dimensionless,
+    /// [`JointMetrics::rms_excess_ratio`]): continuous in the controller's parameters.
+    ExcessRms,
+}
+
+impl SaturationMeasure {
+    /// Whether this is the default, [`SaturationMeasure::Count`].
+    pub fn is_count(&self) -> bool {
+        *self == SaturationMeasure::Count
+    }
+
+    /// sat_i of joint metrics `m` under this measure (dimensionless).
+    pub fn of(&self, m: &JointMetrics) -> f64 {
+        match self {
+            SaturationMeasure::Count => m.saturated_fraction,
+            SaturationMeasure::ExcessRms => m.rms_excess_ratio,
+        }
+    }
 }
 
 /// Caps on the PD gains or the SFC's local gains at the origin, with the penalty weight.
@@ -228,7 +267,7 @@ impl CostSpec {
             b.rms_error += self.rms_error_weight[i] * m.rms_error_deg;
             b.rms_error_ss += self.rms_error_ss_weight[i] * m.rms_error_ss_deg;
             b.rms_torque += self.rms_torque_weight[i] * rel(m.rms_torque);
-            b.saturation += self.saturation_weight[i] * m.saturated_fraction;
+            b.saturation += self.saturation_weight[i] * self.saturation_measure.of(m);
             b.peak_torque += self.peak_torque_weight[i]
                 * (rel(m.max_abs_torque) - self.peak_torque_ratio).max(0.0);
             if let (Some(d), Some(x)) = (
@@ -321,6 +360,7 @@ mod tests {
             settling_time_s: None,
             initial_error_deg: 0.0,
             rms_torque_increment_nm: None,
+            rms_excess_ratio: 0.0,
         }
     }
 
@@ -335,6 +375,7 @@ mod tests {
             diverged_cost: 1e4,
             torque_increment_weight: Vec::new(),
             gain_cap: None,
+            saturation_measure: SaturationMeasure::Count,
         }
     }
 

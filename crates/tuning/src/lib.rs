@@ -30,7 +30,7 @@ use sfc_docs::{ControllerBody, ControllerDoc, LoadedScenario};
 use sim::batch::{BatchPlan, Simd, LANES};
 use sim::{JointMetrics, PdFf, SfcFf, SimError, SimPlan};
 
-pub use cost::{CostBreakdown, CostSpec, GainCap};
+pub use cost::{CostBreakdown, CostSpec, GainCap, SaturationMeasure};
 pub use doc::{tuning_schema, LoadedTuning, TuningDoc, DEFAULT_TUNING_NAME, TUNING_FORMAT};
 pub use encoding::{
     ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
