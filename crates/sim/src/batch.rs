@@ -27,9 +27,7 @@
 use crate::integrator::{dp5_step, Dp5Weights, OdeState, Slopes, State};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::sim::rig_loop::RigPlan;
-use crate::sim::{
-    clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan,
-};
+use crate::sim::{clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan};
 use crate::{Controller, PdFf, SfcFf};
 use robot::fastmath::{sin_cos2, sin_cos2_near_lanes, SinCosLanes};
 use robot::model::{RobotModel, TwoLinkArm};

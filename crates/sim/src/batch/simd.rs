@@ -405,7 +405,8 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             v.splat(y0[3]),
         ];
         let mut y = [start; G];
-        let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss, lim).with_increments(hold as u64); G];
+        let mut acc =
+            [MetricsAccV::<T, K>::new(v, h, self.k_ss, lim).with_increments(hold as u64); G];
         let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
         let mut live = K * G;
         let zero = v.splat(0.0);

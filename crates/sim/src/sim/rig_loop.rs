@@ -14,9 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use super::{
-    clip, invalid, state2, Fixed, IntegratorKind, Reference, SimError, SimPlan,
-};
+use super::{clip, invalid, state2, Fixed, IntegratorKind, Reference, SimError, SimPlan};
 use crate::integrator::{dp5_step, rk4_step, OdeState, Slopes, State};
 use crate::rig::{dac, Friction, PositionSource, Rig, VelocityEstimator, VelocityState};
 use crate::tableau::{DP5, RK4};
