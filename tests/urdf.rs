@@ -262,3 +262,39 @@ fn the_shipped_urdf_fixtures_reproduce_and_every_command_runs_on_them() {
         assert!(text.contains("URDF joint frames"), "{arm} report");
     }
 }
+
+#[test]
+fn the_report_of_a_urdf_arm_lists_its_joint_origins_and_axes_not_dh_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("r.html");
+    let root = support::root();
+    let o = run_bin(
+        &[
+            "report",
+            "--scenario",
+            root.join("fixtures/ur5/scenario.json").to_str().unwrap(),
+            "--controller",
+            root.join("fixtures/ur5/sfc-ff.json").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let html = std::fs::read_to_string(&out).unwrap();
+    // The UR5 URDF's shoulder_pan_joint: <origin rpy="0.0 0.0 0.0" xyz="0.0 0.0 0.089159"/>,
+    // <axis xyz="0 0 1"/>; the shoulder_lift_joint turns about y.
+    for want in [
+        "joint origins xyz [m]",
+        "(0, 0, 0.0892)",
+        "joint axes",
+        "(0, 0, 1), (0, 1, 0)",
+    ] {
+        assert!(html.contains(want), "the report lacks {want:?}");
+    }
+    assert!(
+        !html.contains("alpha [rad]"),
+        "a URDF arm has no DH alpha row"
+    );
+    assert!(!html.contains("(0, -0, 0)"), "-0 is written as 0");
+}

@@ -174,9 +174,36 @@ fn chain_rows(doc: &ScenarioDoc, c: &ChainDoc, rows: &mut Vec<(&str, String)>) {
             ),
         ),
         ("gravity [m/s^2]", list(c.gravity_m_s2)),
-        ("a [m]", list(c.links.iter().map(|l| l.a_m))),
-        ("alpha [rad]", list(c.links.iter().map(|l| l.alpha_rad))),
-        ("d [m]", list(c.links.iter().map(|l| l.d_m))),
+    ]);
+    // A URDF arm has joint origins and axes, not DH parameters (its a, alpha, d are unused
+    // zeros, docs/model.md §1.4).
+    let origins: Vec<&robot::JointOrigin> = c
+        .links
+        .iter()
+        .filter_map(|l| l.joint_origin.as_ref())
+        .collect();
+    if c.convention == robot::DhConvention::Urdf && origins.len() == c.links.len() {
+        let per_joint = |f: &dyn Fn(&robot::JointOrigin) -> [f64; 3]| {
+            origins
+                .iter()
+                // + 0.0 writes -0 (an rpy of the URDF) as 0.
+                .map(|o| format!("({})", list(f(o).map(|x| x + 0.0))))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        rows.extend([
+            ("joint origins xyz [m]", per_joint(&|o| o.xyz_m)),
+            ("joint origins rpy [rad]", per_joint(&|o| o.rpy_rad)),
+            ("joint axes", per_joint(&|o| o.axis)),
+        ]);
+    } else {
+        rows.extend([
+            ("a [m]", list(c.links.iter().map(|l| l.a_m))),
+            ("alpha [rad]", list(c.links.iter().map(|l| l.alpha_rad))),
+            ("d [m]", list(c.links.iter().map(|l| l.d_m))),
+        ]);
+    }
+    rows.extend([
         ("masses [kg]", list(c.links.iter().map(|l| l.mass_kg))),
         (
             "armature G^2 Jm [kg m^2]",
