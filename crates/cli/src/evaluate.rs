@@ -144,6 +144,9 @@ fn mode(args: &Args) -> Mode {
     }
 }
 
+/// A genome's place in the input and its id.
+type Key = (u64, Option<Value>);
+
 /// Genomes read and not yet answered: (index in the input, id, genes).
 #[derive(Default)]
 struct Batch {
@@ -170,14 +173,18 @@ impl Batch {
                 writeln!(out, "{}", serde_json::to_string(&v)?).map_err(StdoutError)?;
             }
         } else if !self.items.is_empty() {
-            let genomes: Vec<Vec<f64>> = self.items.iter().map(|(_, _, g)| g.clone()).collect();
+            let (keys, genomes): (Vec<Key>, Vec<Vec<f64>>) = self
+                .items
+                .drain(..)
+                .map(|(index, id, g)| ((index, id), g))
+                .unzip();
             let costs = ev.costs(&genomes, Some(pool));
             let scores = if mode == Mode::Metrics {
                 pool.install(|| genomes.par_iter().map(|g| Some(ev.score(g))).collect())
             } else {
                 vec![None; genomes.len()]
             };
-            for (((index, id, _), cost), score) in self.items.drain(..).zip(costs).zip(scores) {
+            for (((index, id), cost), score) in keys.into_iter().zip(costs).zip(scores) {
                 let mut v = json!({ "index": index });
                 if let Some(id) = id {
                     v["id"] = id;

@@ -283,21 +283,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
 
     let (pool, threads) = crate::common::worker_pool(args.threads)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
     // Held until the end of the run: a second tune on the same outputs exits 2.
-    let _locks = take_locks(&args.out, ck_path.as_deref())?;
-    if let Some(ck) = &ck_path {
-        let resumed = resume.as_ref().is_some_and(|(p, _)| p == ck);
-        if !resumed && !args.force && std::fs::symlink_metadata(ck).is_ok() {
-            bail!(
-                "--checkpoint {}: exists; give --resume {} to continue it, or --force to \
-                 replace it",
-                ck.display(),
-                ck.display()
-            );
-        }
-    }
+    let _locks = claim_outputs(
+        &args,
+        ck_path.as_deref(),
+        resume.as_ref().map(|(p, _)| p.as_path()),
+    )?;
     if !args.force {
         for r in &runs {
             check_other_run(&args.out, r)?;
@@ -421,6 +412,26 @@ fn resumed_state(r: &TuneRun, file: &CheckpointFile, path: &Path) -> Result<Opti
         );
     }
     Ok(Some(state))
+}
+
+/// Creates `--out` and takes the locks of it and of the checkpoint file `ck` (held while the
+/// returned locks live); refuses a `ck` that exists and is not the `resumed` file, unless
+/// `--force`.
+fn claim_outputs(args: &Args, ck: Option<&Path>, resumed: Option<&Path>) -> Result<Vec<Lock>> {
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
+    let locks = take_locks(&args.out, ck)?;
+    if let Some(ck) = ck {
+        if resumed != Some(ck) && !args.force && std::fs::symlink_metadata(ck).is_ok() {
+            bail!(
+                "--checkpoint {}: exists; give --resume {} to continue it, or --force to \
+                 replace it",
+                ck.display(),
+                ck.display()
+            );
+        }
+    }
+    Ok(locks)
 }
 
 /// The locks of `--out` and of the checkpoint file, in that order.

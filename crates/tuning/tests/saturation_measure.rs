@@ -2,11 +2,11 @@
 //! field named, absent from the default document and from a re-serialised default cost, the
 //! excess measure's cost the documented sum, and batched costs bitwise those of single runs.
 
-use ga::Problem;
-use rand::{Rng, SeedableRng};
+mod support;
+use rand::SeedableRng;
 use sfc_docs::ControllerDoc;
 use sfc_tuning::doc::default_tuning_text;
-use sfc_tuning::{score_doc, ControllerKind, LoadedTuning, Overrides, SaturationMeasure, TuneRun};
+use sfc_tuning::{score_doc, LoadedTuning, SaturationMeasure};
 
 /// The default document with the cost's measure set to `value` (a JSON literal).
 fn with_measure(value: &str) -> String {
@@ -75,26 +75,5 @@ fn batched_excess_costs_equal_single_simulations() {
     let scenario = sfc_docs::load_scenario(None).unwrap();
     let tuning = LoadedTuning::parse(&with_measure("\"excess_rms\""), "t.json").unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-    for kind in [ControllerKind::Sfc, ControllerKind::Pd] {
-        let run = TuneRun::new(&scenario, &tuning, kind, &Overrides::default()).unwrap();
-        let problem = run.problem(scenario.plan.two_link().unwrap());
-        assert!(problem.batch_size() >= 8);
-        let b = run.encoding().bounds();
-        let genomes: Vec<Vec<f64>> = (0..16)
-            .map(|_| {
-                b.lo()
-                    .iter()
-                    .zip(b.hi())
-                    .map(|(l, h)| l + (h - l) * rng.gen::<f64>())
-                    .collect()
-            })
-            .collect();
-        let mut batched = vec![0.0; genomes.len()];
-        for (g, c) in genomes.chunks(8).zip(batched.chunks_mut(8)) {
-            problem.cost_batch(g, c);
-        }
-        for (g, c) in genomes.iter().zip(&batched) {
-            assert_eq!(problem.cost(g).to_bits(), c.to_bits(), "{kind:?}");
-        }
-    }
+    support::assert_lockstep_costs_are_single_costs(&scenario, &tuning, 16, &mut rng);
 }

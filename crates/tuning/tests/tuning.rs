@@ -3,6 +3,8 @@
 //! parameters, and the fitness against an independent scoring path.
 
 use ga::Problem;
+
+mod support;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use sfc::{Sfc, SfcSpec};
@@ -408,32 +410,7 @@ fn batched_costs_equal_single_simulations_and_only_the_paper_arm_batches() {
     let scenario = sfc_docs::load_scenario(None).unwrap();
     let tuning = LoadedTuning::default_doc();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    for kind in [ControllerKind::Sfc, ControllerKind::Pd] {
-        let run = TuneRun::new(&scenario, &tuning, kind, &Overrides::default()).unwrap();
-        let problem = run.problem(scenario.plan.two_link().unwrap());
-        assert!(
-            problem.batch_size() >= 8,
-            "{kind:?}: {}",
-            problem.batch_size()
-        );
-        let b = run.encoding().bounds();
-        let genomes: Vec<Vec<f64>> = (0..11)
-            .map(|_| {
-                b.lo()
-                    .iter()
-                    .zip(b.hi())
-                    .map(|(l, h)| l + (h - l) * rng.gen::<f64>())
-                    .collect()
-            })
-            .collect();
-        let mut batched = vec![0.0; genomes.len()];
-        for (g, c) in genomes.chunks(8).zip(batched.chunks_mut(8)) {
-            problem.cost_batch(g, c);
-        }
-        for (g, c) in genomes.iter().zip(&batched) {
-            assert_eq!(problem.cost(g).to_bits(), c.to_bits(), "{kind:?}");
-        }
-    }
+    support::assert_lockstep_costs_are_single_costs(&scenario, &tuning, 11, &mut rng);
     let focus = Overrides {
         joint: Some(1),
         base: Some(fixtures::paper_sfc()),

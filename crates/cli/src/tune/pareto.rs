@@ -141,19 +141,11 @@ pub(super) fn run(
         .or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
     let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
     let (pool, _) = crate::common::worker_pool(args.threads)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
-    let _locks = super::take_locks(&args.out, ck_path.as_deref())?;
-    if let Some(ck) = &ck_path {
-        let resumed = resume.as_ref().is_some_and(|(p, _)| p == ck);
-        if !resumed && !args.force && std::fs::symlink_metadata(ck).is_ok() {
-            bail!(
-                "--checkpoint {}: exists; give --resume {} to continue it, or --force to replace it",
-                ck.display(),
-                ck.display()
-            );
-        }
-    }
+    let _locks = super::claim_outputs(
+        args,
+        ck_path.as_deref(),
+        resume.as_ref().map(|(p, _)| p.as_path()),
+    )?;
     if !args.force {
         for r in &pruns {
             check_other_run(&args.out, r)?;

@@ -1,0 +1,44 @@
+//! Support shared by the tuning crate's integration tests (`mod support;`).
+#![allow(dead_code)]
+
+use ga::Problem;
+use rand::Rng;
+use sfc_docs::LoadedScenario;
+use sfc_tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
+
+/// For both controller kinds of `tuning` on the paper's `scenario`: the problem batches in
+/// lockstep (at least 8 lanes), and the costs of `n` random genomes evaluated in batches of 8
+/// are bitwise those of one simulation per genome.
+pub fn assert_lockstep_costs_are_single_costs(
+    scenario: &LoadedScenario,
+    tuning: &LoadedTuning,
+    n: usize,
+    rng: &mut impl Rng,
+) {
+    for kind in [ControllerKind::Sfc, ControllerKind::Pd] {
+        let run = TuneRun::new(scenario, tuning, kind, &Overrides::default()).unwrap();
+        let problem = run.problem(scenario.plan.two_link().unwrap());
+        assert!(
+            problem.batch_size() >= 8,
+            "{kind:?}: {}",
+            problem.batch_size()
+        );
+        let b = run.encoding().bounds();
+        let genomes: Vec<Vec<f64>> = (0..n)
+            .map(|_| {
+                b.lo()
+                    .iter()
+                    .zip(b.hi())
+                    .map(|(l, h)| l + (h - l) * rng.gen::<f64>())
+                    .collect()
+            })
+            .collect();
+        let mut batched = vec![0.0; genomes.len()];
+        for (g, c) in genomes.chunks(8).zip(batched.chunks_mut(8)) {
+            problem.cost_batch(g, c);
+        }
+        for (g, c) in genomes.iter().zip(&batched) {
+            assert_eq!(problem.cost(g).to_bits(), c.to_bits(), "{kind:?}");
+        }
+    }
+}
