@@ -10,23 +10,24 @@
 //! leaves the previous complete set or the new one.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
-use ga::checkpoint::{CheckpointFile, FileCheckpoint, RunCheckpoint};
+use anyhow::Result;
+use ga::checkpoint::{FileCheckpoint, RunCheckpoint};
 use ga::{Observer, ObserverMode};
-use sfc_tuning::{history_csv, ControllerKind, LoadedTuning, Overrides, TuneResult, TuneRun};
-use sim::batch::Simd;
+use sfc_tuning::{ControllerKind, LoadedTuning, TuneResult, TuneRun};
 
+mod claim;
+mod files;
 mod lock;
 mod outset;
 mod pareto;
 mod progress;
+mod setup;
 mod table;
 
-use lock::Lock;
 use outset::OutputSet;
 use progress::Progress;
 use table::print_table;
@@ -141,98 +142,12 @@ fn kinds(w: Which) -> Vec<ControllerKind> {
     }
 }
 
-fn file_stem(k: ControllerKind) -> &'static str {
-    match k {
-        ControllerKind::Sfc => "sfc-ff",
-        ControllerKind::Pd => "pd-ff",
-    }
-}
-
 /// Runs `sfc-tune tune`.
 pub fn run(args: Args) -> Result<ExitCode> {
     let t0 = Instant::now();
     let scenario = sfc_docs::load_scenario(args.scenario.as_deref())?;
     let tuning = LoadedTuning::load(args.tuning.as_deref())?;
-    if args.population.is_some_and(|p| p < 2) {
-        bail!("--population must be at least 2");
-    }
-    if let Some(p) = args.population.filter(|&p| p > ga::MAX_POPULATION) {
-        bail!(
-            "--population {p}: must be at most {} (ga::MAX_POPULATION)",
-            ga::MAX_POPULATION
-        );
-    }
-    if let Some(g) = args.generations {
-        let population = args.population.unwrap_or(tuning.doc.ga.population);
-        if let Err(ga::GaError::InvalidSettings { message, .. }) =
-            ga::Termination::generations(g).check(population)
-        {
-            bail!("--generations {g}: {message}");
-        }
-    }
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1");
-    }
-    if args.checkpoint_every == Some(0) {
-        bail!("--checkpoint-every must be at least 1");
-    }
-    let base = match &args.base {
-        Some(p) => {
-            if args.controller == Which::Both {
-                bail!("--joint/--base tune one controller kind: give --controller sfc or --controller pd");
-            }
-            let base = sfc_docs::load_controller(p)?;
-            if base.joints() != scenario.dof() {
-                bail!(
-                    "--base {}: the controller has {} joint{}, the arm of scenario {} has {}",
-                    p.display(),
-                    base.joints(),
-                    if base.joints() == 1 { "" } else { "s" },
-                    scenario.source,
-                    scenario.dof()
-                );
-            }
-            Some(base)
-        }
-        None => None,
-    };
-    let overrides = Overrides {
-        seed: args.seed,
-        population: args.population,
-        generations: args.generations,
-        joint: args.joint,
-        base,
-        initial: match &args.initial {
-            Some(p) => {
-                let c = sfc_docs::load_controller(p)?;
-                let fits = match args.controller {
-                    Which::Both => true,
-                    Which::Sfc => c.kind() == "sfc_ff",
-                    Which::Pd => c.kind() == "pd_ff",
-                };
-                if !fits {
-                    bail!(
-                        "--initial {}: a {} controller cannot seed the run of --controller {}",
-                        p.display(),
-                        c.kind(),
-                        if args.controller == Which::Sfc {
-                            "sfc"
-                        } else {
-                            "pd"
-                        }
-                    );
-                }
-                Some(c)
-            }
-            None => None,
-        },
-        simd: match args.simd {
-            SimdArg::Auto => None,
-            SimdArg::Portable => Some(Simd::Portable),
-            SimdArg::Avx2 => Some(Simd::Avx2),
-            SimdArg::Avx512 => Some(Simd::Avx512),
-        },
-    };
+    let overrides = setup::overrides(&args, &scenario, &tuning)?;
     let runs: Vec<TuneRun> = kinds(args.controller)
         .into_iter()
         .map(|k| TuneRun::new(&scenario, &tuning, k, &overrides))
@@ -247,35 +162,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     if let Some(spec) = &objectives {
         return pareto::run(&args, &scenario, &tuning, runs, spec, t0);
     }
-
-    let resume = match &args.resume {
-        Some(p) => {
-            let file = CheckpointFile::load(p)?;
-            if !runs.iter().any(|r| file.runs.contains_key(r.kind().name())) {
-                bail!(
-                    "checkpoint {}: it holds no run of this invocation (it has {:?}; --controller asks for {:?})",
-                    p.display(),
-                    file.runs.keys().collect::<Vec<_>>(),
-                    runs.iter().map(|r| r.kind().name()).collect::<Vec<_>>()
-                );
-            }
-            for name in file.runs.keys() {
-                if !["sfc", "pd"].contains(&name.as_str()) {
-                    bail!(
-                        "checkpoint {}: runs.{name}: unknown run; a checkpoint holds the runs \
-                         \"sfc\" and \"pd\" only",
-                        p.display()
-                    );
-                }
-            }
-            // Refuse a foreign checkpoint before any work is done.
-            for r in &runs {
-                resumed_state(r, &file, p)?;
-            }
-            Some((p.clone(), file))
-        }
-        None => None,
-    };
+    let resume = setup::resume(&args, &runs)?;
     let ck_path = args
         .checkpoint
         .clone()
@@ -284,14 +171,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
 
     let (pool, threads) = crate::common::worker_pool(args.threads)?;
     // Held until the end of the run: a second tune on the same outputs exits 2.
-    let _locks = claim_outputs(
+    let _locks = claim::claim_outputs(
         &args,
         ck_path.as_deref(),
         resume.as_ref().map(|(p, _)| p.as_path()),
     )?;
     if !args.force {
         for r in &runs {
-            check_other_run(&args.out, r)?;
+            claim::check_other_run(&args.out, &files::outputs(&args.out, r), r.digest())?;
         }
     }
     let show_bar = !args.quiet && std::io::stderr().is_terminal();
@@ -302,7 +189,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let mut carried = resume.as_ref().map(|(_, f)| f.clone()).unwrap_or_default();
     for r in &runs {
         let state = match &resume {
-            Some((p, file)) => resumed_state(r, file, p)?,
+            Some((p, file)) => setup::resumed_state(r, file, p)?,
             None => None,
         };
         // The file keeps the other runs: those of the resumed file, and the runs this
@@ -313,10 +200,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 FileCheckpoint::new(p, r.kind().name(), r.digest(), carried.clone()),
             )
         });
-        let label = match r.kind() {
-            ControllerKind::Sfc => "SFC+ff",
-            ControllerKind::Pd => "PD+ff ",
-        };
+        let label = label(r.kind());
         let evals0 = state.as_ref().map_or(0, |s| s.evaluations);
         let observers: Vec<(Box<dyn Observer>, ObserverMode)> = if show_bar {
             vec![(Box::new(Progress::new(label)), ObserverMode::Always)]
@@ -343,44 +227,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 state: res.outcome.state.clone(),
             },
         );
-        let stem = file_stem(r.kind());
-        set.stage(&format!("{stem}.json"), res.doc.to_json_pretty().as_bytes())?;
-        set.stage(
-            &format!("history-{}.csv", r.kind().name()),
-            history_csv(&res.outcome.state).as_bytes(),
-        )?;
-        // The convergence plot beside the CSV (log-scale cost per generation).
-        let points: Vec<sfc_plot::ConvergencePoint> = res
-            .outcome
-            .state
-            .history
-            .iter()
-            .map(|h| sfc_plot::ConvergencePoint {
-                generation: h.generation,
-                best: h.best,
-                mean: h.mean,
-                median: h.median,
-            })
-            .collect();
-        set.stage(
-            &format!("history-{}.svg", r.kind().name()),
-            sfc_plot::convergence_svg(&points, &format!("GA convergence: {label}")).as_bytes(),
-        )?;
+        files::stage_outputs(&mut set, r, &res, label)?;
         if !args.quiet {
-            let s = &res.outcome.state;
-            let secs = res.outcome.elapsed.as_secs_f64();
-            crate::common::errln!(
-                "{label}: {} generations (stopped: {}), {} evaluations, {:.2} s in this call, {:.0} evaluations/s on {threads} thread(s), cost {:.6}",
-                s.generation,
-                serde_json::to_value(res.outcome.reason)
-                    .ok()
-                    .and_then(|v| v.as_str().map(|w| w.replace('_', " ")))
-                    .unwrap_or_default(),
-                s.evaluations,
-                secs,
-                (s.evaluations - evals0) as f64 / secs.max(1e-9),
-                res.score.cost.total
-            );
+            progress::print_timing(label, &res, evals0, threads);
         }
         results.push(res);
     }
@@ -397,94 +246,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The state of run `r` in the checkpoint `file` (read from `path`), if it holds one: of
-/// the same setup (digest), and valid for that setup field by field (sizes, genes within
-/// their bounds, generation and evaluation counters, history).
-fn resumed_state(r: &TuneRun, file: &CheckpointFile, path: &Path) -> Result<Option<ga::GaState>> {
-    let Some(state) = r.resume_state(file, path)? else {
-        return Ok(None);
-    };
-    if let Err((field, rule)) = r.check_state(&state) {
-        bail!(
-            "checkpoint {}: runs.{}.state.{field}: {rule}",
-            path.display(),
-            r.kind().name()
-        );
-    }
-    Ok(Some(state))
-}
-
-/// Creates `--out` and takes the locks of it and of the checkpoint file `ck` (held while the
-/// returned locks live); refuses a `ck` that exists and is not the `resumed` file, unless
-/// `--force`.
-fn claim_outputs(args: &Args, ck: Option<&Path>, resumed: Option<&Path>) -> Result<Vec<Lock>> {
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
-    let locks = take_locks(&args.out, ck)?;
-    if let Some(ck) = ck {
-        if resumed != Some(ck) && !args.force && std::fs::symlink_metadata(ck).is_ok() {
-            bail!(
-                "--checkpoint {}: exists; give --resume {} to continue it, or --force to \
-                 replace it",
-                ck.display(),
-                ck.display()
-            );
-        }
-    }
-    Ok(locks)
-}
-
-/// The locks of `--out` and of the checkpoint file, in that order.
-fn take_locks(out: &Path, checkpoint: Option<&Path>) -> Result<Vec<Lock>> {
-    let mut locks = vec![Lock::acquire(
-        &out.join(".sfc-tune.lock"),
-        &format!("--out {}", out.display()),
-    )?];
-    if let Some(ck) = checkpoint {
-        locks.push(Lock::acquire(
-            &lock::checkpoint_lock_path(ck),
-            &format!("--checkpoint {}", ck.display()),
-        )?);
-    }
-    Ok(locks)
-}
-
-/// The files run `r` writes into `out`.
-fn outputs(out: &Path, r: &TuneRun) -> [PathBuf; 3] {
-    let k = r.kind().name();
-    [
-        out.join(format!("{}.json", file_stem(r.kind()))),
-        out.join(format!("history-{k}.csv")),
-        out.join(format!("history-{k}.svg")),
-    ]
-}
-
-/// Refuses to write run `r`'s outputs over those of another run: files there whose
-/// controller definition does not carry `r`'s run digest (`provenance.run_digest`).
-fn check_other_run(out: &Path, r: &TuneRun) -> Result<()> {
-    let files = outputs(out, r);
-    let Some(present) = files.iter().find(|f| std::fs::symlink_metadata(f).is_ok()) else {
-        return Ok(());
-    };
-    let digest = sfc_json::read_document(&files[0])
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["provenance"]["run_digest"].as_str().map(String::from));
-    match digest {
-        Some(d) if d == r.digest() => Ok(()),
-        Some(d) => bail!(
-            "--out {}: {} holds the outputs of another run (run digest {}, this run {}); give \
-             --force to replace them or choose another --out",
-            out.display(),
-            files[0].display(),
-            d.chars().take(12).collect::<String>(),
-            &r.digest()[..12]
-        ),
-        None => bail!(
-            "--out {}: {} exists and is not an output of this run; give --force to replace it \
-             or choose another --out",
-            out.display(),
-            present.display()
-        ),
+/// The run's label in progress and timing lines (padded to the width of "SFC+ff").
+fn label(k: ControllerKind) -> &'static str {
+    match k {
+        ControllerKind::Sfc => "SFC+ff",
+        ControllerKind::Pd => "PD+ff ",
     }
 }

@@ -97,6 +97,89 @@ pub struct RobustnessDoc {
     pub controllers: Vec<ControllerRobustness>,
 }
 
+impl RobustnessDoc {
+    /// The text report of `robustness` (without `--json`): one column per controller,
+    /// mean / median / p90 / worst of the cost and of each metric, and the diverged count.
+    pub fn table(&self) -> String {
+        let d = self;
+        let names: Vec<&str> = d
+            .controllers
+            .iter()
+            .map(|c| c.controller.as_str())
+            .collect();
+        let w = names
+            .iter()
+            .map(|n| n.chars().count())
+            .max()
+            .unwrap_or(8)
+            .max(12);
+        let mut s = format!(
+        "Robustness of {} controller(s) over {} plant variants (seed {}) of {}\ncost and perturbations: {}\n{:<12}",
+        names.len(),
+        d.variants,
+        d.seed,
+        d.scenario,
+        d.tuning,
+        ""
+    );
+        for n in &names {
+            s.push_str(&format!("  {n:>w$}"));
+        }
+        s.push('\n');
+        let stat_rows =
+            |s: &mut String, title: &str, dists: Vec<Option<&Distribution>>, dec: usize| {
+                s.push_str(title);
+                s.push('\n');
+                for (label, get) in [
+                    (
+                        "mean",
+                        (|x: &Distribution| x.mean) as fn(&Distribution) -> f64,
+                    ),
+                    ("median", |x| x.median),
+                    ("p90", |x| x.p90),
+                    ("worst", |x| x.worst),
+                ] {
+                    s.push_str(&format!("  {label:<10}"));
+                    for dist in &dists {
+                        let cell = dist.map_or("-".to_string(), |x| format!("{:.dec$}", get(x)));
+                        s.push_str(&format!("  {cell:>w$}"));
+                    }
+                    s.push('\n');
+                }
+            };
+        stat_rows(
+            &mut s,
+            "cost",
+            d.controllers.iter().map(|c| Some(&c.cost)).collect(),
+            4,
+        );
+        s.push_str(&format!("  {:<10}", "diverged"));
+        for c in &d.controllers {
+            s.push_str(&format!("  {:>w$}", c.diverged));
+        }
+        s.push('\n');
+        let first = d
+            .controllers
+            .first()
+            .map(|c| c.metrics.as_slice())
+            .unwrap_or(&[]);
+        for m in first {
+            let dists = d
+                .controllers
+                .iter()
+                .map(|c| {
+                    c.metrics
+                        .iter()
+                        .find(|x| x.joint == m.joint && x.metric == m.metric)
+                        .map(|x| &x.distribution)
+                })
+                .collect();
+            stat_rows(&mut s, &format!("{} joint {}", m.metric, m.joint), dists, 4);
+        }
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,7 +19,7 @@ use sfc_tuning::{
 
 use super::outset::OutputSet;
 use super::Args;
-use crate::common::{errln, outln};
+use crate::common::errln;
 
 /// Reads a multi-objective checkpoint file.
 fn load_checkpoint(p: &Path) -> Result<ParetoCheckpoint> {
@@ -58,39 +58,6 @@ fn resumed(r: &ParetoRun, file: &ParetoCheckpoint, p: &Path) -> Result<Option<ga
         );
     }
     Ok(Some(s.state.clone()))
-}
-
-/// Refuses to write over the outputs of another run (the knee file's run digest differs)
-/// unless `--force`.
-fn check_other_run(out: &Path, r: &ParetoRun) -> Result<()> {
-    let k = r.run().kind();
-    let knee = out.join(format!("{}.json", stem(k)));
-    let csv = out.join(format!("front-{}.csv", k.name()));
-    let present = [&knee, &csv]
-        .into_iter()
-        .find(|f| std::fs::symlink_metadata(f).is_ok());
-    let Some(present) = present else {
-        return Ok(());
-    };
-    let digest = sfc_json::read_document(&knee)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["provenance"]["run_digest"].as_str().map(String::from));
-    match digest {
-        Some(d) if d == r.digest() => Ok(()),
-        Some(d) => bail!(
-            "--out {}: {} holds the outputs of another run (run digest {}, this run {}); give --force to replace them or choose another --out",
-            out.display(),
-            knee.display(),
-            d.chars().take(12).collect::<String>(),
-            &r.digest()[..12]
-        ),
-        None => bail!(
-            "--out {}: {} exists and is not an output of this run; give --force to replace it or choose another --out",
-            out.display(),
-            present.display()
-        ),
-    }
 }
 
 /// Runs the multi-objective tune of `runs` (one per controller kind) with `spec`.
@@ -141,14 +108,19 @@ pub(super) fn run(
         .or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
     let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
     let (pool, _) = crate::common::worker_pool(args.threads)?;
-    let _locks = super::claim_outputs(
+    let _locks = super::claim::claim_outputs(
         args,
         ck_path.as_deref(),
         resume.as_ref().map(|(p, _)| p.as_path()),
     )?;
     if !args.force {
         for r in &pruns {
-            check_other_run(&args.out, r)?;
+            let k = r.run().kind();
+            let files = [
+                args.out.join(format!("{}.json", stem(k))),
+                args.out.join(format!("front-{}.csv", k.name())),
+            ];
+            super::claim::check_other_run(&args.out, &files, r.digest())?;
         }
     }
     let mut set = OutputSet::new(&args.out)?;
@@ -245,37 +217,7 @@ pub(super) fn run(
         results.push(res);
     }
     set.commit()?;
-    for res in &results {
-        let label = match res.kind {
-            ControllerKind::Sfc => "SFC+ff",
-            ControllerKind::Pd => "PD+ff",
-        };
-        outln!(
-            "{label} Pareto front: {} members (NSGA-II, population {}, {} generations, {} evaluations); knee: {}",
-            res.members.len(),
-            res.state.population.len(),
-            res.state.generation,
-            res.state.evaluations,
-            res.member_file(res.knee)
-        )?;
-        let mut head = format!("{:>6}", "member");
-        for o in &res.names {
-            head.push_str(&format!(" {:>16}", o.name()));
-        }
-        head.push_str(&format!(" {:>12}", "cost J"));
-        outln!("{head}")?;
-        for (i, m) in res.members.iter().enumerate() {
-            let mut line = format!("{i:>6}");
-            for v in &m.objectives {
-                line.push_str(&format!(" {v:>16.6}"));
-            }
-            line.push_str(&format!(" {:>12.6}", m.cost.total));
-            if i == res.knee {
-                line.push_str("  knee");
-            }
-            outln!("{line}")?;
-        }
-    }
+    super::table::print_fronts(&results)?;
     if !args.quiet {
         errln!(
             "wrote {} in {:.2} s",

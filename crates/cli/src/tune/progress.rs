@@ -76,3 +76,22 @@ impl Observer for Progress {
         self.bar.finish_and_clear();
     }
 }
+
+/// The timing line of a finished run on standard error (`evals0` evaluations were done
+/// before this call).
+pub(super) fn print_timing(label: &str, res: &sfc_tuning::TuneResult, evals0: u64, threads: usize) {
+    let s = &res.outcome.state;
+    let secs = res.outcome.elapsed.as_secs_f64();
+    crate::common::errln!(
+        "{label}: {} generations (stopped: {}), {} evaluations, {:.2} s in this call, {:.0} evaluations/s on {threads} thread(s), cost {:.6}",
+        s.generation,
+        serde_json::to_value(res.outcome.reason)
+            .ok()
+            .and_then(|v| v.as_str().map(|w| w.replace('_', " ")))
+            .unwrap_or_default(),
+        s.evaluations,
+        secs,
+        (s.evaluations - evals0) as f64 / secs.max(1e-9),
+        res.score.cost.total
+    );
+}

@@ -1,5 +1,6 @@
 //! The text `sfc-tune tune` prints after a run: the tuned controllers against the paper's
-//! published ones under the same cost, and the inert parameters left out of the search.
+//! published ones under the same cost, the inert parameters left out of the search, and the
+//! fronts of a multi-objective tune.
 
 use crate::common;
 use anyhow::Result;
@@ -206,6 +207,43 @@ fn print_inert_list(inert: &[sfc_tuning::InertParameter]) -> Result<()> {
             .map(|(w, items)| format!("{w} {}", items.join(", ")))
             .collect();
         common::outln!("    joint {j}: {}", text.join("; "))?;
+    }
+    Ok(())
+}
+
+/// The fronts of a multi-objective tune on standard output: per run, a summary line and one
+/// row per member (its objectives, its cost J, the knee marked).
+pub(super) fn print_fronts(results: &[sfc_tuning::ParetoResult]) -> Result<()> {
+    for res in results {
+        let label = match res.kind {
+            ControllerKind::Sfc => "SFC+ff",
+            ControllerKind::Pd => "PD+ff",
+        };
+        crate::common::outln!(
+            "{label} Pareto front: {} members (NSGA-II, population {}, {} generations, {} evaluations); knee: {}",
+            res.members.len(),
+            res.state.population.len(),
+            res.state.generation,
+            res.state.evaluations,
+            res.member_file(res.knee)
+        )?;
+        let mut head = format!("{:>6}", "member");
+        for o in &res.names {
+            head.push_str(&format!(" {:>16}", o.name()));
+        }
+        head.push_str(&format!(" {:>12}", "cost J"));
+        crate::common::outln!("{head}")?;
+        for (i, m) in res.members.iter().enumerate() {
+            let mut line = format!("{i:>6}");
+            for v in &m.objectives {
+                line.push_str(&format!(" {v:>16.6}"));
+            }
+            line.push_str(&format!(" {:>12.6}", m.cost.total));
+            if i == res.knee {
+                line.push_str("  knee");
+            }
+            crate::common::outln!("{line}")?;
+        }
     }
     Ok(())
 }
