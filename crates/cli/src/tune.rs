@@ -48,7 +48,7 @@ pub enum Which {
 pub enum SimdArg {
     /// Everything the processor has.
     Auto,
-    /// None: the portable lane-by-lane loop.
+    /// None: each candidate simulated on its own.
     Portable,
     /// At most AVX2 (four lanes per register).
     Avx2,

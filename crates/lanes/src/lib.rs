@@ -145,6 +145,9 @@ macro_rules! x86_lane_ops {
     };
 }
 
+mod portable;
+pub use portable::{LaneMask, Lanes, Portable};
+
 #[cfg(target_arch = "x86_64")]
 mod x86;
 #[cfg(target_arch = "x86_64")]
@@ -154,7 +157,7 @@ pub use x86::{Avx2, F64x4, M64x4};
 #[cfg(target_arch = "x86_64")]
 pub use x86_512::{Avx512, F64x8, M64x8};
 
-#[cfg(all(test, target_arch = "x86_64"))]
+#[cfg(test)]
 mod tests {
     use super::*;
 
@@ -222,6 +225,14 @@ mod tests {
     }
 
     #[test]
+    fn portable_lanes_match_scalar_operations() {
+        check(Portable::<1>);
+        check(Portable::<4>);
+        check(Portable::<8>);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
     fn avx2_lanes_match_scalar_operations() {
         match Avx2::new() {
             Some(t) => check(t),
@@ -229,6 +240,7 @@ mod tests {
         }
     }
 
+    #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx512_lanes_match_scalar_operations() {
         match Avx512::new() {

@@ -156,57 +156,15 @@ pub fn sin_cos2_near(
     x0: [f64; 2],
     (s0, c0): ([f64; 2], [f64; 2]),
 ) -> ([f64; 2], [f64; 2]) {
-    let lane = |v: [f64; 2]| [[v[0]], [v[1]]];
-    let (s, c) = sin_cos2_near_lanes(&lane(x), &lane(x0), &(lane(s0), lane(c0)));
-    ([s[0][0], s[1][0]], [c[0][0], c[1][0]])
+    let v = lanes::Portable::<1>;
+    let one = |x: [f64; 2]| [lanes::Lanes([x[0]]), lanes::Lanes([x[1]])];
+    let (s, c) = sin_cos2_near_v(v, one(x), one(x0), (one(s0), one(c0)));
+    ([s[0].0[0], s[1].0[0]], [c[0].0[0], c[1].0[0]])
 }
 
-/// `(sin, cos)` of two angles in each of K lanes, `[angle][lane]`.
-pub type SinCosLanes<const K: usize> = ([[f64; K]; 2], [[f64; K]; 2]);
-
-/// [`sin_cos2_near`] in each of K lanes (`x[i][l]`: angle i of lane l, rad), bitwise equal
-/// lane by lane: the rotation is computed for every lane at once (SIMD-friendly), and a lane
-/// where either angle moved beyond [`NEAR_LIMIT`] (or is NaN) is then recomputed with
-/// [`sin_cos2`], as the scalar function does.
-#[inline(always)]
-pub fn sin_cos2_near_lanes<const K: usize>(
-    x: &[[f64; K]; 2],
-    x0: &[[f64; K]; 2],
-    (s0, c0): &SinCosLanes<K>,
-) -> SinCosLanes<K> {
-    let mut s = [[0.0; K]; 2];
-    let mut c = [[0.0; K]; 2];
-    let mut far = false;
-    for i in 0..2 {
-        for l in 0..K {
-            let d = x[i][l] - x0[i][l];
-            // A NaN difference is far too.
-            far |= d.abs() > NEAR_LIMIT || d.is_nan();
-            let z = d * d;
-            let sd = d + d * z * (T_S1 + z * (T_S2 + z * T_S3));
-            let cd = 1.0 + z * (T_C1 + z * (T_C2 + z * (T_C3 + z * T_C4)));
-            s[i][l] = s0[i][l] * cd + c0[i][l] * sd;
-            c[i][l] = c0[i][l] * cd - s0[i][l] * sd;
-        }
-    }
-    if far {
-        for l in 0..K {
-            let d = [x[0][l] - x0[0][l], x[1][l] - x0[1][l]];
-            if !(d[0].abs() <= NEAR_LIMIT && d[1].abs() <= NEAR_LIMIT) {
-                let (sl, cl) = sin_cos2([x[0][l], x[1][l]]);
-                for i in 0..2 {
-                    s[i][l] = sl[i];
-                    c[i][l] = cl[i];
-                }
-            }
-        }
-    }
-    (s, c)
-}
-
-/// [`sin_cos2_near_lanes`] for K lanes in SIMD registers ([`lanes`]; `x[i]`: angle i of
-/// every lane, rad), bitwise equal; lanes beyond [`NEAR_LIMIT`] fall back to [`sin_cos2`].
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
+/// [`sin_cos2_near`] in K lanes of any instruction set ([`lanes`]; `x[i]`: angle i of every
+/// lane, rad; the scalar function is its one-lane [`lanes::Portable`] case); lanes beyond
+/// [`NEAR_LIMIT`] (or NaN) fall back to [`sin_cos2`].
 #[inline(always)]
 pub fn sin_cos2_near_v<T: Isa<K>, const K: usize>(
     v: T,
@@ -258,7 +216,6 @@ pub fn sin_cos2_near_v<T: Isa<K>, const K: usize>(
 }
 
 /// [`sin_cos2`] of each of K lanes' two angles (`q[i]`: angle i, rad), lane by lane.
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
 #[inline(always)]
 pub fn sin_cos2_v<T: Isa<K>, const K: usize>(v: T, q: [T::V; 2]) -> ([T::V; 2], [T::V; 2]) {
     let (a, b) = (q[0].to_array(), q[1].to_array());

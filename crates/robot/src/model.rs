@@ -284,53 +284,18 @@ impl TwoLinkArm {
         qd: [f64; 2],
         tau: [f64; 2],
     ) -> [f64; 2] {
-        let a = self.accel_sc_lanes::<1>(
-            &([[s1], [s2]], [[c1], [c2]]),
-            &[[qd[0]], [qd[1]]],
-            &[[tau[0]], [tau[1]]],
-        );
-        [a[0][0], a[1][0]]
-    }
-
-    /// [`TwoLinkArm::accel_sc`] in each of K lanes, `[joint][lane]`, bitwise equal lane by
-    /// lane (the same operations, laid out so that the lanes fill SIMD registers).
-    #[inline(always)]
-    pub fn accel_sc_lanes<const K: usize>(
-        &self,
-        (s, c): &([[f64; K]; 2], [[f64; K]; 2]),
-        qd: &[[f64; K]; 2],
-        tau: &[[f64; K]; 2],
-    ) -> [[f64; K]; 2] {
-        let mut out = [[0.0; K]; 2];
-        for l in 0..K {
-            let (s1, s2, c2) = (s[0][l], s[1][l], c[1][l]);
-            let (v1, v2) = (qd[0][l], qd[1][l]);
-            let s12 = s1 * c2 + c[0][l] * s2;
-            let h = self.b * s2;
-            let gb12 = self.gb * s12;
-            let r1 = tau[0][l] + h * v2 * (2.0 * v1 + v2)
-                - self.ga * s1
-                - gb12
-                - self.fv[0] * v1
-                - coulomb_term(self.fc[0], v1);
-            let r2 =
-                tau[1][l] - h * v1 * v1 - gb12 - self.fv[1] * v2 - coulomb_term(self.fc[1], v2);
-            let m11 = self.a + 2.0 * self.b * c2;
-            let m12 = self.d + self.b * c2;
-            let m22 = self.d;
-            let inv_det = 1.0 / (m11 * m22 - m12 * m12);
-            out[0][l] = (m22 * r1 - m12 * r2) * inv_det;
-            out[1][l] = (m11 * r2 - m12 * r1) * inv_det;
-        }
-        out
+        let v = lanes::Portable::<1>;
+        let one = |x: [f64; 2]| [lanes::Lanes([x[0]]), lanes::Lanes([x[1]])];
+        let a = self.accel_v(v, (one([s1, s2]), one([c1, c2])), one(qd), one(tau));
+        [a[0].0[0], a[1].0[0]]
     }
 }
 
 impl TwoLinkArm {
-    /// [`TwoLinkArm::accel_sc_lanes`] for K lanes in SIMD registers ([`lanes`]), bitwise
-    /// equal (the same operations in the same order): sines `s`, cosines `c`, velocities
-    /// `qd` (rad/s) and torques `tau` (N m) per joint; returns q'' (rad/s^2) per joint.
-    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
+    /// [`TwoLinkArm::accel_sc`] in K lanes of any instruction set ([`lanes`]; the scalar
+    /// function is its one-lane [`lanes::Portable`] case): sines `s`, cosines `c`,
+    /// velocities `qd` (rad/s) and torques `tau` (N m) per joint; returns q'' (rad/s^2) per
+    /// joint.
     #[inline(always)]
     pub fn accel_v<T: Isa<K>, const K: usize>(
         &self,
@@ -368,7 +333,6 @@ impl TwoLinkArm {
 }
 
 /// [`coulomb_term`] in K lanes.
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))] // used by the x86-64 SIMD loop
 #[inline(always)]
 fn coulomb_v<T: Isa<K>, const K: usize>(v: T, fc: f64, vel: T::V) -> T::V {
     let zero = v.splat(0.0);

@@ -1,7 +1,7 @@
 //! Criterion bench: paper simulations (DP5, 2.5 ms, Coulomb friction, SFC+ff) per candidate,
 //! scalar `SimPlan::metrics` vs the lockstep `BatchPlan` with K = 2, 4 and 8 lanes (the best
 //! SIMD the processor has: AVX-512 for 8 lanes, AVX2 for 4), AVX2 for 8 lanes (two groups
-//! of four) and the portable K = 4 loop.
+//! of four) and without SIMD (each candidate on its own, as on a processor without AVX2).
 //! The paper rig (fixtures/paper-rig/scenario.json: sampled 2.5 ms, encoders, filtered
 //! differences, joint-1 Coulomb 17.925 N m) likewise: `batch/rig_scalar` is one scalar rig
 //! simulation, `batch/rig_*_x8` eight in lockstep at each instruction set, and
@@ -47,7 +47,7 @@ fn batch(c: &mut Criterion) {
         b.iter(|| black_box(avx2.metrics_lanes::<8, _>(black_box(&cs))))
     });
     let portable = BatchPlan::new(&plan).portable();
-    c.bench_function("batch/k4_x8_portable", |b| {
+    c.bench_function("batch/x8_no_simd", |b| {
         b.iter(|| black_box(portable.metrics_lanes::<4, _>(black_box(&cs))))
     });
     c.bench_function("batch/batch_plan_new", |b| {
@@ -66,8 +66,7 @@ fn rig(c: &mut Criterion) {
     for (name, isa, k8) in [
         ("batch/rig_k8_x8_avx512", Simd::Avx512, true),
         ("batch/rig_k8_x8_avx2", Simd::Avx2, true),
-        ("batch/rig_k8_x8_portable", Simd::Portable, true),
-        ("batch/rig_k4_x8_portable", Simd::Portable, false),
+        ("batch/rig_x8_no_simd", Simd::Portable, true),
     ] {
         if isa > Simd::detected() {
             continue;

@@ -8,34 +8,41 @@
 //! path (tested). A lane whose state turns non-finite gets its [`SimError::Diverged`] and is
 //! masked out; the others continue. Other configurations fall back to [`SimPlan::metrics`].
 //!
-//! SFC+ff and PD+ff chunks run in SIMD registers where the processor allows ([`Simd`]:
-//! AVX-512 with eight lanes per register, AVX2 with four; `batch/simd.rs`), other laws and
-//! processors in the portable loop; all give the same bits. SFC maps are evaluated K at a
-//! time by [`sfc::SfcLanes`].
+//! There is one lockstep loop (`batch/lockstep.rs`), written once against the lane traits of
+//! [`lanes`]: SFC+ff and PD+ff chunks run it in SIMD registers where the processor allows
+//! ([`Simd`]: AVX-512 with eight lanes per register, AVX2 with four); SFC maps are evaluated
+//! K at a time by [`sfc::SfcLanes`]. Other laws and processors run [`SimPlan::metrics`] one
+//! controller at a time, whose arm dynamics and stage sines and cosines are the one-lane
+//! [`lanes::Portable`] case of the same kernels ([`TwoLinkArm::accel_v`],
+//! [`robot::fastmath::sin_cos2_near_v`]); all give the same bits.
+//!
+//! Why no portable K-lane loop: instantiated with [`lanes::Portable`] lanes of K = 2, 4 and 8
+//! (plain `[f64; K]`, each vector operation a K-iteration loop), the fully inlined DP5 loop
+//! becomes, after LLVM unrolls those loops, a straight-line function of tens of thousands
+//! of scalar operations per (K, law, rig) combination; the `sim` batch test binaries then
+//! did not finish compiling in 12 minutes (they take about a minute with the SIMD loops
+//! alone), for a gain of about 13 % over one-at-a-time on the processors that lack AVX2.
 //!
 //! Plans with a rig (docs/rig.md §9.3: the 2-DOF arm, DP5, a sampled controller, no friction
-//! law) run in lockstep too (`batch/rig.rs`): the dynamics stages in lanes (portable or SIMD),
-//! and the rig's per-sample work (measurement, with the plan's one seeded noise stream, which
-//! every lane's own run would draw; encoder; velocity estimator; delay line; D/A; gain;
-//! lag) lane by lane in the scalar code of the plan's 2-DOF rig loop, so each lane is
-//! bitwise that loop's [`SimPlan::metrics`], torque increments and position source
-//! included (tested).
+//! law) run in lockstep too: the dynamics stages in lanes, and the rig's per-sample work
+//! (measurement, with the plan's one seeded noise stream, which every lane's own run would
+//! draw; encoder; velocity estimator; delay line; D/A; gain; lag) lane by lane in the scalar
+//! code of the plan's 2-DOF rig loop, so each lane is bitwise that loop's
+//! [`SimPlan::metrics`], torque increments and position source included (tested).
 //!
 //! A [`BatchPlan`] borrows the plan's precomputed stage references (no rebuild), so it is
 //! cheap to create; it is `Send + Sync` and can be shared between threads.
 
-use crate::integrator::{dp5_step, Dp5Weights, OdeState, Slopes, State};
-use crate::metrics::{Metrics, MetricsAcc};
+use crate::integrator::{Dp5Weights, OdeState, State};
+use crate::metrics::Metrics;
 use crate::sim::rig_loop::RigPlan;
-use crate::sim::{clip, ControllerMode, IntegratorKind, Reference, SimError, SimPlan};
+use crate::sim::{ControllerMode, IntegratorKind, Reference, SimError, SimPlan};
 use crate::{Controller, PdFf, SfcFf};
-use robot::fastmath::{sin_cos2, sin_cos2_near_lanes, SinCosLanes};
+use lanes::{Isa, Vf64};
 use robot::model::{RobotModel, TwoLinkArm};
 use robot::Vector;
 
-mod rig;
-#[cfg(target_arch = "x86_64")]
-mod simd;
+mod lockstep;
 
 /// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`]: one AVX-512
 /// register of f64, two AVX2 registers interleaved, or eight portable lanes.
@@ -45,7 +52,7 @@ pub const LANES: usize = 8;
 /// includes the ones before it). The results are bitwise the same with every one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Simd {
-    /// Plain Rust, lane by lane.
+    /// No SIMD: each controller simulated on its own ([`SimPlan::metrics`]).
     Portable,
     /// AVX2, four lanes per register (chunks of 4, or of 8 as two interleaved groups).
     Avx2,
@@ -125,7 +132,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         self
     }
 
-    /// This plan without SIMD: every chunk runs the portable lockstep loop.
+    /// This plan without SIMD: every controller is simulated on its own.
     pub fn portable(self) -> Self {
         self.with_simd(Simd::Portable)
     }
@@ -178,12 +185,9 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
                 out.extend(r);
                 continue;
             }
-            let lanes: [&C; K] = std::array::from_fn(|l| chunk[l]);
-            let law = C::lanes(&lanes);
-            match self.rig {
-                Some(rp) => out.extend(self.lockstep_rig(arm, rp, &law)),
-                None => out.extend(self.lockstep(arm, &law)),
-            }
+            // No SIMD form for this law, length or processor: one at a time (see the module
+            // documentation for why there is no portable K-lane loop).
+            out.extend(chunk.iter().map(|c| self.plan.metrics(*c)));
         }
         let rest = chunks.remainder();
         if rest.len() >= 2 {
@@ -274,66 +278,6 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
             [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]],
         )
     }
-
-    /// The lockstep loop of `K` controllers: the scalar specialised DP5 loop, lane by lane
-    /// in the same operation order.
-    #[inline(always)]
-    fn lockstep<const K: usize, F: LaneFeedback<K>>(
-        &self,
-        arm: &TwoLinkArm,
-        cs: &F,
-    ) -> [Result<Metrics<2>, SimError>; K] {
-        let (h, n, w, lim, y0) = self.loop_params();
-        let mut y: Lanes<K> = std::array::from_fn(|i| [y0[i]; K]);
-        let mut acc = [MetricsAcc::<2>::new(h, self.k_ss, &lim); K];
-        let mut err: [Option<SimError>; K] = std::array::from_fn(|_| None);
-        let mut live = K;
-        for k in 0..=n {
-            if k == n {
-                let r0 = &self.refs[k * 5];
-                let (_, tau, u) = stage(arm, cs, lim, r0, &y, &sin_cos_lanes(&y));
-                observe(&mut acc, &err, r0, &y, &tau, &u);
-                break;
-            }
-            let (yn, tau, u) = self.step(arm, cs, &w, lim, k, &y);
-            observe(&mut acc, &err, &self.refs[k * 5], &y, &tau, &u);
-            y = yn;
-            mask_diverged(&mut y, y0, &mut err, &mut live, (k + 1) as f64 * h);
-            if live == 0 {
-                break;
-            }
-        }
-        std::array::from_fn(|l| match err[l].take() {
-            Some(e) => Err(e),
-            None => Ok(acc[l].finish()),
-        })
-    }
-
-    /// One DP5 step of all lanes from `y` at t_k (as the scalar `dp5_two_link_step`).
-    #[inline(always)]
-    fn step<const K: usize, F: LaneFeedback<K>>(
-        &self,
-        arm: &TwoLinkArm,
-        cs: &F,
-        w: &Dp5Weights,
-        lim: [f64; 2],
-        k: usize,
-        y: &Lanes<K>,
-    ) -> (Lanes<K>, [[f64; K]; 2], [[f64; K]; 2]) {
-        let r = &self.refs[k * 5..k * 5 + 6];
-        let q0 = [y[0], y[1]];
-        let sc0 = sin_cos_lanes(y);
-        let (k1, tau, u) = stage(arm, cs, lim, &r[0], y, &sc0);
-        let mut st = StagesLanes {
-            arm,
-            cs,
-            lim,
-            r,
-            q0,
-            sc0,
-        };
-        (dp5_step(w, y, &k1, &mut st), tau, u)
-    }
 }
 
 impl<P: RobotModel<2>> SimPlan<P, 2> {
@@ -351,104 +295,12 @@ impl<P: RobotModel<2>> SimPlan<P, 2> {
     }
 }
 
-/// `[q1, q2, q1', q2']`, each component for K lanes.
-type Lanes<const K: usize> = [[f64; K]; 4];
-
-/// Stages 2..=6 of one step of all lanes (angles rotated from the step's start): a struct
-/// rather than a closure, so that every stage is inlined into the step.
-struct StagesLanes<'a, F, const K: usize> {
-    arm: &'a TwoLinkArm,
-    cs: &'a F,
-    lim: [f64; 2],
-    /// The step's six stage references.
-    r: &'a [Ref],
-    q0: [[f64; K]; 2],
-    sc0: SinCosLanes<K>,
-}
-
-impl<F: LaneFeedback<K>, const K: usize> Slopes<Lanes<K>> for StagesLanes<'_, F, K> {
-    #[inline(always)]
-    fn slope(&mut self, i: usize, y: &Lanes<K>) -> Lanes<K> {
-        let sc = sin_cos2_near_lanes(&[y[0], y[1]], &self.q0, &self.sc0);
-        stage(self.arm, self.cs, self.lim, &self.r[i], y, &sc).0
-    }
-}
-
-/// One stage of all lanes: slopes, applied torques and commands (as the scalar `stage2`).
-#[inline(always)]
-fn stage<const K: usize, F: LaneFeedback<K>>(
-    arm: &TwoLinkArm,
-    cs: &F,
-    lim: [f64; 2],
-    r: &Ref,
-    y: &Lanes<K>,
-    sc: &SinCosLanes<K>,
-) -> (Lanes<K>, [[f64; K]; 2], [[f64; K]; 2]) {
-    // Plain loops throughout: `array::map` / `from_fn` closures may stay out of line, and
-    // then outside the AVX2 version of the loop.
-    let mut e = [[0.0; K]; 2];
-    let mut ed = [[0.0; K]; 2];
-    for i in 0..2 {
-        for l in 0..K {
-            e[i][l] = r.q[i] - y[i][l];
-            ed[i][l] = r.v[i] - y[2 + i][l];
-        }
-    }
-    let fb = cs.feedback_lanes(&e, &ed);
-    let mut u = [[0.0; K]; 2];
-    let mut tau = [[0.0; K]; 2];
-    for i in 0..2 {
-        for l in 0..K {
-            u[i][l] = fb[i][l] + r.ff[i];
-            tau[i][l] = clip(u[i][l], lim[i]);
-        }
-    }
-    let acc = arm.accel_sc_lanes(sc, &[y[2], y[3]], &tau);
-    ([y[2], y[3], acc[0], acc[1]], tau, u)
-}
-
-/// `sin_cos2` of each lane's joint angles `[y[0][l], y[1][l]]`, `[angle][lane]`.
-#[inline(always)]
-fn sin_cos_lanes<const K: usize>(y: &Lanes<K>) -> SinCosLanes<K> {
-    let mut s = [[0.0; K]; 2];
-    let mut c = [[0.0; K]; 2];
-    for l in 0..K {
-        let (sl, cl) = sin_cos2([y[0][l], y[1][l]]);
-        for i in 0..2 {
-            s[i][l] = sl[i];
-            c[i][l] = cl[i];
-        }
-    }
-    (s, c)
-}
-
-/// Pushes sample k of every live lane into its accumulator.
-#[inline(always)]
-fn observe<const K: usize>(
-    acc: &mut [MetricsAcc<2>; K],
-    err: &[Option<SimError>; K],
-    r0: &Ref,
-    y: &Lanes<K>,
-    tau: &[[f64; K]; 2],
-    u: &[[f64; K]; 2],
-) {
-    for l in 0..K {
-        if err[l].is_none() {
-            let e = [
-                (r0.q[0] - y[0][l]).to_degrees(),
-                (r0.q[1] - y[1][l]).to_degrees(),
-            ];
-            acc[l].push(&e, &[tau[0][l], tau[1][l]], &[u[0][l], u[1][l]]);
-        }
-    }
-}
-
 /// Records [`SimError::Diverged`] (at time `t`, s) for every live lane of `y` whose state
 /// is not finite, and resets such lanes to `y0` (a finite dummy state keeps a masked-out
 /// lane off slow paths).
 #[inline(always)]
 fn mask_diverged<const K: usize>(
-    y: &mut Lanes<K>,
+    y: &mut [[f64; K]; 4],
     y0: [f64; 4],
     err: &mut [Option<SimError>; K],
     live: &mut usize,
@@ -470,7 +322,7 @@ fn mask_diverged<const K: usize>(
 }
 
 /// Lane `l` as a [`State`].
-fn state<const K: usize>(y: &Lanes<K>, l: usize) -> State<2> {
+fn state<const K: usize>(y: &[[f64; K]; 4], l: usize) -> State<2> {
     State {
         q: Vector::<2>::new(y[0][l], y[1][l]),
         v: Vector::<2>::new(y[2][l], y[3][l]),
@@ -478,23 +330,21 @@ fn state<const K: usize>(y: &Lanes<K>, l: usize) -> State<2> {
 }
 
 /// Feedback of K controllers at once, lane l = controller l: what the lockstep loop calls at
-/// every stage. Errors `[joint][lane]` in rad and rad/s (`e = qd - q`), feedback in N m;
-/// lane l must equal `Controller::feedback` of controller l bitwise.
-pub trait LaneFeedback<const K: usize> {
-    /// Feedback torques `[joint][lane]`, N m.
-    fn feedback_lanes(&self, e: &[[f64; K]; 2], ed: &[[f64; K]; 2]) -> [[f64; K]; 2];
+/// every stage, with any instruction set `T`. Errors per joint in rad and rad/s
+/// (`e = qd - q`), feedback per joint in N m; lane l must equal `Controller::feedback` of
+/// controller l bitwise.
+pub(crate) trait LaneFeedback<const K: usize> {
+    /// Feedback torques per joint, N m.
+    fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2];
 }
 
-/// A 2-DOF control law the lockstep loop can batch: how K of them become one
-/// [`LaneFeedback`] (built once per chunk of K simulations). Implemented for [`SfcFf`]
-/// (4-lane AVX2 phi, [`sfc::SfcLanes`]), [`PdFf`] and `dyn Controller<2>` (lane by lane; use
-/// it for any other law).
+/// A 2-DOF control law the lockstep loop can batch: the K-lane SIMD form of K of them, if
+/// it has one (built once per chunk of K simulations). Implemented for [`SfcFf`] (K-lane
+/// SIMD phi, [`sfc::SfcLanes`]), [`PdFf`] and `dyn Controller<2>` (no SIMD form: one at a
+/// time; use it for any other law).
 pub trait BatchController: Controller<2> {
-    /// The lane view of `cs` (lane l = `cs[l]`).
-    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a;
-
     /// The K-lane SIMD form of `cs` (K = 4 or 8), if this law has one (default: none, and
-    /// the portable lockstep loop runs).
+    /// each controller is simulated on its own).
     fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
         let _ = cs;
         None
@@ -515,38 +365,26 @@ enum LawV<'a, const K: usize> {
     Pd(PdFfLanes<K>),
 }
 
-/// Any controllers, lane by lane through [`Controller::feedback`].
-struct PerLane<'a, C: ?Sized, const K: usize>([&'a C; K]);
-
-impl<C: Controller<2> + ?Sized, const K: usize> LaneFeedback<K> for PerLane<'_, C, K> {
+impl<const K: usize> LaneFeedback<K> for LawV<'_, K> {
     #[inline(always)]
-    fn feedback_lanes(&self, e: &[[f64; K]; 2], ed: &[[f64; K]; 2]) -> [[f64; K]; 2] {
-        let mut out = [[0.0; K]; 2];
-        for (l, c) in self.0.iter().enumerate() {
-            let f = c.feedback(
-                &Vector::<2>::new(e[0][l], e[1][l]),
-                &Vector::<2>::new(ed[0][l], ed[1][l]),
-            );
-            out[0][l] = f[0];
-            out[1][l] = f[1];
+    fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2] {
+        match self {
+            LawV::Sfc(maps) => {
+                // `f64::to_degrees` is `x * (180 / pi)`; 1.0.to_degrees() is that constant.
+                let deg = v.splat(1.0f64.to_degrees());
+                [
+                    maps[0].phi_v(v, e[0].mul(deg), ed[0].mul(deg)),
+                    maps[1].phi_v(v, e[1].mul(deg), ed[1].mul(deg)),
+                ]
+            }
+            LawV::Pd(g) => g.feedback_v(v, e, ed),
         }
-        out
     }
 }
 
-impl<'d> BatchController for dyn Controller<2> + 'd {
-    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a {
-        PerLane(*cs)
-    }
-}
+impl BatchController for dyn Controller<2> + '_ {}
 
 impl BatchController for SfcFf<2> {
-    /// Lane by lane: [`sfc::Sfc::phi`]'s indexed location beats the portable
-    /// [`sfc::SfcLanes::phi`] when the lanes do not share SIMD registers.
-    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a {
-        PerLane(*cs)
-    }
-
     fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
         let joint = |i: usize| sfc::SfcLanes::new(cs.map(|c| &c.sfcs()[i]));
         Some(LanesV(LawV::Sfc([joint(0), joint(1)])))
@@ -561,23 +399,20 @@ struct PdFfLanes<const K: usize> {
 
 impl<const K: usize> LaneFeedback<K> for PdFfLanes<K> {
     #[inline(always)]
-    fn feedback_lanes(&self, e: &[[f64; K]; 2], ed: &[[f64; K]; 2]) -> [[f64; K]; 2] {
+    fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2] {
         // `PdFf::feedback`: Kp e + Kv ed, componentwise.
-        let mut out = [[0.0; K]; 2];
-        for i in 0..2 {
-            for l in 0..K {
-                out[i][l] = self.kp[i][l] * e[i][l] + self.kv[i][l] * ed[i][l];
-            }
-        }
-        out
+        [
+            v.load(&self.kp[0])
+                .mul(e[0])
+                .add(v.load(&self.kv[0]).mul(ed[0])),
+            v.load(&self.kp[1])
+                .mul(e[1])
+                .add(v.load(&self.kv[1]).mul(ed[1])),
+        ]
     }
 }
 
 impl BatchController for PdFf<2> {
-    fn lanes<'a, const K: usize>(cs: &[&'a Self; K]) -> impl LaneFeedback<K> + 'a {
-        pd_lanes(cs)
-    }
-
     fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
         Some(LanesV(LawV::Pd(pd_lanes(cs))))
     }

@@ -232,7 +232,7 @@ impl Dp5Weights {
 ///
 /// This is the only closed-loop DP5 step of the workspace: the simulator of any arm
 /// (`Y` = [`State`]), the paper's 2-DOF fast path (`[f64; 4]`) and the lockstep loop of K
-/// controllers (portable lanes, AVX2, AVX-512) all take it, so they perform the same
+/// controllers (AVX2, AVX-512 or any other [`lanes::Isa`]) all take it, so they perform the same
 /// operations in the same order and give the same bits. The same operations as
 /// [`rk_step`] with [`crate::tableau::DP5`] (tested).
 #[inline(always)]

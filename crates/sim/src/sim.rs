@@ -407,17 +407,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                     &nodes[..]
                 } {
                     let t = (k as f64 + c) * h;
-                    let r = reference(&*controller_model, &*trajectory, t);
-                    if !(r
-                        .q
-                        .iter()
-                        .chain(r.v.iter())
-                        .chain(r.ff.iter())
-                        .all(|x| x.is_finite()))
-                    {
-                        return Err(SimError::NonFiniteReference { t });
-                    }
-                    refs.push(r);
+                    refs.push(finite_reference(&*controller_model, &*trajectory, t)?);
                 }
             }
         } else {
@@ -425,17 +415,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             // on the output grid now, so that a trajectory that is not finite is an error
             // of the scenario (naming its file) rather than of a run.
             for k in 0..=n_steps {
-                let t = k as f64 * h;
-                let r = reference(&*controller_model, &*trajectory, t);
-                if !(r
-                    .q
-                    .iter()
-                    .chain(r.v.iter())
-                    .chain(r.ff.iter())
-                    .all(|x| x.is_finite()))
-                {
-                    return Err(SimError::NonFiniteReference { t });
-                }
+                finite_reference(&*controller_model, &*trajectory, k as f64 * h)?;
             }
         }
         Ok(SimPlan {
@@ -828,16 +808,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 &commanded(u),
             );
             y = yn;
-            // One test for the common case: a sum of finite numbers is finite unless it
-            // overflows; only then look at the components.
-            if !(y[0] + y[1] + y[2] + y[3]).is_finite() {
-                if let Some(joint) = state2::<N>(&y).first_non_finite() {
-                    return Err(SimError::Diverged {
-                        t: (k + 1) as f64 * h,
-                        joint,
-                    });
-                }
-            }
+            check_finite2::<N>(&y, (k + 1) as f64 * h)?;
         }
         Ok(())
     }
@@ -1026,6 +997,19 @@ fn state2<const N: usize>(y: &[f64; 4]) -> State<N> {
     }
 }
 
+/// [`SimError::Diverged`] at time `t` (s) if `[q1, q2, q1', q2']` is not finite (only
+/// called with N = 2). One test for the common case: a sum of finite numbers is finite
+/// unless it overflows; only then are the components looked at.
+#[inline(always)]
+pub(crate) fn check_finite2<const N: usize>(y: &[f64; 4], t: f64) -> Result<(), SimError> {
+    if !(y[0] + y[1] + y[2] + y[3]).is_finite() {
+        if let Some(joint) = state2::<N>(y).first_non_finite() {
+            return Err(SimError::Diverged { t, joint });
+        }
+    }
+    Ok(())
+}
+
 /// `u` clipped to `[-lim, lim]`; NaN stays NaN (so a NaN law shows up as divergence).
 #[inline(always)]
 pub(crate) fn clip(u: f64, lim: f64) -> f64 {
@@ -1056,6 +1040,26 @@ fn reference<const N: usize>(
         q: p.q,
         v: p.qd,
         ff: model.feedforward(&p.q, &p.qd, &p.qdd),
+    }
+}
+
+/// [`reference`] at `t` (s), or [`SimError::NonFiniteReference`] if any of its values is
+/// not finite.
+fn finite_reference<const N: usize>(
+    model: &dyn RobotModel<N>,
+    traj: &dyn Trajectory<N>,
+    t: f64,
+) -> Result<Reference<N>, SimError> {
+    let r = reference(model, traj, t);
+    if r.q
+        .iter()
+        .chain(r.v.iter())
+        .chain(r.ff.iter())
+        .all(|x| x.is_finite())
+    {
+        Ok(r)
+    } else {
+        Err(SimError::NonFiniteReference { t })
     }
 }
 

@@ -138,7 +138,7 @@ fn diverging_lanes_are_masked_and_the_others_continue() {
 #[test]
 fn pd_batches_and_diverging_lanes_in_every_loop() {
     // A NaN gain gives NaN commands, so those lanes diverge at once; the
-    // others must go on unchanged, in the AVX2 loop (4 and 8 lanes) and the portable one.
+    // others must go on unchanged, in the AVX2 loop (4 and 8 lanes) and without SIMD.
     let plan = plan_with(true, SimConfig::paper());
     let good = PdFf::new(
         Vector::<2>::new(70.7137, 9.5283),

@@ -1,4 +1,5 @@
-//! The SIMD and portable lockstep loops against the scalar simulator off the paper's path:
+//! The SIMD lockstep loop (and its no-SIMD fallback) against the scalar simulator off the
+//! paper's path:
 //! negative and zero initial errors, steady-state windows at 0 and at the end, infinite and
 //! tiny torque limits, maps of widths 3, 8 and 0 (minimum inference) in one chunk, and lanes
 //! that diverge in mid-run; every instruction set the processor has, 4 and 8 lanes.

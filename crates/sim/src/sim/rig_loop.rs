@@ -14,7 +14,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use super::{clip, invalid, state2, Fixed, IntegratorKind, Reference, SimError, SimPlan};
+use super::{
+    check_finite2, clip, invalid, state2, Fixed, IntegratorKind, Reference, SimError, SimPlan,
+};
 use crate::integrator::{dp5_step, rk4_step, OdeState, Slopes, State};
 use crate::rig::{dac, Friction, PositionSource, Rig, VelocityEstimator, VelocityState};
 use crate::tableau::{DP5, RK4};
@@ -393,7 +395,7 @@ type InFlight<const N: usize, const K: usize> = (usize, [[f64; K]; N], [[f64; K]
 /// The rig's per-sample work for K lanes of one plan, `[joint][lane]`, lane by lane in
 /// scalar code, in the operations and order of [`SimPlan::simulate_rig`]: measurement,
 /// velocity estimation, errors, D/A, gain, delay line, lag. K = 1 is the scalar 2-DOF fast
-/// path; the lockstep batch runs K candidates (portable and SIMD alike), so both give the
+/// path; the lockstep batch runs K candidates in SIMD registers, so both give the
 /// same bits.
 pub(crate) struct RigLanes<'a, const N: usize, const K: usize> {
     rp: &'a RigPlan<N>,
@@ -680,14 +682,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             let k1 = [y[2], y[3], a[0], a[1]];
             y = dp5_step(&self.dp5, &y, &k1, &mut stages);
             rig.advance();
-            if !(y[0] + y[1] + y[2] + y[3]).is_finite() {
-                if let Some(joint) = state2::<N>(&y).first_non_finite() {
-                    return Err(SimError::Diverged {
-                        t: (k + 1) as f64 * h,
-                        joint,
-                    });
-                }
-            }
+            check_finite2::<N>(&y, (k + 1) as f64 * h)?;
         }
         Ok(())
     }

@@ -1,22 +1,29 @@
-//! The lockstep loop of K SFC+ff or PD+ff laws in SIMD registers ([`lanes`]: AVX2 with
-//! K = 4, AVX-512 with K = 8): the portable loop of `batch.rs` with every per-lane quantity
-//! held as one vector, operation for operation, so the bits are the same (tested against
-//! the scalar simulator).
+//! The one lockstep loop of K 2-DOF closed loops, written once against the lane traits of
+//! [`lanes`] and run with any of their instruction sets: [`lanes::Portable`] (plain arrays,
+//! any K; every processor, and laws without a vector form), AVX2 (K = 4, one or two
+//! interleaved groups) and AVX-512 (K = 8). Every per-lane quantity is one vector and every
+//! operation is the scalar simulator's, in its order, so each lane's bits are those of
+//! [`crate::SimPlan::metrics`] (tested).
 //!
-//! With a rig (`lockstep_rig_v`), the dynamics stages and the laws run in vectors and the
-//! rig's per-sample work lane by lane in the scalar code of the 2-DOF rig loop.
+//! With a rig (`lockstep_rig_v`, docs/rig.md §9.3), the dynamics stages and the laws run in
+//! vectors and the rig's per-sample work lane by lane in the scalar code of the 2-DOF rig
+//! loop ([`RigLanes`], one noise stream for all lanes: they run the same plan).
 //!
 //! Everything below the `#[target_feature]` entries is `#[inline(always)]` and free of
 //! closures, so the whole step compiles with the instruction set and each vector method
 //! becomes one instruction.
 
-use super::{mask_diverged, BatchPlan, LawV, Ref};
+#[cfg(target_arch = "x86_64")]
+use super::LawV;
+use super::{mask_diverged, BatchPlan, LaneFeedback, Ref};
 use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes};
 use crate::metrics::{Metrics, MetricsAccV};
 use crate::rig::PositionSource;
 use crate::sim::rig_loop::{RigLanes, RigNoise, RigPlan, Sampler};
 use crate::sim::SimError;
-use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
+#[cfg(target_arch = "x86_64")]
+use lanes::{Avx2, Avx512};
+use lanes::{Isa, Mask, Vf64};
 use robot::fastmath::{sin_cos2_near_v, sin_cos2_v};
 use robot::model::{RobotModel, TwoLinkArm};
 
@@ -40,6 +47,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     ///
     /// # Safety
     /// The processor must have AVX2 (holding `v` proves it).
+    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn lockstep_avx2<const G: usize>(
         &self,
@@ -54,6 +62,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     ///
     /// # Safety
     /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
+    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2")]
     pub(super) unsafe fn lockstep_avx512<const G: usize>(
         &self,
@@ -65,15 +74,14 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     }
 
     /// The metrics of `G` groups of K lanes (lane l of group g = law l of `laws[g]`),
-    /// equal to the portable `lockstep::<K>` of each group (and so to
-    /// [`crate::SimPlan::metrics`] per law). The groups are independent chains of
+    /// equal to [`crate::SimPlan::metrics`] per law. The groups are independent chains of
     /// dependent operations, interleaved stage by stage.
     #[inline(always)]
-    fn lockstep_v<T: Isa<K>, const K: usize, const G: usize>(
+    pub(super) fn lockstep_v<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
         &self,
         v: T,
         arm: &TwoLinkArm,
-        laws: &[LawV<'_, K>; G],
+        laws: &[F; G],
     ) -> Out<K, G> {
         let (h, n, w, lim, y0) = self.loop_params();
         let start: Yv<T::V> = [
@@ -111,15 +119,15 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         finish_groups(&mut err, &acc)
     }
 
-    /// One DP5 step of every group from `y` at t_k (the portable `step`, group after group
-    /// at each stage).
+    /// One DP5 step of every group from `y` at t_k (the scalar `dp5_two_link_step` of
+    /// `sim.rs`, lane-wise, group after group at each stage).
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)] // the portable step's arguments plus the token
-    fn step_v<T: Isa<K>, const K: usize, const G: usize>(
+    #[allow(clippy::too_many_arguments)] // the scalar step's arguments plus the token
+    fn step_v<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
         &self,
         v: T,
         arm: &TwoLinkArm,
-        laws: &[LawV<'_, K>; G],
+        laws: &[F; G],
         w: &Dp5Weights,
         lim: [f64; 2],
         k: usize,
@@ -181,9 +189,9 @@ impl<T: Isa<K>, const K: usize, const G: usize> Axpy for Groups<T, K, G> {
 }
 
 /// The stages 2..=6 of one step of every group (angles near the step's start `y0`).
-struct StagesV<'s, 'l, T: Isa<K>, const K: usize, const G: usize> {
+struct StagesV<'s, T: Isa<K>, F, const K: usize, const G: usize> {
     arm: &'s TwoLinkArm,
-    laws: &'s [LawV<'l, K>; G],
+    laws: &'s [F; G],
     lim: [f64; 2],
     /// The step's six stage references.
     r: &'s [Ref],
@@ -191,8 +199,8 @@ struct StagesV<'s, 'l, T: Isa<K>, const K: usize, const G: usize> {
     sc0: &'s [Scv<T::V>; G],
 }
 
-impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
-    for StagesV<'_, '_, T, K, G>
+impl<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
+    for StagesV<'_, T, F, K, G>
 {
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
@@ -219,10 +227,10 @@ impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
 /// rotation from `sc0`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // `stage`'s arguments plus the step's start
-fn stage_near<T: Isa<K>, const K: usize>(
+fn stage_near<T: Isa<K>, F: LaneFeedback<K>, const K: usize>(
     v: T,
     arm: &TwoLinkArm,
-    law: &LawV<'_, K>,
+    law: &F,
     lim: [f64; 2],
     r: &Ref,
     y: &Yv<T::V>,
@@ -233,12 +241,13 @@ fn stage_near<T: Isa<K>, const K: usize>(
     stage(v, arm, law, lim, r, y, &sc).0
 }
 
-/// One stage of the K lanes: slopes, applied torques and commands (the portable `stage`).
+/// One stage of the K lanes: slopes, applied torques and commands (the scalar `stage2` of
+/// `sim.rs`, lane-wise).
 #[inline(always)]
-fn stage<T: Isa<K>, const K: usize>(
+fn stage<T: Isa<K>, F: LaneFeedback<K>, const K: usize>(
     v: T,
     arm: &TwoLinkArm,
-    law: &LawV<'_, K>,
+    law: &F,
     lim: [f64; 2],
     r: &Ref,
     y: &Yv<T::V>,
@@ -246,39 +255,15 @@ fn stage<T: Isa<K>, const K: usize>(
 ) -> StageOut<T::V> {
     let e = [v.splat(r.q[0]).sub(y[0]), v.splat(r.q[1]).sub(y[1])];
     let ed = [v.splat(r.v[0]).sub(y[2]), v.splat(r.v[1]).sub(y[3])];
-    let fb = feedback(v, law, e, ed);
+    let fb = law.feedback_v(v, e, ed);
     let u = [fb[0].add(v.splat(r.ff[0])), fb[1].add(v.splat(r.ff[1]))];
     let tau = [clip(v, u[0], lim[0]), clip(v, u[1], lim[1])];
     let acc = arm.accel_v(v, *sc, [y[2], y[3]], tau);
     ([y[2], y[3], acc[0], acc[1]], tau, u)
 }
 
-/// The laws' feedback (N m) for errors `e` (rad) and `ed` (rad/s), per joint.
-#[inline(always)]
-fn feedback<T: Isa<K>, const K: usize>(
-    v: T,
-    law: &LawV<'_, K>,
-    e: [T::V; 2],
-    ed: [T::V; 2],
-) -> [T::V; 2] {
-    match law {
-        LawV::Sfc(maps) => {
-            // `f64::to_degrees` is `x * (180 / pi)`; 1.0.to_degrees() is that constant.
-            let deg = v.splat(1.0f64.to_degrees());
-            [
-                maps[0].phi_v(v, e[0].mul(deg), ed[0].mul(deg)),
-                maps[1].phi_v(v, e[1].mul(deg), ed[1].mul(deg)),
-            ]
-        }
-        LawV::Pd(g) => [
-            v.load(&g.kp[0]).mul(e[0]).add(v.load(&g.kv[0]).mul(ed[0])),
-            v.load(&g.kp[1]).mul(e[1]).add(v.load(&g.kv[1]).mul(ed[1])),
-        ],
-    }
-}
-
-/// Pushes sample k of the K lanes (the portable `observe`; a diverged lane's figures
-/// are updated too, and never read).
+/// Pushes sample k of the K lanes (a diverged lane's figures are updated too, and never
+/// read).
 #[inline(always)]
 fn observe<T: Isa<K>, const K: usize>(
     v: T,
@@ -357,6 +342,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     ///
     /// # Safety
     /// The processor must have AVX2 (holding `v` proves it).
+    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn lockstep_rig_avx2<const G: usize>(
         &self,
@@ -372,6 +358,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     ///
     /// # Safety
     /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
+    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx2")]
     pub(super) unsafe fn lockstep_rig_avx512<const G: usize>(
         &self,
@@ -383,17 +370,17 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         self.lockstep_rig_v(v, arm, rp, laws)
     }
 
-    /// The metrics of `G` groups of K lanes with the plan's rig `rp`, equal to the portable
-    /// `lockstep_rig::<K>` of each group (and so to [`crate::SimPlan::metrics`] per law):
+    /// The metrics of `G` groups of K lanes with the plan's rig `rp`, equal to
+    /// [`crate::SimPlan::metrics`] per law:
     /// the laws and the dynamics stages in vectors, the rig's per-sample work lane by lane
     /// ([`RigLanes`], one per group, one noise stream for all).
     #[inline(always)]
-    fn lockstep_rig_v<T: Isa<K>, const K: usize, const G: usize>(
+    pub(super) fn lockstep_rig_v<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
         &self,
         v: T,
         arm: &TwoLinkArm,
         rp: &RigPlan<2>,
-        laws: &[LawV<'_, K>; G],
+        laws: &[F; G],
     ) -> Out<K, G> {
         let (h, n, w, lim, y0) = self.loop_params();
         let hold = self.plan.hold().max(1);
@@ -426,9 +413,8 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                 let ym = rg.measure(&arrays(&[y[g][0], y[g][1]]), &nz);
                 if due {
                     let (e, ed) = rg.errors(k == 0, r0, &ym, &arrays(&[y[g][2], y[g][3]]));
-                    let fb = feedback(
+                    let fb = laws[g].feedback_v(
                         v,
-                        &laws[g],
                         [v.load(&e[0]), v.load(&e[1])],
                         [v.load(&ed[0]), v.load(&ed[1])],
                     );
@@ -472,7 +458,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     }
 
     /// One DP5 step of every group from `y` at t_k with the stage torques `taus` (the
-    /// portable rig step, group after group at each stage).
+    /// 2-DOF rig loop's step, group after group at each stage).
     #[inline(always)]
     fn step_rig_v<T: Isa<K>, const K: usize, const G: usize>(
         &self,
@@ -530,7 +516,7 @@ impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
 
 /// Pushes sample k of the K lanes with a rig: the error of the positions `qm` the metrics
 /// use (rad), the applied torques (N m), the law's output `u` the applied command came
-/// from (N m; the portable `observe_rig`).
+/// from (N m).
 #[inline(always)]
 fn observe_rig<T: Isa<K>, const K: usize>(
     v: T,
