@@ -10,7 +10,7 @@
 // The literals are fdlibm's, digit for digit, so they can be checked against the source.
 #![allow(clippy::excessive_precision)]
 
-use lanes::{Isa, Mask, Vf64};
+use lanes::{Isa, Lanes, Mask, Portable, Vf64};
 
 /// Largest |x| (rad) reduced here; beyond it the standard library is used.
 pub const REDUCTION_LIMIT: f64 = 1.0e5;
@@ -38,95 +38,102 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-07;
 const C5: f64 = 2.087_572_321_298_174_827_90e-09;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// sin of a reduced argument `x + y` (|x + y| <= pi/4, y the tail of the reduction).
+/// sin of reduced arguments `x + y` lane-wise (|x + y| <= pi/4, y the tail of the
+/// reduction): fdlibm's `__kernel_sin`, operation for operation.
 #[inline(always)]
-fn kernel_sin(x: f64, y: f64) -> f64 {
-    let z = x * x;
-    let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    let v = z * x;
-    x - ((z * (0.5 * y - v * r) - y) - v * S1)
+fn kernel_sin<T: Isa<K>, const K: usize>(v: T, x: T::V, y: T::V) -> T::V {
+    let z = x.mul(x);
+    let w = z.mul(z);
+    let r = v
+        .splat(S2)
+        .add(z.mul(v.splat(S3).add(z.mul(v.splat(S4)))))
+        .add(z.mul(w).mul(v.splat(S5).add(z.mul(v.splat(S6)))));
+    let p = z.mul(x);
+    let inner = z.mul(v.splat(0.5).mul(y).sub(p.mul(r))).sub(y);
+    x.sub(inner.sub(p.mul(v.splat(S1))))
 }
 
-/// cos of a reduced argument `x + y` (|x + y| <= pi/4).
+/// cos of reduced arguments `x + y` lane-wise (|x + y| <= pi/4): fdlibm's `__kernel_cos`.
 #[inline(always)]
-fn kernel_cos(x: f64, y: f64) -> f64 {
-    let z = x * x;
-    let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w1 = 1.0 - hz;
-    w1 + (((1.0 - w1) - hz) + (z * r - x * y))
+fn kernel_cos<T: Isa<K>, const K: usize>(v: T, x: T::V, y: T::V) -> T::V {
+    let z = x.mul(x);
+    let w = z.mul(z);
+    let r = z
+        .mul(v.splat(C1).add(z.mul(v.splat(C2).add(z.mul(v.splat(C3))))))
+        .add(
+            w.mul(w)
+                .mul(v.splat(C4).add(z.mul(v.splat(C5).add(z.mul(v.splat(C6)))))),
+        );
+    let hz = v.splat(0.5).mul(z);
+    let one = v.splat(1.0);
+    let w1 = one.sub(hz);
+    w1.add(one.sub(w1).sub(hz).add(z.mul(r).sub(x.mul(y))))
 }
 
-/// `(sin x, cos x)` for x in rad; within a few ulp of `f64::sin_cos` (tested).
+/// `(sin x, cos x)` of K lanes of `x` (rad), for any instruction set: one reduction by pi/2
+/// (`n` = nearest integer to x / (pi/2), two rounds of fdlibm's medium-size reduction, good
+/// to about 118 bits), the msun kernels on the reduced argument, and branch-free quadrant
+/// selection (n mod 4: an odd quadrant swaps sin and cos, sin is negated in quadrants 2
+/// and 3, cos in 1 and 2). Lanes that are NaN or beyond [`REDUCTION_LIMIT`] are recomputed
+/// by the standard library. [`sin_cos`] and [`sin_cos2`] are its one- and two-lane
+/// [`lanes::Portable`] cases, so the SIMD loops and the scalar code share every bit.
+#[inline(always)]
+pub fn sin_cos_v<T: Isa<K>, const K: usize>(v: T, x: T::V) -> (T::V, T::V) {
+    let magic = v.splat(ROUND_MAGIC);
+    // Round to nearest with the 1.5 * 2^52 trick (`f64::round` is a libm call on baseline
+    // x86-64); |n| < 2^17 in range, so n * PIO2_1 is exact.
+    let n = x.mul(v.splat(INV_PIO2)).add(magic).sub(magic);
+    let t = x.sub(n.mul(v.splat(PIO2_1)));
+    let w = n.mul(v.splat(PIO2_2));
+    let r = t.sub(w);
+    let w = n.mul(v.splat(PIO2_2T)).sub(t.sub(r).sub(w));
+    let hi = r.sub(w);
+    let lo = r.sub(hi).sub(w);
+    let ks = kernel_sin(v, hi, lo);
+    let kc = kernel_cos(v, hi, lo);
+    // n - 4 round(n / 4) is exact: 0, 1, +-2 or -1 for n mod 4 = 0, 1, 2, 3.
+    let m = n.sub(v.splat(4.0).mul(n.mul(v.splat(0.25)).add(magic).sub(magic)));
+    let am = m.abs();
+    let one = am.eq(v.splat(1.0));
+    let two = am.eq(v.splat(2.0));
+    let swap = one;
+    let neg_s = two.or(m.eq(v.splat(-1.0)));
+    let neg_c = two.or(m.eq(v.splat(1.0)));
+    // -x as x * -1: the sign flip, exactly.
+    let minus = v.splat(-1.0);
+    let s = v.select(swap, kc, ks);
+    let c = v.select(swap, ks, kc);
+    let s = v.select(neg_s, s.mul(minus), s);
+    let c = v.select(neg_c, c.mul(minus), c);
+    // |x| <= REDUCTION_LIMIT as REDUCTION_LIMIT >= |x|: false for NaN.
+    let all = (1_u32 << K) - 1;
+    let ok = v.splat(REDUCTION_LIMIT).ge(x.abs()).bits();
+    if ok == all {
+        return (s, c);
+    }
+    let (xa, mut sa, mut ca) = (x.to_array(), s.to_array(), c.to_array());
+    for l in 0..K {
+        if ok & (1 << l) == 0 {
+            (sa[l], ca[l]) = xa[l].sin_cos();
+        }
+    }
+    (v.load(&sa), v.load(&ca))
+}
+
+/// `(sin x, cos x)` for x in rad; within a few ulp of `f64::sin_cos` (tested): the one-lane
+/// case of [`sin_cos_v`].
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() > REDUCTION_LIMIT {
-        return x.sin_cos();
-    }
-    // n = nearest integer to x / (pi/2); |n| < 2^17 here, so n * PIO2_1 is exact.
-    // Two rounds of fdlibm's medium-size reduction (e_rem_pio2.c), good to about 118 bits,
-    // applied unconditionally: cheap, and exact enough next to multiples of pi/2.
-    // Round to nearest with the 1.5 * 2^52 trick: `f64::round` is a libm call on baseline x86-64.
-    let n = (x * INV_PIO2 + ROUND_MAGIC) - ROUND_MAGIC;
-    let t = x - n * PIO2_1;
-    let w = n * PIO2_2;
-    let r = t - w;
-    let w = n * PIO2_2T - ((t - r) - w);
-    let hi = r - w;
-    let lo = (r - hi) - w;
-    let s = kernel_sin(hi, lo);
-    let c = kernel_cos(hi, lo);
-    match (n as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
+    let (s, c) = sin_cos_v(Portable::<1>, Lanes([x]));
+    (s.0[0], c.0[0])
 }
 
-/// `([sin x0, sin x1], [cos x0, cos x1])`: [`sin_cos`] of two angles with branch-free
-/// quadrant selection, written lane-wise so the compiler can evaluate both angles' kernels
-/// in one SIMD register. Same results as two [`sin_cos`] calls (tested).
+/// `([sin x0, sin x1], [cos x0, cos x1])`: [`sin_cos`] of two angles, as the two-lane case
+/// of [`sin_cos_v`] (both angles' kernels in one SIMD register where the compiler can).
 #[inline(always)]
 pub fn sin_cos2(x: [f64; 2]) -> ([f64; 2], [f64; 2]) {
-    if x[0].is_nan() || x[1].is_nan() || x[0].abs().max(x[1].abs()) > REDUCTION_LIMIT {
-        let (a, b) = (sin_cos(x[0]), sin_cos(x[1]));
-        return ([a.0, b.0], [a.1, b.1]);
-    }
-    let mut hi = [0.0; 2];
-    let mut lo = [0.0; 2];
-    let mut quad = [0_i64; 2];
-    for i in 0..2 {
-        let big = x[i] * INV_PIO2 + ROUND_MAGIC;
-        // The low mantissa bits of `big` hold n in two's complement (|n| < 2^51): cheaper
-        // than a saturating float-to-int conversion.
-        quad[i] = big.to_bits() as i64;
-        let n = big - ROUND_MAGIC;
-        let t = x[i] - n * PIO2_1;
-        let w = n * PIO2_2;
-        let r = t - w;
-        let w = n * PIO2_2T - ((t - r) - w);
-        hi[i] = r - w;
-        lo[i] = (r - hi[i]) - w;
-    }
-    let mut s = [0.0; 2];
-    let mut c = [0.0; 2];
-    for i in 0..2 {
-        let ks = kernel_sin(hi[i], lo[i]);
-        let kc = kernel_cos(hi[i], lo[i]);
-        // Branch-free quadrant selection on the bit patterns: q odd swaps sin and cos;
-        // sin is negated for q = 2, 3 (bit 1 of q), cos for q = 1, 2 (bit 1 of q + 1).
-        let q = quad[i] as u64;
-        let swap = (q & 1).wrapping_neg();
-        let (bs, bc) = (ks.to_bits(), kc.to_bits());
-        let a = (bs & !swap) | (bc & swap);
-        let b = (bc & !swap) | (bs & swap);
-        s[i] = f64::from_bits(a ^ ((q & 2) << 62));
-        c[i] = f64::from_bits(b ^ ((q.wrapping_add(1) & 2) << 62));
-    }
-    (s, c)
+    let (s, c) = sin_cos_v(Portable::<2>, Lanes(x));
+    (s.0, c.0)
 }
 
 /// Largest |x - x0| (rad) for which [`sin_cos2_near`] rotates instead of reducing.
@@ -215,23 +222,13 @@ pub fn sin_cos2_near_v<T: Isa<K>, const K: usize>(
     (s, c)
 }
 
-/// [`sin_cos2`] of each of K lanes' two angles (`q[i]`: angle i, rad), lane by lane.
+/// [`sin_cos2`] of each of K lanes' two angles (`q[i]`: angle i, rad), in vectors
+/// ([`sin_cos_v`] per angle).
 #[inline(always)]
 pub fn sin_cos2_v<T: Isa<K>, const K: usize>(v: T, q: [T::V; 2]) -> ([T::V; 2], [T::V; 2]) {
-    let (a, b) = (q[0].to_array(), q[1].to_array());
-    let mut s = [[0.0; K]; 2];
-    let mut c = [[0.0; K]; 2];
-    for l in 0..K {
-        let (sl, cl) = sin_cos2([a[l], b[l]]);
-        for i in 0..2 {
-            s[i][l] = sl[i];
-            c[i][l] = cl[i];
-        }
-    }
-    (
-        [v.load(&s[0]), v.load(&s[1])],
-        [v.load(&c[0]), v.load(&c[1])],
-    )
+    let (s0, c0) = sin_cos_v(v, q[0]);
+    let (s1, c1) = sin_cos_v(v, q[1]);
+    ([s0, s1], [c0, c1])
 }
 
 #[cfg(test)]
@@ -240,6 +237,112 @@ mod tests {
 
     fn ulps(a: f64, b: f64) -> f64 {
         (a - b).abs() / (f64::EPSILON * b.abs().max(f64::MIN_POSITIVE))
+    }
+
+    /// fdlibm's scalar formulation, as an independent reference for the lane-wise one: the
+    /// same reduction and kernels, the quadrant by `match` on `n as i64 & 3`.
+    fn sin_cos_fdlibm(x: f64) -> (f64, f64) {
+        if x.is_nan() || x.abs() > REDUCTION_LIMIT {
+            return x.sin_cos();
+        }
+        let ksin = |x: f64, y: f64| {
+            let z = x * x;
+            let w = z * z;
+            let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+            let v = z * x;
+            x - ((z * (0.5 * y - v * r) - y) - v * S1)
+        };
+        let kcos = |x: f64, y: f64| {
+            let z = x * x;
+            let w = z * z;
+            let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+            let hz = 0.5 * z;
+            let w1 = 1.0 - hz;
+            w1 + (((1.0 - w1) - hz) + (z * r - x * y))
+        };
+        let n = (x * INV_PIO2 + ROUND_MAGIC) - ROUND_MAGIC;
+        let t = x - n * PIO2_1;
+        let w = n * PIO2_2;
+        let r = t - w;
+        let w = n * PIO2_2T - ((t - r) - w);
+        let hi = r - w;
+        let lo = (r - hi) - w;
+        let (s, c) = (ksin(hi, lo), kcos(hi, lo));
+        match (n as i64) & 3 {
+            0 => (s, c),
+            1 => (c, -s),
+            2 => (-s, -c),
+            _ => (-c, s),
+        }
+    }
+
+    /// Arguments around every quadrant boundary and zero, both signs, and the fallbacks.
+    fn hard_arguments() -> Vec<f64> {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            f64::NAN,
+            f64::INFINITY,
+            1e5,
+            1.0000001e5,
+            -3e7,
+        ];
+        for k in -700_i32..700 {
+            let x = f64::from(k) * std::f64::consts::FRAC_PI_4;
+            for dx in [-1e-9, -1e-15, 0.0, 1e-15, 1e-9, 0.3] {
+                xs.push(x + dx);
+            }
+        }
+        xs
+    }
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    #[test]
+    fn lane_forms_are_bitwise_the_scalar_fdlibm_formulation() {
+        let xs = hard_arguments();
+        for &x in &xs {
+            let (s, c) = sin_cos(x);
+            let (s0, c0) = sin_cos_fdlibm(x);
+            assert!(
+                same(s, s0) && same(c, c0),
+                "sin_cos({x:e}): {s:e} {c:e} vs {s0:e} {c0:e}"
+            );
+        }
+        for w in xs.windows(2) {
+            let (s, c) = sin_cos2([w[0], w[1]]);
+            for i in 0..2 {
+                let (s0, c0) = sin_cos_fdlibm(w[i]);
+                assert!(
+                    same(s[i], s0) && same(c[i], c0),
+                    "sin_cos2 lane {i} of {w:?}"
+                );
+            }
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            fn check<T: Isa<K>, const K: usize>(t: T, xs: &[f64]) {
+                for chunk in xs.chunks_exact(K) {
+                    let a: [f64; K] = std::array::from_fn(|l| chunk[l]);
+                    let (s, c) = sin_cos_v(t, t.load(&a));
+                    let (s, c) = (s.to_array(), c.to_array());
+                    for l in 0..K {
+                        let (s0, c0) = sin_cos_fdlibm(a[l]);
+                        assert!(same(s[l], s0) && same(c[l], c0), "lane {l} of {a:?}");
+                    }
+                }
+            }
+            if let Some(t) = lanes::Avx2::new() {
+                check(t, &xs);
+            }
+            if let Some(t) = lanes::Avx512::new() {
+                check(t, &xs);
+            }
+        }
     }
 
     #[test]
