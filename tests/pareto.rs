@@ -406,3 +406,66 @@ fn objectives_section_validation_names_fields() {
         o.stderr
     );
 }
+
+#[test]
+fn report_marks_designs_on_the_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = pd_run(&out, 6, &[]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (_, rows) = csv_rows(&out.join("front-pd.csv"));
+    let member = &rows[rows.len() / 2].0;
+    let paper = root().join("fixtures/paper/pd-ff-ga.json");
+    let html = dir.path().join("r.html");
+    let r = run_bin(
+        &[
+            "report",
+            "--controller",
+            out.join(member).to_str().unwrap(),
+            "--controller",
+            paper.to_str().unwrap(),
+            "--front",
+            out.join("front-pd.csv").to_str().unwrap(),
+            "--out",
+            html.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(r.code == 0 || r.code == 1, "{}", r.stderr);
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(page.contains("Pareto fronts"), "no front section");
+    // The member's objectives, recomputed by report from a fresh simulation, are exactly
+    // the CSV's: it sits on the front as its own file.
+    assert!(
+        page.contains(&format!("on the front ({member})")),
+        "member {member} not found on the front"
+    );
+    // The paper's GA gains, under the same cost: dominated by a member or not, decided
+    // here from the CSV and the objective values the report prints.
+    assert!(
+        page.contains("dominated by front/") || page.contains("not dominated by any member"),
+        "no position for the paper's design"
+    );
+    // A front CSV with a broken row is refused, naming the file and the line.
+    let bad = dir.path().join("bad.csv");
+    let text = std::fs::read_to_string(out.join("front-pd.csv")).unwrap();
+    std::fs::write(&bad, text.replacen(",0\n", ",x\n", 1) + "").unwrap();
+    let r = run_bin(
+        &[
+            "report",
+            "--controller",
+            paper.to_str().unwrap(),
+            "--front",
+            bad.to_str().unwrap(),
+            "--out",
+            dir.path().join("b.html").to_str().unwrap(),
+        ],
+        None,
+    );
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("bad.csv: line") && r.stderr.contains("knee must be 0 or 1"),
+        "{}",
+        r.stderr
+    );
+}

@@ -8,7 +8,7 @@ use crate::common::{self, write_file};
 use anyhow::{Context, Result};
 use robot::RobotModel;
 use sfc_docs::{ControllerDoc, LoadedScenario};
-use sfc_plot::report::{report_html, MapAnalysis, ReportEntry, TuningInfo};
+use sfc_plot::report::{report_html, FrontSection, MapAnalysis, ReportEntry, TuningInfo};
 use sfc_tuning::{LoadedTuning, DEFAULT_TUNING_NAME};
 use sim::SimPlan;
 use stability::SamplingSettings;
@@ -30,6 +30,16 @@ pub struct Args {
     /// without this option.
     #[arg(long, value_name = "FILE", num_args = 1..)]
     history: Vec<PathBuf>,
+    /// Pareto front CSV files written by `tune --objectives` (front-<kind>.csv): each gets a
+    /// figure with the report's designs marked and a table of where each sits on it (on the
+    /// front, dominated by a member, or not dominated), their objectives computed on this
+    /// scenario with the cost of --tuning (docs/tuning.md §8.17).
+    #[arg(long, value_name = "FILE", num_args = 1..)]
+    front: Vec<PathBuf>,
+    /// The tuning document whose cost defines the --front objectives: the one the front was
+    /// tuned with (default: the embedded one).
+    #[arg(long, value_name = "FILE", requires = "front")]
+    tuning: Option<PathBuf>,
     /// Fractional bound on deviations of masses and inertias for the sensitivity bound (110)
     /// of the certificate section (0.1 = +-10 %).
     #[arg(long, value_name = "FRACTION", default_value_t = 0.1)]
@@ -123,10 +133,12 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
             sfc_plot::parse_history_csv(&text).map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
         histories.push((source, points));
     }
+    let fronts = fronts(plan, args, &entries)?;
     let (html, all_ok) = report_html(
         sc,
         &entries,
         &histories,
+        &fronts,
         args.title.as_deref(),
         env!("CARGO_PKG_VERSION"),
     );
@@ -137,6 +149,52 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     } else {
         ExitCode::from(1)
     })
+}
+
+/// The `--front` sections: each front CSV with the objective values of the report's valid,
+/// completed designs on `plan` under the cost of `--tuning`.
+fn fronts<P: RobotModel<N>, const N: usize>(
+    plan: &SimPlan<P, N>,
+    args: &Args,
+    entries: &[ReportEntry<N>],
+) -> Result<Vec<FrontSection>> {
+    if args.front.is_empty() {
+        return Ok(Vec::new());
+    }
+    let tuning = LoadedTuning::load(args.tuning.as_deref())?;
+    let cost = &tuning.doc.cost;
+    let mut scores = Vec::new();
+    for e in entries {
+        if e.problems.is_empty() && e.doc.joints() == N {
+            let s = sfc_tuning::score_on(plan, cost, &e.doc)?;
+            if s.metrics.is_some() {
+                scores.push((e.name.clone(), s));
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for path in &args.front {
+        let source = path.display().to_string();
+        let text =
+            sfc_json::read_document(path).with_context(|| format!("{source}: cannot read"))?;
+        let csv = sfc_tuning::objectives::parse_front_csv(&text)
+            .map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
+        let designs = scores
+            .iter()
+            .map(|(name, s)| sfc_plot::MarkedDesign {
+                name: name.clone(),
+                objectives: csv.names.iter().map(|o| o.of(&s.cost, cost)).collect(),
+            })
+            .collect();
+        out.push(FrontSection {
+            source,
+            names: csv.names.iter().map(|o| o.name().to_string()).collect(),
+            members: csv.members,
+            knee: csv.knee,
+            designs,
+        });
+    }
+    Ok(out)
 }
 
 /// What the report can add to a tuned controller's provenance: its tuning document's cost

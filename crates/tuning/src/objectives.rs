@@ -691,10 +691,20 @@ pub fn stem(kind: ControllerKind) -> &'static str {
     }
 }
 
+/// A front CSV written by `tune --objectives` ([`ParetoResult::csv`]), as read back.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrontCsv {
+    /// The objectives, in the file's column order.
+    pub names: Vec<Objective>,
+    /// Per member: its file and its objective values.
+    pub members: Vec<(String, Vec<f64>)>,
+    /// The member marked as the knee, if any.
+    pub knee: Option<usize>,
+}
+
 /// Reads a front CSV written by `tune --objectives` ([`ParetoResult::csv`]): the objective
-/// names and, per member, its file and objective values.
-#[allow(clippy::type_complexity)]
-pub fn parse_front_csv(text: &str) -> Result<(Vec<Objective>, Vec<(String, Vec<f64>)>), String> {
+/// names and, per member, its file, objective values and knee mark (errors name the line).
+pub fn parse_front_csv(text: &str) -> Result<FrontCsv, String> {
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().ok_or("empty file")?.split(',').collect();
     if head.len() < 5
@@ -708,7 +718,8 @@ pub fn parse_front_csv(text: &str) -> Result<(Vec<Objective>, Vec<(String, Vec<f
         .iter()
         .map(|n| Objective::parse(n).ok_or(format!("line 1: unknown objective \"{n}\"")))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut rows = Vec::new();
+    let mut members = Vec::new();
+    let mut knee = None;
     for (i, l) in lines.enumerate() {
         let f: Vec<&str> = l.split(',').collect();
         if f.len() != head.len() {
@@ -726,7 +737,20 @@ pub fn parse_front_csv(text: &str) -> Result<(Vec<Objective>, Vec<(String, Vec<f
                     .map_err(|_| format!("line {}: \"{x}\" is not a number", i + 2))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        rows.push((f[1].to_string(), v));
+        match f[f.len() - 1] {
+            "0" => {}
+            "1" if knee.is_none() => knee = Some(members.len()),
+            "1" => return Err(format!("line {}: a second knee", i + 2)),
+            k => return Err(format!("line {}: knee must be 0 or 1, got \"{k}\"", i + 2)),
+        }
+        members.push((f[1].to_string(), v));
     }
-    Ok((names, rows))
+    if members.is_empty() {
+        return Err("no members".into());
+    }
+    Ok(FrontCsv {
+        names,
+        members,
+        knee,
+    })
 }
