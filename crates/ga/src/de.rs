@@ -84,6 +84,42 @@ pub struct ShadeSettings {
     /// Initial value of every M_CR slot, in [0, 1]; 0.5.
     #[serde(default = "half")]
     pub initial_cr: f64,
+    /// L-SHADE's linear population size reduction (Tanabe and Fukunaga 2014): after every
+    /// generation the population shrinks to round(NP + (min_population - NP) x
+    /// evaluations / budget) by dropping its worst members, down to this size (>= 4, at most
+    /// the population); `null`: no reduction (SHADE). docs/tuning.md §8.12.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_population: Option<usize>,
+    /// The budget (evaluations) of the reduction schedule; `null`: the run's
+    /// `termination.max_evaluations`, which a run with `min_population` then needs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reduction_evaluations: Option<u64>,
+    /// How the initial population is drawn: `"uniform"` (default, every gene uniform in its
+    /// bounds) or `"latin_hypercube"` (every gene's range cut into NP equal strata, one
+    /// member in each, the strata paired at random).
+    #[serde(default, skip_serializing_if = "Initialisation::is_uniform")]
+    pub initialisation: Initialisation,
+}
+
+/// How a DE population is initialised ([`ShadeSettings::initialisation`]).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Initialisation {
+    /// Every gene uniform in its bounds (as the GA's).
+    #[default]
+    Uniform,
+    /// Latin hypercube sampling: per gene, NP equal strata of the range, one member in each
+    /// (uniform within it), the strata of different genes paired by random permutations.
+    LatinHypercube,
+}
+
+impl Initialisation {
+    /// Whether this is the default, uniform sampling (left out when serialising).
+    pub fn is_uniform(&self) -> bool {
+        *self == Initialisation::Uniform
+    }
 }
 
 impl Default for ShadeSettings {
@@ -95,6 +131,9 @@ impl Default for ShadeSettings {
             memory_size: 6,
             initial_f: 0.5,
             initial_cr: 0.5,
+            min_population: None,
+            reduction_evaluations: None,
+            initialisation: Initialisation::Uniform,
         }
     }
 }
@@ -207,6 +246,30 @@ impl ShadeSettings {
                 format!("must be in [0, 1], got {}", self.initial_cr),
             ));
         }
+        if let Some(m) = self.min_population {
+            if !(4..=np).contains(&m) {
+                return Err(invalid(
+                    "shade.min_population",
+                    format!("must be in 4..={np} (at least 4, at most the population), got {m}"),
+                ));
+            }
+        } else if self.reduction_evaluations.is_some() {
+            return Err(invalid(
+                "shade.reduction_evaluations",
+                "is the budget of the population reduction: set shade.min_population too, or remove it".into(),
+            ));
+        }
+        if let Some(b) = self.reduction_evaluations {
+            if b < np as u64 || b > crate::MAX_EVALUATIONS {
+                return Err(invalid(
+                    "shade.reduction_evaluations",
+                    format!(
+                        "must be in {np}..={} (at least the population), got {b}",
+                        crate::MAX_EVALUATIONS
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -234,10 +297,14 @@ enum Variant {
     },
     Shade {
         p_max: f64,
+        archive_rate: f64,
         archive_cap: usize,
         memory_size: usize,
         initial_f: f64,
         initial_cr: f64,
+        /// L-SHADE's reduction: the smallest population and the schedule's own budget.
+        reduction: Option<(usize, Option<u64>)>,
+        latin_hypercube: bool,
     },
 }
 
@@ -256,6 +323,8 @@ pub struct DeStep {
     order: Vec<usize>,
     sorted: Vec<f64>,
     pending: Pending,
+    /// The run's `termination.max_evaluations` ([`Strategy::set_budget`]).
+    budget: Option<u64>,
 }
 
 impl DeStep {
@@ -296,10 +365,15 @@ impl DeStep {
             bounds,
             Variant::Shade {
                 p_max: settings.p_max,
+                archive_rate: settings.archive_rate,
                 archive_cap: (settings.archive_rate * np as f64).round() as usize,
                 memory_size: settings.memory_size,
                 initial_f: settings.initial_f,
                 initial_cr: settings.initial_cr,
+                reduction: settings
+                    .min_population
+                    .map(|m| (m, settings.reduction_evaluations)),
+                latin_hypercube: settings.initialisation == Initialisation::LatinHypercube,
             },
             np,
             seed,
@@ -321,7 +395,31 @@ impl DeStep {
             order: (0..np).collect(),
             sorted: vec![0.0; np],
             pending: Pending::Nothing,
+            budget: None,
         }
+    }
+
+    /// The reduction's smallest population and budget, if the population shrinks.
+    fn reduction(&self) -> Option<(usize, Option<u64>)> {
+        match self.variant {
+            Variant::Shade { reduction, .. } => reduction,
+            Variant::Rand1 { .. } => None,
+        }
+    }
+
+    /// The population size after a generation that brought the run to `evaluations`
+    /// (L-SHADE's linear schedule, never below the smallest size nor above `current`).
+    fn reduced_size(&self, current: usize, evaluations: u64) -> usize {
+        let Some((min, own)) = self.reduction() else {
+            return current;
+        };
+        let Some(budget) = own.or(self.budget) else {
+            return current;
+        };
+        let (n0, nmin) = (self.np as f64, min as f64);
+        let frac = (evaluations as f64 / budget.max(1) as f64).min(1.0);
+        let target = (n0 + (nmin - n0) * frac).round() as usize;
+        target.clamp(min, current)
     }
 
     fn out_of_turn(&self, call: &str) -> GaError {
@@ -365,9 +463,24 @@ impl Strategy for DeStep {
                 memory_size,
                 initial_f,
                 initial_cr,
-            } => format!(
-                "shade(current-to-pbest/1/bin,p_max={p_max:?},archive={archive_cap},memory={memory_size},initial_f={initial_f:?},initial_cr={initial_cr:?},repair=midpoint)"
-            ),
+                reduction,
+                latin_hypercube,
+                ..
+            } => {
+                // The reduction and the initialisation appear only when set, so a SHADE
+                // run's description (and digest) is what it was before they existed.
+                let mut extra = String::new();
+                if let Some((min, own)) = reduction {
+                    let b = own.map_or("termination".to_string(), |b| b.to_string());
+                    extra.push_str(&format!(",reduction=linear(min={min},evaluations={b})"));
+                }
+                if *latin_hypercube {
+                    extra.push_str(",init=latin_hypercube");
+                }
+                format!(
+                    "shade(current-to-pbest/1/bin,p_max={p_max:?},archive={archive_cap},memory={memory_size},initial_f={initial_f:?},initial_cr={initial_cr:?},repair=midpoint{extra})"
+                )
+            }
         };
         format!(
             "{v};population={};seed={};dim={};lo={:?};hi={:?}",
@@ -391,8 +504,25 @@ impl Strategy for DeStep {
         self.np
     }
 
-    fn batch_len(&self, _state: &GaState) -> usize {
-        self.np
+    fn batch_len(&self, state: &GaState) -> usize {
+        if self.reduction().is_some() {
+            state.population.len()
+        } else {
+            self.np
+        }
+    }
+
+    fn set_budget(&mut self, max_evaluations: Option<u64>) -> Result<(), GaError> {
+        if let Some((_, None)) = self.reduction() {
+            if max_evaluations.is_none() {
+                return Err(invalid(
+                    "shade.reduction_evaluations",
+                    "the population reduction needs a budget: set termination.max_evaluations or shade.reduction_evaluations".into(),
+                ));
+            }
+        }
+        self.budget = max_evaluations;
+        Ok(())
     }
 
     fn set_seeds(&mut self, seeds: Vec<Vec<f64>>) -> Result<(), GaError> {
@@ -403,8 +533,30 @@ impl Strategy for DeStep {
 
     fn ask_initial(&mut self) -> &[Vec<f64>] {
         self.rng = ChaCha8Rng::seed_from_u64(self.seed);
-        for g in &mut self.trials {
-            self.bounds.sample_into(&mut self.rng, g);
+        self.trials.resize(self.np, vec![0.0; self.bounds.dim()]);
+        if let Variant::Shade {
+            latin_hypercube: true,
+            ..
+        } = self.variant
+        {
+            let np = self.np;
+            let mut perm: Vec<usize> = (0..np).collect();
+            for j in 0..self.bounds.dim() {
+                // Fisher-Yates: member i takes stratum perm[i] of gene j.
+                for i in (1..np).rev() {
+                    let k = self.rng.gen_range(0..=i);
+                    perm.swap(i, k);
+                }
+                let (lo, hi) = (self.bounds.lo()[j], self.bounds.hi()[j]);
+                for (i, g) in self.trials.iter_mut().enumerate() {
+                    let u = (perm[i] as f64 + self.rng.gen::<f64>()) / np as f64;
+                    g[j] = (lo + u * (hi - lo)).clamp(lo, hi);
+                }
+            }
+        } else {
+            for g in &mut self.trials {
+                self.bounds.sample_into(&mut self.rng, g);
+            }
         }
         for (g, s) in self.trials.iter_mut().zip(&self.seeds) {
             g.copy_from_slice(s);
@@ -463,8 +615,16 @@ impl Strategy for DeStep {
     }
 
     fn ask(&mut self, state: &GaState) -> Result<&[Vec<f64>], GaError> {
-        let (np, dim) = (self.np, self.bounds.dim());
+        let (np, dim) = (self.batch_len(state), self.bounds.dim());
+        if np < 4 || np > self.np {
+            return Err(GaError::StateMismatch(format!(
+                "a population of {np}, this run's is at most {} and at least 4",
+                self.np
+            )));
+        }
         state.check_shape(np, dim)?;
+        self.trials.resize(np, vec![0.0; dim]);
+        self.order.resize(np, 0);
         let de = self.de_state(state)?.clone();
         self.rng.clone_from(&state.rng);
         let rng = &mut self.rng;
@@ -548,14 +708,14 @@ impl Strategy for DeStep {
             }
         }
         self.pending = Pending::Generation(state.generation);
-        Ok(&self.trials)
+        Ok(&self.trials[..np])
     }
 
     fn tell(&mut self, state: &mut GaState, costs: &[f64]) -> Result<(), GaError> {
         if self.pending != Pending::Generation(state.generation) {
             return Err(self.out_of_turn("tell"));
         }
-        let np = self.np;
+        let np = self.batch_len(state);
         if costs.len() != np {
             return Err(GaError::AskTell(format!(
                 "{} costs for the {np} genomes handed out",
@@ -580,7 +740,43 @@ impl Strategy for DeStep {
                 state.costs[i] = c;
             }
         }
-        if let Variant::Shade { archive_cap, .. } = self.variant {
+        // L-SHADE's reduction: keep the best `keep` members (ties by index), in order.
+        let keep = self.reduced_size(np, state.evaluations + np as u64);
+        if keep < np {
+            self.order.resize(np, 0);
+            for (i, o) in self.order.iter_mut().enumerate() {
+                *o = i;
+            }
+            let c = &state.costs;
+            self.order
+                .sort_by(|&a, &b| c[a].total_cmp(&c[b]).then(a.cmp(&b)));
+            let mut stay = vec![false; np];
+            for &i in &self.order[..keep] {
+                stay[i] = true;
+            }
+            let mut k = 0;
+            state.population.retain(|_| {
+                k += 1;
+                stay[k - 1]
+            });
+            let mut k = 0;
+            state.costs.retain(|_| {
+                k += 1;
+                stay[k - 1]
+            });
+        }
+        if let Variant::Shade {
+            archive_cap,
+            archive_rate,
+            reduction,
+            ..
+        } = self.variant
+        {
+            let archive_cap = if reduction.is_some() {
+                (archive_rate * state.population.len() as f64).round() as usize
+            } else {
+                archive_cap
+            };
             while de.archive.len() > archive_cap {
                 let k = self.rng.gen_range(0..de.archive.len());
                 de.archive.swap_remove(k);
@@ -616,8 +812,24 @@ impl Strategy for DeStep {
     }
 
     fn check_state(&self, state: &GaState) -> Result<(), (String, String)> {
-        crate::strategy::check_common(state, &self.bounds, Some(self.np))?;
+        let reduction = self.reduction();
         let fail = |field: &str, rule: String| Err((field.to_string(), rule));
+        if let Some((min, _)) = reduction {
+            // L-SHADE: the population shrinks, between the smallest size and the first.
+            crate::strategy::check_common(state, &self.bounds, None)?;
+            let n = state.population.len();
+            if !(min..=self.np).contains(&n) {
+                return fail(
+                    "population",
+                    format!(
+                        "has {n} genomes, this run's population shrinks from {} to {min}",
+                        self.np
+                    ),
+                );
+            }
+        } else {
+            crate::strategy::check_common(state, &self.bounds, Some(self.np))?;
+        }
         let Some(StrategyState::De(de)) = &state.strategy else {
             return fail(
                 "strategy",
@@ -625,7 +837,7 @@ impl Strategy for DeStep {
             );
         };
         let g = state.generation as u128;
-        if state.evaluations as u128 != (g + 1) * self.np as u128 {
+        if reduction.is_none() && state.evaluations as u128 != (g + 1) * self.np as u128 {
             return fail(
                 "evaluations",
                 format!(
@@ -646,10 +858,17 @@ impl Strategy for DeStep {
             }
             Variant::Shade {
                 archive_cap,
+                archive_rate,
                 memory_size,
+                reduction,
                 ..
             } => {
-                if de.archive.len() > *archive_cap {
+                let archive_cap = if reduction.is_some() {
+                    (archive_rate * state.population.len() as f64).round() as usize
+                } else {
+                    *archive_cap
+                };
+                if de.archive.len() > archive_cap {
                     return fail(
                         "strategy.archive",
                         format!(

@@ -43,11 +43,12 @@ impl<S: Strategy> Driver<S> {
     /// against the step: population, bounds, counters). The budget is checked against the
     /// step's largest batch, and `max_evaluations` against its initial population.
     pub fn new(
-        step: S,
+        mut step: S,
         termination: Termination,
         resume: Option<GaState>,
     ) -> Result<Driver<S>, GaError> {
         termination.check(step.max_batch_len())?;
+        step.set_budget(termination.max_evaluations)?;
         let first = step.initial_len() as u64;
         if resume.is_none() && termination.max_evaluations.is_some_and(|m| m < first) {
             return Err(GaError::InvalidSettings {

@@ -121,6 +121,15 @@ pub trait Strategy: Send {
     /// error is `(field, rule)` with the field's path inside the state.
     fn check_state(&self, state: &GaState) -> Result<(), (String, String)>;
 
+    /// Tells the strategy the run's evaluation budget (`termination.max_evaluations`) before
+    /// the first ask ([`crate::Driver::new`] calls it, so [`crate::Executor::run`] does). A
+    /// strategy whose schedule needs the budget (SHADE with population reduction,
+    /// docs/tuning.md §8.12) refuses `None` unless its settings state one; the others ignore
+    /// it, and it never enters [`Strategy::describe`] (the digest does not cover the budget).
+    fn set_budget(&mut self, _max_evaluations: Option<u64>) -> Result<(), GaError> {
+        Ok(())
+    }
+
     /// Whether the strategy has nothing more to try (CMA-ES after its last allowed restart);
     /// the executor then stops with [`crate::TerminationReason::Converged`].
     fn finished(&self, _state: &GaState) -> bool {
@@ -164,6 +173,9 @@ impl<S: Strategy + ?Sized> Strategy for Box<S> {
     }
     fn check_state(&self, state: &GaState) -> Result<(), (String, String)> {
         (**self).check_state(state)
+    }
+    fn set_budget(&mut self, max_evaluations: Option<u64>) -> Result<(), GaError> {
+        (**self).set_budget(max_evaluations)
     }
     fn finished(&self, state: &GaState) -> bool {
         (**self).finished(state)

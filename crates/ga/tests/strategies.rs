@@ -7,7 +7,7 @@
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use ga::{
     build_strategy, Algorithm, Bounds, CmaesSettings, DeSettings, Executor, GaError, GaSettings,
-    GaState, ShadeSettings, StrategyState, Termination, TerminationReason,
+    GaState, Initialisation, ShadeSettings, StrategyState, Termination, TerminationReason,
 };
 
 /// Shifted sphere: minimum 0 at (0.5, ..., 0.5).
@@ -479,4 +479,307 @@ fn the_ga_through_the_strategy_interface_is_the_ga() {
     assert_eq!(direct, via);
     assert!(via.strategy.is_none());
     assert!(!serde_json::to_string(&via).unwrap().contains("strategy"));
+}
+
+// ---- SHADE with L-SHADE's linear population size reduction (docs/tuning.md §8.12) ----
+
+/// SHADE from `population` down to `min` over the run's budget, L-SHADE's archive rate 2.6,
+/// Latin hypercube initialisation when `lhs`.
+fn lshade(population: usize, min: usize, seed: u64, lhs: bool) -> GaSettings {
+    GaSettings {
+        shade: Some(ShadeSettings {
+            min_population: Some(min),
+            archive_rate: 2.6,
+            initialisation: if lhs {
+                Initialisation::LatinHypercube
+            } else {
+                Initialisation::Uniform
+            },
+            ..ShadeSettings::default()
+        }),
+        ..settings(Algorithm::Shade, population, seed)
+    }
+}
+
+/// The population size L-SHADE's schedule gives after `evaluations` of `budget`.
+fn scheduled(n0: usize, min: usize, evaluations: u64, budget: u64) -> usize {
+    let f = (evaluations as f64 / budget as f64).min(1.0);
+    ((n0 as f64 + (min as f64 - n0 as f64) * f).round() as usize).max(min)
+}
+
+#[test]
+fn lshade_finds_the_sphere_rastrigin_and_ackley_optima() {
+    for (name, f, b, pop, evals, tol) in [
+        (
+            "sphere-10",
+            sphere as fn(&[f64]) -> f64,
+            cube(10, -5.0, 5.0),
+            80,
+            20_000,
+            1e-8,
+        ),
+        (
+            "rastrigin-5",
+            rastrigin,
+            cube(5, -5.12, 5.12),
+            90,
+            60_000,
+            1e-6,
+        ),
+        ("ackley-10", ackley, cube(10, -32.0, 32.0), 80, 60_000, 1e-6),
+        (
+            "rosenbrock-2",
+            rosenbrock,
+            cube(2, -5.0, 5.0),
+            40,
+            10_000,
+            1e-8,
+        ),
+    ] {
+        for lhs in [false, true] {
+            let st = run(
+                2,
+                f,
+                b.clone(),
+                &lshade(pop, 4, 3, lhs),
+                budget(evals),
+                None,
+            );
+            assert!(
+                st.best_cost < tol,
+                "L-SHADE (lhs {lhs}) on {name}: best {} after {} evaluations",
+                st.best_cost,
+                st.evaluations
+            );
+            assert!(st.evaluations <= evals);
+        }
+    }
+}
+
+#[test]
+fn lshade_shrinks_the_population_on_its_linear_schedule() {
+    // Driven generation by generation: after every generation the population is the
+    // schedule's size for the evaluations so far, and the run ends at the smallest size.
+    let (n0, min, evals) = (30, 5, 3_000);
+    let step = build_strategy(cube(4, -2.0, 2.0), &lshade(n0, min, 7, false)).unwrap();
+    let mut d = ga::Driver::new(step, budget(evals), None).unwrap();
+    let mut sizes = Vec::new();
+    while let Some(g) = d.ask().unwrap() {
+        let g = g.to_vec();
+        let c: Vec<f64> = g.iter().map(|x| rastrigin(x)).collect();
+        d.tell(&c).unwrap();
+        let s = d.state().unwrap();
+        let want = if s.generation == 0 {
+            n0
+        } else {
+            scheduled(n0, min, s.evaluations, evals)
+        };
+        assert_eq!(s.population.len(), want, "generation {}", s.generation);
+        assert_eq!(s.costs.len(), want);
+        let Some(StrategyState::De(de)) = &s.strategy else {
+            panic!("no DE state")
+        };
+        assert!(de.archive.len() <= (2.6 * want as f64).round() as usize);
+        sizes.push(want);
+    }
+    assert!(sizes.windows(2).all(|w| w[1] <= w[0]), "{sizes:?}");
+    assert_eq!(*sizes.last().unwrap(), min, "{sizes:?}");
+    let st = d.outcome().unwrap().state;
+    assert!(st.evaluations <= evals && st.evaluations + min as u64 > evals);
+    // The worst members were dropped: the best genome seen is still in the population.
+    assert!(st.population.contains(&st.best_genome));
+}
+
+#[test]
+fn lshade_is_deterministic_thread_independent_and_resumes_byte_identically() {
+    let j = |s: &GaState| serde_json::to_string(s).unwrap();
+    let b = cube(5, -5.12, 5.12);
+    for lhs in [false, true] {
+        let s = lshade(24, 4, 9, lhs);
+        let one = run(1, rastrigin, b.clone(), &s, budget(4_000), None);
+        let two = run(2, rastrigin, b.clone(), &s, budget(4_000), None);
+        let eight = run(8, rastrigin, b.clone(), &s, budget(4_000), None);
+        assert_eq!(j(&one), j(&two));
+        assert_eq!(j(&one), j(&eight));
+        let other = run(
+            1,
+            rastrigin,
+            b.clone(),
+            &lshade(24, 4, 10, lhs),
+            budget(4_000),
+            None,
+        );
+        assert_ne!(j(&one), j(&other));
+        assert_eq!(one.population.len(), 4);
+
+        // Checkpoint mid-reduction (generation 60: the population has shrunk but not to 4),
+        // stop there, resume from the file under the same budget.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ck.json");
+        {
+            let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
+            let step = build_strategy(b.clone(), &s).unwrap();
+            let t = Termination {
+                max_generations: 60,
+                ..budget(4_000)
+            };
+            let out = Executor::from_strategy(&rastrigin, step, t)
+                .with_checkpoint(25, sink)
+                .run(None)
+                .unwrap();
+            assert_eq!(out.state.generation, 60);
+        }
+        let file = CheckpointFile::load(&path).unwrap();
+        let state = file.state_for("run", "d", &path).unwrap().unwrap();
+        assert_eq!(state.generation, 60);
+        assert!(
+            (5..24).contains(&state.population.len()),
+            "{}",
+            state.population.len()
+        );
+        let resumed = run(2, rastrigin, b.clone(), &s, budget(4_000), Some(state));
+        assert_eq!(j(&one), j(&resumed), "lhs {lhs}");
+    }
+}
+
+#[test]
+fn lshade_budget_bounds_and_its_own_schedule_budget() {
+    struct InBounds(Bounds);
+    impl ga::Problem for InBounds {
+        fn cost(&self, g: &[f64]) -> f64 {
+            assert!(self.0.contains(g), "{g:?} outside the bounds");
+            g.iter().map(|x| (x - 3.0).powi(2)).sum()
+        }
+    }
+    let b = Bounds::new(vec![-1.0, 0.0, 10.0], vec![1.0, 0.5, 11.0]).unwrap();
+    for lhs in [false, true] {
+        let step = build_strategy(b.clone(), &lshade(20, 4, 2, lhs)).unwrap();
+        let out = Executor::from_strategy(&InBounds(b.clone()), step, budget(1_234))
+            .run(None)
+            .unwrap();
+        assert_eq!(out.reason, TerminationReason::MaxEvaluations);
+        assert!(out.state.evaluations <= 1_234 && out.state.evaluations + 4 > 1_234);
+        let best = &out.state.best_genome;
+        assert!(
+            (best[0] - 1.0).abs() < 1e-3 && (best[1] - 0.5).abs() < 1e-3,
+            "{best:?}"
+        );
+    }
+    // Without max_evaluations the reduction needs its own budget...
+    let step = build_strategy(b.clone(), &lshade(20, 4, 2, false)).unwrap();
+    let e = Executor::from_strategy(&sphere, step, Termination::generations(50))
+        .run(None)
+        .unwrap_err();
+    match e {
+        GaError::InvalidSettings { field, message } => {
+            assert_eq!(field, "shade.reduction_evaluations");
+            assert!(message.contains("budget"), "{message}");
+        }
+        other => panic!("{other}"),
+    }
+    // ...which then sets the schedule: 20 -> 4 over 600 evaluations, 4 afterwards.
+    let mut s = lshade(20, 4, 2, false);
+    s.shade.as_mut().unwrap().reduction_evaluations = Some(600);
+    let step = build_strategy(b.clone(), &s).unwrap();
+    let out = Executor::from_strategy(&sphere, step, Termination::generations(100))
+        .run(None)
+        .unwrap();
+    let h = &out.state.history;
+    let at = h.iter().position(|r| r.evaluations >= 600).unwrap();
+    assert!(h[at + 1..]
+        .windows(2)
+        .all(|w| w[1].evaluations - w[0].evaluations == 4));
+    assert_eq!(out.state.population.len(), 4);
+}
+
+#[test]
+fn latin_hypercube_puts_one_member_in_every_stratum_of_every_gene() {
+    let (np, b) = (
+        16,
+        Bounds::new(vec![-1.0, 0.0, 10.0], vec![1.0, 0.5, 11.0]).unwrap(),
+    );
+    let mut step = build_strategy(b.clone(), &lshade(np, 4, 5, true)).unwrap();
+    let pop = step.ask_initial().to_vec();
+    assert_eq!(pop.len(), np);
+    for j in 0..3 {
+        let (lo, hi) = (b.lo()[j], b.hi()[j]);
+        let mut strata: Vec<usize> = pop
+            .iter()
+            .map(|g| {
+                (((g[j] - lo) / (hi - lo)) * np as f64)
+                    .floor()
+                    .min(np as f64 - 1.0) as usize
+            })
+            .collect();
+        strata.sort();
+        assert_eq!(strata, (0..np).collect::<Vec<_>>(), "gene {j}");
+    }
+    // Uniform sampling (the default) is not stratified for this seed.
+    let mut step = build_strategy(b.clone(), &lshade(np, 4, 5, false)).unwrap();
+    let pop = step.ask_initial().to_vec();
+    let mut strata: Vec<usize> = pop
+        .iter()
+        .map(|g| (((g[0] + 1.0) / 2.0) * np as f64).floor() as usize)
+        .collect();
+    strata.sort();
+    assert_ne!(strata, (0..np).collect::<Vec<_>>());
+}
+
+#[test]
+fn lshade_settings_are_validated_and_shade_without_them_is_unchanged() {
+    let b = cube(2, -1.0, 1.0);
+    let with = |f: &dyn Fn(&mut ShadeSettings)| {
+        let mut s = lshade(10, 4, 1, false);
+        f(s.shade.as_mut().unwrap());
+        s
+    };
+    for (s, field) in [
+        (
+            with(&|s| s.min_population = Some(3)),
+            "shade.min_population",
+        ),
+        (
+            with(&|s| s.min_population = Some(11)),
+            "shade.min_population",
+        ),
+        (
+            with(&|s| {
+                s.min_population = None;
+                s.reduction_evaluations = Some(100)
+            }),
+            "shade.reduction_evaluations",
+        ),
+        (
+            with(&|s| s.reduction_evaluations = Some(9)),
+            "shade.reduction_evaluations",
+        ),
+    ] {
+        match build_strategy(b.clone(), &s).err().expect("refused") {
+            GaError::InvalidSettings { field: f, .. } => assert_eq!(f, field),
+            other => panic!("{other}"),
+        }
+    }
+    // Plain SHADE describes itself as before the reduction existed (its digests stand), and
+    // its settings serialise without the new fields.
+    let plain = build_strategy(b.clone(), &settings(Algorithm::Shade, 10, 1)).unwrap();
+    assert!(
+        plain
+            .describe()
+            .ends_with("repair=midpoint);population=10;seed=1;dim=2;lo=[-1.0, -1.0];hi=[1.0, 1.0]"),
+        "{}",
+        plain.describe()
+    );
+    let v = serde_json::to_string(&ShadeSettings::default()).unwrap();
+    assert!(
+        !v.contains("min_population") && !v.contains("initialisation"),
+        "{v}"
+    );
+    let reduced = build_strategy(b, &lshade(10, 4, 1, true)).unwrap();
+    assert!(
+        reduced
+            .describe()
+            .contains("reduction=linear(min=4,evaluations=termination),init=latin_hypercube"),
+        "{}",
+        reduced.describe()
+    );
 }
