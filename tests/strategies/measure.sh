@@ -5,31 +5,38 @@
 # prints the median (min-max) of the final cost (provenance.cost of the tuned controller), the
 # cost of every seed and the wall time of the five runs.
 #
-#   tests/strategies/measure.sh [--bin PATH] [--out DIR] [--threads N] [DOC...]
+#   tests/strategies/measure.sh [--bin PATH] [--out DIR] [--threads N] [--kinds "sfc pd"]
+#       [--mults "1 4"] [--seeds "1 2 3 4 5"] [DOC...]
 set -uo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 bin="$root/target/release/sfc-tune"
 out="$root/target/strategies"
 threads=1
-algs="ga de shade shade-p20 cmaes"
+algs="ga de shade shade-p20 cmaes lshade"
+kinds="sfc pd"
+mults="1 4"
+seeds="1 2 3 4 5"
 while [ $# -gt 0 ]; do
   case "$1" in
     --bin) bin="$2"; shift 2 ;;
     --out) out="$2"; shift 2 ;;
     --threads) threads="$2"; shift 2 ;;
-    -*) echo "usage: $0 [--bin PATH] [--out DIR] [--threads N] [DOC...]" >&2; exit 2 ;;
+    --kinds) kinds="$2"; shift 2 ;;
+    --mults) mults="$2"; shift 2 ;;
+    --seeds) seeds="$2"; shift 2 ;;
+    -*) echo "usage: $0 [--bin PATH] [--out DIR] [--threads N] [--kinds K] [--mults M] [--seeds S] [DOC...]" >&2; exit 2 ;;
     *) break ;;
   esac
 done
 [ $# -gt 0 ] && algs="$*"
 docs="$root/fixtures/tuning/strategies"
 mkdir -p "$out"
-for kind in sfc pd; do
-  for m in 1 4; do
+for kind in $kinds; do
+  for m in $mults; do
     for alg in $algs; do
       t0=$(date +%s.%N)
       costs=()
-      for seed in 1 2 3 4 5; do
+      for seed in $seeds; do
         d="$out/$kind-$alg-x$m-s$seed"
         rm -rf "$d"
         "$bin" tune --quiet --controller "$kind" --tuning "$docs/$alg-x$m.json" --seed "$seed" \
@@ -43,8 +50,9 @@ import statistics, sys
 kind, m, alg, secs, *c = sys.argv[1:]
 s = [float(x) for x in c]
 c = sorted(s)
-print(f"{kind} x{m} {alg:9s} median {statistics.median(c):.4f} ({c[0]:.4f}-{c[-1]:.4f})  "
-      f"seeds 1-5 {' '.join(f'{x:.4f}' for x in s)}  wall {float(secs):.0f} s")
+med = statistics.median(c)
+print(f"{kind} x{m} {alg:9s} median {med:.4f} ({c[0]:.4f}-{c[-1]:.4f}, worst +{100 * (c[-1] / med - 1):.2f} %)  "
+      f"seeds {' '.join(f'{x:.4f}' for x in s)}  wall {float(secs):.0f} s")
 PY
     done
   done

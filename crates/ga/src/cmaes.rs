@@ -340,6 +340,12 @@ impl CmaesStep {
             .collect()
     }
 
+    /// A fresh distribution at the genome `best` (in genes) with the initial population and
+    /// `sigma0`: the start of SHADE's polish (docs/tuning.md §8.12).
+    pub(crate) fn start_at(&self, best: &[f64]) -> CmaesState {
+        self.fresh(self.normalise(best), self.lambda0, Vec::new())
+    }
+
     /// A fresh distribution at `mean` for `lambda`.
     fn fresh(&self, mean: Vec<f64>, lambda: usize, restarts: Vec<Restart>) -> CmaesState {
         let n = mean.len();

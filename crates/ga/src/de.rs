@@ -29,6 +29,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::Bounds;
+use crate::cmaes::{CmaesSettings, CmaesStep};
 use crate::step::Pending;
 use crate::step::{GaState, GenerationStats};
 use crate::strategy::{Algorithm, Strategy, StrategyState};
@@ -64,9 +65,15 @@ impl Default for DeSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ShadeSettings {
-    /// Population size NP (>= 4); `null`: the GA's `population`.
+    /// Population size NP (>= 4); `null`: `population_per_gene` x genes if that is set, else
+    /// the GA's `population`.
     #[serde(default)]
     pub population: Option<usize>,
+    /// NP as a multiple of the genome's dimension n, NP = max(4, round(r n)) (L-SHADE's
+    /// r^N_init, 18 in Tanabe and Fukunaga 2014), used when `population` is `null`; `null`:
+    /// not used. docs/tuning.md §8.12.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population_per_gene: Option<f64>,
     /// Largest greedy fraction p_max of current-to-pbest/1, in (0, 1]; 0.2 (SHADE draws
     /// p_i uniformly in [2/NP, 0.2]; a p_max below 2/NP acts as 2/NP).
     #[serde(default = "point_two")]
@@ -90,15 +97,80 @@ pub struct ShadeSettings {
     /// the population); `null`: no reduction (SHADE). docs/tuning.md §8.12.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_population: Option<usize>,
-    /// The budget (evaluations) of the reduction schedule; `null`: the run's
-    /// `termination.max_evaluations`, which a run with `min_population` then needs.
+    /// The budget (evaluations) that the reduction schedule and the polish's start refer
+    /// to; `null`: the run's `termination.max_evaluations`, which a run with
+    /// `min_population` or `polish` then needs.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reduction_evaluations: Option<u64>,
+    pub schedule_evaluations: Option<u64>,
+    /// A final local phase: CMA-ES from the best genome found, for the rest of the budget
+    /// once `polish.at` of it is spent; `null`: none. docs/tuning.md §8.12.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polish: Option<PolishSettings>,
     /// How the initial population is drawn: `"uniform"` (default, every gene uniform in its
     /// bounds) or `"latin_hypercube"` (every gene's range cut into NP equal strata, one
     /// member in each, the strata paired at random).
     #[serde(default, skip_serializing_if = "Initialisation::is_uniform")]
     pub initialisation: Initialisation,
+}
+
+/// SHADE's final local phase ([`ShadeSettings::polish`]): CMA-ES ([`CmaesStep`], its
+/// defaults otherwise, IPOP restarts included) started at the best genome found, with a
+/// small step size, once a fraction of the budget is spent.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PolishSettings {
+    /// The fraction of the budget after which the polish starts, in (0, 1); 0.7.
+    #[serde(default = "point_seven")]
+    pub at: f64,
+    /// CMA-ES's population lambda, in 4..=1000; 20.
+    #[serde(default = "twenty")]
+    pub population: usize,
+    /// CMA-ES's initial step size, a fraction of every bound's width, in (0, 1]; 0.1.
+    #[serde(default = "point_one")]
+    pub sigma0: f64,
+}
+
+impl Default for PolishSettings {
+    fn default() -> Self {
+        PolishSettings {
+            at: 0.7,
+            population: 20,
+            sigma0: 0.1,
+        }
+    }
+}
+
+impl PolishSettings {
+    /// The CMA-ES settings of the polish.
+    pub fn cmaes(&self) -> CmaesSettings {
+        CmaesSettings {
+            population: Some(self.population),
+            sigma0: self.sigma0,
+            ..CmaesSettings::default()
+        }
+    }
+
+    fn validate(&self) -> Result<(), GaError> {
+        if !(self.at.is_finite() && self.at > 0.0 && self.at < 1.0) {
+            return Err(invalid(
+                "shade.polish.at",
+                format!("must be in (0, 1), got {}", self.at),
+            ));
+        }
+        if !(4..=1_000).contains(&self.population) {
+            return Err(invalid(
+                "shade.polish.population",
+                format!("must be in 4..=1000, got {}", self.population),
+            ));
+        }
+        if !(self.sigma0.is_finite() && self.sigma0 > 0.0 && self.sigma0 <= 1.0) {
+            return Err(invalid(
+                "shade.polish.sigma0",
+                format!("must be in (0, 1], got {}", self.sigma0),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// How a DE population is initialised ([`ShadeSettings::initialisation`]).
@@ -126,13 +198,15 @@ impl Default for ShadeSettings {
     fn default() -> Self {
         ShadeSettings {
             population: None,
+            population_per_gene: None,
             p_max: 0.2,
             archive_rate: 1.0,
             memory_size: 6,
             initial_f: 0.5,
             initial_cr: 0.5,
             min_population: None,
-            reduction_evaluations: None,
+            schedule_evaluations: None,
+            polish: None,
             initialisation: Initialisation::Uniform,
         }
     }
@@ -152,6 +226,15 @@ fn one() -> f64 {
 }
 fn six() -> usize {
     6
+}
+fn point_seven() -> f64 {
+    0.7
+}
+fn twenty() -> usize {
+    20
+}
+fn point_one() -> f64 {
+    0.1
 }
 
 fn invalid(field: &str, message: String) -> GaError {
@@ -211,11 +294,35 @@ impl DeSettings {
 }
 
 impl ShadeSettings {
+    /// The (initial) population NP for a genome of `dim` genes, the GA's being `population`.
+    pub fn resolved_population(&self, population: usize, dim: usize) -> usize {
+        match (self.population, self.population_per_gene) {
+            (Some(p), _) => p,
+            (None, Some(r)) => ((r * dim as f64).round() as usize).max(4),
+            (None, None) => population,
+        }
+    }
+
     /// Checks the settings (the population falling back to `population`); errors name the
     /// field (`shade.p_max`).
     pub fn validate(&self, population: usize) -> Result<(), GaError> {
-        let np = self.population.unwrap_or(population);
-        check_population("shade.population", np, 0)?;
+        if let Some(r) = self.population_per_gene {
+            if !(r.is_finite() && r > 0.0 && r <= 1_000.0) {
+                return Err(invalid(
+                    "shade.population_per_gene",
+                    format!("must be in (0, 1000], got {r}"),
+                ));
+            }
+        }
+        // The dimension is not known here, so a per-gene population (None) is checked by
+        // DeStep::shade, and the rules below take it as at least 4.
+        let np = match (self.population, self.population_per_gene) {
+            (None, Some(_)) => None,
+            _ => Some(self.population.unwrap_or(population)),
+        };
+        if let Some(np) = np {
+            check_population("shade.population", np, 0)?;
+        }
         if !(self.p_max.is_finite() && self.p_max > 0.0 && self.p_max <= 1.0) {
             return Err(invalid(
                 "shade.p_max",
@@ -247,22 +354,26 @@ impl ShadeSettings {
             ));
         }
         if let Some(m) = self.min_population {
-            if !(4..=np).contains(&m) {
+            if m < 4 || np.is_some_and(|np| m > np) {
                 return Err(invalid(
                     "shade.min_population",
-                    format!("must be in 4..={np} (at least 4, at most the population), got {m}"),
+                    format!("must be at least 4 and at most the population, got {m}"),
                 ));
             }
-        } else if self.reduction_evaluations.is_some() {
+        } else if self.schedule_evaluations.is_some() && self.polish.is_none() {
             return Err(invalid(
-                "shade.reduction_evaluations",
-                "is the budget of the population reduction: set shade.min_population too, or remove it".into(),
+                "shade.schedule_evaluations",
+                "is the budget of the population reduction and the polish: set shade.min_population or shade.polish too, or remove it".into(),
             ));
         }
-        if let Some(b) = self.reduction_evaluations {
+        if let Some(p) = &self.polish {
+            p.validate()?;
+        }
+        if let Some(b) = self.schedule_evaluations {
+            let np = np.unwrap_or(4);
             if b < np as u64 || b > crate::MAX_EVALUATIONS {
                 return Err(invalid(
-                    "shade.reduction_evaluations",
+                    "shade.schedule_evaluations",
                     format!(
                         "must be in {np}..={} (at least the population), got {b}",
                         crate::MAX_EVALUATIONS
@@ -325,6 +436,10 @@ pub struct DeStep {
     pending: Pending,
     /// The run's `termination.max_evaluations` ([`Strategy::set_budget`]).
     budget: Option<u64>,
+    /// `shade.schedule_evaluations`.
+    own_budget: Option<u64>,
+    /// The final CMA-ES phase: when it starts (fraction of the budget), its settings and step.
+    polish: Option<(PolishSettings, CmaesStep)>,
 }
 
 impl DeStep {
@@ -359,9 +474,30 @@ impl DeStep {
         seed: u64,
     ) -> Result<DeStep, GaError> {
         settings.validate(population)?;
-        let np = settings.population.unwrap_or(population);
+        let np = settings.resolved_population(population, bounds.dim());
         check_population("shade.population", np, bounds.dim())?;
-        Ok(DeStep::build(
+        if let Some(m) = settings.min_population {
+            if m > np {
+                return Err(invalid(
+                    "shade.min_population",
+                    format!("must be at most the population ({np}), got {m}"),
+                ));
+            }
+        }
+        let polish = match &settings.polish {
+            Some(p) => Some((
+                p.clone(),
+                CmaesStep::new(bounds.clone(), &p.cmaes(), seed).map_err(|e| match e {
+                    GaError::InvalidSettings { field, message } => GaError::InvalidSettings {
+                        field: field.replace("cmaes.", "shade.polish."),
+                        message,
+                    },
+                    other => other,
+                })?,
+            )),
+            None => None,
+        };
+        let mut step = DeStep::build(
             bounds,
             Variant::Shade {
                 p_max: settings.p_max,
@@ -372,12 +508,15 @@ impl DeStep {
                 initial_cr: settings.initial_cr,
                 reduction: settings
                     .min_population
-                    .map(|m| (m, settings.reduction_evaluations)),
+                    .map(|m| (m, settings.schedule_evaluations)),
                 latin_hypercube: settings.initialisation == Initialisation::LatinHypercube,
             },
             np,
             seed,
-        ))
+        );
+        step.own_budget = settings.schedule_evaluations;
+        step.polish = polish;
+        Ok(step)
     }
 
     fn build(bounds: Bounds, variant: Variant, np: usize, seed: u64) -> DeStep {
@@ -396,7 +535,23 @@ impl DeStep {
             sorted: vec![0.0; np],
             pending: Pending::Nothing,
             budget: None,
+            own_budget: None,
+            polish: None,
         }
+    }
+
+    /// The polish's CMA-ES step when `state` is in the polish phase (its strategy part is
+    /// CMA-ES's).
+    fn polishing(&mut self, state: &GaState) -> Option<&mut CmaesStep> {
+        match (&mut self.polish, &state.strategy) {
+            (Some((_, c)), Some(StrategyState::Cmaes(_))) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// The budget the schedules refer to: `schedule_evaluations` or the run's.
+    fn schedule_budget(&self) -> Option<u64> {
+        self.own_budget.or(self.budget)
     }
 
     /// The reduction's smallest population and budget, if the population shrinks.
@@ -410,10 +565,10 @@ impl DeStep {
     /// The population size after a generation that brought the run to `evaluations`
     /// (L-SHADE's linear schedule, never below the smallest size nor above `current`).
     fn reduced_size(&self, current: usize, evaluations: u64) -> usize {
-        let Some((min, own)) = self.reduction() else {
+        let Some((min, _)) = self.reduction() else {
             return current;
         };
-        let Some(budget) = own.or(self.budget) else {
+        let Some(budget) = self.schedule_budget() else {
             return current;
         };
         let (n0, nmin) = (self.np as f64, min as f64);
@@ -470,12 +625,23 @@ impl Strategy for DeStep {
                 // The reduction and the initialisation appear only when set, so a SHADE
                 // run's description (and digest) is what it was before they existed.
                 let mut extra = String::new();
-                if let Some((min, own)) = reduction {
-                    let b = own.map_or("termination".to_string(), |b| b.to_string());
+                if let Some((min, _)) = reduction {
+                    let b = self
+                        .own_budget
+                        .map_or("termination".to_string(), |b| b.to_string());
                     extra.push_str(&format!(",reduction=linear(min={min},evaluations={b})"));
                 }
                 if *latin_hypercube {
                     extra.push_str(",init=latin_hypercube");
+                }
+                if let Some((p, _)) = &self.polish {
+                    let b = self
+                        .own_budget
+                        .map_or("termination".to_string(), |b| b.to_string());
+                    extra.push_str(&format!(
+                        ",polish=cmaes(at={:?},population={},sigma0={:?},evaluations={b})",
+                        p.at, p.population, p.sigma0
+                    ));
                 }
                 format!(
                     "shade(current-to-pbest/1/bin,p_max={p_max:?},archive={archive_cap},memory={memory_size},initial_f={initial_f:?},initial_cr={initial_cr:?},repair=midpoint{extra})"
@@ -501,10 +667,16 @@ impl Strategy for DeStep {
     }
 
     fn max_batch_len(&self) -> usize {
-        self.np
+        match &self.polish {
+            Some((_, c)) => self.np.max(c.max_batch_len()),
+            None => self.np,
+        }
     }
 
     fn batch_len(&self, state: &GaState) -> usize {
+        if let (Some((_, c)), Some(StrategyState::Cmaes(_))) = (&self.polish, &state.strategy) {
+            return c.batch_len(state);
+        }
         if self.reduction().is_some() {
             state.population.len()
         } else {
@@ -513,13 +685,12 @@ impl Strategy for DeStep {
     }
 
     fn set_budget(&mut self, max_evaluations: Option<u64>) -> Result<(), GaError> {
-        if let Some((_, None)) = self.reduction() {
-            if max_evaluations.is_none() {
-                return Err(invalid(
-                    "shade.reduction_evaluations",
-                    "the population reduction needs a budget: set termination.max_evaluations or shade.reduction_evaluations".into(),
-                ));
-            }
+        let needs = self.reduction().is_some() || self.polish.is_some();
+        if needs && self.own_budget.is_none() && max_evaluations.is_none() {
+            return Err(invalid(
+                "shade.schedule_evaluations",
+                "the population reduction and the polish need a budget: set termination.max_evaluations or shade.schedule_evaluations".into(),
+            ));
         }
         self.budget = max_evaluations;
         Ok(())
@@ -615,6 +786,11 @@ impl Strategy for DeStep {
     }
 
     fn ask(&mut self, state: &GaState) -> Result<&[Vec<f64>], GaError> {
+        if self.polishing(state).is_some() {
+            self.pending = Pending::Nothing;
+            let c = self.polishing(state).expect("polishing");
+            return c.ask(state);
+        }
         let (np, dim) = (self.batch_len(state), self.bounds.dim());
         if np < 4 || np > self.np {
             return Err(GaError::StateMismatch(format!(
@@ -712,6 +888,9 @@ impl Strategy for DeStep {
     }
 
     fn tell(&mut self, state: &mut GaState, costs: &[f64]) -> Result<(), GaError> {
+        if let Some(c) = self.polishing(state) {
+            return c.tell(state, costs);
+        }
         if self.pending != Pending::Generation(state.generation) {
             return Err(self.out_of_turn("tell"));
         }
@@ -808,10 +987,23 @@ impl Strategy for DeStep {
         state.strategy = Some(StrategyState::De(de));
         crate::strategy::record_generation(state, np, &mut self.sorted);
         self.pending = Pending::Nothing;
+        // The polish starts once its fraction of the budget is spent: CMA-ES from the best.
+        if let (Some((p, c)), Some(b)) = (&self.polish, self.schedule_budget()) {
+            if state.evaluations as f64 >= p.at * b as f64 {
+                state.strategy = Some(StrategyState::Cmaes(c.start_at(&state.best_genome)));
+            }
+        }
         Ok(())
     }
 
+    fn finished(&self, state: &GaState) -> bool {
+        self.polish_finished(state)
+    }
+
     fn check_state(&self, state: &GaState) -> Result<(), (String, String)> {
+        if let (Some((_, c)), Some(StrategyState::Cmaes(_))) = (&self.polish, &state.strategy) {
+            return c.check_state(state);
+        }
         let reduction = self.reduction();
         let fail = |field: &str, rule: String| Err((field.to_string(), rule));
         if let Some((min, _)) = reduction {
@@ -919,6 +1111,17 @@ impl Strategy for DeStep {
             }
         }
         Ok(())
+    }
+}
+
+impl DeStep {
+    /// Whether the polish's CMA-ES has stopped after its last allowed restart (never with
+    /// its default unlimited restarts).
+    fn polish_finished(&self, state: &GaState) -> bool {
+        match &self.polish {
+            Some((_, c)) => c.finished(state),
+            None => false,
+        }
     }
 }
 

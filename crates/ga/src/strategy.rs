@@ -268,7 +268,7 @@ pub fn effective_settings(settings: &GaSettings, dim: usize) -> Option<serde_jso
         }
         Algorithm::Shade => {
             let s: ShadeSettings = settings.shade.clone().unwrap_or_default();
-            let p = s.population.unwrap_or(settings.population);
+            let p = s.resolved_population(settings.population, dim);
             Some(with_population(serde_json::to_value(&s).ok()?, p))
         }
         Algorithm::Cmaes => {

@@ -7,7 +7,8 @@
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use ga::{
     build_strategy, Algorithm, Bounds, CmaesSettings, DeSettings, Executor, GaError, GaSettings,
-    GaState, Initialisation, ShadeSettings, StrategyState, Termination, TerminationReason,
+    GaState, Initialisation, PolishSettings, ShadeSettings, StrategyState, Termination,
+    TerminationReason,
 };
 
 /// Shifted sphere: minimum 0 at (0.5, ..., 0.5).
@@ -672,14 +673,14 @@ fn lshade_budget_bounds_and_its_own_schedule_budget() {
         .unwrap_err();
     match e {
         GaError::InvalidSettings { field, message } => {
-            assert_eq!(field, "shade.reduction_evaluations");
+            assert_eq!(field, "shade.schedule_evaluations");
             assert!(message.contains("budget"), "{message}");
         }
         other => panic!("{other}"),
     }
     // ...which then sets the schedule: 20 -> 4 over 600 evaluations, 4 afterwards.
     let mut s = lshade(20, 4, 2, false);
-    s.shade.as_mut().unwrap().reduction_evaluations = Some(600);
+    s.shade.as_mut().unwrap().schedule_evaluations = Some(600);
     let step = build_strategy(b.clone(), &s).unwrap();
     let out = Executor::from_strategy(&sphere, step, Termination::generations(100))
         .run(None)
@@ -745,13 +746,13 @@ fn lshade_settings_are_validated_and_shade_without_them_is_unchanged() {
         (
             with(&|s| {
                 s.min_population = None;
-                s.reduction_evaluations = Some(100)
+                s.schedule_evaluations = Some(100)
             }),
-            "shade.reduction_evaluations",
+            "shade.schedule_evaluations",
         ),
         (
-            with(&|s| s.reduction_evaluations = Some(9)),
-            "shade.reduction_evaluations",
+            with(&|s| s.schedule_evaluations = Some(9)),
+            "shade.schedule_evaluations",
         ),
     ] {
         match build_strategy(b.clone(), &s).err().expect("refused") {
@@ -782,4 +783,159 @@ fn lshade_settings_are_validated_and_shade_without_them_is_unchanged() {
         "{}",
         reduced.describe()
     );
+}
+
+// ---- SHADE's CMA-ES polish and the per-gene population (docs/tuning.md §8.12) ----
+
+/// [`lshade`] with a CMA-ES polish from `at` of the budget.
+fn lshade_polish(population: usize, seed: u64, at: f64) -> GaSettings {
+    let mut s = lshade(population, 4, seed, false);
+    s.shade.as_mut().unwrap().polish = Some(PolishSettings {
+        at,
+        population: 10,
+        sigma0: 0.05,
+    });
+    s
+}
+
+#[test]
+fn the_polish_switches_to_cmaes_from_the_best_genome_at_its_fraction_of_the_budget() {
+    let (n0, evals) = (40, 4_000);
+    let b = cube(5, -5.12, 5.12);
+    let step = build_strategy(b.clone(), &lshade_polish(n0, 3, 0.6)).unwrap();
+    let mut d = ga::Driver::new(step, budget(evals), None).unwrap();
+    let mut switched_at = None;
+    let mut best_at_switch = Vec::new();
+    while let Some(g) = d.ask().unwrap() {
+        let g = g.to_vec();
+        let before = d.state().map(|s| (s.best_genome.clone(), s.evaluations));
+        let c: Vec<f64> = g.iter().map(|x| rastrigin(x)).collect();
+        d.tell(&c).unwrap();
+        let s = d.state().unwrap();
+        match (&s.strategy, switched_at) {
+            (Some(StrategyState::De(_)), None) => {
+                assert!((s.evaluations as f64) < 0.6 * evals as f64)
+            }
+            (Some(StrategyState::Cmaes(c)), None) => {
+                // The DE generation that reached 60 % hands over a fresh CMA-ES at its best.
+                assert!(s.evaluations as f64 >= 0.6 * evals as f64);
+                assert!(before.unwrap().1 as f64 <= 0.6 * evals as f64);
+                assert_eq!(c.lambda, 10);
+                assert_eq!(c.sigma, 0.05);
+                for (i, m) in c.mean.iter().enumerate() {
+                    let want = (s.best_genome[i] + 5.12) / 10.24;
+                    assert!((m - want).abs() < 1e-12, "{m} {want}");
+                }
+                switched_at = Some(s.generation);
+                best_at_switch = s.best_genome.clone();
+            }
+            (Some(StrategyState::Cmaes(_)), Some(_)) => {
+                // CMA-ES's lambda, doubled by each IPOP restart (Rastrigin's local minima).
+                assert!(g.len() % 10 == 0 && g.len() >= 10, "{}", g.len());
+            }
+            (other, _) => panic!("{other:?} after the switch"),
+        }
+    }
+    assert!(switched_at.is_some(), "never polished");
+    let st = d.outcome().unwrap().state;
+    assert!(st.evaluations <= evals);
+    assert!(st.best_cost <= rastrigin(&best_at_switch));
+    assert!(matches!(st.strategy, Some(StrategyState::Cmaes(_))));
+}
+
+#[test]
+fn the_polish_is_deterministic_thread_independent_and_resumes_across_the_switch() {
+    let j = |s: &GaState| serde_json::to_string(s).unwrap();
+    let b = cube(5, -5.12, 5.12);
+    let s = lshade_polish(24, 9, 0.5);
+    let one = run(1, rastrigin, b.clone(), &s, budget(4_000), None);
+    let eight = run(8, rastrigin, b.clone(), &s, budget(4_000), None);
+    assert_eq!(j(&one), j(&eight));
+    let other = run(
+        1,
+        rastrigin,
+        b.clone(),
+        &lshade_polish(24, 10, 0.5),
+        budget(4_000),
+        None,
+    );
+    assert_ne!(j(&one), j(&other));
+    // Checkpoints before the switch (DE state) and after it (CMA-ES state); both resume.
+    for stop in [40, 150] {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ck.json");
+        {
+            let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
+            let step = build_strategy(b.clone(), &s).unwrap();
+            let t = Termination {
+                max_generations: stop,
+                ..budget(4_000)
+            };
+            Executor::from_strategy(&rastrigin, step, t)
+                .with_checkpoint(7, sink)
+                .run(None)
+                .unwrap();
+        }
+        let file = CheckpointFile::load(&path).unwrap();
+        let state = file.state_for("run", "d", &path).unwrap().unwrap();
+        assert_eq!(state.generation, stop);
+        let polishing = matches!(state.strategy, Some(StrategyState::Cmaes(_)));
+        assert_eq!(
+            polishing,
+            stop == 150,
+            "generation {stop}: {}",
+            state.evaluations
+        );
+        let resumed = run(2, rastrigin, b.clone(), &s, budget(4_000), Some(state));
+        assert_eq!(j(&one), j(&resumed), "stop {stop}");
+    }
+}
+
+#[test]
+fn polish_and_per_gene_population_settings_are_validated() {
+    let b = cube(3, -1.0, 1.0);
+    let polish = |f: &dyn Fn(&mut PolishSettings)| {
+        let mut s = lshade_polish(10, 1, 0.5);
+        f(s.shade.as_mut().unwrap().polish.as_mut().unwrap());
+        s
+    };
+    let mut per_gene = lshade(10, 4, 1, false);
+    per_gene.shade.as_mut().unwrap().population = None;
+    per_gene.shade.as_mut().unwrap().population_per_gene = Some(1.0); // 3 genes: NP 4...
+    per_gene.shade.as_mut().unwrap().min_population = Some(5); // ...below min_population
+    let mut bad_rate = per_gene.clone();
+    bad_rate.shade.as_mut().unwrap().population_per_gene = Some(-2.0);
+    for (s, field) in [
+        (polish(&|p| p.at = 1.0), "shade.polish.at"),
+        (polish(&|p| p.population = 2), "shade.polish.population"),
+        (polish(&|p| p.sigma0 = 0.0), "shade.polish.sigma0"),
+        (per_gene, "shade.min_population"),
+        (bad_rate, "shade.population_per_gene"),
+    ] {
+        match build_strategy(b.clone(), &s).err().expect("refused") {
+            GaError::InvalidSettings { field: f, .. } => assert_eq!(f, field),
+            other => panic!("{other}"),
+        }
+    }
+    // NP = round(r n): 10 x 3 genes = 30, whatever the GA's population; an explicit
+    // population wins.
+    let mut s = lshade(10, 4, 1, false);
+    s.shade.as_mut().unwrap().population = None;
+    s.shade.as_mut().unwrap().population_per_gene = Some(10.0);
+    assert_eq!(build_strategy(b.clone(), &s).unwrap().initial_len(), 30);
+    let eff = ga::effective_settings(&s, 3).unwrap();
+    assert_eq!(eff["population"], 30);
+    s.shade.as_mut().unwrap().population = Some(12);
+    assert_eq!(build_strategy(b.clone(), &s).unwrap().initial_len(), 12);
+    // The polish alone (no reduction) also needs a budget.
+    let mut s = settings(Algorithm::Shade, 10, 1);
+    s.shade = Some(ShadeSettings {
+        polish: Some(PolishSettings::default()),
+        ..ShadeSettings::default()
+    });
+    let step = build_strategy(b, &s).unwrap();
+    let e = Executor::from_strategy(&sphere, step, Termination::generations(50))
+        .run(None)
+        .unwrap_err();
+    assert!(e.to_string().contains("shade.schedule_evaluations"), "{e}");
 }

@@ -45,6 +45,18 @@ fn the_algorithm_and_its_settings_are_validated_naming_the_field() {
             "\"algorithm\": \"cmaes\", \"cmaes\": {\"population_factor\": 0.5}",
             "ga.cmaes.population_factor",
         ),
+        (
+            "\"algorithm\": \"shade\", \"shade\": {\"population\": 20, \"min_population\": 30}",
+            "ga.shade.min_population",
+        ),
+        (
+            "\"algorithm\": \"shade\", \"shade\": {\"schedule_evaluations\": 1000}",
+            "ga.shade.schedule_evaluations",
+        ),
+        (
+            "\"algorithm\": \"shade\", \"shade\": {\"initialisation\": \"sobol\"}",
+            "initialisation",
+        ),
     ];
     for (extra, field) in cases {
         let e = parse_err(&with_ga(extra));
@@ -106,8 +118,17 @@ fn run_digests_separate_the_algorithms_and_keep_the_ga_s() {
 /// A short PD tune of `algorithm` (480 evaluations), optionally checkpointed after 6
 /// generations and resumed; the tuned controller document's JSON.
 fn tune(algorithm: &str, threads: usize, interrupt: bool) -> (String, serde_json::Value) {
+    tune_with(
+        &format!("\"algorithm\": \"{algorithm}\""),
+        threads,
+        interrupt,
+    )
+}
+
+/// [`tune`] with `extra` in the `ga` section (the algorithm and its section).
+fn tune_with(extra: &str, threads: usize, interrupt: bool) -> (String, serde_json::Value) {
     let scenario = sfc_docs::load_scenario(None).unwrap();
-    let text = with_ga(&format!("\"algorithm\": \"{algorithm}\"")).replace(
+    let text = with_ga(extra).replace(
         "\"termination\": { \"max_generations\": 50 }",
         "\"termination\": { \"max_generations\": 100000, \"max_evaluations\": 480 }",
     );
@@ -170,4 +191,29 @@ fn shade_and_cmaes_tunes_resume_byte_identical_on_any_thread_count() {
             v["name"]
         );
     }
+}
+
+#[test]
+fn an_lshade_tune_shrinks_its_population_and_resumes_byte_identical() {
+    // SHADE 20 -> 4 over the 480 evaluations (docs/tuning.md §8.12), Latin hypercube start:
+    // checkpointed after 6 generations (population already below 20), resumed on one thread.
+    let extra = "\"algorithm\": \"shade\", \"shade\": {\"population\": 20, \"min_population\": 4, \"archive_rate\": 2.6, \"initialisation\": \"latin_hypercube\"}";
+    let (full, v) = tune_with(extra, 2, false);
+    let (resumed, _) = tune_with(extra, 1, true);
+    assert_eq!(full, resumed);
+    let p = &v["provenance"];
+    assert_eq!(p["algorithm"]["name"], "shade");
+    let s = &p["algorithm"]["settings"];
+    assert_eq!(s["population"], 20);
+    assert_eq!(s["min_population"], 4);
+    assert_eq!(s["initialisation"], "latin_hypercube");
+    assert_eq!(p["termination_reason"], "max_evaluations");
+    // More generations than a constant population of 20 could have had in 480 evaluations.
+    let gens = p["generations"].as_u64().unwrap();
+    assert!(gens > 480 / 20, "{gens}");
+    assert!(p["evaluations"].as_u64().unwrap() <= 480);
+    // Plain SHADE's provenance has none of the new settings.
+    let (_, plain) = tune("shade", 2, false);
+    let ps = &plain["provenance"]["algorithm"]["settings"];
+    assert!(ps.get("min_population").is_none() && ps.get("initialisation").is_none());
 }
