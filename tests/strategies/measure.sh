@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The strategy comparison of docs/tuning.md §8.13: tunes the default SFC and PD problems of the
 # paper's arm with each strategy document of fixtures/tuning/strategies (default: ga, de,
-# shade, shade-p20, cmaes) at the default budget (-x1) and at 4x (-x4), over seeds 1-5, and
+# shade, shade-p20, cmaes, lshade) at the default budget (-x1) and at 4x (-x4), over seeds 1-5
+# (--kinds, --mults, --seeds choose fewer or others), and
 # prints the median (min-max) of the final cost (provenance.cost of the tuned controller), the
 # cost of every seed and the wall time of the five runs.
 #
