@@ -19,6 +19,11 @@
 //!   F and CR update one memory slot per generation (cyclically) to their Lehmer mean
 //!   (F) and arithmetic mean (CR), weighted by the cost improvements.
 //!
+//! Options of SHADE (docs/tuning.md §8.12): L-SHADE's linear population size reduction
+//! (Tanabe and Fukunaga 2014; `min_population`, the budget from [`Strategy::set_budget`] or
+//! `schedule_evaluations`), an initial population per gene, Latin hypercube initialisation,
+//! and a final CMA-ES polish from the best genome ([`PolishSettings`]).
+//!
 //! Every random number is drawn on the calling thread from the state's `ChaCha8Rng` (the
 //! trials in `ask`, the archive's removals in `tell`), so a seeded run is the same for any
 //! number of threads; the archive and memories are in [`GaState::strategy`] and checkpointed.
