@@ -89,6 +89,9 @@ pub trait Vf64<const K: usize>: Copy {
     fn lt(self, o: Self) -> Self::M;
     /// `self == o` lane-wise (-0 == +0).
     fn eq(self, o: Self) -> Self::M;
+    /// `f64::sqrt` lane-wise (IEEE-754 square root, correctly rounded like the scalar one;
+    /// NaN for negative lanes).
+    fn sqrt(self) -> Self;
     /// `f64::abs` lane-wise (clears the sign bit).
     fn abs(self) -> Self;
     /// `f64::copysign(self, sign)` lane-wise.
@@ -191,6 +194,7 @@ mod tests {
         same(x.mul(y).to_array(), f(|p, q| p * q));
         same(x.div(y).to_array(), f(|p, q| p / q));
         same(x.abs().to_array(), a.map(f64::abs));
+        same(x.sqrt().to_array(), a.map(f64::sqrt));
         same(y.copysign(x).to_array(), f(|p, q| q.copysign(p)));
         let pick = |m: T::M| t.select(m, x, y).to_array();
         same(pick(x.ge(y)), f(|p, q| if p >= q { p } else { q }));

@@ -88,6 +88,12 @@ impl Vf64<4> for F64x4 {
     x86_lane_ops! { F64x4, M64x4, _mm256_cmp_pd, _mm256_add_pd, _mm256_sub_pd, _mm256_mul_pd, _mm256_div_pd }
 
     #[inline(always)]
+    fn sqrt(self) -> F64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token).
+        F64x4(unsafe { _mm256_sqrt_pd(self.0) })
+    }
+
+    #[inline(always)]
     fn abs(self) -> F64x4 {
         // SAFETY: AVX2 is present (a vector exists only through a token).
         F64x4(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0) })

@@ -88,6 +88,12 @@ impl Vf64<8> for F64x8 {
     x86_lane_ops! { F64x8, M64x8, _mm512_cmp_pd_mask, _mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd, _mm512_div_pd }
 
     #[inline(always)]
+    fn sqrt(self) -> F64x8 {
+        // SAFETY: AVX-512F is present (a vector exists only through a token).
+        F64x8(unsafe { _mm512_sqrt_pd(self.0) })
+    }
+
+    #[inline(always)]
     fn abs(self) -> F64x8 {
         // SAFETY: AVX-512F is present (a vector exists only through a token).
         F64x8(unsafe { _mm512_abs_pd(self.0) })

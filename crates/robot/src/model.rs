@@ -51,6 +51,12 @@ pub trait RobotModel<const N: usize>: Send + Sync {
     fn as_two_link(&self) -> Option<&TwoLinkArm> {
         None
     }
+    /// The serial chain behind this model, if it is one: the lockstep simulator then steps
+    /// several candidates through its K-lane dynamics. Default `None`; only
+    /// [`crate::SerialChain`] and the pointer forwardings return `Some`.
+    fn as_serial_chain(&self) -> Option<&crate::SerialChain<N>> {
+        None
+    }
 }
 
 /// Sign with sgn(0) = 0 (unlike `f64::signum`, which gives +-1 at +-0); NaN stays NaN.
@@ -87,6 +93,8 @@ macro_rules! forward_robot_model {
             }
             #[inline(always)]
             fn as_two_link(&self) -> Option<&TwoLinkArm> { (**self).as_two_link() }
+            #[inline(always)]
+            fn as_serial_chain(&self) -> Option<&crate::SerialChain<N>> { (**self).as_serial_chain() }
         }
     )*};
 }

@@ -45,6 +45,7 @@ mod energy;
 mod forward;
 mod frames;
 mod kinematics;
+mod lanes;
 mod partials;
 mod rnea;
 mod spatial;
@@ -547,6 +548,10 @@ impl<const N: usize> crate::RobotModel<N> for SerialChain<N> {
     /// not positive definite, rad/s^2.
     fn forward_dynamics(&self, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
         self.forward_dynamics_crba(q, qd, tau)
+    }
+
+    fn as_serial_chain(&self) -> Option<&SerialChain<N>> {
+        Some(self)
     }
 }
 
