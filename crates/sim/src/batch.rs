@@ -33,9 +33,14 @@ use robot::fastmath::{sin_cos2, sin_cos2_near_lanes, SinCosLanes};
 use robot::model::{RobotModel, TwoLinkArm};
 use robot::Vector;
 
+#[cfg(target_arch = "x86_64")]
+mod chain;
+mod plan;
 mod rig;
 #[cfg(target_arch = "x86_64")]
 mod simd;
+
+pub use plan::{LaneForm, LockstepLaw, PlanBatch};
 
 /// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`]: one AVX-512
 /// register of f64, two AVX2 registers interleaved, or eight portable lanes.

@@ -1,0 +1,345 @@
+//! The lockstep loop of K SFC+ff or PD+ff laws on a serial-chain plan (DP5, continuous
+//! controller, no rig), in SIMD registers: AVX-512 with K = 8, AVX2 with K = 4
+//! (docs/simulation.md §7).
+//!
+//! Each lane performs the operations of the scalar generic loop of [`SimPlan::metrics`]
+//! (`simulate_fixed` with [`dp5_step`]) in the same order: the command at every stage from
+//! the stage's reference (read once for all lanes), the chain's forward dynamics in lanes
+//! ([`robot::SerialChain::forward_dynamics_v`], bitwise the scalar CRBA + RNEA bias +
+//! Cholesky), the DP5 step through the one [`dp5_step`] with this loop's own [`Slopes`]. The
+//! metrics are accumulated lane by lane by the scalar accumulator, so each lane's result is
+//! bitwise its own [`SimPlan::metrics`]; a lane whose state turns non-finite gets the
+//! scalar path's [`SimError::Diverged`] and is masked out (reset to the initial state),
+//! the others continue.
+//!
+//! Everything below the `#[target_feature]` entries is `#[inline(always)]` and free of
+//! closures; the dynamics are one non-inlined call per stage
+//! (`SerialChain::forward_dynamics_avx2` / `_avx512`), so each chain size compiles its
+//! dynamics once per instruction set for both laws.
+
+#![allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
+
+use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes, State};
+use crate::metrics::{Metrics, MetricsAcc};
+use crate::sim::{Reference, SimError};
+use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
+use robot::{SerialChain, Vector};
+
+/// K laws of one kind in the form the loop evaluates.
+pub(super) enum ChainLaw<'a, const K: usize, const N: usize> {
+    /// PD gains `[joint][lane]`, N m/rad and N m s/rad.
+    Pd {
+        kp: [[f64; K]; N],
+        kv: [[f64; K]; N],
+    },
+    /// One K-lane SFC per joint.
+    Sfc([sfc::SfcLanes<'a, K>; N]),
+}
+
+/// What the loop needs of a chain plan (borrowed; cheap to build).
+pub(super) struct ChainLoop<'a, const N: usize> {
+    pub(super) chain: &'a SerialChain<N>,
+    /// The plan's references: five per step plus one at t_N.
+    pub(super) refs: &'a [Reference<N>],
+    pub(super) n_steps: usize,
+    pub(super) h: f64,
+    pub(super) w: Dp5Weights,
+    pub(super) k_ss: u64,
+    pub(super) lim: [f64; N],
+    pub(super) q0: [f64; N],
+    pub(super) qd0: [f64; N],
+}
+
+/// The results of K lanes.
+pub(super) type Out<const K: usize, const N: usize> = [Result<Metrics<N>, SimError>; K];
+
+/// An instruction set with a compiled chain dynamics entry.
+pub(super) trait ChainIsa<const K: usize>: Isa<K> {
+    /// `chain.forward_dynamics_v` through its non-inlined entry for this set.
+    fn forward_dynamics<const N: usize>(
+        self,
+        chain: &SerialChain<N>,
+        q: &[Self::V; N],
+        qd: &[Self::V; N],
+        tau: &[Self::V; N],
+    ) -> [Self::V; N];
+}
+
+impl ChainIsa<4> for Avx2 {
+    #[inline(always)]
+    fn forward_dynamics<const N: usize>(
+        self,
+        chain: &SerialChain<N>,
+        q: &[Self::V; N],
+        qd: &[Self::V; N],
+        tau: &[Self::V; N],
+    ) -> [Self::V; N] {
+        let mut out = *tau;
+        // SAFETY: the token proves AVX2.
+        unsafe { chain.forward_dynamics_avx2(self, q, qd, tau, &mut out) };
+        out
+    }
+}
+
+impl ChainIsa<8> for Avx512 {
+    #[inline(always)]
+    fn forward_dynamics<const N: usize>(
+        self,
+        chain: &SerialChain<N>,
+        q: &[Self::V; N],
+        qd: &[Self::V; N],
+        tau: &[Self::V; N],
+    ) -> [Self::V; N] {
+        let mut out = *tau;
+        // SAFETY: the token proves AVX-512F and AVX2.
+        unsafe { chain.forward_dynamics_avx512(self, q, qd, tau, &mut out) };
+        out
+    }
+}
+
+/// The state `(q, q')` of K lanes with its token, for [`dp5_step`].
+struct Yv<T: Isa<K>, const K: usize, const N: usize> {
+    v: T,
+    q: [T::V; N],
+    qd: [T::V; N],
+}
+
+impl<T: Isa<K>, const K: usize, const N: usize> Clone for Yv<T, K, N> {
+    #[inline(always)]
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<T: Isa<K>, const K: usize, const N: usize> Copy for Yv<T, K, N> {}
+
+impl<T: Isa<K>, const K: usize, const N: usize> Axpy for Yv<T, K, N> {
+    /// `State`'s `y + k a`, componentwise.
+    #[inline(always)]
+    fn axpy(&self, k: &Self, a: f64) -> Self {
+        let a = self.v.splat(a);
+        let mut out = *self;
+        for i in 0..N {
+            out.q[i] = self.q[i].add(k.q[i].mul(a));
+            out.qd[i] = self.qd[i].add(k.qd[i].mul(a));
+        }
+        out
+    }
+}
+
+/// Stages 2..=6 of one step: the step's six references.
+struct StagesV<'s, 'l, T: Isa<K>, const K: usize, const N: usize> {
+    lp: &'s ChainLoop<'s, N>,
+    law: &'s ChainLaw<'l, K, N>,
+    r: &'s [Reference<N>],
+    _t: std::marker::PhantomData<T>,
+}
+
+impl<T: ChainIsa<K>, const K: usize, const N: usize> Slopes<Yv<T, K, N>>
+    for StagesV<'_, '_, T, K, N>
+{
+    #[inline(always)]
+    fn slope(&mut self, i: usize, y: &Yv<T, K, N>) -> Yv<T, K, N> {
+        let (tau, _) = command(y.v, self.law, &self.lp.lim, &self.r[i], y);
+        slope(self.lp.chain, y, &tau)
+    }
+}
+
+/// `SimPlan::slope` in lanes: `(q', q'')`.
+#[inline(always)]
+fn slope<T: ChainIsa<K>, const K: usize, const N: usize>(
+    chain: &SerialChain<N>,
+    y: &Yv<T, K, N>,
+    tau: &[T::V; N],
+) -> Yv<T, K, N> {
+    let acc = y.v.forward_dynamics(chain, &y.q, &y.qd, tau);
+    Yv {
+        v: y.v,
+        q: y.qd,
+        qd: acc,
+    }
+}
+
+/// `SimPlan::command` in lanes: applied torques and the commands before clipping, N m.
+#[inline(always)]
+fn command<T: Isa<K>, const K: usize, const N: usize>(
+    v: T,
+    law: &ChainLaw<'_, K, N>,
+    lim: &[f64; N],
+    r: &Reference<N>,
+    y: &Yv<T, K, N>,
+) -> ([T::V; N], [T::V; N]) {
+    let z = v.splat(0.0);
+    let mut e = [z; N];
+    let mut ed = [z; N];
+    for i in 0..N {
+        e[i] = v.splat(r.q[i]).sub(y.q[i]);
+        ed[i] = v.splat(r.v[i]).sub(y.qd[i]);
+    }
+    let mut u = [z; N];
+    match law {
+        ChainLaw::Pd { kp, kv } => {
+            for i in 0..N {
+                u[i] = v.load(&kp[i]).mul(e[i]).add(v.load(&kv[i]).mul(ed[i]));
+            }
+        }
+        ChainLaw::Sfc(maps) => {
+            // `f64::to_degrees` is `x * (180 / pi)`.
+            let deg = v.splat(1.0f64.to_degrees());
+            for i in 0..N {
+                u[i] = maps[i].phi_v(v, e[i].mul(deg), ed[i].mul(deg));
+            }
+        }
+    }
+    let mut tau = [z; N];
+    for i in 0..N {
+        u[i] = u[i].add(v.splat(r.ff[i]));
+        // `f64::clamp(-lim, lim)`: NaN passes through.
+        let (lo, hi) = (v.splat(-lim[i]), v.splat(lim[i]));
+        let t = v.select(u[i].lt(lo), lo, u[i]);
+        tau[i] = v.select(t.gt(hi), hi, t);
+    }
+    (tau, u)
+}
+
+impl<const N: usize> ChainLoop<'_, N> {
+    /// The metrics of K laws (lane l = law l of `law`), each bitwise its
+    /// [`crate::SimPlan::metrics`].
+    #[inline(always)]
+    fn run<T: ChainIsa<K>, const K: usize>(&self, v: T, law: &ChainLaw<'_, K, N>) -> Out<K, N> {
+        let z = v.splat(0.0);
+        let mut y = Yv {
+            v,
+            q: [z; N],
+            qd: [z; N],
+        };
+        for i in 0..N {
+            y.q[i] = v.splat(self.q0[i]);
+            y.qd[i] = v.splat(self.qd0[i]);
+        }
+        let start = y;
+        let mut acc = [MetricsAcc::<N>::new(self.h, self.k_ss, &self.lim); K];
+        let mut err: [Option<SimError>; K] = std::array::from_fn(|_| None);
+        let mut live = K;
+        let deg = v.splat(1.0f64.to_degrees());
+        for k in 0..=self.n_steps {
+            let base = k * 5;
+            let r0 = &self.refs[base];
+            let (tau, u) = command(v, law, &self.lim, r0, &y);
+            // The scalar observe, lane by lane: errors in deg, torques, commands.
+            let mut ea = [[0.0; K]; N];
+            let mut ta = [[0.0; K]; N];
+            let mut ua = [[0.0; K]; N];
+            for i in 0..N {
+                ea[i] = v.splat(r0.q[i]).sub(y.q[i]).mul(deg).to_array();
+                ta[i] = tau[i].to_array();
+                ua[i] = u[i].to_array();
+            }
+            for l in 0..K {
+                if err[l].is_none() {
+                    let mut el = [0.0; N];
+                    let mut tl = [0.0; N];
+                    let mut ul = [0.0; N];
+                    for i in 0..N {
+                        el[i] = ea[i][l];
+                        tl[i] = ta[i][l];
+                        ul[i] = ua[i][l];
+                    }
+                    acc[l].push(&el, &tl, &ul);
+                }
+            }
+            if k == self.n_steps {
+                break;
+            }
+            let k1 = slope(self.chain, &y, &tau);
+            let mut stages = StagesV {
+                lp: self,
+                law,
+                r: &self.refs[base..base + 6],
+                _t: std::marker::PhantomData,
+            };
+            y = dp5_step(&self.w, &y, &k1, &mut stages);
+            self.mask_diverged(&mut y, &start, &mut err, &mut live, (k + 1) as f64 * self.h);
+            if live == 0 {
+                break;
+            }
+        }
+        std::array::from_fn(|l| match err[l].take() {
+            Some(e) => Err(e),
+            None => Ok(acc[l].finish()),
+        })
+    }
+
+    /// Records [`SimError::Diverged`] (at `t`, s; the joint the scalar loop names) for every
+    /// live lane whose state is not finite, and resets such lanes to the initial state.
+    #[inline(always)]
+    fn mask_diverged<T: Isa<K>, const K: usize>(
+        &self,
+        y: &mut Yv<T, K, N>,
+        start: &Yv<T, K, N>,
+        err: &mut [Option<SimError>; K],
+        live: &mut usize,
+        t: f64,
+    ) {
+        let v = y.v;
+        let mut sum = v.splat(0.0);
+        for i in 0..N {
+            sum = sum.add(y.q[i]).add(y.qd[i]);
+        }
+        // Every lane is finite iff sum - sum == 0 (inf - inf and NaN are NaN).
+        if sum.sub(sum).eq(v.splat(0.0)).bits() == (1_u32 << K) - 1 {
+            return;
+        }
+        let mut qa = [[0.0; K]; N];
+        let mut va = [[0.0; K]; N];
+        for i in 0..N {
+            qa[i] = y.q[i].to_array();
+            va[i] = y.qd[i].to_array();
+        }
+        let mut reset = [false; K];
+        for l in 0..K {
+            let s = State {
+                q: Vector::<N>::from_fn(|i, _| qa[i][l]),
+                v: Vector::<N>::from_fn(|i, _| va[i][l]),
+            };
+            if let Some(joint) = crate::integrator::OdeState::first_non_finite(&s) {
+                if err[l].is_none() {
+                    err[l] = Some(SimError::Diverged { t, joint });
+                    *live -= 1;
+                }
+                reset[l] = true;
+            }
+        }
+        let (q0, v0) = (start.q, start.qd);
+        for i in 0..N {
+            let (mut qi, mut vi) = (qa[i], va[i]);
+            let (a, b) = (q0[i].to_array(), v0[i].to_array());
+            for l in 0..K {
+                if reset[l] {
+                    qi[l] = a[l];
+                    vi[l] = b[l];
+                }
+            }
+            y.q[i] = v.load(&qi);
+            y.qd[i] = v.load(&vi);
+        }
+    }
+
+    /// [`ChainLoop::run`] compiled with AVX2: four lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn run_avx2(&self, v: Avx2, law: &ChainLaw<'_, 4, N>) -> Out<4, N> {
+        self.run(v, law)
+    }
+
+    /// [`ChainLoop::run`] compiled with AVX-512: eight lanes.
+    ///
+    /// # Safety
+    /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
+    #[target_feature(enable = "avx512f,avx2")]
+    pub(super) unsafe fn run_avx512(&self, v: Avx512, law: &ChainLaw<'_, 8, N>) -> Out<8, N> {
+        self.run(v, law)
+    }
+}
