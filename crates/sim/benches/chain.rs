@@ -1,11 +1,14 @@
-//! Criterion bench of the DH serial chain: PUMA 560 dynamics kernels, and the cost of one full
-//! 10 s closed-loop simulation (PD+ff, exp-sine per joint, DP5 at 2.5 ms) for n = 2..7 links.
+//! Criterion bench of the DH serial chain: PUMA 560 dynamics kernels, the cost of one full
+//! 10 s closed-loop simulation (PD+ff, exp-sine per joint, DP5 at 2.5 ms) for n = 2..7 links,
+//! and 10 s PUMA 560 simulations of 8 candidates in lockstep (AVX-512, AVX2) next to one
+//! scalar simulation (`chain/puma560_10s`; per candidate: the 8-candidate time / 8).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use robot::{
     ChainParams, DhConvention, ExpSine, ExpSineJoint, LinkParams, RobotModel, SerialChain, Vector,
 };
-use sim::{ControllerMode, IntegratorKind, PdFf, SimConfig, SimPlan};
+use sim::batch::{PlanBatch, Simd};
+use sim::{ControllerMode, IntegratorKind, PdFf, SfcFf, SimConfig, SimPlan};
 use std::f64::consts::FRAC_PI_2;
 
 fn puma() -> SerialChain<6> {
@@ -130,5 +133,89 @@ fn sim_sweep(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, puma_kernels, sim_sweep);
+/// The PUMA 560 with Coulomb friction, exp-sine on every joint, 10 s of DP5 at 2.5 ms, its
+/// torque limits, starting 0.1 rad off.
+fn puma_plan() -> SimPlan<SerialChain<6>, 6> {
+    let chain = puma();
+    let joints = std::array::from_fn(|i| ExpSineJoint {
+        a: 0.0,
+        b: 0.3,
+        c: 0.2,
+        d: 2.0,
+        w: 1.5 + 0.25 * i as f64,
+    });
+    let config = SimConfig {
+        duration: 10.0,
+        step: 2.5e-3,
+        integrator: IntegratorKind::Dp5,
+        mode: ControllerMode::Continuous,
+        torque_limits: chain.torque_limits(),
+        steady_state_start: 5.0,
+        q0: Vector::<6>::repeat(0.1),
+        qd0: Vector::<6>::zeros(),
+    };
+    SimPlan::new(
+        chain.clone(),
+        Box::new(chain),
+        Box::new(ExpSine { joints }),
+        config,
+    )
+    .expect("plan")
+}
+
+/// Eight SFC+ff laws of the paper's trapezoidal form, scaled per candidate and joint.
+fn puma_sfcs() -> Vec<SfcFf<6>> {
+    let map = |t: f64| {
+        sfc::Sfc::new(sfc::SfcSpec {
+            family: sfc::Family::Trapezoidal,
+            inference: sfc::Inference::Product,
+            x1_supports: vec![2.0 * t, 8.0 * t, 20.0 * t],
+            x2_supports: vec![20.0 * t, 60.0 * t, 200.0 * t],
+            singletons: vec![40.0 * t, 120.0 * t],
+            rules: sfc::paper_rule_table(),
+        })
+        .expect("valid SFC")
+    };
+    (0..8)
+        .map(|c| {
+            SfcFf::new(std::array::from_fn(|j| {
+                map((0.5 + 0.11 * c as f64) / (1.0 + 0.3 * j as f64))
+            }))
+        })
+        .collect()
+}
+
+fn puma_lockstep(c: &mut Criterion) {
+    let plan = puma_plan();
+    let m0 = plan.plant().mass_matrix(&Vector::<6>::zeros()).diagonal();
+    let pds: Vec<PdFf<6>> = (0..8)
+        .map(|i| PdFf::new(m0 * (300.0 + 40.0 * i as f64), m0 * 30.0))
+        .collect();
+    let sfcs = puma_sfcs();
+    let pd_refs: Vec<&PdFf<6>> = pds.iter().collect();
+    let sfc_refs: Vec<&SfcFf<6>> = sfcs.iter().collect();
+    let mut g = c.benchmark_group("chain/puma560_10s");
+    g.sample_size(10);
+    g.bench_function("scalar_pd_ff_1", |b| {
+        b.iter(|| black_box(plan.metrics(black_box(&pds[0])).expect("simulation")))
+    });
+    g.bench_function("scalar_sfc_ff_1", |b| {
+        b.iter(|| black_box(plan.metrics(black_box(&sfcs[0])).expect("simulation")))
+    });
+    for simd in [Simd::Avx512, Simd::Avx2] {
+        if Simd::detected() < simd {
+            continue;
+        }
+        let batch = PlanBatch::new(&plan).with_simd(simd);
+        g.bench_function(format!("lockstep_{simd:?}_pd_ff_8"), |b| {
+            b.iter(|| black_box(batch.metrics_batch(black_box(&pd_refs))))
+        });
+        g.bench_function(format!("lockstep_{simd:?}_sfc_ff_8"), |b| {
+            b.iter(|| black_box(batch.metrics_batch(black_box(&sfc_refs))))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, puma_kernels, sim_sweep, puma_lockstep);
 criterion_main!(benches);

@@ -15,7 +15,6 @@ pub mod robust;
 pub mod rules;
 pub mod session;
 
-use std::any::Any;
 use std::fmt::Write as _;
 
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
@@ -23,11 +22,11 @@ use ga::{
     build_strategy, Algorithm, Executor, GaError, GaOutcome, GaSettings, GaState, Observer,
     ObserverMode, Problem, Strategy, Termination, TerminationReason,
 };
-use robot::{RobotModel, TwoLinkArm, Vector};
+use robot::{RobotModel, Vector};
 use serde_json::{json, Value};
 use sfc::Sfc;
 use sfc_docs::{ControllerBody, ControllerDoc, LoadedScenario};
-use sim::batch::{BatchPlan, Simd, LANES};
+use sim::batch::{PlanBatch, Simd};
 use sim::{JointMetrics, PdFf, SfcFf, SimError, SimPlan};
 
 pub use cost::{CostBreakdown, CostSpec, GainCap, SaturationMeasure};
@@ -180,32 +179,28 @@ struct Lockstep<'a> {
     costs: BatchCosts<'a>,
 }
 
-// TODO(lockstep): one batch entry point
 /// The lockstep batch costs of `plan` under `encoding` and `cost`, if the plan has a
-/// lockstep simulator. Today `sim` has one for the 2-DOF arm only
-/// ([`BatchPlan`]`<TwoLinkArm>`: DP5, a continuous controller or a sampled one with a rig
-/// without friction laws), so only `two_link_arm` plans get one, picked out by type here;
-/// every other plan is simulated once per genome. This is
-/// the one place the tuning problems know about it: to be replaced by the plan's own batch
-/// entry point for any model and DOF.
+/// lockstep simulator ([`PlanBatch`]: the 2-DOF arm with DP5 and a continuous controller or
+/// a rig without friction laws, or a serial chain, DH or URDF, with DP5 and a continuous
+/// controller without rig); every other plan is simulated once per genome.
 fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
     plan: &'a SimPlan<P, N>,
     simd: Simd,
     encoding: &'a Encoding,
     cost: &'a CostSpec,
 ) -> Option<Lockstep<'a>> {
-    let plan = (plan as &dyn Any).downcast_ref::<SimPlan<TwoLinkArm, 2>>()?;
-    let bp = BatchPlan::new(plan).with_simd(simd);
+    let bp = PlanBatch::new(plan).with_simd(simd);
     if !bp.is_lockstep() {
         return None;
     }
+    let lanes = bp.lanes();
     let limits = torque_limits(plan);
     let costs = move |genomes: &[Vec<f64>], costs: &mut [f64]| match encoding {
         Encoding::Sfc(e) => {
             let mut idx = Vec::with_capacity(genomes.len());
             let mut cs = Vec::with_capacity(genomes.len());
             for (i, (c, g)) in costs.iter_mut().zip(genomes).enumerate() {
-                match e.controller::<2>(g) {
+                match e.controller::<N>(g) {
                     Ok(ctrl) => {
                         idx.push(i);
                         cs.push(ctrl);
@@ -213,7 +208,7 @@ fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
                     Err(_) => *c = cost.diverged_cost,
                 }
             }
-            let refs: Vec<&SfcFf<2>> = cs.iter().collect();
+            let refs: Vec<&SfcFf<N>> = cs.iter().collect();
             for ((i, r), c) in idx.into_iter().zip(bp.metrics_batch(&refs)).zip(&cs) {
                 let penalty = if cost.gain_cap.is_some() {
                     let (kp, kv) = sfc_gains(c.sfcs());
@@ -225,8 +220,8 @@ fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
             }
         }
         Encoding::Pd(e) => {
-            let cs: Vec<PdFf<2>> = genomes.iter().map(|g| e.controller::<2>(g)).collect();
-            let refs: Vec<&PdFf<2>> = cs.iter().collect();
+            let cs: Vec<PdFf<N>> = genomes.iter().map(|g| e.controller::<N>(g)).collect();
+            let refs: Vec<&PdFf<N>> = cs.iter().collect();
             for ((c, r), g) in costs.iter_mut().zip(bp.metrics_batch(&refs)).zip(genomes) {
                 let (kp, kv) = e.gains(g);
                 *c = penalized(
@@ -238,7 +233,7 @@ fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
         }
     };
     Some(Lockstep {
-        lanes: LANES,
+        lanes,
         costs: Box::new(costs),
     })
 }
