@@ -403,10 +403,11 @@ fn a_document_for_another_arm_is_refused() {
 }
 
 #[test]
-fn batched_costs_equal_single_simulations_and_only_the_paper_arm_batches() {
+fn batched_costs_equal_single_simulations_for_the_paper_arm_and_chains() {
     // The lockstep dispatch: on the two_link_arm plan (DP5, continuous) a batch of 8 runs in
     // lockstep, and its costs are bitwise those of one simulation per genome; a joint-by-joint
-    // run and a serial-chain plan of the same arm simulate one genome at a time.
+    // run simulates one genome at a time; a serial-chain plan of the same arm and the PUMA 560
+    // run in lockstep where the processor has AVX2 (else one genome at a time).
     let scenario = sfc_docs::load_scenario(None).unwrap();
     let tuning = LoadedTuning::default_doc();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -426,5 +427,14 @@ fn batched_costs_equal_single_simulations_and_only_the_paper_arm_batches() {
     let chain = sfc_docs::load_scenario(Some(dh.as_path())).unwrap();
     let run = TuneRun::new(&chain, &tuning, ControllerKind::Pd, &Overrides::default()).unwrap();
     let batch = sfc_docs::with_plan!(&chain.plan, |p| run.problem(p).batch_size());
-    assert_eq!(batch, 1);
+    if sim::batch::Simd::detected() < sim::batch::Simd::Avx2 {
+        assert_eq!(batch, 1);
+        return;
+    }
+    assert_eq!(batch, 8);
+    support::assert_lockstep_costs_are_single_costs(&chain, &tuning, 11, &mut rng);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/puma560");
+    let puma = sfc_docs::load_scenario(Some(dir.join("scenario.json").as_path())).unwrap();
+    let puma_tuning = LoadedTuning::load(Some(dir.join("tuning.json").as_path())).unwrap();
+    support::assert_lockstep_costs_are_single_costs(&puma, &puma_tuning, 9, &mut rng);
 }

@@ -3,10 +3,13 @@
 
 use ga::Problem;
 use rand::Rng;
+use robot::RobotModel;
 use sfc_docs::LoadedScenario;
 use sfc_tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
+use sim::SimPlan;
 
-/// For both controller kinds of `tuning` on the paper's `scenario`: the problem batches in
+/// For both controller kinds of `tuning` on `scenario` (whose plan must have a lockstep
+/// simulator on this machine, `sim::batch::PlanBatch::is_lockstep`): the problem batches in
 /// lockstep (at least 8 lanes), and the costs of `n` random genomes evaluated in batches of 8
 /// are bitwise those of one simulation per genome.
 pub fn assert_lockstep_costs_are_single_costs(
@@ -17,7 +20,21 @@ pub fn assert_lockstep_costs_are_single_costs(
 ) {
     for kind in [ControllerKind::Sfc, ControllerKind::Pd] {
         let run = TuneRun::new(scenario, tuning, kind, &Overrides::default()).unwrap();
-        let problem = run.problem(scenario.plan.two_link().unwrap());
+        sfc_docs::with_plan!(&scenario.plan, |p| lockstep_equals_single(
+            &run, p, kind, n, rng
+        ));
+    }
+}
+
+fn lockstep_equals_single<P: RobotModel<N> + 'static, const N: usize>(
+    run: &TuneRun,
+    plan: &SimPlan<P, N>,
+    kind: ControllerKind,
+    n: usize,
+    rng: &mut impl Rng,
+) {
+    {
+        let problem = run.problem(plan);
         assert!(
             problem.batch_size() >= 8,
             "{kind:?}: {}",
