@@ -1,5 +1,5 @@
 //! K-lane forward dynamics of a serial chain in SIMD registers, for the lockstep simulation
-//! of several candidates on one chain scenario (docs/simulation.md §7).
+//! of several candidates on one chain scenario (docs/simulation.md §7.9).
 //!
 //! [`SerialChain::forward_dynamics_v`] is [`crate::RobotModel::forward_dynamics`] of the
 //! chain (`forward.rs`: the link transforms once, RNEA bias `C q' + g`, the friction (2),

@@ -1,6 +1,6 @@
 //! The lockstep loop of K SFC+ff or PD+ff laws on a serial-chain plan (DP5, continuous
 //! controller, no rig), in SIMD registers: AVX-512 with K = 8, AVX2 with K = 4
-//! (docs/simulation.md §7).
+//! (docs/simulation.md §7.9).
 //!
 //! Each lane performs the operations of the scalar generic loop of [`SimPlan::metrics`]
 //! (`simulate_fixed` with [`dp5_step`]) in the same order: the command at every stage from

@@ -1,7 +1,7 @@
 //! One batch entry point for any plan ([`PlanBatch`]): the 2-DOF lockstep ([`BatchPlan`]),
 //! the serial-chain lockstep (`batch/chain.rs`) or one [`SimPlan::metrics`] per law, chosen
 //! from the plan, bitwise equal to [`SimPlan::metrics`] whichever runs (docs/simulation.md
-//! §7).
+//! §7.9).
 
 #[cfg(target_arch = "x86_64")]
 use super::chain::{ChainLaw, ChainLoop};
