@@ -85,6 +85,11 @@ impl<const K: usize> Vf64<K> for Lanes<K> {
     }
 
     #[inline(always)]
+    fn sqrt(self) -> Self {
+        Lanes(self.0.map(f64::sqrt))
+    }
+
+    #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
         let mut out = self.0;
         for l in 0..K {

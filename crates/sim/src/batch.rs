@@ -42,10 +42,15 @@ use lanes::{Isa, Vf64};
 use robot::model::{RobotModel, TwoLinkArm};
 use robot::Vector;
 
+#[cfg(target_arch = "x86_64")]
+mod chain;
 mod lockstep;
+mod plan;
+
+pub use plan::{LaneForm, LockstepLaw, PlanBatch};
 
 /// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`]: one AVX-512
-/// register of f64, two AVX2 registers interleaved, or eight portable lanes.
+/// register of f64, or two AVX2 registers interleaved.
 pub const LANES: usize = 8;
 
 /// The instruction set a [`BatchPlan`] runs SFC+ff and PD+ff chunks with (ordered: each
