@@ -22,6 +22,7 @@ use ga::{
     build_strategy, Algorithm, Executor, GaError, GaOutcome, GaSettings, GaState, Observer,
     ObserverMode, Problem, Strategy, Termination, TerminationReason,
 };
+use rayon::prelude::*;
 use robot::{RobotModel, Vector};
 use serde_json::{json, Value};
 use sfc::Sfc;
@@ -305,6 +306,74 @@ impl<P: RobotModel<N>, const N: usize> Problem for ControllerProblem<'_, P, N> {
         };
         penalized(self.cost, self.cost.of_result(&r, &self.limits), penalty)
     }
+}
+
+/// The cost terms of `run`'s `genomes` on `plan`, index-aligned and bitwise those of
+/// [`score_on`] of each genome's controller, in lockstep chunks of the plan's lane count
+/// ([`PlanBatch`]) on the current rayon pool (the result does not depend on its thread
+/// count); `None` when the plan has no lockstep simulator or the run tunes one joint.
+pub(crate) fn breakdowns_on<P: RobotModel<N> + 'static, const N: usize>(
+    plan: &SimPlan<P, N>,
+    run: &TuneRun,
+    genomes: &[Vec<f64>],
+) -> Option<Vec<CostBreakdown>> {
+    let bp = PlanBatch::new(plan).with_simd(run.simd);
+    if run.focus.is_some() || !bp.is_lockstep() {
+        return None;
+    }
+    let cost = &run.cost;
+    let limits = torque_limits(plan);
+    let of = |r: &Result<sim::Metrics<N>, SimError>, penalty: f64| match r {
+        Ok(m) => cost.with_gain_penalty(cost.breakdown(&m.joints, &limits), penalty),
+        Err(_) => cost.diverged(),
+    };
+    let chunk = |gs: &[Vec<f64>]| -> Vec<CostBreakdown> {
+        match &run.encoding {
+            Encoding::Sfc(e) => {
+                let cs: Vec<Option<SfcFf<N>>> =
+                    gs.iter().map(|g| e.controller::<N>(g).ok()).collect();
+                let refs: Vec<&SfcFf<N>> = cs.iter().flatten().collect();
+                let mut results = bp.metrics_batch(&refs).into_iter();
+                cs.iter()
+                    .map(|c| match c {
+                        Some(c) => {
+                            let penalty = if cost.gain_cap.is_some() {
+                                let (kp, kv) = sfc_gains(c.sfcs());
+                                cost.gain_penalty(&kp, &kv)
+                            } else {
+                                0.0
+                            };
+                            of(&results.next().expect("one result per law"), penalty)
+                        }
+                        None => cost.diverged(),
+                    })
+                    .collect()
+            }
+            Encoding::Pd(e) => {
+                let cs: Vec<PdFf<N>> = gs.iter().map(|g| e.controller::<N>(g)).collect();
+                let refs: Vec<&PdFf<N>> = cs.iter().collect();
+                bp.metrics_batch(&refs)
+                    .iter()
+                    .zip(gs)
+                    .map(|(r, g)| {
+                        let penalty = if cost.gain_cap.is_some() {
+                            let (kp, kv) = e.gains(g);
+                            cost.gain_penalty(&kp, &kv)
+                        } else {
+                            0.0
+                        };
+                        of(r, penalty)
+                    })
+                    .collect()
+            }
+        }
+    };
+    Some(
+        genomes
+            .par_chunks(bp.lanes().max(1))
+            .flat_map_iter(chunk)
+            .collect(),
+    )
 }
 
 /// `cost` plus a gain penalty, unless the run diverged (its cost stays the documented one).

@@ -401,18 +401,23 @@ impl ParetoRun {
     }
 
     /// The objective rows of `genomes` on `scenario`, evaluated on the current rayon pool in
-    /// index order (the result does not depend on its thread count): one simulation per
-    /// genome, the cost terms as `score` computes them (bitwise those of
+    /// index order (the result does not depend on its thread count): in lockstep chunks
+    /// where the plan has a lockstep simulator, else one simulation per genome; the cost
+    /// terms as `score` computes them either way (bitwise those of
     /// `sfc-tune evaluate --metrics`).
     pub fn objective_rows(&self, scenario: &LoadedScenario, genomes: &[Vec<f64>]) -> Vec<Vec<f64>> {
         let cost = self.run.cost();
-        genomes
-            .par_iter()
-            .map(|g| {
-                let b = self.breakdown(scenario, g);
-                self.names.iter().map(|o| o.of(&b, cost)).collect()
-            })
-            .collect()
+        let row = |b: &CostBreakdown| self.names.iter().map(|o| o.of(b, cost)).collect();
+        let batched = sfc_docs::with_plan!(&scenario.plan, |p| crate::breakdowns_on(
+            p, &self.run, genomes
+        ));
+        match batched {
+            Some(bs) => bs.iter().map(row).collect(),
+            None => genomes
+                .par_iter()
+                .map(|g| row(&self.breakdown(scenario, g)))
+                .collect(),
+        }
     }
 
     /// The cost terms of `genome` on `scenario`.
