@@ -100,13 +100,20 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                 for g in 0..G {
                     let sc = sin_cos2_v(v, [y[g][0], y[g][1]]);
                     let (_, tau, u) = stage(v, arm, &laws[g], lim, r0, &y[g], &sc);
-                    observe(v, &mut acc[g], r0, &y[g], tau, u);
+                    observe(v, &mut acc[g], r0, [y[g][0], y[g][1]], tau, u);
                 }
                 break;
             }
             let (yn, tau, u) = self.step_v(v, arm, laws, &w, lim, k, &y);
             for g in 0..G {
-                observe(v, &mut acc[g], &self.refs[k * 5], &y[g], tau[g], u[g]);
+                observe(
+                    v,
+                    &mut acc[g],
+                    &self.refs[k * 5],
+                    [y[g][0], y[g][1]],
+                    tau[g],
+                    u[g],
+                );
             }
             y = yn;
             for g in 0..G {
@@ -262,21 +269,22 @@ fn stage<T: Isa<K>, F: LaneFeedback<K>, const K: usize>(
     ([y[2], y[3], acc[0], acc[1]], tau, u)
 }
 
-/// Pushes sample k of the K lanes (a diverged lane's figures are updated too, and never
-/// read).
+/// Pushes sample k of the K lanes: the error of the positions `q` the metrics use (rad;
+/// the true ones, or with a rig the measured ones if it says so), the applied torques and
+/// the law's output `u` (N m). A diverged lane's figures are updated too, and never read.
 #[inline(always)]
 fn observe<T: Isa<K>, const K: usize>(
     v: T,
     acc: &mut MetricsAccV<T, K>,
     r0: &Ref,
-    y: &Yv<T::V>,
+    q: [T::V; 2],
     tau: [T::V; 2],
     u: [T::V; 2],
 ) {
     let deg = v.splat(1.0f64.to_degrees());
     let e = [
-        v.splat(r0.q[0]).sub(y[0]).mul(deg),
-        v.splat(r0.q[1]).sub(y[1]).mul(deg),
+        v.splat(r0.q[0]).sub(q[0]).mul(deg),
+        v.splat(r0.q[1]).sub(q[1]).mul(deg),
     ];
     acc.push(v, e, tau, u);
 }
@@ -440,7 +448,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                     [y[g][0], y[g][1]]
                 };
                 let u = [v.load(&rg.applied_u[0]), v.load(&rg.applied_u[1])];
-                observe_rig(v, &mut acc[g], r0, qm, taus[g][0], u);
+                observe(v, &mut acc[g], r0, qm, taus[g][0], u);
             }
             if k == n {
                 break;
@@ -512,24 +520,4 @@ impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
         }
         Groups { v, y: out }
     }
-}
-
-/// Pushes sample k of the K lanes with a rig: the error of the positions `qm` the metrics
-/// use (rad), the applied torques (N m), the law's output `u` the applied command came
-/// from (N m).
-#[inline(always)]
-fn observe_rig<T: Isa<K>, const K: usize>(
-    v: T,
-    acc: &mut MetricsAccV<T, K>,
-    r0: &Ref,
-    qm: [T::V; 2],
-    tau: [T::V; 2],
-    u: [T::V; 2],
-) {
-    let deg = v.splat(1.0f64.to_degrees());
-    let e = [
-        v.splat(r0.q[0]).sub(qm[0]).mul(deg),
-        v.splat(r0.q[1]).sub(qm[1]).mul(deg),
-    ];
-    acc.push(v, e, tau, u);
 }
