@@ -179,12 +179,16 @@ fn fronts<P: RobotModel<N>, const N: usize>(
             sfc_json::read_document(path).with_context(|| format!("{source}: cannot read"))?;
         let csv = sfc_tuning::objectives::parse_front_csv(&text)
             .map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
-        let designs = scores
+        let designs: Vec<sfc_plot::MarkedDesign> = scores
             .iter()
             .map(|(name, s)| sfc_plot::MarkedDesign {
                 name: name.clone(),
                 objectives: csv.names.iter().map(|o| o.of(&s.cost, cost)).collect(),
             })
+            .collect();
+        let positions = designs
+            .iter()
+            .map(|d| position(&csv.members, &d.objectives))
             .collect();
         out.push(FrontSection {
             source,
@@ -192,9 +196,23 @@ fn fronts<P: RobotModel<N>, const N: usize>(
             members: csv.members,
             knee: csv.knee,
             designs,
+            positions,
         });
     }
     Ok(out)
+}
+
+/// Where objective values `x` sit against a front's `members` (all minimised): on the
+/// front (equal to a member), dominated (by the first member that dominates it, in the
+/// CSV's order) or not dominated.
+fn position(members: &[(String, Vec<f64>)], x: &[f64]) -> String {
+    if let Some((file, _)) = members.iter().find(|(_, m)| m.as_slice() == x) {
+        return format!("on the front ({file})");
+    }
+    match members.iter().find(|(_, m)| ga::pareto::dominates(m, x)) {
+        Some((file, _)) => format!("dominated by {file}"),
+        None => "not dominated by any member".into(),
+    }
 }
 
 /// What the report can add to a tuned controller's provenance: its tuning document's cost

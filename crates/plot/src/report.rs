@@ -714,21 +714,9 @@ pub struct FrontSection {
     /// The report's designs with their objective values on the report's scenario and cost
     /// (designs whose simulation failed are left out).
     pub designs: Vec<crate::MarkedDesign>,
-}
-
-/// Where `x` sits against the front's `members` (objectives minimised): on it (equal to a
-/// member), dominated (by the first member that dominates it) or not dominated.
-fn position(members: &[(String, Vec<f64>)], x: &[f64]) -> String {
-    if let Some((file, _)) = members.iter().find(|(_, m)| m.as_slice() == x) {
-        return format!("on the front ({file})");
-    }
-    let dominates = |a: &[f64], b: &[f64]| {
-        a.iter().zip(b).all(|(p, q)| p <= q) && a.iter().zip(b).any(|(p, q)| p < q)
-    };
-    match members.iter().find(|(_, m)| dominates(m, x)) {
-        Some((file, _)) => format!("dominated by {file}"),
-        None => "not dominated by any member".into(),
-    }
+    /// Where each design sits against the members (index-aligned with `designs`): on the
+    /// front, dominated by a member, or not dominated.
+    pub positions: Vec<String>,
 }
 
 /// Section "Pareto fronts": per front, the scatter and parallel-coordinate figure with the
@@ -760,14 +748,15 @@ pub fn fronts_section(page: &mut Page, fronts: &[FrontSection]) {
         let rows = f
             .designs
             .iter()
-            .map(|d| {
+            .zip(&f.positions)
+            .map(|(d, p)| {
                 let mut r = vec![Cell::text(d.name.clone())];
                 r.extend(
                     d.objectives
                         .iter()
                         .map(|v| Cell::text(general_trimmed(*v, 6))),
                 );
-                r.push(Cell::text(position(&f.members, &d.objectives)));
+                r.push(Cell::text(p.clone()));
                 r
             })
             .collect();
