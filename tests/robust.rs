@@ -19,7 +19,7 @@ fn assert_refused(o: &Out, needles: &[&str]) {
 
 /// The default tuning document with `from` replaced by `to`, written as `dir/t.json`.
 fn tuning_with(dir: &Path, from: &str, to: &str) -> PathBuf {
-    let text = sfc_tuning::doc::default_tuning_text();
+    let text = sfc_tuning::default_tuning_text();
     assert!(
         text.contains(from),
         "{from:?} not in the default tuning document"
@@ -1103,8 +1103,7 @@ fn unknown_fields_inside_tagged_enums_are_refused_naming_the_path() {
         );
         assert_refused(&o, &["t.json", "robust.aggregate", "unknown field"]);
     }
-    let mut t: serde_json::Value =
-        serde_json::from_str(sfc_tuning::doc::default_tuning_text()).unwrap();
+    let mut t: serde_json::Value = serde_json::from_str(sfc_tuning::default_tuning_text()).unwrap();
     t["ga"]["selection"]["extra"] = serde_json::json!(1);
     let p = support::write_json(d, "t.json", &t);
     let o = run_bin(
@@ -1654,8 +1653,7 @@ fn a_missing_or_unknown_top_level_key_is_named_as_the_field() {
     let p = support::write_json(tmp.path(), "nojoints.json", &c);
     let o = run_bin(&["simulate", "--controller", s(&p)], None);
     assert_refused(&o, &["nojoints.json: joints: missing field `joints`"]);
-    let mut t: serde_json::Value =
-        serde_json::from_str(sfc_tuning::doc::default_tuning_text()).unwrap();
+    let mut t: serde_json::Value = serde_json::from_str(sfc_tuning::default_tuning_text()).unwrap();
     t.as_object_mut().unwrap().remove("cost");
     let p = support::write_json(tmp.path(), "nocost.json", &t);
     let o = run_bin(

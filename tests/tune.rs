@@ -260,11 +260,11 @@ fn a_foreign_checkpoint_is_refused() {
     assert!(err.contains("different setup"), "{err}");
     assert!(!d.join("b").join("pd-ff.json").exists());
     // Another tuning document (one weight changed).
-    let text = sfc_tuning::doc::default_tuning_text().replace(
+    let text = sfc_tuning::default_tuning_text().replace(
         "\"rms_error_ss_weight\": [5.0, 5.0]",
         "\"rms_error_ss_weight\": [5.0, 6.0]",
     );
-    assert_ne!(text, sfc_tuning::doc::default_tuning_text());
+    assert_ne!(text, sfc_tuning::default_tuning_text());
     std::fs::write(d.join("t.json"), text).unwrap();
     let o = tune(
         d,
@@ -309,7 +309,7 @@ fn a_foreign_checkpoint_is_refused() {
 fn bad_tuning_documents_are_reported_with_the_field() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let text = sfc_tuning::doc::default_tuning_text()
+    let text = sfc_tuning::default_tuning_text()
         .replace("\"singleton_max_nm\": 360.0", "\"singleton_max_nm\": 100.0");
     std::fs::write(d.join("t.json"), text).unwrap();
     let o = tune(d, &["--tuning", "t.json", "--quiet"]);
@@ -366,7 +366,7 @@ fn tuned_controllers_beat_the_papers_on_a_reduced_budget() {
 fn rule_table_search_writes_valid_controllers() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let text = sfc_tuning::doc::default_tuning_text()
+    let text = sfc_tuning::default_tuning_text()
         .replace("\"search_rules\": false", "\"search_rules\": true");
     std::fs::write(d.join("t.json"), text).unwrap();
     ok(&tune(
@@ -397,7 +397,7 @@ fn rule_table_search_output_passes_check() {
     // (exit 0: sectorial conditions and every property P1..P6).
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let text = sfc_tuning::doc::default_tuning_text()
+    let text = sfc_tuning::default_tuning_text()
         .replace("\"search_rules\": false", "\"search_rules\": true");
     std::fs::write(d.join("t.json"), text).unwrap();
     for seed in ["1", "2", "3"] {

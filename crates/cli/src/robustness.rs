@@ -68,7 +68,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             tuning.source
         )
     })?;
-    let max = sfc_tuning::robust::MAX_VARIANTS;
+    let max = sfc_docs::MAX_VARIANTS;
     if !(1..=max).contains(&args.variants) {
         return Err(anyhow!(
             "--variants: must be in 1..={max}, got {}",

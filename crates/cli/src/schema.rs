@@ -35,19 +35,33 @@ pub struct Args {
     which: Which,
 }
 
-/// Runs `sfc-tune schema`.
+/// Runs `sfc-tune schema`: the schema of the kind of the same name in `sfc_docs::KINDS`.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let v = match args.which {
-        Which::Controller => sfc_docs::controller_schema(),
-        Which::Scenario => sfc_docs::scenario_schema(),
-        Which::Tuning => sfc_tuning::tuning_schema(),
-        Which::Problem => sfc_tuning::problem_schema(),
-        Which::Metrics => sfc_docs::metrics_schema(),
-        Which::Comparison => sfc_docs::comparison_schema(),
-        Which::Check => sfc_docs::check_schema(),
-        Which::Dynamics => sfc_docs::dynamics_schema(),
-        Which::Robustness => sfc_docs::robustness_schema(),
-    };
-    common::outln!("{}", serde_json::to_string_pretty(&v)?)?;
+    use clap::ValueEnum;
+    let name = args
+        .which
+        .to_possible_value()
+        .expect("every kind has a name")
+        .get_name()
+        .to_string();
+    let kind = sfc_docs::kind(&name)
+        .ok_or_else(|| anyhow::anyhow!("no document kind {name} (sfc_docs::KINDS)"))?;
+    common::outln!("{}", serde_json::to_string_pretty(&(kind.schema)())?)?;
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Which;
+    use clap::ValueEnum;
+
+    #[test]
+    fn the_command_covers_every_document_kind() {
+        let names: Vec<String> = Which::value_variants()
+            .iter()
+            .map(|w| w.to_possible_value().unwrap().get_name().to_string())
+            .collect();
+        let kinds: Vec<String> = sfc_docs::KINDS.iter().map(|k| k.name.to_string()).collect();
+        assert_eq!(names, kinds);
+    }
 }

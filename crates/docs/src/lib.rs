@@ -1,8 +1,10 @@
-//! The versioned JSON documents of sfc-tune. Inputs (controller definitions, scenarios):
-//! parsing with unknown fields rejected, validation that names the file, the field and the
-//! violated rule, and construction of the library objects (`sfc::Sfc`, `sim::SimPlan`) they
-//! describe. Outputs (`metrics@1`, `comparison@1`, `check@1`, `dynamics@1`): the one type
+//! The versioned JSON documents of sfc-tune. Inputs (controller definitions, scenarios,
+//! tuning documents, problem documents): parsing with unknown fields rejected, validation
+//! that names the file, the field and the violated rule, and construction of the library
+//! objects (`sfc::Sfc`, `sim::SimPlan`) they describe. Outputs (`metrics@1`,
+//! `comparison@1`, `check@1`, `dynamics@1`, `robustness@1`, the checkpoints): the one type
 //! each command serialises, with its JSON Schema and its text form where it has one.
+//! [`KINDS`] lists every kind with its format tag and schema.
 
 mod anyplan;
 mod certify;
@@ -13,9 +15,11 @@ mod error;
 pub mod fixtures;
 mod metrics;
 mod parse;
+mod problem;
 mod robustness;
 mod scenario;
 mod schema;
+pub mod tuning;
 pub mod variants;
 
 pub use anyplan::{AnyPlan, PlanVisitor, MAX_DOF};
@@ -31,6 +35,7 @@ pub use metrics::{
     MetricRow, MetricsDoc, RowKind, COMPARISON_FORMAT, METRICS_FORMAT,
 };
 pub use parse::canonical_digest;
+pub use problem::{problem_schema, ProblemDoc, ProblemKind, PROBLEM_FORMAT};
 pub use robustness::{
     ControllerRobustness, Distribution, MetricDistribution, RobustnessDoc, ROBUSTNESS_FORMAT,
 };
@@ -40,8 +45,18 @@ pub use scenario::{
     TrajectoryJointDoc, SCENARIO_FORMAT,
 };
 pub use schema::{
-    check_schema, comparison_schema, controller_schema, dynamics_schema, metrics_schema,
-    robustness_schema, scenario_schema,
+    check_schema, comparison_schema, controller_schema, dynamics_schema, kind, metrics_schema,
+    robustness_schema, scenario_schema, DocumentKind, KINDS,
+};
+pub use tuning::cost::{CostBreakdown, CostSpec, GainCap, SaturationMeasure};
+pub use tuning::objectives::{
+    Objective, ObjectivesSpec, ParetoCheckpoint, ParetoRunState, OBJECTIVES,
+    PARETO_CHECKPOINT_FORMAT,
+};
+pub use tuning::robust::{Aggregate, RobustSpec, MAX_VARIANTS};
+pub use tuning::{
+    default_tuning_text, tuning_schema, GeneScale, LoadedTuning, PdJointSpace, PdSpace, Range,
+    SfcJointSpace, SfcSpace, TuningDoc, DEFAULT_TUNING_NAME, TUNING_FORMAT,
 };
 
 /// Maps a field of `sfc::SfcSpec` to the name it has in controller documents

@@ -165,6 +165,72 @@ pub fn dynamics_schema() -> serde_json::Value {
     titled::<crate::DynamicsDoc>("sfc-tune rigid-body terms at one state (sfc-tune/dynamics@1)")
 }
 
+/// One versioned document kind: the name `sfc-tune schema NAME` takes, its format tag and
+/// its JSON Schema (draft 2020-12, generated from the Rust type).
+#[derive(Clone, Copy, Debug)]
+pub struct DocumentKind {
+    /// The kind's name on the command line (`controller`, `pareto-checkpoint`, ...).
+    pub name: &'static str,
+    /// The `"format"` tag its documents carry.
+    pub format: &'static str,
+    /// Its JSON Schema.
+    pub schema: fn() -> serde_json::Value,
+}
+
+/// Every versioned document kind of sfc-tune, inputs first, then outputs and checkpoints.
+pub const KINDS: [DocumentKind; 9] = [
+    DocumentKind {
+        name: "controller",
+        format: crate::CONTROLLER_FORMAT,
+        schema: controller_schema,
+    },
+    DocumentKind {
+        name: "scenario",
+        format: crate::SCENARIO_FORMAT,
+        schema: scenario_schema,
+    },
+    DocumentKind {
+        name: "tuning",
+        format: crate::TUNING_FORMAT,
+        schema: crate::tuning_schema,
+    },
+    DocumentKind {
+        name: "problem",
+        format: crate::PROBLEM_FORMAT,
+        schema: crate::problem_schema,
+    },
+    DocumentKind {
+        name: "metrics",
+        format: crate::METRICS_FORMAT,
+        schema: metrics_schema,
+    },
+    DocumentKind {
+        name: "comparison",
+        format: crate::COMPARISON_FORMAT,
+        schema: comparison_schema,
+    },
+    DocumentKind {
+        name: "check",
+        format: crate::CHECK_FORMAT,
+        schema: check_schema,
+    },
+    DocumentKind {
+        name: "dynamics",
+        format: crate::DYNAMICS_FORMAT,
+        schema: dynamics_schema,
+    },
+    DocumentKind {
+        name: "robustness",
+        format: crate::ROBUSTNESS_FORMAT,
+        schema: robustness_schema,
+    },
+];
+
+/// The kind named `name` (as `sfc-tune schema` takes it), if any.
+pub fn kind(name: &str) -> Option<&'static DocumentKind> {
+    KINDS.iter().find(|k| k.name == name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,5 +292,24 @@ mod tests {
             !validate(&scenario_schema(), &v.to_string()).is_empty(),
             "unknown integrator accepted"
         );
+    }
+
+    #[test]
+    fn every_kind_has_a_compiling_schema_that_names_its_format() {
+        let mut names = std::collections::BTreeSet::new();
+        for k in KINDS {
+            assert!(names.insert(k.name), "{} listed twice", k.name);
+            assert!(k.format.starts_with("sfc-tune/") && k.format.ends_with("@1"));
+            let s = (k.schema)();
+            jsonschema::validator_for(&s).unwrap_or_else(|e| panic!("{}: {e}", k.name));
+            // The format tag is in the schema (a const, or the description of the field).
+            assert!(
+                s.to_string().contains(k.format),
+                "{}: no {}",
+                k.name,
+                k.format
+            );
+        }
+        assert!(kind("tuning").is_some() && kind("tune").is_none());
     }
 }

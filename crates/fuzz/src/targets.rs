@@ -254,7 +254,7 @@ impl Context {
 
         // The tiny run and its checkpoint.
         let tiny_scenario = scenario("fixtures/paper/scenario.json");
-        let mut t: Value = serde_json::from_str(sfc_tuning::doc::default_tuning_text()).unwrap();
+        let mut t: Value = serde_json::from_str(sfc_docs::default_tuning_text()).unwrap();
         t["ga"]["population"] = serde_json::json!(4);
         t["ga"]["elitism"] = serde_json::json!(1);
         t["pd"]["termination"]["max_generations"] = serde_json::json!(2);
@@ -428,7 +428,7 @@ impl Context {
     fn tuning(&self, text: &str, source: &str, host: Option<&Value>) -> Verdict {
         let t = match LoadedTuning::parse(text, source) {
             Ok(t) => t,
-            Err(e) => return Verdict::Rejected(tune_rejection(&e)),
+            Err(e) => return Verdict::Rejected(doc_rejection(&e)),
         };
         let parsed;
         let sc = match host {

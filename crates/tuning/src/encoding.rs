@@ -19,9 +19,9 @@ use sfc::{Family, Inference, Input, Sfc, SfcSpec};
 use sfc_docs::{AnyController, ControllerBody, ControllerDoc};
 use sim::{PdFf, SfcFf};
 
-use crate::doc::{GeneScale, PdSpace, Range, SfcSpace};
 use crate::rules::{decode_rules, inert_singletons, inert_supports, rule_genes};
 use ga::Bounds;
+use sfc_docs::tuning::{GeneScale, PdSpace, Range, SfcSpace};
 
 /// Which controller kind a run tunes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -1,7 +1,7 @@
 //! `sfc-tune init`: a starting tuning document for any scenario's arm, its search bounds
 //! scaled from the arm's torque limits and its desired trajectory (docs/tuning.md §8.15).
 
-use crate::doc::{LoadedTuning, PdJointSpace, SfcJointSpace, TuningDoc};
+use sfc_docs::tuning::{LoadedTuning, PdJointSpace, SfcJointSpace, TuningDoc};
 use sfc_docs::LoadedScenario;
 
 /// Samples of the desired trajectory over [0, T] from which the ranges are measured.

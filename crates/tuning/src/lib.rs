@@ -7,11 +7,9 @@
 #![warn(missing_docs)]
 
 pub mod cost;
-pub mod doc;
 pub mod encoding;
 pub mod init;
 pub mod objectives;
-pub mod robust;
 pub mod rules;
 pub mod session;
 
@@ -30,8 +28,9 @@ use sfc_docs::{ControllerBody, ControllerDoc, LoadedScenario};
 use sim::batch::{PlanBatch, Simd};
 use sim::{JointMetrics, PdFf, SfcFf, SimError, SimPlan};
 
-pub use cost::{CostBreakdown, CostSpec, GainCap, SaturationMeasure};
-pub use doc::{tuning_schema, LoadedTuning, TuningDoc, DEFAULT_TUNING_NAME, TUNING_FORMAT};
+pub use cost::{CostBreakdown, CostEval, CostSpec, GainCap, SaturationMeasure};
+// The tuning and problem documents are typed in the documents crate; re-exported here for
+// the tuner's users.
 pub use encoding::{
     ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
 };
@@ -39,9 +38,12 @@ pub use objectives::{
     Objective, ObjectivesSpec, ParetoCheckpoint, ParetoResult, ParetoRun, ParetoRunState,
     PARETO_CHECKPOINT_FORMAT,
 };
-pub use robust::{Aggregate, RobustSpec};
-pub use session::{
-    problem_schema, Evaluator, LoadedProblem, ProblemDoc, ProblemKind, Session, PROBLEM_FORMAT,
+pub use session::{Evaluator, LoadedProblem, Session};
+pub use sfc_docs::tuning::{
+    default_tuning_text, tuning_schema, LoadedTuning, TuningDoc, DEFAULT_TUNING_NAME, TUNING_FORMAT,
+};
+pub use sfc_docs::{
+    problem_schema, Aggregate, ProblemDoc, ProblemKind, RobustSpec, PROBLEM_FORMAT,
 };
 
 /// Errors of the tuning layer.
@@ -79,6 +81,17 @@ pub enum TuneError {
         /// The failed condition or property with its worst value.
         message: String,
     },
+}
+
+impl From<sfc_docs::DocError> for TuneError {
+    /// A tuning or problem document's error, with its source, field and message.
+    fn from(e: sfc_docs::DocError) -> TuneError {
+        TuneError::Tuning {
+            source_name: e.source_name,
+            field: e.field,
+            message: e.message,
+        }
+    }
 }
 
 /// Command-line style overrides of a tuning document's GA settings and budget.

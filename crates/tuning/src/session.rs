@@ -8,52 +8,14 @@
 //! controller document are byte-identical, whoever computed the costs and on how many
 //! threads or machines.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use ga::checkpoint::{CheckpointFile, RunCheckpoint};
 use ga::{Driver, GaState, Strategy, Told};
-use serde::{Deserialize, Serialize};
-use sfc_docs::{ControllerDoc, LoadedScenario};
+use sfc_docs::{ControllerDoc, LoadedScenario, ProblemDoc, ProblemKind, PROBLEM_FORMAT};
 
+use crate::cost::CostEval;
 use crate::{ControllerKind, LoadedTuning, Overrides, Score, TuneError, TuneResult, TuneRun};
-
-/// Format tag of problem documents.
-pub const PROBLEM_FORMAT: &str = "sfc-tune/problem@1";
-
-/// The problem document: which tuning run's fitness to evaluate. Paths are relative to the
-/// document's folder; an absent scenario or tuning document is the embedded default.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct ProblemDoc {
-    /// Always `sfc-tune/problem@1`.
-    pub format: String,
-    /// Scenario file (sfc-tune/scenario@1); default: the embedded paper scenario.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scenario: Option<PathBuf>,
-    /// Tuning document (sfc-tune/tuning@1): cost, search space and its encoding; default:
-    /// the embedded one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tuning: Option<PathBuf>,
-    /// The controller kind whose search space the genomes live in: `sfc` or `pd`.
-    pub controller: ProblemKind,
-    /// Joint-by-joint: the genome holds this joint's parameters only (1-based); the others
-    /// come from `base`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub joint: Option<usize>,
-    /// The controller whose other joints stay fixed with `joint`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub base: Option<PathBuf>,
-}
-
-/// The controller kind of a problem document.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum ProblemKind {
-    /// SFC+ff (the tuning document's `sfc` search space).
-    Sfc,
-    /// PD+ff (the tuning document's `pd` search space).
-    Pd,
-}
 
 impl From<ProblemKind> for ControllerKind {
     fn from(k: ProblemKind) -> ControllerKind {
@@ -62,11 +24,6 @@ impl From<ProblemKind> for ControllerKind {
             ProblemKind::Pd => ControllerKind::Pd,
         }
     }
-}
-
-/// The JSON Schema of [`ProblemDoc`].
-pub fn problem_schema() -> serde_json::Value {
-    serde_json::to_value(schemars::schema_for!(ProblemDoc)).unwrap_or_default()
 }
 
 /// A problem document read and its inputs loaded.

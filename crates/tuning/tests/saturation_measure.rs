@@ -4,8 +4,8 @@
 
 mod support;
 use rand::SeedableRng;
+use sfc_docs::default_tuning_text;
 use sfc_docs::ControllerDoc;
-use sfc_tuning::doc::default_tuning_text;
 use sfc_tuning::{score_doc, LoadedTuning, SaturationMeasure};
 
 /// The default document with the cost's measure set to `value` (a JSON literal).

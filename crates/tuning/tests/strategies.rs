@@ -5,7 +5,7 @@
 //! in the provenance.
 
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
-use sfc_tuning::doc::default_tuning_text;
+use sfc_docs::default_tuning_text;
 use sfc_tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
 
 fn with_ga(extra: &str) -> String {

@@ -8,8 +8,8 @@ mod support;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use sfc::{Sfc, SfcSpec};
+use sfc_docs::tuning::{default_tuning_text, GeneScale};
 use sfc_docs::{fixtures, ControllerBody};
-use sfc_tuning::doc::{default_tuning_text, GeneScale};
 use sfc_tuning::{
     score_doc, ControllerKind, Encoding, LoadedTuning, Overrides, PdEncoding, SfcEncoding,
     TuneError, TuneRun,

@@ -1,11 +1,10 @@
-//! Robust tuning (docs/rig.md §9.6): a candidate's cost over K plant variants drawn once
-//! (common random numbers: every candidate of every generation sees the same variants),
-//! aggregated into one number.
+//! The `robust` section of a tuning document (docs/rig.md §9.6): a candidate's cost over K
+//! plant variants drawn once (common random numbers: every candidate of every generation
+//! sees the same variants), aggregated into one number.
 
+use crate::variants::Perturbation;
+use crate::DocError;
 use serde::{Deserialize, Serialize};
-use sfc_docs::variants::Perturbation;
-
-use crate::TuneError;
 
 /// How the K costs of one candidate become one.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
@@ -77,8 +76,8 @@ pub struct RobustSpec {
 impl RobustSpec {
     /// Checks counts and the aggregate's parameter (the perturbations are checked against
     /// the scenario's joints when the variants are drawn).
-    pub fn validate(&self, source: &str) -> Result<(), TuneError> {
-        let e = |field: &str, message: String| TuneError::Tuning {
+    pub fn validate(&self, source: &str) -> Result<(), DocError> {
+        let e = |field: &str, message: String| DocError {
             source_name: source.to_string(),
             field: format!("robust.{field}"),
             message,

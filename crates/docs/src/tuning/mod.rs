@@ -5,9 +5,14 @@
 use serde::{Deserialize, Serialize};
 use sfc::{Family, Inference, Sfc, SfcSpec};
 
-use crate::cost::CostSpec;
-use crate::TuneError;
+use crate::DocError;
 use ga::{GaSettings, Termination};
+
+pub mod cost;
+pub mod objectives;
+pub mod robust;
+
+use cost::CostSpec;
 
 /// Format tag of tuning documents.
 pub const TUNING_FORMAT: &str = "sfc-tune/tuning@1";
@@ -17,7 +22,7 @@ pub const DEFAULT_TUNING_NAME: &str = "<embedded default tuning>";
 
 /// The embedded default tuning document (same bytes as `fixtures/tuning/default.json`).
 pub fn default_tuning_text() -> &'static str {
-    include_str!("../../../fixtures/tuning/default.json")
+    include_str!("../../../../fixtures/tuning/default.json")
 }
 
 /// How a gene maps to a positive parameter value.
@@ -131,12 +136,12 @@ pub struct TuningDoc {
     pub pd: PdSpace,
     /// Robust tuning over plant variants (docs/rig.md §9.6); absent: the scenario alone.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robust: Option<crate::robust::RobustSpec>,
+    pub robust: Option<robust::RobustSpec>,
     /// Multi-objective tuning with NSGA-II over named cost terms (docs/tuning.md §8.17);
     /// absent: the single-objective search of `ga`. `tune --objectives a,b` gives the same
     /// without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub objectives: Option<crate::objectives::ObjectivesSpec>,
+    pub objectives: Option<objectives::ObjectivesSpec>,
 }
 
 fn default_checkpoint_every() -> u64 {
@@ -151,16 +156,12 @@ pub struct LoadedTuning {
     /// File name or [`DEFAULT_TUNING_NAME`].
     pub source: String,
     /// SHA-256 of the document's canonical JSON (keys sorted, compact), as
-    /// `sfc_docs::canonical_digest` computes it.
+    /// [`crate::canonical_digest`] computes it.
     pub digest: String,
 }
 
-fn err(source: &str, field: impl Into<String>, message: impl Into<String>) -> TuneError {
-    TuneError::Tuning {
-        source_name: source.to_string(),
-        field: field.into(),
-        message: message.into(),
-    }
+fn err(source: &str, field: impl Into<String>, message: impl Into<String>) -> DocError {
+    DocError::new(source, field, message)
 }
 
 impl LoadedTuning {
@@ -171,7 +172,7 @@ impl LoadedTuning {
     }
 
     /// Reads a tuning file, or the embedded default for `None`.
-    pub fn load(path: Option<&std::path::Path>) -> Result<LoadedTuning, TuneError> {
+    pub fn load(path: Option<&std::path::Path>) -> Result<LoadedTuning, DocError> {
         match path {
             None => Ok(Self::default_doc()),
             Some(p) => {
@@ -185,7 +186,7 @@ impl LoadedTuning {
 
     /// Parses and validates `text`; `source` names it in errors, with the field path of
     /// every error (syntax errors and duplicate keys included).
-    pub fn parse(text: &str, source: &str) -> Result<LoadedTuning, TuneError> {
+    pub fn parse(text: &str, source: &str) -> Result<LoadedTuning, DocError> {
         // Strict: a syntax error names the field it sits in, a repeated key is refused.
         let value = sfc_json::parse(text).map_err(|e| err(source, e.field, e.message))?;
         let fmt = value.get("format").and_then(|f| f.as_str());
@@ -203,14 +204,14 @@ impl LoadedTuning {
         })?;
         doc.validate(source)?;
         Ok(LoadedTuning {
-            digest: sfc_docs::canonical_digest(&value),
+            digest: crate::canonical_digest(&value),
             doc,
             source: source.to_string(),
         })
     }
 }
 
-fn check_range(source: &str, field: &str, r: Range) -> Result<(), TuneError> {
+fn check_range(source: &str, field: &str, r: Range) -> Result<(), DocError> {
     if r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[0] < r[1] {
         Ok(())
     } else {
@@ -230,7 +231,7 @@ fn check_termination(
     field: &str,
     t: &Termination,
     population: usize,
-) -> Result<(), TuneError> {
+) -> Result<(), DocError> {
     if let Err(ga::GaError::InvalidSettings { field: f, message }) = t.check(population) {
         return Err(err(source, format!("{field}.{f}"), message));
     }
@@ -250,7 +251,7 @@ fn check_termination(
 impl TuningDoc {
     /// Every rule not expressible in serde: ranges, lengths against the rule table, the
     /// singleton bound, the rule table's sectorial conditions, GA settings.
-    pub fn validate(&self, source: &str) -> Result<(), TuneError> {
+    pub fn validate(&self, source: &str) -> Result<(), DocError> {
         self.cost.validate(source)?;
         if let Some(r) = &self.robust {
             r.validate(source)?;
