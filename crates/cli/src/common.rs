@@ -7,7 +7,7 @@ use robot::RobotModel;
 use serde::Serialize;
 use sfc::{Sfc, SfcSpec};
 use sfc_docs::{AnyController, ControllerBody, ControllerDoc, LoadedScenario};
-use sim::{SimError, SimLog, SimOutput, SimPlan};
+use sim::{Metrics, SimError, SimLog, SimOutput, SimPlan};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -145,6 +145,95 @@ pub fn write_tracking_figures<const N: usize>(
             outln!("wrote {}", path.display())?;
         }
     }
+    Ok(())
+}
+
+/// The `--json`, `--plot` and `--force` options of the commands that report metrics
+/// (simulate, compare, robustness), flattened into their arguments. The help here is
+/// simulate's; compare and robustness reword it (`#[command(mut_arg(...))]`).
+#[derive(clap::Args)]
+pub struct Outputs {
+    /// Write the metrics as JSON to FILE, or to standard output with `-`.
+    #[arg(long, value_name = "FILE|-")]
+    pub json: Option<PathBuf>,
+    /// Write SVG figures (per joint: desired vs actual position, error with a steady-state
+    /// zoom, applied torque with the actuator limits) into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Replace output files that exist (without it an existing output file is an error,
+    /// exit 2, and nothing is written over it).
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl Outputs {
+    /// Refuses, before any work, a `--json` file ([`check_output`]) or a `--plot` directory
+    /// ([`check_output_dir`]) that could not be written at the end.
+    pub fn check(&self) -> Result<()> {
+        if let Some(p) = &self.json {
+            check_output("--json", p, self.force)?;
+        }
+        if let Some(d) = &self.plot {
+            check_output_dir("--plot", d)?;
+        }
+        Ok(())
+    }
+
+    /// Whether `--json -`: standard output then carries the JSON only ([`json_to_stdout`]).
+    pub fn json_to_stdout(&self) -> bool {
+        json_to_stdout(self.json.as_deref())
+    }
+
+    /// With `--plot DIR`, writes the tracking figures of `runs` into DIR
+    /// ([`write_tracking_figures`]); the list of files goes to standard error with `--json -`.
+    pub fn tracking_figures<const N: usize>(
+        &self,
+        prefix: &str,
+        runs: &[(&str, &SimLog<N>)],
+        sc: &LoadedScenario,
+    ) -> Result<()> {
+        match &self.plot {
+            Some(dir) => {
+                write_tracking_figures(dir, prefix, runs, sc, self.force, self.json_to_stdout())
+            }
+            None => Ok(()),
+        }
+    }
+
+    /// With `--json FILE`, writes the document `value` makes ([`write_json`]).
+    pub fn write_json<T: Serialize>(&self, value: impl FnOnce() -> T) -> Result<()> {
+        match &self.json {
+            Some(path) => write_json(path, &value(), self.force),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Prints, unless `--json -` took standard output, the line `heading` and the metrics table
+/// of the runs (`None`: the run failed) on the plan's timing and the scenario's torque limits.
+pub fn print_metrics<P: RobotModel<N>, const N: usize>(
+    outputs: &Outputs,
+    heading: &str,
+    names: &[String],
+    metrics: &[Option<&Metrics<N>>],
+    plan: &SimPlan<P, N>,
+    sc: &LoadedScenario,
+) -> Result<()> {
+    if outputs.json_to_stdout() {
+        return Ok(());
+    }
+    let cfg = plan.config();
+    outln!("{heading}")?;
+    out!(
+        "{}",
+        sfc_docs::metrics_table(
+            names,
+            metrics,
+            cfg.steady_state_start,
+            cfg.duration,
+            &sc.doc.torque_limits_nm
+        )
+    )?;
     Ok(())
 }
 

@@ -11,6 +11,10 @@ use std::process::ExitCode;
 
 /// Arguments of `sfc-tune compare`.
 #[derive(clap::Args)]
+#[command(mut_arg("json", |a| a.help("Write the metrics of every controller as JSON to FILE, \
+    or to standard output with `-`")))]
+#[command(mut_arg("plot", |a| a.help("Write SVG figures with one curve per controller \
+    (position, error, torque per joint) into DIR, named compare-jointJ-{position,error,torque}.svg")))]
 pub struct Args {
     /// Controller definitions to compare (at least one), as arguments or after
     /// `--controller` (the form the other commands take).
@@ -22,17 +26,9 @@ pub struct Args {
     /// Scenario; default: the embedded paper scenario with Coulomb friction.
     #[arg(long, value_name = "FILE")]
     pub(crate) scenario: Option<PathBuf>,
-    /// Write the metrics of every controller as JSON to FILE, or to standard output with `-`.
-    #[arg(long, value_name = "FILE|-")]
-    json: Option<PathBuf>,
-    /// Write SVG figures with one curve per controller (position, error, torque per joint)
-    /// into DIR, named compare-jointJ-{position,error,torque}.svg.
-    #[arg(long, value_name = "DIR")]
-    plot: Option<PathBuf>,
-    /// Replace output files that exist (without it an existing output file is an error,
-    /// exit 2, and nothing is written over it).
-    #[arg(long)]
-    force: bool,
+    /// `--json`, `--plot` (one curve per controller), `--force`.
+    #[command(flatten)]
+    outputs: common::Outputs,
 }
 
 /// Runs `sfc-tune compare` on the scenario's plan (`common::on_plan!`).
@@ -42,12 +38,8 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     args: &Args,
 ) -> Result<ExitCode> {
     // Load everything first: a bad document is reported before any simulation runs.
-    if let Some(p) = &args.json {
-        common::check_output("--json", p, args.force)?;
-    }
-    if let Some(d) = &args.plot {
-        common::check_output_dir("--plot", d)?;
-    }
+    let out = &args.outputs;
+    out.check()?;
     let mut loaded = Vec::new();
     for path in args.controllers.iter().chain(&args.controller) {
         loaded.push((path, common::controller::<N>(path, sc)?));
@@ -59,7 +51,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
     for (path, (doc, ctrl)) in &loaded {
         let name = doc.display_name();
         // The full log is only needed for figures; metrics alone stream without it.
-        let r = if args.plot.is_some() {
+        let r = if out.plot.is_some() {
             plan.run(ctrl).map(|o| {
                 logs.push((name.clone(), o.log));
                 o.metrics
@@ -77,29 +69,12 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
         names.push(name);
         results.push(r);
     }
-    let cfg = plan.config();
     let scenario = sc.display_name();
-    if !common::json_to_stdout(args.json.as_deref()) {
-        common::outln!("Scenario: {scenario}")?;
-        let ms: Vec<_> = results.iter().map(|r| r.as_ref().ok()).collect();
-        common::out!(
-            "{}",
-            sfc_docs::metrics_table(
-                &names,
-                &ms,
-                cfg.steady_state_start,
-                cfg.duration,
-                &sc.doc.torque_limits_nm
-            )
-        )?;
-    }
-    if let Some(dir) = &args.plot {
-        let runs: Vec<(&str, &sim::SimLog<N>)> =
-            logs.iter().map(|(n, l)| (n.as_str(), l)).collect();
-        let json_out = common::json_to_stdout(args.json.as_deref());
-        common::write_tracking_figures(dir, "compare-", &runs, sc, args.force, json_out)?;
-    }
-    if let Some(path) = &args.json {
+    let ms: Vec<_> = results.iter().map(|r| r.as_ref().ok()).collect();
+    common::print_metrics(out, &format!("Scenario: {scenario}"), &names, &ms, plan, sc)?;
+    let runs: Vec<(&str, &sim::SimLog<N>)> = logs.iter().map(|(n, l)| (n.as_str(), l)).collect();
+    out.tracking_figures("compare-", &runs, sc)?;
+    out.write_json(|| {
         let entries: Vec<ComparisonEntry> = loaded
             .iter()
             .zip(&names)
@@ -111,12 +86,8 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
                 error: r.as_ref().err().map(|e| e.to_string()),
             })
             .collect();
-        common::write_json(
-            path,
-            &ComparisonDoc::new(scenario, entries).to_value(),
-            args.force,
-        )?;
-    }
+        ComparisonDoc::new(scenario, entries).to_value()
+    })?;
     Ok(if failed {
         ExitCode::from(1)
     } else {

@@ -14,6 +14,10 @@ use std::process::ExitCode;
 
 /// Arguments of `sfc-tune robustness`.
 #[derive(clap::Args)]
+#[command(mut_arg("json", |a| a.help("Write `sfc-tune/robustness@1` to FILE, or to standard \
+    output with `-`")))]
+#[command(mut_arg("plot", |a| a.help("Write the cost histogram `robustness-cost.svg` into DIR")))]
+#[command(mut_arg("force", |a| a.help("Replace output files that already exist")))]
 pub struct Args {
     /// A controller definition to evaluate; repeat for several, side by side.
     #[arg(long = "controller", value_name = "FILE", required = true)]
@@ -33,15 +37,9 @@ pub struct Args {
     /// are held out from the tuning.
     #[arg(long)]
     seed: u64,
-    /// Write `sfc-tune/robustness@1` to FILE, or to standard output with `-`.
-    #[arg(long, value_name = "FILE|-")]
-    json: Option<PathBuf>,
-    /// Write the cost histogram `robustness-cost.svg` into DIR.
-    #[arg(long, value_name = "DIR")]
-    plot: Option<PathBuf>,
-    /// Replace output files that already exist.
-    #[arg(long)]
-    force: bool,
+    /// `--json`, `--plot` (the cost histogram), `--force`.
+    #[command(flatten)]
+    outputs: common::Outputs,
 }
 
 /// One metric of a joint, if the run has it.
@@ -120,10 +118,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
         seed: args.seed,
         controllers: entries,
     };
-    if !common::json_to_stdout(args.json.as_deref()) {
+    let outputs = &args.outputs;
+    if !outputs.json_to_stdout() {
         common::out!("{}", out.table())?;
     }
-    if let Some(dir) = &args.plot {
+    if let Some(dir) = &outputs.plot {
         let sets: Vec<(&str, &[f64])> = out
             .controllers
             .iter()
@@ -138,11 +137,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 out.variants, out.seed
             ),
         );
-        common::write_file(&dir.join("robustness-cost.svg"), svg.as_bytes(), args.force)?;
+        common::write_file(
+            &dir.join("robustness-cost.svg"),
+            svg.as_bytes(),
+            outputs.force,
+        )?;
     }
-    if let Some(path) = &args.json {
-        common::write_json(path, &out, args.force)?;
-    }
+    outputs.write_json(|| &out)?;
     Ok(if diverged {
         ExitCode::from(1)
     } else {
