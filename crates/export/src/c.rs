@@ -314,6 +314,27 @@ impl Gen {
         }
     }
 
+    /// The end of a guarded entry point, after the test of its inputs (the `if (...) {` line):
+    /// on a non-finite input every one of the `n` torques is zeroed with the input fault;
+    /// otherwise `{p}_CALL;` runs, and a non-finite torque is zeroed with the output fault.
+    fn guarded_tail(&self, w: &mut String, call: &str, n: &str) {
+        emit(
+            w,
+            r#"        {p}_zero({n}, tau_nm);
+        return {up}_FAULT_INPUT;
+    }
+    {p}_{call};
+    if (!{p}_finite(tau_nm, {n})) {
+        {p}_zero({n}, tau_nm);
+        return {up}_FAULT_OUTPUT;
+    }
+    return {up}_OK;
+}
+"#,
+            &[("p", &self.p), ("up", &self.up), ("n", n), ("call", call)],
+        );
+    }
+
     fn array(&self, w: &mut String, name: &str, xs: &[f64]) {
         let body: Vec<String> = xs.iter().map(|&x| self.lit(x)).collect();
         let _ = writeln!(
@@ -548,18 +569,13 @@ int {p}_feedback_guarded(const {p}_real e_rad[{up}_JOINTS], const {p}_real ed_ra
     {p}_real tau_nm[{up}_JOINTS])
 {
     if (!{p}_finite(e_rad, {up}_JOINTS) || !{p}_finite(ed_rad_s, {up}_JOINTS)) {
-        {p}_zero({up}_JOINTS, tau_nm);
-        return {up}_FAULT_INPUT;
-    }
-    {p}_feedback(e_rad, ed_rad_s, tau_nm);
-    if (!{p}_finite(tau_nm, {up}_JOINTS)) {
-        {p}_zero({up}_JOINTS, tau_nm);
-        return {up}_FAULT_OUTPUT;
-    }
-    return {up}_OK;
-}
 "#,
             &[("p", p), ("up", up)],
+        );
+        self.guarded_tail(
+            &mut w,
+            "feedback(e_rad, ed_rad_s, tau_nm)",
+            &format!("{up}_JOINTS"),
         );
         match &opts.feedforward {
             Some(Feedforward::TwoLink(ff)) => self.ff_part(&mut w, ff),
@@ -818,16 +834,6 @@ int {p}_control_guarded(const {p}_real qd[2], const {p}_real qd_dot[2], const {p
 {
     if (!{p}_finite(qd, 2) || !{p}_finite(qd_dot, 2) || !{p}_finite(qd_ddot, 2)
         || !{p}_finite(q, 2) || !{p}_finite(q_dot, 2)) {
-        {p}_zero(2, tau_nm);
-        return {up}_FAULT_INPUT;
-    }
-    {p}_control(qd, qd_dot, qd_ddot, q, q_dot, tau_nm);
-    if (!{p}_finite(tau_nm, 2)) {
-        {p}_zero(2, tau_nm);
-        return {up}_FAULT_OUTPUT;
-    }
-    return {up}_OK;
-}
 "#,
             &[
                 ("p", p),
@@ -837,6 +843,7 @@ int {p}_control_guarded(const {p}_real qd[2], const {p}_real qd_dot[2], const {p
                 ("cos", cos),
             ],
         );
+        self.guarded_tail(w, "control(qd, qd_dot, qd_ddot, q, q_dot, tau_nm)", "2");
     }
 }
 

@@ -560,18 +560,13 @@ int {p}_control_guarded(const {p}_real qd[{up}_JOINTS],
     if (!{p}_finite(qd, {up}_JOINTS) || !{p}_finite(qd_dot, {up}_JOINTS)
         || !{p}_finite(qd_ddot, {up}_JOINTS) || !{p}_finite(q, {up}_JOINTS)
         || !{p}_finite(q_dot, {up}_JOINTS)) {
-        {p}_zero({up}_JOINTS, tau_nm);
-        return {up}_FAULT_INPUT;
-    }
-    {p}_control(qd, qd_dot, qd_ddot, q, q_dot, tau_nm);
-    if (!{p}_finite(tau_nm, {up}_JOINTS)) {
-        {p}_zero({up}_JOINTS, tau_nm);
-        return {up}_FAULT_OUTPUT;
-    }
-    return {up}_OK;
-}
 "#,
             &[("p", p), ("up", up)],
+        );
+        self.guarded_tail(
+            w,
+            "control(qd, qd_dot, qd_ddot, q, q_dot, tau_nm)",
+            &format!("{up}_JOINTS"),
         );
     }
 }
