@@ -91,11 +91,27 @@ RuleBlock: rules
     assert!(min.contains("\n  conjunction: Minimum\n"), "{min}");
 }
 
+/// The FIS section of input `k`, `name`, with one set each side of Z on the support `s`
+/// and the range end `r` (100 s): shoulders as trapezoids out to the range ends.
+fn fis_input(k: usize, name: &str, s: &str, r: &str) -> String {
+    format!(
+        "[Input{k}]
+Name='{name}'
+Range=[-{r} {r}]
+NumMFs=3
+MF1='N':'trapmf',[-{r} -{r} -{s} 0.0]
+MF2='Z':'trimf',[-{s} 0.0 {s}]
+MF3='P':'trapmf',[0.0 {s} {r} {r}]
+"
+    )
+}
+
 #[test]
 fn fis_of_the_tiny_sfc() {
     // Ranges are 100 times the outermost support; the outer shoulders become trapezoids
     // whose far vertices sit at the range ends.
-    let expected = "\
+    let expected = format!(
+        "\
 [System]
 Name='sfc_joint2'
 Type='sugeno'
@@ -109,22 +125,8 @@ ImpMethod='prod'
 AggMethod='sum'
 DefuzzMethod='wtaver'
 
-[Input1]
-Name='e'
-Range=[-200.0 200.0]
-NumMFs=3
-MF1='N':'trapmf',[-200.0 -200.0 -2.0 0.0]
-MF2='Z':'trimf',[-2.0 0.0 2.0]
-MF3='P':'trapmf',[0.0 2.0 200.0 200.0]
-
-[Input2]
-Name='de'
-Range=[-400.0 400.0]
-NumMFs=3
-MF1='N':'trapmf',[-400.0 -400.0 -4.0 0.0]
-MF2='Z':'trimf',[-4.0 0.0 4.0]
-MF3='P':'trapmf',[0.0 4.0 400.0 400.0]
-
+{}
+{}
 [Output1]
 Name='u'
 Range=[-5.0 5.0]
@@ -145,7 +147,10 @@ MF5='PB':'constant',[5.0]
 1 3, 3 (1) : 1
 2 3, 4 (1) : 1
 3 3, 5 (1) : 1
-";
+",
+        fis_input(1, "e", "2.0", "200.0"),
+        fis_input(2, "de", "4.0", "400.0")
+    );
     assert_eq!(fis_of_spec(&tiny(Inference::Minimum), 2), expected);
     let prod = fis_of_spec(&tiny(Inference::Product), 2);
     assert!(prod.contains("\nAndMethod='prod'\n"), "{prod}");
