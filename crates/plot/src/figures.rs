@@ -49,30 +49,13 @@ pub fn tracking_figures<const N: usize>(
     let Some((_, first)) = runs.first() else {
         return out;
     };
-    let single = runs.len() == 1;
     for j in 0..N {
         let jn = j + 1;
-        let name_of = |name: &str, what: &str| {
-            if single {
-                what.to_string()
-            } else {
-                name.to_string()
-            }
-        };
         // Position: the desired curve is drawn last, so it stays visible (dashed, black)
         // where an actual curve tracks it closely.
-        let mut series: Vec<Series> = runs
-            .iter()
-            .enumerate()
-            .map(|(i, (name, log))| {
-                Series::line(
-                    name_of(name, "actual q"),
-                    log.t.clone(),
-                    log.q.iter().map(|v| v[j] * DEG).collect(),
-                    colour(i),
-                )
-            })
-            .collect();
+        let mut series = run_curves(runs, "actual q", |log| {
+            log.q.iter().map(|v| v[j] * DEG).collect()
+        });
         let mut desired = Series::line(
             "desired qd",
             first.t.clone(),
@@ -82,40 +65,24 @@ pub fn tracking_figures<const N: usize>(
         .dashed("7 4");
         desired.width = 1.6;
         series.push(desired);
-        let pos = Figure {
-            title: format!("Joint {jn}: trajectory tracking"),
-            width: WIDTH,
-            panel_height: 300.0,
-            panels: vec![Panel {
-                x_label: "time t [s]".into(),
-                y_label: format!("position q{jn} [deg]"),
-                series,
-                ..Panel::default()
-            }],
-        };
+        let pos = time_figure(
+            format!("Joint {jn}: trajectory tracking"),
+            time_panel(format!("position q{jn} [deg]"), series),
+        );
         out.push((format!("joint{jn}-position.svg"), render(&pos)));
         // Error, full and steady state.
-        let err: Vec<Series> = runs
-            .iter()
-            .enumerate()
-            .map(|(i, (name, log))| {
-                let e = log
-                    .qd
-                    .iter()
-                    .zip(&log.q)
-                    .map(|(d, q)| (d[j] - q[j]) * DEG)
-                    .collect();
-                Series::line(name_of(name, "error q~"), log.t.clone(), e, colour(i))
-            })
-            .collect();
+        let err = run_curves(runs, "error q~", |log| {
+            log.qd
+                .iter()
+                .zip(&log.q)
+                .map(|(d, q)| (d[j] - q[j]) * DEG)
+                .collect()
+        });
         let t_end = first.t.last().copied().unwrap_or(1.0);
         let mut zoom = Panel {
             title: format!("steady state, t >= {steady_state_start} s"),
-            x_label: "time t [s]".into(),
-            y_label: format!("error q~{jn} [deg]"),
-            series: err.clone(),
             x_range: Some((steady_state_start, t_end.max(steady_state_start + 1e-9))),
-            ..Panel::default()
+            ..time_panel(format!("error q~{jn} [deg]"), err.clone())
         };
         if zoom_is_flat(&zoom) {
             zoom.y_range = Some((-1e-3, 1e-3));
@@ -127,10 +94,7 @@ pub fn tracking_figures<const N: usize>(
             panels: vec![
                 Panel {
                     title: "whole run".into(),
-                    x_label: "time t [s]".into(),
-                    y_label: format!("error q~{jn} [deg]"),
-                    series: err,
-                    ..Panel::default()
+                    ..time_panel(format!("error q~{jn} [deg]"), err)
                 },
                 zoom,
             ],
@@ -154,32 +118,56 @@ pub fn tracking_figures<const N: usize>(
         } else {
             Vec::new()
         };
-        let torque = Figure {
-            title: format!("Joint {jn}: applied torque"),
-            width: WIDTH,
-            panel_height: 300.0,
-            panels: vec![Panel {
-                x_label: "time t [s]".into(),
-                y_label: format!("torque tau{jn} [N m]"),
-                series: runs
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (name, log))| {
-                        Series::line(
-                            name_of(name, "applied tau"),
-                            log.t.clone(),
-                            log.tau.iter().map(|v| v[j]).collect(),
-                            colour(i),
-                        )
-                    })
-                    .collect(),
+        let series = run_curves(runs, "applied tau", |log| {
+            log.tau.iter().map(|v| v[j]).collect()
+        });
+        let torque = time_figure(
+            format!("Joint {jn}: applied torque"),
+            Panel {
                 hlines,
-                ..Panel::default()
-            }],
-        };
+                ..time_panel(format!("torque tau{jn} [N m]"), series)
+            },
+        );
         out.push((format!("joint{jn}-torque.svg"), render(&torque)));
     }
     out
+}
+
+/// One curve per run of `values` (of the run's log) against time, in the run's colour; the
+/// legend names the run, or says `what` when there is a single run.
+fn run_curves<const N: usize>(
+    runs: &[(&str, &SimLog<N>)],
+    what: &str,
+    values: impl Fn(&SimLog<N>) -> Vec<f64>,
+) -> Vec<Series> {
+    let single = runs.len() == 1;
+    runs.iter()
+        .enumerate()
+        .map(|(i, (name, log))| {
+            let name = if single { what } else { name };
+            Series::line(name.to_string(), log.t.clone(), values(log), colour(i))
+        })
+        .collect()
+}
+
+/// A panel of `series` against the time t (s).
+fn time_panel(y_label: String, series: Vec<Series>) -> Panel {
+    Panel {
+        x_label: "time t [s]".into(),
+        y_label,
+        series,
+        ..Panel::default()
+    }
+}
+
+/// A tracking figure of one panel over time, 300 px high.
+fn time_figure(title: String, panel: Panel) -> Figure {
+    Figure {
+        title,
+        width: WIDTH,
+        panel_height: 300.0,
+        panels: vec![panel],
+    }
 }
 
 /// True when every visible value of the panel is (numerically) zero, so autoscaling would
