@@ -76,34 +76,35 @@ def eval_fll_text(text, pts):
     return out
 
 
-def fis_via_fuzzylite(path):
+def run_fuzzylite_cli(args, out_name, inputs=None):
+    """Runs the fuzzylite command line with `args`, in which "{out}" stands for a temporary
+    file `out_name` and "{in}" for a temporary file holding the text `inputs`; returns the
+    text fuzzylite wrote to "{out}". Exits 3 when the command is not installed."""
     exe = shutil.which("fuzzylite")
     if exe is None:
         print("the fuzzylite command line (Debian package fuzzylite) is not installed", file=sys.stderr)
         sys.exit(3)
     with tempfile.TemporaryDirectory() as d:
-        out = os.path.join(d, "engine.fll")
-        subprocess.run([exe, "-i", path, "-if", "fis", "-o", out, "-of", "fll", "-decimals", "17"],
+        paths = {"{out}": os.path.join(d, out_name), "{in}": os.path.join(d, "in.fld")}
+        if inputs is not None:
+            with open(paths["{in}"], "w") as f:
+                f.write(inputs)
+        subprocess.run([exe] + [paths.get(a, a) for a in args],
                        check=True, stdout=subprocess.DEVNULL)
-        with open(out) as f:
+        with open(paths["{out}"]) as f:
             return f.read()
 
 
+def fis_via_fuzzylite(path):
+    return run_fuzzylite_cli(["-i", path, "-if", "fis", "-o", "{out}", "-of", "fll", "-decimals", "17"],
+                             "engine.fll")
+
+
 def fll_via_fuzzylite_cli(path, pts):
-    exe = shutil.which("fuzzylite")
-    if exe is None:
-        print("the fuzzylite command line (Debian package fuzzylite) is not installed", file=sys.stderr)
-        sys.exit(3)
-    with tempfile.TemporaryDirectory() as d:
-        inp = os.path.join(d, "in.fld")
-        out = os.path.join(d, "out.fld")
-        with open(inp, "w") as f:
-            f.write("e de\n" + "".join("%r %r\n" % p for p in pts))
-        subprocess.run([exe, "-i", path, "-if", "fll", "-o", out, "-of", "fld", "-d", inp,
-                        "-decimals", "17", "-dheader", "false", "-dinputs", "false"],
-                       check=True, stdout=subprocess.DEVNULL)
-        with open(out) as f:
-            return [float(line.split()[-1]) for line in f if line.strip()]
+    text = run_fuzzylite_cli(["-i", path, "-if", "fll", "-o", "{out}", "-of", "fld", "-d", "{in}",
+                              "-decimals", "17", "-dheader", "false", "-dinputs", "false"],
+                             "out.fld", "e de\n" + "".join("%r %r\n" % p for p in pts))
+    return [float(line.split()[-1]) for line in text.splitlines() if line.strip()]
 
 
 def parse_fis(path):
