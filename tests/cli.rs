@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 mod support;
-use support::{fixture, read_json, Out};
+use support::{assert_refused, fixture, read_json, Out};
 
 fn run(args: &[&str], stdin: Option<&str>) -> Out {
     support::run_bin(args, stdin)
@@ -302,18 +302,6 @@ fn bad_scenario(modify: impl FnOnce(&mut serde_json::Value), field: &str, rule: 
 }
 
 #[test]
-fn even_set_counts_are_rejected() {
-    bad_controller(
-        |v| {
-            v["joints"][0]["rules"] =
-                serde_json::json!([[-1, -1, 0, 0], [-1, -1, 0, 1], [-1, 0, 1, 1], [0, 0, 1, 1]])
-        },
-        "joints[0].rules",
-        "odd",
-    );
-}
-
-#[test]
 fn non_increasing_supports_are_rejected() {
     bad_controller(
         |v| v["joints"][1]["position_error_supports_deg"] = serde_json::json!([5.9, 5.1, 163.5]),
@@ -331,39 +319,41 @@ fn non_increasing_supports_are_rejected() {
 }
 
 #[test]
-fn non_antisymmetric_rule_tables_are_rejected() {
-    // Table 1 with r(2,-2) = r(2,-1) = 1: still monotone, r(0,0) = 0 and Lemma 3 hold, but
-    // r(-2, 2) = 0 != -r(2, -2) = -1.
-    bad_controller(
-        |v| {
-            v["joints"][0]["rules"] = serde_json::json!([
-                [-2, -2, -1, 0, 1],
-                [-2, -2, -1, 0, 1],
-                [-1, -1, 0, 1, 1],
-                [0, 0, 1, 2, 2],
-                [0, 0, 1, 2, 2]
-            ])
-        },
-        "joints[0].rules",
-        "antisymmetr",
-    );
-}
-
-#[test]
-fn non_monotone_rule_tables_are_rejected() {
-    bad_controller(
-        |v| {
-            v["joints"][0]["rules"] = serde_json::json!([
-                [-2, -2, -1, 0, 0],
-                [-2, -2, -1, 0, 0],
-                [1, -1, 0, 1, -1],
-                [0, 0, 1, 2, 2],
-                [0, 0, 1, 2, 2]
-            ])
-        },
-        "joints[0].rules",
-        "non-decreasing",
-    );
+fn rule_tables_that_break_a_condition_are_rejected() {
+    // (joint 1's rule table in the paper's controller, the field named, the rule broken).
+    let cases = [
+        // Four sets per input: the number of sets must be odd.
+        (
+            "[[-1, -1, 0, 0], [-1, -1, 0, 1], [-1, 0, 1, 1], [0, 0, 1, 1]]",
+            "joints[0].rules",
+            "odd",
+        ),
+        // Table 1 with r(2,-2) = r(2,-1) = 1: still monotone, r(0,0) = 0 and Lemma 3 hold,
+        // but r(-2, 2) = 0 != -r(2, -2) = -1.
+        (
+            "[[-2, -2, -1, 0, 1], [-2, -2, -1, 0, 1], [-1, -1, 0, 1, 1], [0, 0, 1, 2, 2], [0, 0, 1, 2, 2]]",
+            "joints[0].rules",
+            "antisymmetr",
+        ),
+        // The middle row, 1, -1, 0, 1, -1, is not monotone.
+        (
+            "[[-2, -2, -1, 0, 0], [-2, -2, -1, 0, 0], [1, -1, 0, 1, -1], [0, 0, 1, 2, 2], [0, 0, 1, 2, 2]]",
+            "joints[0].rules",
+            "non-decreasing",
+        ),
+        // A row one entry short.
+        (
+            "[[-2, -2, -1, 0, 0], [-2, -2, -1, 0], [-1, -1, 0, 1, 1], [0, 0, 1, 2, 2], [0, 0, 1, 2, 2]]",
+            "joints[0].rules",
+            "row",
+        ),
+        // A 3 x 3 table with supports for 5 sets.
+        ("[[-1, -1, 0], [-1, 0, 1], [0, 1, 1]]", "joints[0]", "support"),
+    ];
+    for (rules, field, rule) in cases {
+        let rules: serde_json::Value = serde_json::from_str(rules).unwrap();
+        bad_controller(|v| v["joints"][0]["rules"] = rules, field, rule);
+    }
 }
 
 #[test]
@@ -382,29 +372,6 @@ fn violated_lemma3_distinctness_is_rejected() {
 }
 
 #[test]
-fn wrong_table_shapes_are_rejected() {
-    bad_controller(
-        |v| {
-            v["joints"][0]["rules"] = serde_json::json!([
-                [-2, -2, -1, 0, 0],
-                [-2, -2, -1, 0],
-                [-1, -1, 0, 1, 1],
-                [0, 0, 1, 2, 2],
-                [0, 0, 1, 2, 2]
-            ])
-        },
-        "joints[0].rules",
-        "row",
-    );
-    // 3 x 3 table with supports for 5 sets.
-    bad_controller(
-        |v| v["joints"][0]["rules"] = serde_json::json!([[-1, -1, 0], [-1, 0, 1], [0, 1, 1]]),
-        "joints[0]",
-        "support",
-    );
-}
-
-#[test]
 fn nan_and_infinities_are_rejected_with_their_field() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(fixture("sfc-ff.json")).unwrap();
@@ -413,15 +380,10 @@ fn nan_and_infinities_are_rejected_with_their_field() {
         let p = dir.path().join("ctrl.json");
         std::fs::write(&p, bad).unwrap();
         let o = simulate(&p, &[]);
-        assert_no_panic(&o);
-        assert_eq!(o.code, 2, "{token}: {}", o.stderr);
-        assert!(o.stderr.contains("ctrl.json"), "{}", o.stderr);
-        assert!(
-            o.stderr.contains("joints[0].output_singletons_nm[0]"),
-            "{token}: {}",
-            o.stderr
+        assert_refused(
+            &o,
+            &["ctrl.json", "joints[0].output_singletons_nm[0]", "finite"],
         );
-        assert!(o.stderr.contains("finite"), "{token}: {}", o.stderr);
     }
 }
 
@@ -446,30 +408,24 @@ fn negative_masses_and_inertias_are_rejected() {
 
 #[test]
 fn zero_or_negative_steps_are_rejected() {
-    bad_scenario(
-        |v| v["simulation"]["step_s"] = serde_json::json!(0.0),
-        "simulation.step_s",
-        "positive",
-    );
-    bad_scenario(
-        |v| v["simulation"]["step_s"] = serde_json::json!(-0.0025),
-        "simulation.step_s",
-        "positive",
-    );
+    for step in [0.0, -0.0025] {
+        bad_scenario(
+            |v| v["simulation"]["step_s"] = serde_json::json!(step),
+            "simulation.step_s",
+            "positive",
+        );
+    }
 }
 
 #[test]
 fn end_time_not_after_start_is_rejected() {
-    bad_scenario(
-        |v| v["simulation"]["duration_s"] = serde_json::json!(0.0),
-        "simulation.duration_s",
-        "after",
-    );
-    bad_scenario(
-        |v| v["simulation"]["duration_s"] = serde_json::json!(-1.0),
-        "simulation.duration_s",
-        "after",
-    );
+    for duration in [0.0, -1.0] {
+        bad_scenario(
+            |v| v["simulation"]["duration_s"] = serde_json::json!(duration),
+            "simulation.duration_s",
+            "after",
+        );
+    }
 }
 
 #[test]

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 mod support;
-use support::{root, run_bin, write_json};
+use support::{root, run_bin, simulate_metrics, write_json};
 
 fn describe(args: &[&str]) -> serde_json::Value {
     let o = run_bin(&[&["evaluate", "--describe"], args].concat(), None);
@@ -80,18 +80,7 @@ fn a_genomes_cost_is_the_cost_of_the_controller_it_decodes_to() {
         for (k, a) in answers(&o.stdout).iter().enumerate() {
             assert_eq!(a["index"], k);
             let c = write_json(tmp.path(), &format!("{kind}{k}.json"), &a["controller"]);
-            let s = run_bin(
-                &[
-                    "simulate",
-                    "--controller",
-                    c.to_str().unwrap(),
-                    "--json",
-                    "-",
-                ],
-                None,
-            );
-            assert_eq!(s.code, 0, "{}", s.stderr);
-            let want = cost_from_metrics(&serde_json::from_str(&s.stdout).unwrap());
+            let want = cost_from_metrics(&simulate_metrics(&c, &[]));
             let got = costs[k]["cost"].as_f64().unwrap();
             assert!(
                 (got - want).abs() <= 1e-12 * want.abs(),

@@ -11,7 +11,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod support;
-use support::{bin, browser_probe, chromium, fixture, has, run_cmd, skip, support, Out};
+use support::{
+    assert_refused, bin, browser_probe, chromium, fixture, has, ok, ok_on, or_skip, run_cmd, skip,
+    succeeded, support, Out,
+};
 
 fn run(args: &[&str], stdin: Option<&str>) -> Out {
     let mut cmd = bin();
@@ -21,10 +24,11 @@ fn run(args: &[&str], stdin: Option<&str>) -> Out {
     o
 }
 
-fn ok(args: &[&str]) -> Out {
-    let o = run(args, None);
-    assert_eq!(o.code, 0, "sfc-tune {args:?} failed: {}", o.stderr);
-    o
+/// `sfc-tune COMMAND --controller CONTROLLER ARGS...` ([`run`], no standard input).
+fn run_on(command: &str, controller: &str, args: &[&str]) -> Out {
+    let mut all = vec![command, "--controller", controller];
+    all.extend_from_slice(args);
+    run(&all, None)
 }
 
 /// A tiny seeded generator (xorshift64*), so the points are the same on every run.
@@ -209,25 +213,22 @@ fn external_eval(
 fn export_paper(dir: &Path, format: &str) -> PathBuf {
     let out = dir.join(format);
     let sfc = fixture("sfc-ff.json");
-    ok(&[
+    ok_on(
         "export",
-        "--controller",
-        sfc.to_str().unwrap(),
-        "--format",
-        format,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &sfc,
+        &["--format", format, "--out", out.to_str().unwrap()],
+    );
     out
 }
 
 #[test]
 fn fll_export_loads_in_pyfuzzylite_and_matches_eval() {
-    let Some(py) = python_with_fuzzylite() else {
-        return skip(
-            "fll_export_loads_in_pyfuzzylite_and_matches_eval",
-            "python3 with pyfuzzylite not found (pip install pyfuzzylite)",
-        );
+    let Some(py) = or_skip(
+        python_with_fuzzylite(),
+        "fll_export_loads_in_pyfuzzylite_and_matches_eval",
+        "python3 with pyfuzzylite not found (pip install pyfuzzylite)",
+    ) else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let out = export_paper(dir.path(), "fll");
@@ -359,26 +360,28 @@ fn other_families_inferences_and_set_counts_export_too() {
     } else {
         skip("other_families (C part)", "no C compiler");
     }
-    let Some(py) = py else {
-        return skip(
-            "other_families_inferences_and_set_counts_export_too",
-            "python3 with pyfuzzylite not found",
-        );
+    let Some(py) = or_skip(
+        py,
+        "other_families_inferences_and_set_counts_export_too",
+        "python3 with pyfuzzylite not found",
+    ) else {
+        return;
     };
     for joint in [1, 2] {
         for (format, mode) in [("fll", "fll"), ("fis", "fis-matlab")] {
             let out = dir.path().join(format!("j{joint}.{format}"));
-            ok(&[
+            ok_on(
                 "export",
-                "--controller",
-                path.to_str().unwrap(),
-                "--format",
-                format,
-                "--joint",
-                &joint.to_string(),
-                "--out",
-                out.to_str().unwrap(),
-            ]);
+                &path,
+                &[
+                    "--format",
+                    format,
+                    "--joint",
+                    &joint.to_string(),
+                    "--out",
+                    out.to_str().unwrap(),
+                ],
+            );
             let pts = points(1, 20.0, true);
             let want = eval_reference(&path, joint, &pts);
             let got = external_eval(&py, mode, &out, &pts).unwrap();
@@ -422,70 +425,19 @@ fn bad_export_requests_exit_2_naming_the_problem() {
     let o = out.to_str().unwrap();
     let pd = fixture("pd-ff-ga.json");
     let sfc = fixture("sfc-ff.json");
-    let cases: Vec<(Vec<&str>, &str)> = vec![
-        (
-            vec![
-                "--controller",
-                pd.to_str().unwrap(),
-                "--format",
-                "fll",
-                "--out",
-                o,
-            ],
-            "kind",
-        ),
-        (
-            vec![
-                "--controller",
-                sfc.to_str().unwrap(),
-                "--format",
-                "fis",
-                "--joint",
-                "3",
-                "--out",
-                o,
-            ],
-            "joint 3",
-        ),
-        (
-            vec![
-                "--controller",
-                sfc.to_str().unwrap(),
-                "--format",
-                "c",
-                "--c-name",
-                "bad-name",
-                "--out",
-                o,
-            ],
-            "--c-name",
-        ),
-        (
-            vec![
-                "--controller",
-                "/nonexistent.json",
-                "--format",
-                "c",
-                "--out",
-                o,
-            ],
-            "/nonexistent.json",
-        ),
-        (
-            vec![
-                "--controller",
-                sfc.to_str().unwrap(),
-                "--format",
-                "xml",
-                "--out",
-                o,
-            ],
-            "xml",
-        ),
+    let (pd, sfc) = (pd.to_str().unwrap(), sfc.to_str().unwrap());
+    // (controller, format, more arguments, what the message names)
+    let cases: [(&str, &str, &[&str], &str); 5] = [
+        (pd, "fll", &[], "kind"),
+        (sfc, "fis", &["--joint", "3"], "joint 3"),
+        (sfc, "c", &["--c-name", "bad-name"], "--c-name"),
+        ("/nonexistent.json", "c", &[], "/nonexistent.json"),
+        (sfc, "xml", &[], "xml"),
     ];
-    for (args, needle) in cases {
-        let mut full = vec!["export"];
-        full.extend(&args);
+    for (controller, format, more, needle) in cases {
+        let mut full = vec!["export", "--controller", controller, "--format", format];
+        full.extend(more);
+        full.extend(["--out", o]);
         let r = run(&full, None);
         assert_eq!(r.code, 2, "{full:?}: {}", r.stderr);
         assert!(
@@ -504,6 +456,11 @@ fn cc() -> Option<String> {
         .iter()
         .find(|c| has(c, "--version"))
         .map(|c| c.to_string())
+}
+
+/// The C compiler, or `None` after reporting `test` as skipped without one.
+fn cc_for(test: &str) -> Option<String> {
+    or_skip(cc(), test, "no C compiler (cc, gcc, clang)")
 }
 
 const HARNESS: &str = r#"
@@ -535,26 +492,20 @@ int main(int argc, char **argv)
         }
         return 0;
     }
-    if (strcmp(argv[1], "control") == 0) {
+    /* control: the two torques; guarded: the fault code, then the two torques. */
+    if (strcmp(argv[1], "control") == 0 || strcmp(argv[1], "guarded") == 0) {
+        int guarded = strcmp(argv[1], "guarded") == 0;
         while (scanf("%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", &a[0], &a[1], &a[2], &a[3], &a[4],
                      &a[5], &a[6], &a[7], &a[8], &a[9]) == 10) {
             sfc_controller_real qd[2], v[2], acc[2], q[2], qv[2], t[2];
             qd[0] = a[0]; qd[1] = a[1]; v[0] = a[2]; v[1] = a[3]; acc[0] = a[4]; acc[1] = a[5];
             q[0] = a[6]; q[1] = a[7]; qv[0] = a[8]; qv[1] = a[9];
-            sfc_controller_control(qd, v, acc, q, qv, t);
+            if (guarded) {
+                printf("%d ", sfc_controller_control_guarded(qd, v, acc, q, qv, t));
+            } else {
+                sfc_controller_control(qd, v, acc, q, qv, t);
+            }
             printf("%.17g %.17g\n", (double)t[0], (double)t[1]);
-        }
-        return 0;
-    }
-    if (strcmp(argv[1], "guarded") == 0) {
-        while (scanf("%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", &a[0], &a[1], &a[2], &a[3], &a[4],
-                     &a[5], &a[6], &a[7], &a[8], &a[9]) == 10) {
-            sfc_controller_real qd[2], v[2], acc[2], q[2], qv[2], t[2];
-            int code;
-            qd[0] = a[0]; qd[1] = a[1]; v[0] = a[2]; v[1] = a[3]; acc[0] = a[4]; acc[1] = a[5];
-            q[0] = a[6]; q[1] = a[7]; qv[0] = a[8]; qv[1] = a[9];
-            code = sfc_controller_control_guarded(qd, v, acc, q, qv, t);
-            printf("%d %.17g %.17g\n", code, (double)t[0], (double)t[1]);
         }
         return 0;
     }
@@ -631,11 +582,9 @@ fn c_phi(exe: &Path, joint: usize, pts: &[(f64, f64)]) -> Vec<f64> {
 
 #[test]
 fn c_export_compiles_strictly_and_matches_eval_in_double_and_float() {
-    let Some(cc) = cc() else {
-        return skip(
-            "c_export_compiles_strictly_and_matches_eval_in_double_and_float",
-            "no C compiler (cc, gcc, clang)",
-        );
+    let test = "c_export_compiles_strictly_and_matches_eval_in_double_and_float";
+    let Some(cc) = cc_for(test) else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let sfc = fixture("sfc-ff.json");
@@ -699,11 +648,8 @@ fn arm_params_from_fixture() -> TwoLinkParams {
 
 #[test]
 fn c_feedforward_and_control_law_match_the_plant_model() {
-    let Some(cc) = cc() else {
-        return skip(
-            "c_feedforward_and_control_law_match_the_plant_model",
-            "no C compiler",
-        );
+    let Some(cc) = cc_for("c_feedforward_and_control_law_match_the_plant_model") else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let scenario = fixture("scenario.json");
@@ -824,15 +770,11 @@ fn plot_writes_membership_and_surface_svgs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("plots");
     let sfc = fixture("sfc-ff.json");
-    let o = ok(&[
+    let o = ok_on(
         "plot",
-        "--controller",
-        sfc.to_str().unwrap(),
-        "--joint",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &sfc,
+        &["--joint", "2", "--out", out.to_str().unwrap()],
+    );
     assert_eq!(o.stdout.lines().count(), 3, "{}", o.stdout);
     let mf = std::fs::read_to_string(out.join("joint2-membership.svg")).unwrap();
     // Two inputs of five sets, plus the q~ sets again in a panel zoomed near 0 (joint 2's
@@ -867,29 +809,20 @@ fn plot_writes_membership_and_surface_svgs() {
     }
     // Same input, same bytes.
     let again = dir.path().join("again");
-    ok(&[
+    ok_on(
         "plot",
-        "--controller",
-        sfc.to_str().unwrap(),
-        "--joint",
-        "2",
-        "--out",
-        again.to_str().unwrap(),
-    ]);
+        &sfc,
+        &["--joint", "2", "--out", again.to_str().unwrap()],
+    );
     assert_eq!(
         std::fs::read(out.join("joint2-surface.svg")).unwrap(),
         std::fs::read(again.join("joint2-surface.svg")).unwrap()
     );
     // Bad requests: exit 2 naming the problem.
-    let r = run(
-        &[
-            "plot",
-            "--controller",
-            fixture("pd-ff-ga.json").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        None,
+    let r = run_on(
+        "plot",
+        fixture("pd-ff-ga.json").to_str().unwrap(),
+        &["--out", out.to_str().unwrap()],
     );
     assert_eq!(r.code, 2);
     assert!(
@@ -897,20 +830,12 @@ fn plot_writes_membership_and_surface_svgs() {
         "{}",
         r.stderr
     );
-    let r = run(
-        &[
-            "plot",
-            "--controller",
-            sfc.to_str().unwrap(),
-            "--joint",
-            "0",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        None,
+    let r = run_on(
+        "plot",
+        sfc.to_str().unwrap(),
+        &["--joint", "0", "--out", out.to_str().unwrap()],
     );
-    assert_eq!(r.code, 2);
-    assert!(r.stderr.contains("--joint 0"), "{}", r.stderr);
+    assert_refused(&r, &["--joint 0"]);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -936,17 +861,18 @@ fn report_is_self_contained_and_renders_in_headless_chromium() {
         fixture("pd-ff-ga.json"),
         fixture("pd-ff-retuned.json"),
     );
-    let o = ok(&[
+    let o = ok_on(
         "report",
-        "--controller",
-        s.to_str().unwrap(),
-        g.to_str().unwrap(),
-        r.to_str().unwrap(),
-        "--scenario",
-        fixture("scenario.json").to_str().unwrap(),
-        "--out",
-        html.to_str().unwrap(),
-    ]);
+        &s,
+        &[
+            g.to_str().unwrap(),
+            r.to_str().unwrap(),
+            "--scenario",
+            fixture("scenario.json").to_str().unwrap(),
+            "--out",
+            html.to_str().unwrap(),
+        ],
+    );
     assert!(o.stdout.contains("wrote"));
     let text = std::fs::read_to_string(&html).unwrap();
     // Self-contained: no scripts, no stylesheets or images fetched, nothing but the SVG namespace.
@@ -973,11 +899,12 @@ fn report_is_self_contained_and_renders_in_headless_chromium() {
     ] {
         assert!(text.contains(needle), "report lacks {needle:?}");
     }
-    let Some(browser) = chromium() else {
-        return skip(
-            "report_is_self_contained_and_renders_in_headless_chromium (browser part)",
-            "chromium not installed (apt-get install chromium)",
-        );
+    let Some(browser) = or_skip(
+        chromium(),
+        "report_is_self_contained_and_renders_in_headless_chromium (browser part)",
+        "chromium not installed (apt-get install chromium)",
+    ) else {
+        return;
     };
     let v = browser_probe(&browser, &text, PROBE, dir.path());
     eprintln!("chromium probe: {v}");
@@ -1020,16 +947,14 @@ fn report_with_an_invalid_controller_exits_1_and_says_why() {
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, serde_json::to_string(&doc).unwrap()).unwrap();
     let html = dir.path().join("r.html");
-    let r = run(
+    let r = run_on(
+        "report",
+        bad.to_str().unwrap(),
         &[
-            "report",
-            "--controller",
-            bad.to_str().unwrap(),
             fixture("pd-ff-ga.json").to_str().unwrap(),
             "--out",
             html.to_str().unwrap(),
         ],
-        None,
     );
     assert_eq!(r.code, 1, "{}", r.stderr);
     let text = std::fs::read_to_string(&html).unwrap();
@@ -1039,18 +964,12 @@ fn report_with_an_invalid_controller_exits_1_and_says_why() {
             && text.contains("sectorial condition 4"),
         "report does not explain the problem"
     );
-    let r = run(
-        &[
-            "report",
-            "--controller",
-            "/nonexistent.json",
-            "--out",
-            html.to_str().unwrap(),
-        ],
-        None,
+    let r = run_on(
+        "report",
+        "/nonexistent.json",
+        &["--out", html.to_str().unwrap()],
     );
-    assert_eq!(r.code, 2);
-    assert!(r.stderr.contains("/nonexistent.json"), "{}", r.stderr);
+    assert_refused(&r, &["/nonexistent.json"]);
 }
 
 #[test]
@@ -1064,46 +983,28 @@ fn report_includes_tuning_histories_and_rejects_bad_ones() {
     .unwrap();
     let html = dir.path().join("r.html");
     let pd = fixture("pd-ff-ga.json");
-    ok(&[
-        "report",
-        "--controller",
-        pd.to_str().unwrap(),
-        "--history",
-        csv.to_str().unwrap(),
-        "--out",
-        html.to_str().unwrap(),
-    ]);
+    let report = |out: &Path| {
+        let args = [
+            "--history",
+            csv.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        run_on("report", pd.to_str().unwrap(), &args)
+    };
+    succeeded(report(&html), "report");
     let text = std::fs::read_to_string(&html).unwrap();
     assert!(text.contains("Tuning convergence") && text.contains("GA convergence: history-pd.csv"));
     assert!(text.contains("cost (log scale)"));
     // Same inputs, same bytes.
     let html2 = dir.path().join("r2.html");
-    ok(&[
-        "report",
-        "--controller",
-        pd.to_str().unwrap(),
-        "--history",
-        csv.to_str().unwrap(),
-        "--out",
-        html2.to_str().unwrap(),
-    ]);
+    succeeded(report(&html2), "report");
     assert!(
         std::fs::read(&html).unwrap() == std::fs::read(&html2).unwrap(),
         "report bytes differ between runs"
     );
     std::fs::write(&csv, "generation,best,mean,median\n0,1,2,3\n1,oops,2,3\n").unwrap();
-    let r = run(
-        &[
-            "report",
-            "--controller",
-            pd.to_str().unwrap(),
-            "--history",
-            csv.to_str().unwrap(),
-            "--out",
-            html.to_str().unwrap(),
-        ],
-        None,
-    );
+    let r = report(&html);
     assert_eq!(r.code, 2);
     assert!(
         r.stderr.contains("history-pd.csv")
@@ -1116,11 +1017,10 @@ fn report_includes_tuning_histories_and_rejects_bad_ones() {
 
 #[test]
 fn c_guarded_control_returns_a_fault_code_and_zero_torque_on_non_finite_values() {
-    let Some(cc) = cc() else {
-        return skip(
-            "c_guarded_control_returns_a_fault_code_and_zero_torque_on_non_finite_values",
-            "no C compiler",
-        );
+    let Some(cc) =
+        cc_for("c_guarded_control_returns_a_fault_code_and_zero_torque_on_non_finite_values")
+    else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let exe = build_c(
@@ -1143,25 +1043,9 @@ fn c_guarded_control_returns_a_fault_code_and_zero_torque_on_non_finite_values()
         "1.5 0.5 0.2 -0.1 3.0 -2.0 1.4 0.45 0.1 inf",
         "1.5 0.5 1e200 1e200 1e308 1e308 1.4 0.45 0.1 0.0",
     ];
-    let mut cmd = Command::new(&exe);
-    cmd.arg("guarded");
-    let o = run_cmd(cmd, Some(&(lines.join("\n") + "\n")));
-    assert_eq!(o.code, 0, "{}", o.stderr);
-    let rows: Vec<Vec<f64>> = o
-        .stdout
-        .lines()
-        .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    assert_eq!(rows.len(), lines.len(), "{}", o.stdout);
+    let rows = c_rows(&exe, "guarded", &lines);
     // Finite inputs: OK and exactly the unguarded law's torques.
-    let mut cmd = Command::new(&exe);
-    cmd.arg("control");
-    let plain = run_cmd(cmd, Some(&format!("{finite}\n")));
-    let want: Vec<f64> = plain
-        .stdout
-        .split_whitespace()
-        .map(|x| x.parse().unwrap())
-        .collect();
+    let want = &c_rows(&exe, "control", &[finite])[0];
     assert_eq!(rows[0], vec![0.0, want[0], want[1]]);
     for (k, row) in rows.iter().enumerate().skip(1).take(5) {
         assert_eq!(
@@ -1334,7 +1218,7 @@ impl PlanVisitor for ChainReference<'_> {
 }
 
 /// Runs the harness in `mode` on `lines` (one state per line) and returns each line's numbers.
-fn c_rows(exe: &Path, mode: &str, lines: &[String]) -> Vec<Vec<f64>> {
+fn c_rows<S: std::borrow::Borrow<str>>(exe: &Path, mode: &str, lines: &[S]) -> Vec<Vec<f64>> {
     let mut cmd = Command::new(exe);
     cmd.arg(mode);
     let o = run_cmd(cmd, Some(&(lines.join("\n") + "\n")));
@@ -1526,11 +1410,9 @@ fn chain_cases(tmp: &Path) -> Vec<(String, PathBuf, Vec<PathBuf>)> {
 /// that the generated recursion repeats `robot::SerialChain::rnea` operation for operation.
 #[test]
 fn c_chain_feedforward_and_control_law_match_the_simulator() {
-    let Some(cc) = cc() else {
-        return skip(
-            "c_chain_feedforward_and_control_law_match_the_simulator",
-            "no C compiler",
-        );
+    let test = "c_chain_feedforward_and_control_law_match_the_simulator";
+    let Some(cc) = cc_for(test) else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let fm_src = dir.path().join("fastmath.c");
@@ -1696,11 +1578,8 @@ fn compare_float(what: &str, want: &[Vec<f64>], got: &[Vec<f64>], rel: f64) -> (
 /// FAULT_OUTPUT and zero torques (the plain law lets the NaN through).
 #[test]
 fn c_chain_guarded_control_faults_on_non_finite_values() {
-    let Some(cc) = cc() else {
-        return skip(
-            "c_chain_guarded_control_faults_on_non_finite_values",
-            "no C compiler",
-        );
+    let Some(cc) = cc_for("c_chain_guarded_control_faults_on_non_finite_values") else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let fixtures = support::root().join("fixtures");

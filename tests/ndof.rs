@@ -7,7 +7,7 @@ use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 mod support;
-use support::{read_json, root, write_json, Out};
+use support::{assert_refused, read_json, root, write_json, Out};
 
 fn fixture(rel: &str) -> PathBuf {
     root().join("fixtures").join(rel)
@@ -23,6 +23,19 @@ fn ok(o: &Out) {
 
 fn path(p: &Path) -> &str {
     p.to_str().unwrap()
+}
+
+/// `simulate --scenario SCENARIO --controller CONTROLLER` and `extra`.
+fn simulate_on(scenario: &Path, controller: &Path, extra: &[&str]) -> Out {
+    let mut args = vec![
+        "simulate",
+        "--scenario",
+        path(scenario),
+        "--controller",
+        path(controller),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
 }
 
 fn dynamics(scenario: Option<&Path>, q: &str, qd: &str, qdd: &str) -> Value {
@@ -106,8 +119,7 @@ fn dynamics_rejects_the_wrong_number_of_values() {
         o.stderr
     );
     let o = run(&["dynamics", "--q", "0,x", "--qd", "0,0"]);
-    assert_eq!(o.code, 2);
-    assert!(o.stderr.contains("\"x\""), "{}", o.stderr);
+    assert_refused(&o, &["\"x\""]);
     // PUMA 560 gravity at the toolbox's qs = (0, 0, -pi/2, 0, 0, 0), derived by hand in
     // fixtures/puma560/README.md and printed by Corke's p560.gravload(qs):
     // (0, 46.0069, 8.7722, 0, 0.0283, 0) N m.
@@ -132,15 +144,11 @@ fn dynamics_rejects_the_wrong_number_of_values() {
 }
 
 fn ss_rms(controller: &Path) -> Vec<f64> {
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        path(&fixture("puma560/scenario.json")),
-        "--controller",
-        path(controller),
-        "--json",
-        "-",
-    ]);
+    let o = simulate_on(
+        &fixture("puma560/scenario.json"),
+        controller,
+        &["--json", "-"],
+    );
     ok(&o);
     let v: Value = serde_json::from_str(&o.stdout).unwrap();
     v["joints"]
@@ -250,8 +258,7 @@ fn a_small_puma_tune_is_valid_and_deterministic() {
         if f == "sfc-ff.json" {
             let c = run(&["check", path(&p), "--samples", "50"]);
             // The embedded paper scenario has 2 joints: the robot half refuses, naming it.
-            assert_eq!(c.code, 2, "{}", c.stderr);
-            assert!(c.stderr.contains("6 joints"), "{}", c.stderr);
+            assert_refused(&c, &["6 joints"]);
         }
     }
     // The table has one column per joint.
@@ -325,15 +332,7 @@ fn a_quintic_point_to_point_move_is_tracked_and_held() {
     v["simulation"]["steady_state_start_s"] = json!(4.0);
     let p = write_json(tmp.path(), "quintic.json", &v);
     let csv = tmp.path().join("run.csv");
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        path(&p),
-        "--controller",
-        path(&fixture("puma560/pd-ff.json")),
-        "--csv",
-        path(&csv),
-    ]);
+    let o = simulate_on(&p, &fixture("puma560/pd-ff.json"), &["--csv", path(&csv)]);
     ok(&o);
     let text = std::fs::read_to_string(&csv).unwrap();
     let header = text.lines().next().unwrap();
@@ -367,13 +366,7 @@ fn bad_puma(modify: impl FnOnce(&mut Value), controller: &Path, field: &str, rul
     let mut v = read_json(&fixture("puma560/scenario.json"));
     modify(&mut v);
     let p = write_json(tmp.path(), "bad-puma.json", &v);
-    let o = run(&[
-        "simulate",
-        "--scenario",
-        path(&p),
-        "--controller",
-        path(controller),
-    ]);
+    let o = simulate_on(&p, controller, &[]);
     assert_eq!(o.code, 2, "stdout {} stderr {}", o.stdout, o.stderr);
     assert!(!o.stderr.contains("panicked"), "{}", o.stderr);
     assert!(o.stderr.contains("bad-puma.json"), "{}", o.stderr);
@@ -482,13 +475,7 @@ fn invalid_ndof_documents_exit_2_naming_the_field() {
         "--out",
         path(&tempfile::tempdir().unwrap().path().join("o")),
     ]);
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(
-        o.stderr
-            .contains("cost weights are for 2 joints, the arm has 6"),
-        "{}",
-        o.stderr
-    );
+    assert_refused(&o, &["cost weights are for 2 joints, the arm has 6"]);
 }
 
 #[test]
@@ -537,11 +524,8 @@ fn the_report_covers_all_six_joints() {
         "{h}"
     );
     let o = export("paper/sfc-ff.json", "c2");
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(
-        o.stderr
-            .contains("--scenario: the scenario's controller model has 6 joints, the controller 2"),
-        "{}",
-        o.stderr
+    assert_refused(
+        &o,
+        &["--scenario: the scenario's controller model has 6 joints, the controller 2"],
     );
 }

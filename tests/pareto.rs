@@ -7,28 +7,18 @@
 use std::path::{Path, PathBuf};
 
 mod support;
-use support::{read_json, root, run_bin, write_json};
+use support::{read_json, root, run_bin, simulate_metrics, tune_kind, write_json};
+
+/// `tune --quiet --controller pd --out OUT` with `args` after it.
+fn tune_pd(out: &Path, args: &[&str]) -> support::Out {
+    tune_kind("pd", &[&["--out", out.to_str().unwrap()], args].concat())
+}
 
 /// A PD run with two objectives: population 12, `generations` generations.
 fn pd_run(out: &Path, generations: u64, extra: &[&str]) -> support::Out {
     let g = generations.to_string();
-    let out_s = out.to_str().unwrap();
-    let mut args = vec![
-        "tune",
-        "--quiet",
-        "--controller",
-        "pd",
-        "--objectives",
-        "rms_error,rms_torque",
-        "--population",
-        "12",
-        "--generations",
-        &g,
-        "--out",
-        out_s,
-    ];
-    args.extend_from_slice(extra);
-    run_bin(&args, None)
+    let two = ["--objectives", "rms_error,rms_torque", "--population", "12"];
+    tune_pd(out, &[&two[..], &["--generations", &g], extra].concat())
 }
 
 fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
@@ -121,18 +111,7 @@ fn pd_front_files_values_and_knee() {
         let prov = &doc["provenance"]["pareto"]["objectives"];
         assert_eq!(prov["rms_error"].as_f64().unwrap(), values[0]);
         assert_eq!(prov["rms_torque"].as_f64().unwrap(), values[1]);
-        let s = run_bin(
-            &[
-                "simulate",
-                "--controller",
-                path.to_str().unwrap(),
-                "--json",
-                "-",
-            ],
-            None,
-        );
-        assert_eq!(s.code, 0, "{}", s.stderr);
-        let m: serde_json::Value = serde_json::from_str(&s.stdout).unwrap();
+        let m = simulate_metrics(&path, &[]);
         let joints = m["joints"].as_array().unwrap();
         let e: f64 = joints
             .iter()
@@ -225,20 +204,14 @@ fn same_bytes_on_any_thread_count_and_after_resume() {
     );
     // A single-objective checkpoint cannot continue a multi-objective run.
     let single = dir.path().join("single.json");
-    let o = run_bin(
+    let o = tune_pd(
+        &dir.path().join("e"),
         &[
-            "tune",
-            "--quiet",
-            "--controller",
-            "pd",
             "--generations",
             "1",
-            "--out",
-            dir.path().join("e").to_str().unwrap(),
             "--checkpoint",
             single.to_str().unwrap(),
         ],
-        None,
     );
     assert_eq!(o.code, 0, "{}", o.stderr);
     let o = pd_run(
@@ -255,23 +228,21 @@ fn sfc_members_pass_check_and_both_kinds_share_front() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let out_s = out.to_str().unwrap();
-    let o = run_bin(
-        &[
-            "tune",
-            "--quiet",
-            "--controller",
-            "both",
+    let three = |kind, generations, force: &[&'static str]| {
+        let mut args = vec![
             "--objectives",
             "rms_error,rms_torque,saturation",
             "--population",
             "8",
             "--generations",
-            "2",
+            generations,
             "--out",
             out_s,
-        ],
-        None,
-    );
+        ];
+        args.extend_from_slice(force);
+        tune_kind(kind, &args)
+    };
+    let o = three("both", "2", &[]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let (head, rows) = csv_rows(&out.join("front-sfc.csv"));
     assert_eq!(&head[2..5], ["rms_error", "rms_torque", "saturation"]);
@@ -287,24 +258,7 @@ fn sfc_members_pass_check_and_both_kinds_share_front() {
     let n = std::fs::read_dir(out.join("front")).unwrap().count();
     assert_eq!(n, rows.len() + pd.len());
     // A later PD-only run into the same --out keeps the SFC members.
-    let o = run_bin(
-        &[
-            "tune",
-            "--quiet",
-            "--controller",
-            "pd",
-            "--objectives",
-            "rms_error,rms_torque,saturation",
-            "--population",
-            "8",
-            "--generations",
-            "3",
-            "--out",
-            out_s,
-            "--force",
-        ],
-        None,
-    );
+    let o = three("pd", "3", &["--force"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let (_, pd) = csv_rows(&out.join("front-pd.csv"));
     let n = std::fs::read_dir(out.join("front")).unwrap().count();
@@ -348,19 +302,8 @@ fn objectives_section_validation_names_fields() {
         let mut doc = base.clone();
         doc["objectives"] = section.clone();
         let p = write_json(dir.path(), &format!("t{i}.json"), &doc);
-        let o = run_bin(
-            &[
-                "tune",
-                "--quiet",
-                "--controller",
-                "pd",
-                "--tuning",
-                p.to_str().unwrap(),
-                "--out",
-                dir.path().join(format!("o{i}")).to_str().unwrap(),
-            ],
-            None,
-        );
+        let out = dir.path().join(format!("o{i}"));
+        let o = tune_pd(&out, &["--tuning", p.to_str().unwrap()]);
         assert_eq!(o.code, 2, "case {i}: {}", o.stderr);
         assert!(o.stderr.contains(field), "case {i}: {}", o.stderr);
     }
@@ -369,36 +312,10 @@ fn objectives_section_validation_names_fields() {
     doc["objectives"] = serde_json::json!({"names": ["rms_error", "rms_torque"], "population": 12});
     let p = write_json(dir.path(), "ok.json", &doc);
     let a = dir.path().join("via-doc");
-    let o = run_bin(
-        &[
-            "tune",
-            "--quiet",
-            "--controller",
-            "pd",
-            "--tuning",
-            p.to_str().unwrap(),
-            "--generations",
-            "2",
-            "--out",
-            a.to_str().unwrap(),
-        ],
-        None,
-    );
+    let o = tune_pd(&a, &["--tuning", p.to_str().unwrap(), "--generations", "2"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(a.join("front-pd.csv").is_file());
-    let o = run_bin(
-        &[
-            "tune",
-            "--quiet",
-            "--controller",
-            "pd",
-            "--objectives",
-            "rms_error,nope",
-            "--out",
-            dir.path().join("x").to_str().unwrap(),
-        ],
-        None,
-    );
+    let o = tune_pd(&dir.path().join("x"), &["--objectives", "rms_error,nope"]);
     assert_eq!(o.code, 2);
     assert!(
         o.stderr.contains("unknown objective \"nope\""),

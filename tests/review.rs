@@ -7,34 +7,41 @@
 use std::path::Path;
 
 mod support;
-use support::{browser_probe, chromium, fixture, read_json, run_bin, skip, Out};
-
-fn ok(args: &[&str]) -> Out {
-    let o = run_bin(args, None);
-    assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
-    assert_eq!(o.code, 0, "sfc-tune {args:?} failed: {}", o.stderr);
-    o
-}
+use support::{
+    assert_refused, browser_probe, chromium, fixture, ok, ok_on, or_skip, read_json, run_bin,
+    succeeded, Out,
+};
 
 fn p(path: &Path) -> &str {
     path.to_str().unwrap()
 }
 
-/// A small SFC+ff tune into `dir/tuned` (controller, history CSV and SVG).
-fn small_tune(dir: &Path) -> std::path::PathBuf {
-    let out = dir.join("tuned");
-    ok(&[
+/// `sfc-tune COMMAND --controller fixtures/paper/sfc-ff.json ARGS...`, which must succeed.
+fn ok_on_paper_sfc(command: &str, args: &[&str]) -> Out {
+    ok_on(command, &fixture("sfc-ff.json"), args)
+}
+
+/// `tune --controller sfc --population 8 --generations GENERATIONS --out OUT` and `extra`.
+fn sfc_tune(out: &Path, generations: &str, extra: &[&str]) -> Out {
+    let mut args = vec![
         "tune",
         "--controller",
         "sfc",
         "--population",
         "8",
         "--generations",
-        "3",
-        "--quiet",
+        generations,
         "--out",
-        p(&out),
-    ]);
+        p(out),
+    ];
+    args.extend_from_slice(extra);
+    run_bin(&args, None)
+}
+
+/// A small SFC+ff tune into `dir/tuned` (controller, history CSV and SVG).
+fn small_tune(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("tuned");
+    succeeded(sfc_tune(&out, "3", &["--quiet"]), "tune");
     out
 }
 
@@ -65,14 +72,10 @@ fn the_report_shows_the_theorem_1_verdict_constants_and_provenance_visibly() {
     let dir = tempfile::tempdir().unwrap();
     let tuned = small_tune(dir.path());
     let html = dir.path().join("report.html");
-    ok(&[
+    ok_on_paper_sfc(
         "report",
-        "--controller",
-        p(&fixture("sfc-ff.json")),
-        p(&tuned.join("sfc-ff.json")),
-        "--out",
-        p(&html),
-    ]);
+        &[p(&tuned.join("sfc-ff.json")), "--out", p(&html)],
+    );
     let text = std::fs::read_to_string(&html).unwrap();
     // The paper's arm has lambda_min(Fv) = 0.175 N m s/rad (joint 2's viscous friction in the
     // fixture); (71) needs it above k_h1 > 1, so the design is not certified.
@@ -103,11 +106,12 @@ fn the_report_shows_the_theorem_1_verdict_constants_and_provenance_visibly() {
     for n in needles {
         assert!(text.contains(&n.replace('>', "&gt;")), "report lacks {n:?}");
     }
-    let Some(browser) = chromium() else {
-        return skip(
-            "the_report_shows_the_theorem_1_verdict_constants_and_provenance_visibly (browser part)",
-            "chromium not installed (apt-get install chromium)",
-        );
+    let Some(browser) = or_skip(
+        chromium(),
+        "the_report_shows_the_theorem_1_verdict_constants_and_provenance_visibly (browser part)",
+        "chromium not installed (apt-get install chromium)",
+    ) else {
+        return;
     };
     let script = VISIBILITY_PROBE.replace("NEEDLES", &serde_json::to_string(&needles).unwrap());
     let v = browser_probe(&browser, &text, &script, dir.path());
@@ -172,13 +176,7 @@ fn figures_draw_the_desired_curve_on_top_and_zoom_on_narrow_sets() {
     let dir = tempfile::tempdir().unwrap();
     let tuned = small_tune(dir.path());
     let plots = dir.path().join("sim");
-    ok(&[
-        "simulate",
-        "--controller",
-        p(&fixture("sfc-ff.json")),
-        "--plot",
-        p(&plots),
-    ]);
+    ok_on_paper_sfc("simulate", &["--plot", p(&plots)]);
     let svg = std::fs::read_to_string(plots.join("joint1-position.svg")).unwrap();
     // SVG paints in document order: the desired curve (dashed black) comes after the actual.
     let desired = svg.find("stroke=\"#000000\"").expect("desired curve");
@@ -206,15 +204,7 @@ fn figures_draw_the_desired_curve_on_top_and_zoom_on_narrow_sets() {
     let mf = std::fs::read_to_string(figs.join("joint1-membership.svg")).unwrap();
     assert!(mf.contains("zoomed near 0 (P1 = 0.5877)"), "no zoom panel");
     let paper = dir.path().join("paper-figs");
-    ok(&[
-        "plot",
-        "--controller",
-        p(&fixture("sfc-ff.json")),
-        "--joint",
-        "1",
-        "--out",
-        p(&paper),
-    ]);
+    ok_on_paper_sfc("plot", &["--joint", "1", "--out", p(&paper)]);
     let mf = std::fs::read_to_string(paper.join("joint1-membership.svg")).unwrap();
     assert!(
         !mf.contains("zoomed near 0"),
@@ -256,20 +246,7 @@ fn regex_like_long_number(s: &str) -> Option<String> {
 fn tune_prints_words_and_meaningful_digits() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("t");
-    let o = run_bin(
-        &[
-            "tune",
-            "--controller",
-            "sfc",
-            "--population",
-            "8",
-            "--generations",
-            "2",
-            "--out",
-            p(&out),
-        ],
-        None,
-    );
+    let o = sfc_tune(&out, "2", &[]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(!o.stderr.contains("MaxGenerations"), "{}", o.stderr);
     assert!(
@@ -353,8 +330,7 @@ fn init_writes_tuning_documents_that_tune_accepts_for_three_arms() {
     let o = ok(&["init"]);
     assert!(o.stdout.starts_with('{') && o.stdout.contains("sfc-tune/tuning@1"));
     let again = run_bin(&["init", "--out", p(&dir.path().join("paper.json"))], None);
-    assert_eq!(again.code, 2, "{}", again.stderr);
-    assert!(again.stderr.contains("--force"), "{}", again.stderr);
+    assert_refused(&again, &["--force"]);
 }
 
 #[test]
@@ -362,7 +338,7 @@ fn metrics_say_undefined_never_and_at_the_limit() {
     let dir = tempfile::tempdir().unwrap();
     // The paper's SFC+ff on its arm: joint 2's torque reaches its 15 N m limit (the scenario's
     // torque_limits_nm), and both joints enter the 2 % band before the error first crosses 0.
-    let o = ok(&["simulate", "--controller", p(&fixture("sfc-ff.json"))]);
+    let o = ok_on_paper_sfc("simulate", &[]);
     let tau2 = o
         .stdout
         .lines()
@@ -392,14 +368,10 @@ fn metrics_say_undefined_never_and_at_the_limit() {
     sc["trajectory"] = serde_json::json!({"kind": "quintic", "joints": joints});
     sc["simulation"]["duration_s"] = 2.0.into();
     sc["simulation"]["steady_state_start_s"] = 1.0.into();
-    let path = support::write_json(dir.path(), "on-track.json", &sc);
-    let o = ok(&[
+    let o = succeeded(
+        simulate_puma_pd(dir.path(), "on-track.json", &sc),
         "simulate",
-        "--scenario",
-        p(&path),
-        "--controller",
-        p(&root_fixture("puma560/pd-ff.json")),
-    ]);
+    );
     let settle: Vec<&str> = o
         .stdout
         .lines()
@@ -413,13 +385,25 @@ fn metrics_say_undefined_never_and_at_the_limit() {
     assert!(!o.stdout.contains("never"), "{}", o.stdout);
 }
 
-/// `simulate` of the PUMA's tuned PD+ff on the scenario at `path`.
-fn simulate_puma_pd(path: &Path) -> Out {
+/// Writes the scenario `sc` as `dir/name` and runs `sfc-tune COMMAND --scenario dir/name
+/// ARGS...`.
+fn on_scenario(
+    dir: &Path,
+    name: &str,
+    sc: &serde_json::Value,
+    command: &str,
+    args: &[&str],
+) -> Out {
+    let path = support::write_json(dir, name, sc);
+    let mut all = vec![command, "--scenario", p(&path)];
+    all.extend_from_slice(args);
+    run_bin(&all, None)
+}
+
+/// `simulate` of the PUMA's tuned PD+ff on the scenario `sc`, written as `dir/name`.
+fn simulate_puma_pd(dir: &Path, name: &str, sc: &serde_json::Value) -> Out {
     let pd = root_fixture("puma560/pd-ff.json");
-    run_bin(
-        &["simulate", "--scenario", p(path), "--controller", p(&pd)],
-        None,
-    )
+    on_scenario(dir, name, sc, "simulate", &["--controller", p(&pd)])
 }
 
 #[test]
@@ -439,38 +423,30 @@ fn chain_trajectories_and_initial_states_outside_the_joint_limits_are_refused() 
         })
         .collect();
     sc["trajectory"] = serde_json::json!({"kind": "quintic", "joints": joints});
-    let path = support::write_json(dir.path(), "far.json", &sc);
-    let o = simulate_puma_pd(&path);
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(o.stderr.contains("trajectory.joints[1]"), "{}", o.stderr);
-    assert!(
-        o.stderr.contains("joint 2 leaves its joint limits"),
-        "{}",
-        o.stderr
+    let o = simulate_puma_pd(dir.path(), "far.json", &sc);
+    assert_refused(
+        &o,
+        &[
+            "trajectory.joints[1]",
+            "joint 2 leaves its joint limits",
+            " at t = ",
+        ],
     );
-    assert!(o.stderr.contains(" at t = "), "{}", o.stderr);
     // An initial state beyond the limit.
     let mut sc = base.clone();
     sc["initial_state"]["q_rad"][1] = (limit + 0.5).into();
-    let path = support::write_json(dir.path(), "start.json", &sc);
-    let o = simulate_puma_pd(&path);
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(o.stderr.contains("initial_state.q_rad[1]"), "{}", o.stderr);
+    let o = simulate_puma_pd(dir.path(), "start.json", &sc);
+    assert_refused(&o, &["initial_state.q_rad[1]"]);
     // A 450 m link loads (the dynamics are defined) but draws a warning.
     let mut sc = base;
     sc["plant"]["chain"]["links"][2]["a_m"] = 450.0.into();
-    let path = support::write_json(dir.path(), "long.json", &sc);
-    let o = run_bin(
-        &[
-            "dynamics",
-            "--scenario",
-            p(&path),
-            "--q",
-            "0,0,0,0,0,0",
-            "--qd",
-            "0,0,0,0,0,0",
-        ],
-        None,
+    let six_zeros = "0,0,0,0,0,0";
+    let o = on_scenario(
+        dir.path(),
+        "long.json",
+        &sc,
+        "dynamics",
+        &["--q", six_zeros, "--qd", six_zeros],
     );
     assert!(
         o.stderr
@@ -492,39 +468,32 @@ fn messages_name_the_embedded_scenario_and_a_step_that_works() {
         ],
         None,
     );
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(
-        o.stderr.contains("the controller has 6 joints"),
-        "{}",
-        o.stderr
+    assert_refused(
+        &o,
+        &[
+            "the controller has 6 joints",
+            "embedded paper scenario",
+            "--scenario FILE",
+        ],
     );
-    assert!(o.stderr.contains("embedded paper scenario"), "{}", o.stderr);
-    assert!(o.stderr.contains("--scenario FILE"), "{}", o.stderr);
     // A 1 ms controller period on the 2.5 ms step: the largest step below 2.5 ms that divides
     // 1 ms is 1 ms itself, and 10 s = 10000 x 1 ms.
     let mut sc = read_json(&fixture("scenario.json"));
     sc["simulation"]["controller_mode"] = serde_json::json!({"kind": "sampled", "period_s": 0.001});
-    let path = support::write_json(dir.path(), "1ms.json", &sc);
-    let o = run_bin(
+    let sfc = fixture("sfc-ff.json");
+    let o = on_scenario(
+        dir.path(),
+        "1ms.json",
+        &sc,
+        "simulate",
+        &["--controller", p(&sfc)],
+    );
+    assert_refused(
+        &o,
         &[
-            "simulate",
-            "--scenario",
-            p(&path),
-            "--controller",
-            p(&fixture("sfc-ff.json")),
+            "simulation.controller_mode.period_s",
+            "a step of 0.001 s would work",
         ],
-        None,
-    );
-    assert_eq!(o.code, 2, "{}", o.stderr);
-    assert!(
-        o.stderr.contains("simulation.controller_mode.period_s"),
-        "{}",
-        o.stderr
-    );
-    assert!(
-        o.stderr.contains("a step of 0.001 s would work"),
-        "{}",
-        o.stderr
     );
 }
 
@@ -569,15 +538,7 @@ fn every_command_takes_controller_and_checks_outputs_before_running() {
 fn with_json_on_standard_output_the_figure_list_goes_to_standard_error() {
     let dir = tempfile::tempdir().unwrap();
     let plots = dir.path().join("plots");
-    let o = ok(&[
-        "simulate",
-        "--controller",
-        p(&fixture("sfc-ff.json")),
-        "--json",
-        "-",
-        "--plot",
-        p(&plots),
-    ]);
+    let o = ok_on_paper_sfc("simulate", &["--json", "-", "--plot", p(&plots)]);
     let doc: serde_json::Value = serde_json::from_str(&o.stdout).expect("stdout is the document");
     assert_eq!(doc["format"], "sfc-tune/metrics@1");
     assert!(o.stderr.contains("joint1-position.svg"), "{}", o.stderr);

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 mod support;
-use support::{read_json, root, run_bin, write_json, Out};
+use support::{read_json, root, run_bin, simulate_metrics, write_json, Out};
 
 fn rig_scenario() -> serde_json::Value {
     read_json(&root().join("fixtures/paper-rig/scenario.json"))
@@ -26,6 +26,28 @@ fn expect_error(o: &Out, needle: &str) {
         "missing {needle:?} in {}",
         o.stderr
     );
+}
+
+/// `sfc-tune robustness` of the paper's SFC+ff design on the paper rig scenario with the
+/// tuning document `tuning`, `variants` variants drawn with `seed`, then `extra` arguments.
+fn robustness_on_rig(tuning: &Path, variants: &str, seed: &str, extra: &[&str]) -> Out {
+    let sc = root().join("fixtures/paper-rig/scenario.json");
+    let ctrl = root().join("fixtures/paper/sfc-ff.json");
+    let mut args = vec![
+        "robustness",
+        "--controller",
+        path(&ctrl),
+        "--scenario",
+        path(&sc),
+        "--tuning",
+        path(tuning),
+        "--variants",
+        variants,
+        "--seed",
+        seed,
+    ];
+    args.extend(extra);
+    run_bin(&args, None)
 }
 
 /// An edit of a scenario document.
@@ -196,40 +218,10 @@ fn robustness_of_unperturbed_variants_is_the_cost_of_simulate() {
     let tf = write_json(d, "t.json", &t);
     let sc = root().join("fixtures/paper-rig/scenario.json");
     let ctrl = root().join("fixtures/paper/sfc-ff.json");
-    let o = run_bin(
-        &[
-            "robustness",
-            "--controller",
-            path(&ctrl),
-            "--scenario",
-            path(&sc),
-            "--tuning",
-            path(&tf),
-            "--variants",
-            "3",
-            "--seed",
-            "9",
-            "--json",
-            "-",
-        ],
-        None,
-    );
+    let o = robustness_on_rig(&tf, "3", "9", &["--json", "-"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     let r: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
-    let s = run_bin(
-        &[
-            "simulate",
-            "--controller",
-            path(&ctrl),
-            "--scenario",
-            path(&sc),
-            "--json",
-            "-",
-        ],
-        None,
-    );
-    assert_eq!(s.code, 0, "{}", s.stderr);
-    let m: serde_json::Value = serde_json::from_str(&s.stdout).unwrap();
+    let m = simulate_metrics(&ctrl, &["--scenario", path(&sc)]);
     assert_eq!(m["positions_from"], "measured");
     let c = &t["cost"];
     let w = |k: &str, j: usize| c[k][j].as_f64().unwrap();
@@ -261,24 +253,8 @@ fn robustness_needs_perturbations_and_warns_on_the_tuning_seed() {
         None,
     );
     expect_error(&o, "no robust section");
-    let sc = root().join("fixtures/paper-rig/scenario.json");
     let t = root().join("fixtures/paper-rig/tuning-robust.json");
-    let o = run_bin(
-        &[
-            "robustness",
-            "--controller",
-            path(&ctrl),
-            "--scenario",
-            path(&sc),
-            "--tuning",
-            path(&t),
-            "--variants",
-            "4",
-            "--seed",
-            "1",
-        ],
-        None,
-    );
+    let o = robustness_on_rig(&t, "4", "1", &[]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(o.stderr.contains("not held-out"), "{}", o.stderr);
     assert!(o.stdout.contains("p90"), "{}", o.stdout);

@@ -6,16 +6,7 @@
 use std::path::{Path, PathBuf};
 
 mod support;
-use support::{fixture, run_bin, Out};
-
-/// Asserts exit 2 with every one of `needles` in standard error, and no panic.
-fn assert_refused(o: &Out, needles: &[&str]) {
-    assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
-    assert_eq!(o.code, 2, "stdout:\n{}\nstderr:\n{}", o.stdout, o.stderr);
-    for n in needles {
-        assert!(o.stderr.contains(n), "{n:?} missing from:\n{}", o.stderr);
-    }
-}
+use support::{assert_exit, assert_refused, fixture, run_bin, Out};
 
 /// The default tuning document with `from` replaced by `to`, written as `dir/t.json`.
 fn tuning_with(dir: &Path, from: &str, to: &str) -> PathBuf {
@@ -31,6 +22,19 @@ fn tuning_with(dir: &Path, from: &str, to: &str) -> PathBuf {
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
+}
+
+/// The paper's SFC+ff definition (fixtures/paper/sfc-ff.json), as an argument.
+fn sfc() -> &'static str {
+    static PATH: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    PATH.get_or_init(|| s(&fixture("sfc-ff.json")).to_string())
+}
+
+/// The arguments `COMMAND --controller fixtures/paper/sfc-ff.json ARGS...`.
+fn on_sfc<'a>(command: &'a str, args: &[&'a str]) -> Vec<&'a str> {
+    let mut all = vec![command, "--controller", sfc()];
+    all.extend_from_slice(args);
+    all
 }
 
 // ---------------------------------------------------------------------------------------
@@ -108,16 +112,7 @@ fn a_time_series_beyond_the_step_limit_is_refused() {
     let mut sc = support::read_json(&fixture("scenario.json"));
     sc["simulation"]["duration_s"] = serde_json::json!(1e9);
     let p = support::write_json(tmp.path(), "s.json", &sc);
-    let o = run_bin(
-        &[
-            "simulate",
-            "--controller",
-            s(&fixture("sfc-ff.json")),
-            "--scenario",
-            s(&p),
-        ],
-        None,
-    );
+    let o = run_bin(&on_sfc("simulate", &["--scenario", s(&p)]), None);
     assert_refused(&o, &["s.json", "simulation.duration_s", "2000000"]);
 }
 
@@ -126,51 +121,38 @@ fn a_time_series_beyond_the_step_limit_is_refused() {
 
 /// A small PD tune in `dir` writing `dir/ck.json`; returns the checkpoint as JSON.
 fn small_checkpoint(dir: &Path) -> serde_json::Value {
-    let o = run_bin(
-        &[
-            "tune",
-            "--quiet",
-            "--controller",
-            "pd",
-            "--population",
-            "8",
-            "--generations",
-            "2",
-            "--threads",
-            "1",
-            "--out",
-            s(&dir.join("a")),
-            "--checkpoint",
-            s(&dir.join("ck.json")),
-        ],
-        None,
-    );
+    let o = small_tune(dir, &["--out", "a", "--checkpoint", "ck.json"]);
     assert_eq!(o.code, 0, "{}", o.stderr);
     support::read_json(&dir.join("ck.json"))
 }
 
 /// Resumes the small PD tune of [`small_checkpoint`] from `ck` (written as `dir/bad.json`).
 fn resume_from(dir: &Path, ck: &serde_json::Value) -> Out {
-    let p = support::write_json(dir, "bad.json", ck);
-    run_bin(
-        &[
-            "tune",
-            "--quiet",
-            "--controller",
-            "pd",
-            "--population",
-            "8",
-            "--generations",
-            "3",
-            "--threads",
-            "1",
-            "--out",
-            s(&dir.join("b")),
-            "--resume",
-            s(&p),
-        ],
-        None,
-    )
+    support::write_json(dir, "bad.json", ck);
+    resume(dir, "bad.json")
+}
+
+/// Continues the small PD tune of [`small_checkpoint`] to generation 3 from the checkpoint
+/// `dir/name`.
+fn resume(dir: &Path, name: &str) -> Out {
+    small_tune(dir, &["--generations", "3", "--out", "b", "--resume", name])
+}
+
+/// Resumes the small PD tune from the text of a fresh [`small_checkpoint`] with the first
+/// `from` replaced by `to`, written as `dir/name`.
+fn resume_from_text(dir: &Path, from: &str, to: &str, name: &str) -> Out {
+    small_checkpoint(dir);
+    let text = std::fs::read_to_string(dir.join("ck.json")).unwrap();
+    std::fs::write(dir.join(name), text.replacen(from, to, 1)).unwrap();
+    resume(dir, name)
+}
+
+/// Asserts that the small PD tune refuses the default tuning document with the first `from`
+/// replaced by `to`, with `message` on standard error.
+fn tuning_refused(dir: &Path, from: &str, to: &str, message: &str) {
+    let t = tuning_with(dir, from, to);
+    let o = small_tune(dir, &["--tuning", s(&t), "--out", "o"]);
+    assert_refused(&o, &[message]);
 }
 
 #[test]
@@ -204,56 +186,16 @@ fn printing_commands(dir: &Path) -> Vec<(Vec<String>, Option<PathBuf>)> {
         (v(&["dynamics", "--q", "0 0", "--qd", "0 0"]), None),
         (v(&["schema", "controller"]), None),
         (
-            v(&[
-                "export",
-                "--controller",
-                &f("sfc-ff.json"),
-                "--format",
-                "fll",
-                "--out",
-                &o("fll"),
-            ]),
+            v(&on_sfc("export", &["--format", "fll", "--out", &o("fll")])),
             None,
         ),
+        (v(&on_sfc("plot", &["--out", &o("figs")])), None),
+        (v(&on_sfc("report", &["--out", &o("r.html")])), None),
         (
-            v(&[
-                "plot",
-                "--controller",
-                &f("sfc-ff.json"),
-                "--out",
-                &o("figs"),
-            ]),
+            v(&pd_tune_args(&["--generations", "2", "--out", &o("tuned")])),
             None,
         ),
-        (
-            v(&[
-                "report",
-                "--controller",
-                &f("sfc-ff.json"),
-                "--out",
-                &o("r.html"),
-            ]),
-            None,
-        ),
-        (
-            v(&[
-                "tune",
-                "--quiet",
-                "--controller",
-                "pd",
-                "--population",
-                "8",
-                "--generations",
-                "2",
-                "--out",
-                &o("tuned"),
-            ]),
-            None,
-        ),
-        (
-            v(&["eval", "--controller", &f("sfc-ff.json"), "--joint", "1"]),
-            Some(points),
-        ),
+        (v(&on_sfc("eval", &["--joint", "1"])), Some(points)),
     ]
 }
 
@@ -343,17 +285,10 @@ fn a_fifo_given_as_an_output_is_written_in_place_never_replaced() {
         let _ = tx.send(std::fs::read_to_string(&reader));
     });
     let o = run_bin(
-        &[
+        &on_sfc(
             "export",
-            "--controller",
-            s(&fixture("sfc-ff.json")),
-            "--format",
-            "fll",
-            "--joint",
-            "1",
-            "--out",
-            s(&fifo),
-        ],
+            &["--format", "fll", "--joint", "1", "--out", s(&fifo)],
+        ),
         None,
     );
     let still_fifo = is_fifo(&fifo);
@@ -370,14 +305,7 @@ fn a_fifo_given_as_an_output_is_written_in_place_never_replaced() {
     assert!(got.contains("\nEngine: sfc_joint1\n"), "{got}");
     // A directory is never an output file.
     let o = run_bin(
-        &[
-            "report",
-            "--controller",
-            s(&fixture("sfc-ff.json")),
-            "--out",
-            s(tmp.path()),
-            "--force",
-        ],
+        &on_sfc("report", &["--out", s(tmp.path()), "--force"]),
         None,
     );
     assert_refused(&o, &["is a directory"]);
@@ -401,32 +329,14 @@ fn symlinks_planted_at_the_old_temporary_names_are_not_followed() {
     let d = tmp.path();
     let victim = d.join("victim.txt");
     std::fs::write(&victim, "precious").unwrap();
-    let sfc = fixture("sfc-ff.json");
     // (output, the temporary name the writers used to open with O_TRUNC, command)
     let cases: [(&str, &str, Vec<&str>); 3] = [
-        (
-            "r.html",
-            "r.html.tmp",
-            vec!["report", "--controller", s(&sfc), "--out"],
-        ),
-        (
-            "m.json",
-            "m.json.tmp",
-            vec!["simulate", "--controller", s(&sfc), "--json"],
-        ),
+        ("r.html", "r.html.tmp", on_sfc("report", &["--out"])),
+        ("m.json", "m.json.tmp", on_sfc("simulate", &["--json"])),
         (
             "j1.fis",
             "j1.fis.tmp",
-            vec![
-                "export",
-                "--controller",
-                s(&sfc),
-                "--format",
-                "fis",
-                "--joint",
-                "1",
-                "--out",
-            ],
+            on_sfc("export", &["--format", "fis", "--joint", "1", "--out"]),
         ),
     ];
     let mut expected = vec!["victim.txt".to_string()];
@@ -462,29 +372,14 @@ fn existing_output_files_are_replaced_only_with_force() {
     std::fs::create_dir(&figs).unwrap();
     // (a file the command writes, the command)
     let cases: Vec<(PathBuf, Vec<String>)> = vec![
-        (
-            p("r.html"),
-            vec!["report", "--controller", s(&sfc), "--out", s(&p("r.html"))],
-        ),
+        (p("r.html"), on_sfc("report", &["--out", s(&p("r.html"))])),
         (
             p("run.csv"),
-            vec![
-                "simulate",
-                "--controller",
-                s(&sfc),
-                "--csv",
-                s(&p("run.csv")),
-            ],
+            on_sfc("simulate", &["--csv", s(&p("run.csv"))]),
         ),
         (
             p("m.json"),
-            vec![
-                "simulate",
-                "--controller",
-                s(&sfc),
-                "--json",
-                s(&p("m.json")),
-            ],
+            on_sfc("simulate", &["--json", s(&p("m.json"))]),
         ),
         (
             p("c.json"),
@@ -496,41 +391,18 @@ fn existing_output_files_are_replaced_only_with_force() {
         ),
         (
             p("j.fis"),
-            vec![
+            on_sfc(
                 "export",
-                "--controller",
-                s(&sfc),
-                "--format",
-                "fis",
-                "--joint",
-                "1",
-                "--out",
-                s(&p("j.fis")),
-            ],
+                &["--format", "fis", "--joint", "1", "--out", s(&p("j.fis"))],
+            ),
         ),
         (
             fll_dir.join("joint2.fll"),
-            vec![
-                "export",
-                "--controller",
-                s(&sfc),
-                "--format",
-                "fll",
-                "--out",
-                s(&fll_dir),
-            ],
+            on_sfc("export", &["--format", "fll", "--out", s(&fll_dir)]),
         ),
         (
             figs.join("joint1-membership.svg"),
-            vec![
-                "plot",
-                "--controller",
-                s(&sfc),
-                "--joint",
-                "1",
-                "--out",
-                s(&figs),
-            ],
+            on_sfc("plot", &["--joint", "1", "--out", s(&figs)]),
         ),
     ]
     .into_iter()
@@ -552,16 +424,7 @@ fn existing_output_files_are_replaced_only_with_force() {
 fn an_output_file_in_a_missing_directory_is_written_and_the_creation_reported() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("new/dir/r.html");
-    let o = run_bin(
-        &[
-            "report",
-            "--controller",
-            s(&fixture("sfc-ff.json")),
-            "--out",
-            s(&out),
-        ],
-        None,
-    );
+    let o = run_bin(&on_sfc("report", &["--out", s(&out)]), None);
     assert_eq!(o.code, 0, "{}", o.stderr);
     assert!(
         o.stderr.contains(&format!(
@@ -574,18 +437,16 @@ fn an_output_file_in_a_missing_directory_is_written_and_the_creation_reported() 
     assert!(out.is_file());
 }
 
+/// The arguments `tune --quiet --controller pd --population 8 ARGS...` of a small PD tune.
+fn pd_tune_args<'a>(args: &[&'a str]) -> Vec<&'a str> {
+    let mut all = vec!["tune", "--quiet", "--controller", "pd", "--population", "8"];
+    all.extend_from_slice(args);
+    all
+}
+
 /// A small PD tune in `dir` with `extra` arguments (2 generations unless they say otherwise).
 fn small_tune(dir: &Path, extra: &[&str]) -> Out {
-    let mut a = vec![
-        "tune",
-        "--quiet",
-        "--controller",
-        "pd",
-        "--population",
-        "8",
-        "--threads",
-        "1",
-    ];
+    let mut a = pd_tune_args(&["--threads", "1"]);
     if !extra.contains(&"--generations") {
         a.extend(["--generations", "2"]);
     }
@@ -712,7 +573,6 @@ fn fixture_with(dir: &Path, name: &str, from: &str, to: &str) -> PathBuf {
 fn duplicate_keys_are_rejected_in_every_document_naming_the_key() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let sfc = fixture("sfc-ff.json");
     // Controller.
     let c = fixture_with(
         d,
@@ -730,7 +590,7 @@ fn duplicate_keys_are_rejected_in_every_document_naming_the_key() {
         "\"step_s\": 0.0025, \"step_s\": 0.5",
     );
     for args in [
-        vec!["simulate", "--controller", s(&sfc), "--scenario", s(&sc)],
+        on_sfc("simulate", &["--scenario", s(&sc)]),
         vec!["check", s(&fixture("pd-ff-ga.json")), "--scenario", s(&sc)],
     ] {
         let o = run_bin(&args, None);
@@ -740,21 +600,18 @@ fn duplicate_keys_are_rejected_in_every_document_naming_the_key() {
         );
     }
     // Tuning document.
-    let t = tuning_with(
+    tuning_refused(
         d,
         "\"population\": 40",
         "\"population\": 40, \"population\": 6",
+        "t.json: ga.population: duplicate key \"population\"",
     );
-    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
-    assert_refused(&o, &["t.json: ga.population: duplicate key \"population\""]);
     // Checkpoint.
-    small_checkpoint(d);
-    let text = std::fs::read_to_string(d.join("ck.json")).unwrap();
-    let text = text.replacen("\"generation\":", "\"generation\":0,\"generation\":", 1);
-    std::fs::write(d.join("dup.json"), text).unwrap();
-    let o = small_tune(
+    let o = resume_from_text(
         d,
-        &["--generations", "3", "--out", "b", "--resume", "dup.json"],
+        "\"generation\":",
+        "\"generation\":0,\"generation\":",
+        "dup.json",
     );
     assert_refused(
         &o,
@@ -769,26 +626,19 @@ fn duplicate_keys_are_rejected_in_every_document_naming_the_key() {
 fn syntax_errors_in_tuning_documents_and_checkpoints_name_the_field() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let t = tuning_with(d, "\"seed\": 1", "\"seed\": tru");
-    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
-    assert_refused(&o, &["t.json: ga.seed: not valid JSON"]);
-    let t = tuning_with(
+    let seed = "t.json: ga.seed: not valid JSON";
+    tuning_refused(d, "\"seed\": 1", "\"seed\": tru", seed);
+    tuning_refused(
         d,
         "\"crossover_probability\": 0.9",
         "\"crossover_probability\": NaN",
+        "t.json: ga.crossover_probability: must be a finite number",
     );
-    let o = small_tune(d, &["--tuning", s(&t), "--out", "o"]);
-    assert_refused(
-        &o,
-        &["t.json: ga.crossover_probability: must be a finite number"],
-    );
-    small_checkpoint(d);
-    let text = std::fs::read_to_string(d.join("ck.json")).unwrap();
-    let text = text.replacen("\"best_cost\":", "\"best_cost\":Infinity,\"x\":", 1);
-    std::fs::write(d.join("bad.json"), text).unwrap();
-    let o = small_tune(
+    let o = resume_from_text(
         d,
-        &["--generations", "3", "--out", "b", "--resume", "bad.json"],
+        "\"best_cost\":",
+        "\"best_cost\":Infinity,\"x\":",
+        "bad.json",
     );
     assert_refused(
         &o,
@@ -950,35 +800,27 @@ fn the_adaptive_step_budget_is_a_scenario_setting() {
     let small = tmp.path().join("small.json");
     std::fs::write(&small, with("50")).unwrap();
     let ctrl = fixture("sfc-ff.json");
-    let o = run_bin(
-        &[
-            "simulate",
-            "--controller",
-            ctrl.to_str().unwrap(),
-            "--scenario",
-            small.to_str().unwrap(),
-        ],
-        None,
-    );
-    assert_eq!(o.code, 1, "{}", o.stderr);
-    assert!(o.stderr.contains("budget of 50 steps"), "{}", o.stderr);
-    assert!(
-        o.stderr.contains("simulation.integrator.max_steps"),
-        "{}",
-        o.stderr
+    let simulate_on = |scenario: &Path| {
+        run_bin(
+            &[
+                "simulate",
+                "--controller",
+                s(&ctrl),
+                "--scenario",
+                s(scenario),
+            ],
+            None,
+        )
+    };
+    let o = simulate_on(&small);
+    assert_exit(
+        &o,
+        1,
+        &["budget of 50 steps", "simulation.integrator.max_steps"],
     );
     let zero = tmp.path().join("zero.json");
     std::fs::write(&zero, with("0")).unwrap();
-    let o = run_bin(
-        &[
-            "simulate",
-            "--controller",
-            ctrl.to_str().unwrap(),
-            "--scenario",
-            zero.to_str().unwrap(),
-        ],
-        None,
-    );
+    let o = simulate_on(&zero);
     assert_refused(&o, &["simulation.integrator.max_steps", "at least 1"]);
 }
 
@@ -1037,16 +879,7 @@ fn unknown_fields_inside_tagged_enums_are_refused_naming_the_path() {
         let mut sc = support::read_json(&fixture("scenario.json"));
         edit(&mut sc);
         let p = support::write_json(d, "s.json", &sc);
-        let o = run_bin(
-            &[
-                "simulate",
-                "--controller",
-                s(&fixture("sfc-ff.json")),
-                "--scenario",
-                s(&p),
-            ],
-            None,
-        );
+        let o = run_bin(&on_sfc("simulate", &["--scenario", s(&p)]), None);
         assert_refused(&o, &["s.json", field, key, "unknown field"]);
     }
     // The rig's velocity estimators (a scenario with a rig section).
@@ -1065,20 +898,21 @@ fn unknown_fields_inside_tagged_enums_are_refused_naming_the_path() {
         let mut sc = support::read_json(&rig);
         sc["rig"]["joints"][0]["velocity"] = estimator;
         let p = support::write_json(d, "rig.json", &sc);
-        let o = run_bin(
-            &[
-                "simulate",
-                "--controller",
-                s(&fixture("sfc-ff.json")),
-                "--scenario",
-                s(&p),
-            ],
-            None,
-        );
+        let o = run_bin(&on_sfc("simulate", &["--scenario", s(&p)]), None);
         assert_refused(&o, &["rig.json", "rig.joints[0].velocity", key]);
     }
-    // Tuning: the robust aggregate and the GA operators.
+    // Tuning: the robust aggregate and the GA operators. `tune --quiet ARGS` with the tuning
+    // document `t` (as t.json).
+    let tune_with = |t: &serde_json::Value, args: &[&str]| {
+        let p = support::write_json(d, "t.json", t);
+        let out = d.join("out");
+        let mut all = vec!["tune", "--quiet"];
+        all.extend_from_slice(args);
+        all.extend(["--tuning", s(&p), "--out", s(&out)]);
+        run_bin(&all, None)
+    };
     let robust = support::root().join("fixtures/paper-rig/tuning-robust.json");
+    let rig_scenario = support::root().join("fixtures/paper-rig/scenario.json");
     let aggregates = [
         serde_json::json!({"kind": "mean", "level": 0.5}),
         serde_json::json!({"kind": "worst", "level": 0.5}),
@@ -1087,37 +921,13 @@ fn unknown_fields_inside_tagged_enums_are_refused_naming_the_path() {
     for a in aggregates {
         let mut t = support::read_json(&robust);
         t["robust"]["aggregate"] = a;
-        let p = support::write_json(d, "t.json", &t);
-        let o = run_bin(
-            &[
-                "tune",
-                "--quiet",
-                "--scenario",
-                s(&support::root().join("fixtures/paper-rig/scenario.json")),
-                "--tuning",
-                s(&p),
-                "--out",
-                s(&d.join("out")),
-            ],
-            None,
-        );
+        let o = tune_with(&t, &["--scenario", s(&rig_scenario)]);
         assert_refused(&o, &["t.json", "robust.aggregate", "unknown field"]);
     }
     let mut t: serde_json::Value =
         serde_json::from_str(sfc_tuning::doc::default_tuning_text()).unwrap();
     t["ga"]["selection"]["extra"] = serde_json::json!(1);
-    let p = support::write_json(d, "t.json", &t);
-    let o = run_bin(
-        &[
-            "tune",
-            "--quiet",
-            "--tuning",
-            s(&p),
-            "--out",
-            s(&d.join("out")),
-        ],
-        None,
-    );
+    let o = tune_with(&t, &[]);
     assert_refused(&o, &["t.json", "ga.selection", "extra"]);
 }
 
@@ -1236,11 +1046,10 @@ fn a_fifo_or_device_given_as_an_input_is_refused_without_blocking() {
         return;
     }
     let f = s(&fifo);
-    let sfc = fixture("sfc-ff.json");
     let cases: Vec<Vec<&str>> = vec![
         vec!["tune", "--quiet", "--resume", f, "--out", "o1"],
         vec!["simulate", "--controller", f],
-        vec!["simulate", "--controller", s(&sfc), "--scenario", f],
+        on_sfc("simulate", &["--scenario", f]),
         vec!["check", f],
         vec!["tune", "--quiet", "--tuning", f, "--out", "o2"],
         vec!["report", "--controller", f, "--out", "r.html"],
@@ -1273,16 +1082,7 @@ fn a_non_finite_trajectory_names_the_scenario_file_and_the_trajectory() {
         sc["trajectory"]["joints"][0]["c_rad"] = serde_json::json!(1e308);
         sc["simulation"]["integrator"] = integrator;
         let p = support::write_json(tmp.path(), "traj.json", &sc);
-        let o = run_bin(
-            &[
-                "simulate",
-                "--controller",
-                s(&fixture("sfc-ff.json")),
-                "--scenario",
-                s(&p),
-            ],
-            None,
-        );
+        let o = run_bin(&on_sfc("simulate", &["--scenario", s(&p)]), None);
         // The file, then the field (before: no field for dp5, a failed run for dp45).
         assert_refused(&o, &["traj.json: trajectory: ", "not finite"]);
     }
@@ -1448,44 +1248,28 @@ fn writes_to_a_full_device_exit_2_naming_the_path_and_leave_the_previous_file() 
         return;
     };
     let d = fs.path();
-    let f = fixture("sfc-ff.json");
     let ck_out = tempfile::tempdir().unwrap();
     std::fs::create_dir(d.join("fll")).unwrap();
     let cases: Vec<(&str, Vec<String>)> = vec![
-        ("m.json", vec!["simulate", "--controller", s(&f), "--json"]),
+        ("m.json", on_sfc("simulate", &["--json"])),
         (
             "j1.fll",
-            vec![
-                "export",
-                "--controller",
-                s(&f),
-                "--format",
-                "fll",
-                "--joint",
-                "1",
-                "--out",
-            ],
+            on_sfc("export", &["--format", "fll", "--joint", "1", "--out"]),
         ),
         (
             "fll/joint1.fll",
-            vec!["export", "--controller", s(&f), "--format", "fll", "--out"],
+            on_sfc("export", &["--format", "fll", "--out"]),
         ),
-        ("r.html", vec!["report", "--controller", s(&f), "--out"]),
+        ("r.html", on_sfc("report", &["--out"])),
         (
             "ck.json",
-            vec![
-                "tune",
-                "--quiet",
-                "--controller",
-                "pd",
-                "--population",
-                "8",
+            pd_tune_args(&[
                 "--generations",
                 "2",
                 "--out",
                 s(ck_out.path()),
                 "--checkpoint",
-            ],
+            ]),
         ),
     ]
     .into_iter()

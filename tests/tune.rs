@@ -61,6 +61,38 @@ fn assert_same_files(a: &Path, b: &Path) {
 
 const SMALL: &[&str] = &["--population", "10", "--quiet"];
 
+/// `tune` on the [`SMALL`] budget with `args` after it, in `dir`.
+fn tune_small(dir: &Path, args: &[&str]) -> Output {
+    tune(dir, &[SMALL, args].concat())
+}
+
+/// `tune` of an SFC+ff in `dir` on the [`SMALL`] budget with rule-table search on (the
+/// default tuning document with `search_rules` true, as `dir/t.json`), then `args`.
+fn tune_with_rule_search(dir: &Path, args: &[&str]) -> Output {
+    let text = sfc_tuning::doc::default_tuning_text()
+        .replace("\"search_rules\": false", "\"search_rules\": true");
+    std::fs::write(dir.join("t.json"), text).unwrap();
+    tune_small(
+        dir,
+        &[&["--tuning", "t.json", "--controller", "sfc"], args].concat(),
+    )
+}
+
+/// `tune` of an SFC+ff in `dir` for one generation of population 4 into `out`, after the
+/// arguments `seeding` (`--initial`, `--base`, `--joint`) that start it from a design.
+fn one_seeded_generation(dir: &Path, seeding: &[&str], out: &str) -> Output {
+    let after = [
+        "--generations",
+        "1",
+        "--population",
+        "4",
+        "--quiet",
+        "--out",
+        out,
+    ];
+    tune(dir, &[&["--controller", "sfc"], seeding, &after].concat())
+}
+
 #[test]
 fn output_is_byte_identical_with_every_simd_instruction_set() {
     // Population 20 gives 18 evaluations per generation: two full chunks of 8 and a padded
@@ -156,45 +188,34 @@ fn output_is_byte_identical_for_1_2_and_8_threads() {
 fn resume_after_a_shorter_run_matches_an_uninterrupted_run() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    ok(&tune(
-        d,
-        &[SMALL, &["--generations", "6", "--out", "full"]].concat(),
-    ));
+    ok(&tune_small(d, &["--generations", "6", "--out", "full"]));
     // First leg stops at generation 4 (checkpoint every 3 and at the end of each run).
-    ok(&tune(
+    ok(&tune_small(
         d,
         &[
-            SMALL,
-            &[
-                "--generations",
-                "4",
-                "--out",
-                "part",
-                "--checkpoint",
-                "ck.json",
-                "--checkpoint-every",
-                "3",
-            ],
-        ]
-        .concat(),
+            "--generations",
+            "4",
+            "--out",
+            "part",
+            "--checkpoint",
+            "ck.json",
+            "--checkpoint-every",
+            "3",
+        ],
     ));
     assert!(d.join("ck.json").exists());
-    ok(&tune(
+    ok(&tune_small(
         d,
         &[
-            SMALL,
-            &[
-                "--generations",
-                "6",
-                "--out",
-                "resumed",
-                "--resume",
-                "ck.json",
-                "--threads",
-                "1",
-            ],
-        ]
-        .concat(),
+            "--generations",
+            "6",
+            "--out",
+            "resumed",
+            "--resume",
+            "ck.json",
+            "--threads",
+            "1",
+        ],
     ));
     assert_same_files(&d.join("full"), &d.join("resumed"));
 }
@@ -366,25 +387,9 @@ fn tuned_controllers_beat_the_papers_on_a_reduced_budget() {
 fn rule_table_search_writes_valid_controllers() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let text = sfc_tuning::doc::default_tuning_text()
-        .replace("\"search_rules\": false", "\"search_rules\": true");
-    std::fs::write(d.join("t.json"), text).unwrap();
-    ok(&tune(
+    ok(&tune_with_rule_search(
         d,
-        &[
-            SMALL,
-            &[
-                "--tuning",
-                "t.json",
-                "--controller",
-                "sfc",
-                "--generations",
-                "3",
-                "--out",
-                "o",
-            ],
-        ]
-        .concat(),
+        &["--generations", "3", "--out", "o"],
     ));
     // load_controller re-checks every sectorial condition of every joint.
     let doc = sfc_docs::load_controller(&d.join("o").join("sfc-ff.json")).unwrap();
@@ -397,29 +402,11 @@ fn rule_table_search_output_passes_check() {
     // (exit 0: sectorial conditions and every property P1..P6).
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
-    let text = sfc_tuning::doc::default_tuning_text()
-        .replace("\"search_rules\": false", "\"search_rules\": true");
-    std::fs::write(d.join("t.json"), text).unwrap();
     for seed in ["1", "2", "3"] {
         let out = format!("o{seed}");
-        ok(&tune(
+        ok(&tune_with_rule_search(
             d,
-            &[
-                SMALL,
-                &[
-                    "--tuning",
-                    "t.json",
-                    "--controller",
-                    "sfc",
-                    "--generations",
-                    "2",
-                    "--seed",
-                    seed,
-                    "--out",
-                    &out,
-                ],
-            ]
-            .concat(),
+            &["--generations", "2", "--seed", seed, "--out", &out],
         ));
         let c = bin()
             .current_dir(d)
@@ -451,23 +438,10 @@ fn a_joint_by_joint_tune_is_never_worse_than_its_base() {
             "base",
         ],
     ));
-    ok(&tune(
+    ok(&one_seeded_generation(
         d,
-        &[
-            "--controller",
-            "sfc",
-            "--joint",
-            "2",
-            "--base",
-            "base/sfc-ff.json",
-            "--generations",
-            "1",
-            "--population",
-            "4",
-            "--quiet",
-            "--out",
-            "j2",
-        ],
+        &["--joint", "2", "--base", "base/sfc-ff.json"],
+        "j2",
     ));
     let base = cost_of(d.join("base/sfc-ff.json"));
     let tuned = cost_of(d.join("j2/sfc-ff.json"));
@@ -483,21 +457,10 @@ fn an_initial_controller_seeds_its_run() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
     let paper = support::fixture("sfc-ff.json");
-    ok(&tune(
+    ok(&one_seeded_generation(
         d,
-        &[
-            "--controller",
-            "sfc",
-            "--initial",
-            paper.to_str().unwrap(),
-            "--generations",
-            "1",
-            "--population",
-            "4",
-            "--quiet",
-            "--out",
-            "a",
-        ],
+        &["--initial", paper.to_str().unwrap()],
+        "a",
     ));
     let tuned = cost_of(d.join("a/sfc-ff.json"));
     let scenario = sfc_docs::load_scenario(None).unwrap();
@@ -512,22 +475,8 @@ fn an_initial_controller_seeds_its_run() {
         "{tuned} > the paper's {theirs}"
     );
     // A PD+ff definition cannot seed an SFC+ff run.
-    let o = tune(
-        d,
-        &[
-            "--controller",
-            "sfc",
-            "--initial",
-            support::fixture("pd-ff-ga.json").to_str().unwrap(),
-            "--generations",
-            "1",
-            "--population",
-            "4",
-            "--quiet",
-            "--out",
-            "b",
-        ],
-    );
+    let pd = support::fixture("pd-ff-ga.json");
+    let o = one_seeded_generation(d, &["--initial", pd.to_str().unwrap()], "b");
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot seed the run"));
 }

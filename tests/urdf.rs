@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::Command;
 
 mod support;
-use support::{run_bin, skip, write_json};
+use support::{or_skip, run_bin, simulate_metrics, write_json};
 
 fn python() -> Option<String> {
     let py = std::env::var("SFC_TUNE_PYTHON").unwrap_or_else(|_| "python3".into());
@@ -76,11 +76,12 @@ fn floats(v: &serde_json::Value) -> Vec<f64> {
 
 #[test]
 fn ur5_and_panda_dynamics_match_pinocchio() {
-    let Some(py) = python() else {
-        return skip(
-            "ur5_and_panda_dynamics_match_pinocchio",
-            "no Python with pinocchio (set SFC_TUNE_PYTHON; .ci/run installs pin and example-robot-data)",
-        );
+    let Some(py) = or_skip(
+        python(),
+        "ur5_and_panda_dynamics_match_pinocchio",
+        "no Python with pinocchio (set SFC_TUNE_PYTHON; .ci/run installs pin and example-robot-data)",
+    ) else {
+        return;
     };
     let dir = tempfile::tempdir().unwrap();
     let script = support::support("pinocchio_dynamics.py");
@@ -220,20 +221,7 @@ fn the_shipped_urdf_fixtures_reproduce_and_every_command_runs_on_them() {
         for ctrl in ["sfc-ff.json", "pd-ff.json"] {
             let c = fx.join(ctrl);
             let doc = support::read_json(&c);
-            let o = run_bin(
-                &[
-                    "simulate",
-                    "--scenario",
-                    sc,
-                    "--controller",
-                    c.to_str().unwrap(),
-                    "--json",
-                    "-",
-                ],
-                None,
-            );
-            assert_eq!(o.code, 0, "{}", o.stderr);
-            let m: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+            let m = simulate_metrics(&c, &["--scenario", sc]);
             assert_eq!(
                 m["joints"], doc["provenance"]["metrics"],
                 "{arm} {ctrl}: metrics differ from the tune that produced it"

@@ -68,6 +68,63 @@ pub fn run_bin(args: &[&str], stdin: Option<&str>) -> Out {
     run_cmd(cmd, stdin)
 }
 
+/// Asserts exit `code` with every one of `needles` in standard error, and no panic.
+pub fn assert_exit(o: &Out, code: i32, needles: &[&str]) {
+    assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
+    assert_eq!(o.code, code, "stdout:\n{}\nstderr:\n{}", o.stdout, o.stderr);
+    for n in needles {
+        assert!(o.stderr.contains(n), "{n:?} missing from:\n{}", o.stderr);
+    }
+}
+
+/// Asserts exit 2 (a refused input) with every one of `needles` in standard error, and no
+/// panic.
+pub fn assert_refused(o: &Out, needles: &[&str]) {
+    assert_exit(o, 2, needles);
+}
+
+/// Runs `sfc-tune tune --quiet --controller KIND` with `args` after them.
+pub fn tune_kind(kind: &str, args: &[&str]) -> Out {
+    let mut all = vec!["tune", "--quiet", "--controller", kind];
+    all.extend_from_slice(args);
+    run_bin(&all, None)
+}
+
+/// Asserts that `o`, the output of `sfc-tune what`, exited 0 without a panic; returns it.
+pub fn succeeded(o: Out, what: &str) -> Out {
+    assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
+    assert_eq!(o.code, 0, "sfc-tune {what} failed: {}", o.stderr);
+    o
+}
+
+/// Runs the binary with `args`, which must succeed ([`succeeded`]).
+pub fn ok(args: &[&str]) -> Out {
+    succeeded(run_bin(args, None), &format!("{args:?}"))
+}
+
+/// `sfc-tune COMMAND --controller CONTROLLER ARGS...`, which must succeed ([`succeeded`]).
+pub fn ok_on(command: &str, controller: &Path, args: &[&str]) -> Out {
+    let mut all = vec![command, "--controller", controller.to_str().unwrap()];
+    all.extend_from_slice(args);
+    ok(&all)
+}
+
+/// The `sfc-tune/metrics@1` document that `simulate --controller CONTROLLER --json -`
+/// prints with `args` (e.g. `--scenario FILE`) after them; the run must succeed.
+pub fn simulate_metrics(controller: &Path, args: &[&str]) -> serde_json::Value {
+    let mut all = vec![
+        "simulate",
+        "--controller",
+        controller.to_str().unwrap(),
+        "--json",
+        "-",
+    ];
+    all.extend_from_slice(args);
+    let o = run_bin(&all, None);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    serde_json::from_str(&o.stdout).unwrap()
+}
+
 /// The JSON document at `path`.
 pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
@@ -84,6 +141,15 @@ pub fn write_json(dir: &Path, name: &str, value: &serde_json::Value) -> PathBuf 
 /// in a plain `cargo test` run).
 pub fn skip(test: &str, why: &str) {
     let _ = writeln!(std::io::stderr(), "\n*** SKIPPED {test}: {why} ***\n");
+}
+
+/// `found`, or `None` after reporting `test` as skipped because of `why` ([`skip`]): for
+/// `let Some(tool) = or_skip(find(), test, why) else { return };`.
+pub fn or_skip<T>(found: Option<T>, test: &str, why: &str) -> Option<T> {
+    if found.is_none() {
+        skip(test, why);
+    }
+    found
 }
 
 /// Whether `program arg` runs at all.
