@@ -407,23 +407,19 @@ fn negative_masses_and_inertias_are_rejected() {
 }
 
 #[test]
-fn zero_or_negative_steps_are_rejected() {
-    for step in [0.0, -0.0025] {
+fn zero_or_negative_steps_and_end_times_not_after_start_are_rejected() {
+    // (setting of `simulation`, its value, the rule broken)
+    let cases = [
+        ("step_s", 0.0, "positive"),
+        ("step_s", -0.0025, "positive"),
+        ("duration_s", 0.0, "after"),
+        ("duration_s", -1.0, "after"),
+    ];
+    for (setting, value, rule) in cases {
         bad_scenario(
-            |v| v["simulation"]["step_s"] = serde_json::json!(step),
-            "simulation.step_s",
-            "positive",
-        );
-    }
-}
-
-#[test]
-fn end_time_not_after_start_is_rejected() {
-    for duration in [0.0, -1.0] {
-        bad_scenario(
-            |v| v["simulation"]["duration_s"] = serde_json::json!(duration),
-            "simulation.duration_s",
-            "after",
+            |v| v["simulation"][setting] = serde_json::json!(value),
+            &format!("simulation.{setting}"),
+            rule,
         );
     }
 }

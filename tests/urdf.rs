@@ -6,7 +6,7 @@
 //! `SFC_TUNE_PYTHON` (.ci/run sets it to a virtual environment with pinned `pin` and
 //! `example-robot-data`); without it the cross-check is skipped loudly.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod support;
@@ -199,6 +199,22 @@ fn urdf_scenario_errors_name_the_field() {
     }
 }
 
+/// The HTML that `report --scenario SCENARIO --controller CONTROLLERS... --out OUT` writes;
+/// the run must succeed.
+fn report_html(scenario: &Path, controllers: &[PathBuf], out: &Path) -> String {
+    let mut args = vec![
+        "report",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--controller",
+    ];
+    args.extend(controllers.iter().map(|c| c.to_str().unwrap()));
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = run_bin(&args, None);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    std::fs::read_to_string(out).unwrap()
+}
+
 #[test]
 fn the_shipped_urdf_fixtures_reproduce_and_every_command_runs_on_them() {
     let dir = tempfile::tempdir().unwrap();
@@ -232,21 +248,11 @@ fn the_shipped_urdf_fixtures_reproduce_and_every_command_runs_on_them() {
         assert_eq!(o.code, 0, "{}", o.stderr);
         assert!(o.stdout.contains("verdict: NOT certified"), "{}", o.stdout);
         let html = dir.path().join(format!("{arm}.html"));
-        let o = run_bin(
-            &[
-                "report",
-                "--scenario",
-                sc,
-                "--controller",
-                sfc.to_str().unwrap(),
-                fx.join("pd-ff.json").to_str().unwrap(),
-                "--out",
-                html.to_str().unwrap(),
-            ],
-            None,
+        let text = report_html(
+            &fx.join("scenario.json"),
+            &[sfc, fx.join("pd-ff.json")],
+            &html,
         );
-        assert_eq!(o.code, 0, "{}", o.stderr);
-        let text = std::fs::read_to_string(&html).unwrap();
         assert!(text.contains("URDF joint frames"), "{arm} report");
     }
 }
@@ -256,20 +262,11 @@ fn the_report_of_a_urdf_arm_lists_its_joint_origins_and_axes_not_dh_rows() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("r.html");
     let root = support::root();
-    let o = run_bin(
-        &[
-            "report",
-            "--scenario",
-            root.join("fixtures/ur5/scenario.json").to_str().unwrap(),
-            "--controller",
-            root.join("fixtures/ur5/sfc-ff.json").to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ],
-        None,
+    let html = report_html(
+        &root.join("fixtures/ur5/scenario.json"),
+        &[root.join("fixtures/ur5/sfc-ff.json")],
+        &out,
     );
-    assert_eq!(o.code, 0, "{}", o.stderr);
-    let html = std::fs::read_to_string(&out).unwrap();
     // The UR5 URDF's shoulder_pan_joint: <origin rpy="0.0 0.0 0.0" xyz="0.0 0.0 0.089159"/>,
     // <axis xyz="0 0 1"/>; the shoulder_lift_joint turns about y.
     for want in [
