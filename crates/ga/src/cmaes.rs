@@ -41,8 +41,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::{BoundHandling, Bounds};
-use crate::step::GaState;
-use crate::step::Pending;
+use crate::step::{finite_or_max, GaState, Pending};
 use crate::strategy::{Algorithm, Strategy, StrategyState};
 use crate::GaError;
 
@@ -320,10 +319,6 @@ impl CmaesStep {
         })
     }
 
-    fn out_of_turn(&self, call: &str) -> GaError {
-        self.pending.out_of_turn(call)
-    }
-
     fn cma<'s>(&self, state: &'s GaState) -> Result<&'s CmaesState, GaError> {
         match &state.strategy {
             Some(StrategyState::Cmaes(c)) => Ok(c),
@@ -341,7 +336,8 @@ impl CmaesStep {
     }
 
     /// A fresh distribution at the genome `best` (in genes) with the initial population and
-    /// `sigma0`: the start of SHADE's polish (docs/tuning.md §8.12).
+    /// `sigma0`: the start of a run (at the initial population's best) and of SHADE's polish
+    /// (docs/tuning.md §8.12).
     pub(crate) fn start_at(&self, best: &[f64]) -> CmaesState {
         self.fresh(self.normalise(best), self.lambda0, Vec::new())
     }
@@ -494,7 +490,7 @@ impl Strategy for CmaesStep {
     fn describe(&self) -> String {
         let s = &self.settings;
         format!(
-            "cmaes(ipop,sigma0={:?},population_factor={:?},max_restarts={:?},bounds={:?},tol_fun={:?},tol_x={:?},max_condition={:?},coordinates=normalised);population={};seed={};dim={};lo={:?};hi={:?}",
+            "cmaes(ipop,sigma0={:?},population_factor={:?},max_restarts={:?},bounds={:?},tol_fun={:?},tol_x={:?},max_condition={:?},coordinates=normalised);population={};{}",
             s.sigma0,
             s.population_factor,
             s.max_restarts,
@@ -503,10 +499,7 @@ impl Strategy for CmaesStep {
             s.tol_x,
             s.max_condition,
             self.lambda0,
-            self.seed,
-            self.bounds.dim(),
-            self.bounds.lo(),
-            self.bounds.hi()
+            crate::step::describe_run(self.seed, &self.bounds)
         )
     }
 
@@ -536,49 +529,27 @@ impl Strategy for CmaesStep {
     }
 
     fn ask_initial(&mut self) -> &[Vec<f64>] {
-        self.rng = ChaCha8Rng::seed_from_u64(self.seed);
-        let n = self.bounds.dim();
-        self.genomes = vec![vec![0.0; n]; self.lambda0];
-        for g in &mut self.genomes {
-            self.bounds.sample_into(&mut self.rng, g);
-        }
-        for (g, s) in self.genomes.iter_mut().zip(&self.seeds) {
-            g.copy_from_slice(s);
-        }
+        self.genomes = vec![vec![0.0; self.bounds.dim()]; self.lambda0];
+        crate::step::initial_population(
+            &mut self.rng,
+            self.seed,
+            &mut self.genomes,
+            &self.seeds,
+            |rng, genomes| crate::step::sample_uniform(&self.bounds, rng, genomes),
+        );
         self.pending = Pending::Initial;
         &self.genomes
     }
 
     fn tell_initial(&mut self, costs: &[f64]) -> Result<GaState, GaError> {
-        if self.pending != Pending::Initial {
-            return Err(self.out_of_turn("tell_initial"));
-        }
-        let l = self.lambda0;
-        if costs.len() != l {
-            return Err(GaError::AskTell(format!(
-                "{} costs for the {l} genomes of the initial population",
-                costs.len()
-            )));
-        }
-        let costs: Vec<f64> = costs.iter().map(|&c| finite_or_max(c)).collect();
-        let population = self.genomes.clone();
-        self.sorted.resize(l, 0.0);
-        let row = crate::step::stats(0, &costs, &mut self.sorted, l as u64);
-        let b = crate::step::argmin(&costs);
-        let cma = self.fresh(self.normalise(&population[b]), l, Vec::new());
+        self.pending.check_initial(costs.len(), self.lambda0)?;
+        let mut state =
+            crate::step::initial_state(self.genomes.clone(), costs, &mut self.sorted, &self.rng);
+        // The first mean is the initial population's best member.
+        let cma = self.start_at(&state.best_genome);
+        state.strategy = Some(StrategyState::Cmaes(cma));
         self.pending = Pending::Nothing;
-        Ok(GaState {
-            generation: 0,
-            best_genome: population[b].clone(),
-            best_cost: costs[b],
-            population,
-            costs,
-            stall: 0,
-            evaluations: l as u64,
-            rng: self.rng.clone(),
-            history: vec![row],
-            strategy: Some(StrategyState::Cmaes(cma)),
-        })
+        Ok(state)
     }
 
     fn ask(&mut self, state: &GaState) -> Result<&[Vec<f64>], GaError> {
@@ -625,20 +596,13 @@ impl Strategy for CmaesStep {
     }
 
     fn tell(&mut self, state: &mut GaState, costs: &[f64]) -> Result<(), GaError> {
-        if self.pending != Pending::Generation(state.generation) {
-            return Err(self.out_of_turn("tell"));
-        }
+        self.pending.check_tell(state.generation)?;
         let mut c = self.cma(state)?.clone();
         let (n, l) = (self.bounds.dim(), c.lambda);
-        if costs.len() != l {
-            return Err(GaError::AskTell(format!(
-                "{} costs for the {l} genomes handed out",
-                costs.len()
-            )));
-        }
+        crate::step::check_batch(costs.len(), l)?;
         let costs: Vec<f64> = costs.iter().map(|&x| finite_or_max(x)).collect();
-        let mut order: Vec<usize> = (0..l).collect();
-        order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        let mut order = Vec::with_capacity(l);
+        crate::step::sort_by_cost(&mut order, &costs);
         let p = Params::new(n, l);
         // y_k = (r_k - m) / sigma, shortened for repaired samples (injection).
         let bd_inv = |y: &[f64], out: &mut [f64]| {
@@ -826,13 +790,5 @@ impl Strategy for CmaesStep {
 
     fn finished(&self, state: &GaState) -> bool {
         matches!(&state.strategy, Some(StrategyState::Cmaes(c)) if c.finished)
-    }
-}
-
-fn finite_or_max(c: f64) -> f64 {
-    if c.is_finite() {
-        c
-    } else {
-        f64::MAX
     }
 }

@@ -35,8 +35,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::bounds::Bounds;
 use crate::cmaes::{CmaesSettings, CmaesStep};
-use crate::step::Pending;
-use crate::step::{GaState, GenerationStats};
+use crate::step::{finite_or_max, GaState, Pending};
 use crate::strategy::{Algorithm, Strategy, StrategyState};
 use crate::GaError;
 
@@ -582,10 +581,6 @@ impl DeStep {
         target.clamp(min, current)
     }
 
-    fn out_of_turn(&self, call: &str) -> GaError {
-        self.pending.out_of_turn(call)
-    }
-
     fn de_state<'s>(&self, state: &'s GaState) -> Result<&'s DeState, GaError> {
         match &state.strategy {
             Some(StrategyState::De(d)) => Ok(d),
@@ -654,12 +649,9 @@ impl Strategy for DeStep {
             }
         };
         format!(
-            "{v};population={};seed={};dim={};lo={:?};hi={:?}",
+            "{v};population={};{}",
             self.np,
-            self.seed,
-            self.bounds.dim(),
-            self.bounds.lo(),
-            self.bounds.hi()
+            crate::step::describe_run(self.seed, &self.bounds)
         )
     }
 
@@ -708,54 +700,35 @@ impl Strategy for DeStep {
     }
 
     fn ask_initial(&mut self) -> &[Vec<f64>] {
-        self.rng = ChaCha8Rng::seed_from_u64(self.seed);
         self.trials.resize(self.np, vec![0.0; self.bounds.dim()]);
-        if let Variant::Shade {
-            latin_hypercube: true,
-            ..
-        } = self.variant
-        {
-            let np = self.np;
-            let mut perm: Vec<usize> = (0..np).collect();
-            for j in 0..self.bounds.dim() {
-                // Fisher-Yates: member i takes stratum perm[i] of gene j.
-                for i in (1..np).rev() {
-                    let k = self.rng.gen_range(0..=i);
-                    perm.swap(i, k);
-                }
-                let (lo, hi) = (self.bounds.lo()[j], self.bounds.hi()[j]);
-                for (i, g) in self.trials.iter_mut().enumerate() {
-                    let u = (perm[i] as f64 + self.rng.gen::<f64>()) / np as f64;
-                    g[j] = (lo + u * (hi - lo)).clamp(lo, hi);
-                }
+        let latin = matches!(
+            self.variant,
+            Variant::Shade {
+                latin_hypercube: true,
+                ..
             }
-        } else {
-            for g in &mut self.trials {
-                self.bounds.sample_into(&mut self.rng, g);
-            }
-        }
-        for (g, s) in self.trials.iter_mut().zip(&self.seeds) {
-            g.copy_from_slice(s);
-        }
+        );
+        crate::step::initial_population(
+            &mut self.rng,
+            self.seed,
+            &mut self.trials,
+            &self.seeds,
+            |rng, genomes| {
+                if latin {
+                    latin_hypercube(&self.bounds, rng, genomes);
+                } else {
+                    crate::step::sample_uniform(&self.bounds, rng, genomes);
+                }
+            },
+        );
         self.pending = Pending::Initial;
         &self.trials
     }
 
     fn tell_initial(&mut self, costs: &[f64]) -> Result<GaState, GaError> {
-        if self.pending != Pending::Initial {
-            return Err(self.out_of_turn("tell_initial"));
-        }
-        if costs.len() != self.np {
-            return Err(GaError::AskTell(format!(
-                "{} costs for the {} genomes of the initial population",
-                costs.len(),
-                self.np
-            )));
-        }
-        let costs: Vec<f64> = costs.iter().map(|&c| finite_or_max(c)).collect();
-        let population = self.trials.clone();
-        let row: GenerationStats = crate::step::stats(0, &costs, &mut self.sorted, self.np as u64);
-        let b = crate::step::argmin(&costs);
+        self.pending.check_initial(costs.len(), self.np)?;
+        let mut state =
+            crate::step::initial_state(self.trials.clone(), costs, &mut self.sorted, &self.rng);
         let de = match self.variant {
             Variant::Rand1 { .. } => DeState {
                 archive: Vec::new(),
@@ -775,19 +748,9 @@ impl Strategy for DeStep {
                 memory_index: 0,
             },
         };
+        state.strategy = Some(StrategyState::De(de));
         self.pending = Pending::Nothing;
-        Ok(GaState {
-            generation: 0,
-            best_genome: population[b].clone(),
-            best_cost: costs[b],
-            population,
-            costs,
-            stall: 0,
-            evaluations: self.np as u64,
-            rng: self.rng.clone(),
-            history: vec![row],
-            strategy: Some(StrategyState::De(de)),
-        })
+        Ok(state)
     }
 
     fn ask(&mut self, state: &GaState) -> Result<&[Vec<f64>], GaError> {
@@ -805,18 +768,12 @@ impl Strategy for DeStep {
         }
         state.check_shape(np, dim)?;
         self.trials.resize(np, vec![0.0; dim]);
-        self.order.resize(np, 0);
         let de = self.de_state(state)?.clone();
         self.rng.clone_from(&state.rng);
         let rng = &mut self.rng;
         let pop = &state.population;
         if let Variant::Shade { .. } = self.variant {
-            for (i, o) in self.order.iter_mut().enumerate() {
-                *o = i;
-            }
-            let costs = &state.costs;
-            self.order
-                .sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+            crate::step::sort_by_cost(&mut self.order, &state.costs);
         }
         for i in 0..np {
             let x = &pop[i];
@@ -896,16 +853,9 @@ impl Strategy for DeStep {
         if let Some(c) = self.polishing(state) {
             return c.tell(state, costs);
         }
-        if self.pending != Pending::Generation(state.generation) {
-            return Err(self.out_of_turn("tell"));
-        }
+        self.pending.check_tell(state.generation)?;
         let np = self.batch_len(state);
-        if costs.len() != np {
-            return Err(GaError::AskTell(format!(
-                "{} costs for the {np} genomes handed out",
-                costs.len()
-            )));
-        }
+        crate::step::check_batch(costs.len(), np)?;
         state.check_shape(np, self.bounds.dim())?;
         let mut de = self.de_state(state)?.clone();
         let mut success: Vec<(f64, f64, f64)> = Vec::new();
@@ -927,13 +877,7 @@ impl Strategy for DeStep {
         // L-SHADE's reduction: keep the best `keep` members (ties by index), in order.
         let keep = self.reduced_size(np, state.evaluations + np as u64);
         if keep < np {
-            self.order.resize(np, 0);
-            for (i, o) in self.order.iter_mut().enumerate() {
-                *o = i;
-            }
-            let c = &state.costs;
-            self.order
-                .sort_by(|&a, &b| c[a].total_cmp(&c[b]).then(a.cmp(&b)));
+            crate::step::sort_by_cost(&mut self.order, &state.costs);
             let mut stay = vec![false; np];
             for &i in &self.order[..keep] {
                 stay[i] = true;
@@ -1130,10 +1074,22 @@ impl DeStep {
     }
 }
 
-fn finite_or_max(c: f64) -> f64 {
-    if c.is_finite() {
-        c
-    } else {
-        f64::MAX
+/// Latin hypercube sampling of `genomes` in `bounds` ([`Initialisation::LatinHypercube`]):
+/// per gene, a Fisher-Yates permutation assigns member i the stratum perm[i] of NP equal
+/// strata, and the gene is uniform within it.
+fn latin_hypercube(bounds: &Bounds, rng: &mut ChaCha8Rng, genomes: &mut [Vec<f64>]) {
+    let np = genomes.len();
+    let mut perm: Vec<usize> = (0..np).collect();
+    for j in 0..bounds.dim() {
+        // Fisher-Yates: member i takes stratum perm[i] of gene j.
+        for i in (1..np).rev() {
+            let k = rng.gen_range(0..=i);
+            perm.swap(i, k);
+        }
+        let (lo, hi) = (bounds.lo()[j], bounds.hi()[j]);
+        for (i, g) in genomes.iter_mut().enumerate() {
+            let u = (perm[i] as f64 + rng.gen::<f64>()) / np as f64;
+            g[j] = (lo + u * (hi - lo)).clamp(lo, hi);
+        }
     }
 }

@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::{BoundHandling, Bounds};
-use crate::operators::{Crossover, CrossoverConfig, Mutation, MutationConfig};
+use crate::operators::{CrossoverConfig, MutationConfig, Variation, VariationSettings};
 use crate::pareto::{crowding_distance, non_dominated_sort};
 use crate::step::Pending;
 use crate::GaError;
@@ -41,19 +41,20 @@ pub struct Nsga2Settings {
     pub seed: u64,
 }
 
+impl VariationSettings for Nsga2Settings {
+    fn variation_settings(&self) -> (&CrossoverConfig, &MutationConfig, BoundHandling, f64) {
+        let p = self.crossover_probability;
+        (&self.crossover, &self.mutation, self.bound_handling, p)
+    }
+}
+
 impl Default for Nsga2Settings {
     fn default() -> Self {
         Nsga2Settings {
             population: 100,
             crossover_probability: 0.9,
-            crossover: CrossoverConfig::Sbx {
-                eta: 20.0,
-                gene_probability: 0.5,
-            },
-            mutation: MutationConfig::Polynomial {
-                eta: 20.0,
-                rate: None,
-            },
+            crossover: CrossoverConfig::sbx(20.0),
+            mutation: MutationConfig::default(),
             bound_handling: BoundHandling::Reflect,
             seed: 1,
         }
@@ -95,8 +96,7 @@ pub struct Nsga2Step {
     bounds: Bounds,
     settings: Nsga2Settings,
     objectives: usize,
-    crossover: Box<dyn Crossover>,
-    mutation: Box<dyn Mutation>,
+    variation: Variation,
     rng: ChaCha8Rng,
     offspring: Vec<Vec<f64>>,
     pending: Pending,
@@ -143,8 +143,7 @@ impl Nsga2Step {
             return Err(bad("objectives", "needs at least one objective".into()));
         }
         Ok(Nsga2Step {
-            crossover: settings.crossover.build()?,
-            mutation: settings.mutation.build()?,
+            variation: settings.variation()?,
             rng: ChaCha8Rng::seed_from_u64(settings.seed),
             offspring: vec![vec![0.0; bounds.dim()]; n],
             pending: Pending::Nothing,
@@ -162,10 +161,13 @@ impl Nsga2Step {
     /// The initial population, N genomes uniform in the bounds; answer with
     /// [`Nsga2Step::tell_initial`].
     pub fn ask_initial(&mut self) -> &[Vec<f64>] {
-        self.rng = ChaCha8Rng::seed_from_u64(self.settings.seed);
-        for g in &mut self.offspring {
-            self.bounds.sample_into(&mut self.rng, g);
-        }
+        crate::step::initial_population(
+            &mut self.rng,
+            self.settings.seed,
+            &mut self.offspring,
+            &[],
+            |rng, genomes| crate::step::sample_uniform(&self.bounds, rng, genomes),
+        );
         self.pending = Pending::Initial;
         &self.offspring
     }
@@ -207,7 +209,10 @@ impl Nsga2Step {
         let population = self.offspring.clone();
         let n = population.len();
         let (rank, crowding) = rank_and_crowding(&objectives, &(0..n).collect::<Vec<_>>());
-        let crowding = crowding.into_iter().map(finite_or_max).collect();
+        let crowding = crowding
+            .into_iter()
+            .map(crate::step::finite_or_max)
+            .collect();
         self.pending = Pending::Nothing;
         Ok(Nsga2State {
             generation: 0,
@@ -241,29 +246,19 @@ impl Nsga2Step {
             )));
         }
         self.rng.clone_from(&state.rng);
-        let rng = &mut self.rng;
-        let mut i = 0;
-        while i < n {
-            let pick = |rng: &mut ChaCha8Rng| {
+        // A binary tournament per parent; N is even, so every pair has two children.
+        self.variation.breed_pairs(
+            &self.bounds,
+            &state.population,
+            &mut self.offspring,
+            &mut [],
+            &mut self.rng,
+            |rng| {
                 let a = rng.gen_range(0..n);
                 let b = rng.gen_range(0..n);
                 Self::better(state, a, b)
-            };
-            let a = pick(rng);
-            let b = pick(rng);
-            let (head, tail) = self.offspring.split_at_mut(i + 1);
-            crate::operators::breed_pair(
-                self.crossover.as_ref(),
-                self.mutation.as_ref(),
-                &self.bounds,
-                self.settings.bound_handling,
-                self.settings.crossover_probability,
-                (&state.population[a], &state.population[b]),
-                rng,
-                (&mut head[i], &mut tail[0]),
-            );
-            i += 2;
-        }
+            },
+        );
         self.pending = Pending::Generation(state.generation);
         Ok(&self.offspring)
     }
@@ -307,7 +302,7 @@ impl Nsga2Step {
         state.population = chosen.iter().map(|&i| all_g[i].clone()).collect();
         state.objectives = chosen.iter().map(|&i| all_o[i].clone()).collect();
         state.rank = rank;
-        state.crowding = crowd.into_iter().map(finite_or_max).collect();
+        state.crowding = crowd.into_iter().map(crate::step::finite_or_max).collect();
         state.generation += 1;
         state.evaluations += n as u64;
         std::mem::swap(&mut state.rng, &mut self.rng);
@@ -384,13 +379,4 @@ pub fn run_nsga2<P: MultiProblem + ?Sized>(
         checkpoint(&state);
     }
     Ok(state)
-}
-
-/// `v`, or [`f64::MAX`] if it is infinite (a front's ends).
-fn finite_or_max(v: f64) -> f64 {
-    if v.is_finite() {
-        v
-    } else {
-        f64::MAX
-    }
 }

@@ -48,30 +48,85 @@ pub trait Mutation: Send + Sync {
     fn mutate(&self, g: &mut [f64], bounds: &Bounds, rng: &mut ChaCha8Rng);
 }
 
-/// The variation of two children from parents `a` and `b`, shared by the GA and NSGA-II:
-/// crossover with probability `crossover_probability` (one draw of `rng`, else copies of
-/// the parents), then mutation of each child, then the bound repair.
-#[allow(clippy::too_many_arguments)] // the operators, the rates and the four genomes
-pub(crate) fn breed_pair(
-    crossover: &dyn Crossover,
-    mutation: &dyn Mutation,
-    bounds: &Bounds,
-    handling: crate::BoundHandling,
-    crossover_probability: f64,
-    (a, b): (&[f64], &[f64]),
-    rng: &mut ChaCha8Rng,
-    (c1, c2): (&mut [f64], &mut [f64]),
-) {
-    if rng.gen::<f64>() < crossover_probability {
-        crossover.crossover(a, b, bounds, rng, c1, c2);
-    } else {
-        c1.copy_from_slice(a);
-        c2.copy_from_slice(b);
+/// The variation operators shared by the GA and NSGA-II: crossover with probability
+/// `crossover_probability` (one draw of the RNG, else copies of the parents), then mutation
+/// of each child, then the bound repair.
+pub(crate) struct Variation {
+    /// The crossover operator.
+    pub(crate) crossover: Box<dyn Crossover>,
+    /// The mutation operator.
+    pub(crate) mutation: Box<dyn Mutation>,
+    /// The repair of genes outside the bounds.
+    pub(crate) handling: crate::BoundHandling,
+    /// Probability that a selected pair is crossed.
+    pub(crate) crossover_probability: f64,
+}
+
+/// Settings that configure a [`Variation`]: the GA's and NSGA-II's.
+pub(crate) trait VariationSettings {
+    /// The crossover and mutation configurations, the bound repair and the probability that
+    /// a selected pair is crossed.
+    fn variation_settings(&self) -> (&CrossoverConfig, &MutationConfig, crate::BoundHandling, f64);
+
+    /// The configured operators; errors name the offending field.
+    fn variation(&self) -> Result<Variation, GaError> {
+        let (crossover, mutation, handling, crossover_probability) = self.variation_settings();
+        Ok(Variation {
+            crossover: crossover.build()?,
+            mutation: mutation.build()?,
+            handling,
+            crossover_probability,
+        })
     }
-    mutation.mutate(c1, bounds, rng);
-    mutation.mutate(c2, bounds, rng);
-    bounds.repair(c1, handling);
-    bounds.repair(c2, handling);
+}
+
+impl Variation {
+    /// Fills `children` pair by pair (the second child of an odd last pair goes to
+    /// `scratch`): for each pair `select` picks the parents `a` then `b` among `parents`,
+    /// which are then crossed (or copied), mutated and repaired into `bounds`.
+    pub(crate) fn breed_pairs(
+        &self,
+        bounds: &Bounds,
+        parents: &[Vec<f64>],
+        children: &mut [Vec<f64>],
+        scratch: &mut [f64],
+        rng: &mut ChaCha8Rng,
+        mut select: impl FnMut(&mut ChaCha8Rng) -> usize,
+    ) {
+        let mut i = 0;
+        while i < children.len() {
+            let a = select(rng);
+            let b = select(rng);
+            let (head, tail) = children.split_at_mut(i + 1);
+            let c1 = &mut head[i];
+            let c2: &mut [f64] = match tail.first_mut() {
+                Some(g) => g,
+                None => &mut *scratch,
+            };
+            self.breed_pair(bounds, (&parents[a], &parents[b]), rng, (c1, c2));
+            i += 2;
+        }
+    }
+
+    /// The two children of parents `a` and `b`.
+    fn breed_pair(
+        &self,
+        bounds: &Bounds,
+        (a, b): (&[f64], &[f64]),
+        rng: &mut ChaCha8Rng,
+        (c1, c2): (&mut [f64], &mut [f64]),
+    ) {
+        if rng.gen::<f64>() < self.crossover_probability {
+            self.crossover.crossover(a, b, bounds, rng, c1, c2);
+        } else {
+            c1.copy_from_slice(a);
+            c2.copy_from_slice(b);
+        }
+        self.mutation.mutate(c1, bounds, rng);
+        self.mutation.mutate(c2, bounds, rng);
+        bounds.repair(c1, self.handling);
+        bounds.repair(c2, self.handling);
+    }
 }
 
 /// k-tournament with replacement: the best of `size` uniformly drawn individuals; ties go
@@ -217,27 +272,27 @@ impl Mutation for PolynomialMutation {
     }
 
     fn mutate(&self, g: &mut [f64], bounds: &Bounds, rng: &mut ChaCha8Rng) {
-        let rate = self.rate.unwrap_or(1.0 / g.len() as f64);
         let p = 1.0 / (self.eta + 1.0);
-        for (i, y) in g.iter_mut().enumerate() {
-            let hit = rng.gen::<f64>() < rate;
-            let u = rng.gen::<f64>();
-            if !hit {
-                continue;
-            }
-            let (yl, yu) = (bounds.lo()[i], bounds.hi()[i]);
-            let w = yu - yl;
-            let d1 = ((*y - yl) / w).clamp(0.0, 1.0);
-            let d2 = ((yu - *y) / w).clamp(0.0, 1.0);
-            let dq = if u < 0.5 {
-                let v = 2.0 * u + (1.0 - 2.0 * u) * (1.0 - d1).powf(self.eta + 1.0);
-                v.powf(p) - 1.0
-            } else {
-                let v = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * (1.0 - d2).powf(self.eta + 1.0);
-                1.0 - v.powf(p)
-            };
-            *y += dq * w;
-        }
+        mutate_genes(
+            g,
+            self.rate,
+            rng,
+            |rng| rng.gen::<f64>(),
+            |i, y, u| {
+                let (yl, yu) = (bounds.lo()[i], bounds.hi()[i]);
+                let w = yu - yl;
+                let d1 = ((*y - yl) / w).clamp(0.0, 1.0);
+                let d2 = ((yu - *y) / w).clamp(0.0, 1.0);
+                let dq = if u < 0.5 {
+                    let v = 2.0 * u + (1.0 - 2.0 * u) * (1.0 - d1).powf(self.eta + 1.0);
+                    v.powf(p) - 1.0
+                } else {
+                    let v = 2.0 * (1.0 - u) + 2.0 * (u - 0.5) * (1.0 - d2).powf(self.eta + 1.0);
+                    1.0 - v.powf(p)
+                };
+                *y += dq * w;
+            },
+        );
     }
 }
 
@@ -257,13 +312,33 @@ impl Mutation for GaussianMutation {
     }
 
     fn mutate(&self, g: &mut [f64], bounds: &Bounds, rng: &mut ChaCha8Rng) {
-        let rate = self.rate.unwrap_or(1.0 / g.len() as f64);
-        for (i, y) in g.iter_mut().enumerate() {
-            let hit = rng.gen::<f64>() < rate;
-            let z: f64 = StandardNormal.sample(rng);
-            if hit {
-                *y += z * self.sigma * (bounds.hi()[i] - bounds.lo()[i]);
-            }
+        mutate_genes(
+            g,
+            self.rate,
+            rng,
+            |rng| -> f64 { StandardNormal.sample(rng) },
+            |i, y, z| *y += z * self.sigma * (bounds.hi()[i] - bounds.lo()[i]),
+        );
+    }
+}
+
+/// The per-gene loop of the mutations: gene i mutates with probability `rate` (`None`:
+/// 1 / dim), one uniform draw; then `draw` takes the perturbation's random number whether
+/// or not the gene mutates (so the RNG stream does not depend on the hits), and `apply`
+/// changes a gene that mutates.
+fn mutate_genes<T>(
+    g: &mut [f64],
+    rate: Option<f64>,
+    rng: &mut ChaCha8Rng,
+    draw: impl Fn(&mut ChaCha8Rng) -> T,
+    apply: impl Fn(usize, &mut f64, T),
+) {
+    let rate = rate.unwrap_or(1.0 / g.len() as f64);
+    for (i, y) in g.iter_mut().enumerate() {
+        let hit = rng.gen::<f64>() < rate;
+        let x = draw(rng);
+        if hit {
+            apply(i, y, x);
         }
     }
 }
@@ -297,6 +372,17 @@ pub enum CrossoverConfig {
     },
 }
 
+impl CrossoverConfig {
+    /// SBX with distribution index `eta` and the original's gene probability 0.5 (the
+    /// crossover of the GA's and NSGA-II's defaults).
+    pub fn sbx(eta: f64) -> CrossoverConfig {
+        CrossoverConfig::Sbx {
+            eta,
+            gene_probability: 0.5,
+        }
+    }
+}
+
 /// Serialisable choice of the mutation operator.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -317,6 +403,17 @@ pub enum MutationConfig {
         #[serde(default)]
         rate: Option<f64>,
     },
+}
+
+impl Default for MutationConfig {
+    /// Polynomial mutation with eta 20 at rate 1/dim (Deb et al.; the GA's and NSGA-II's
+    /// default).
+    fn default() -> Self {
+        MutationConfig::Polynomial {
+            eta: 20.0,
+            rate: None,
+        }
+    }
 }
 
 fn check(ok: bool, field: &str, msg: &str) -> Result<(), GaError> {

@@ -22,7 +22,8 @@ use crate::bounds::{BoundHandling, Bounds};
 use crate::cmaes::CmaesSettings;
 use crate::de::{DeSettings, ShadeSettings};
 use crate::operators::{
-    Crossover, CrossoverConfig, Mutation, MutationConfig, Selection, SelectionConfig,
+    Crossover, CrossoverConfig, Mutation, MutationConfig, Selection, SelectionConfig, Variation,
+    VariationSettings,
 };
 use crate::strategy::{Algorithm, StrategyState};
 use crate::GaError;
@@ -64,6 +65,13 @@ pub struct GaSettings {
     pub cmaes: Option<CmaesSettings>,
 }
 
+impl VariationSettings for GaSettings {
+    fn variation_settings(&self) -> (&CrossoverConfig, &MutationConfig, BoundHandling, f64) {
+        let p = self.crossover_probability;
+        (&self.crossover, &self.mutation, self.bound_handling, p)
+    }
+}
+
 impl Default for GaSettings {
     /// Population 48, 2 elites, SBX (eta 15, p 0.9), polynomial mutation (eta 20, 1/dim),
     /// 2-tournament, reflection at the bounds, seed 1.
@@ -73,14 +81,8 @@ impl Default for GaSettings {
             elitism: 2,
             crossover_probability: 0.9,
             selection: SelectionConfig::Tournament { size: 2 },
-            crossover: CrossoverConfig::Sbx {
-                eta: 15.0,
-                gene_probability: 0.5,
-            },
-            mutation: MutationConfig::Polynomial {
-                eta: 20.0,
-                rate: None,
-            },
+            crossover: CrossoverConfig::sbx(15.0),
+            mutation: MutationConfig::default(),
             bound_handling: BoundHandling::Reflect,
             seed: 1,
             algorithm: Algorithm::Ga,
@@ -214,36 +216,11 @@ pub fn check_state(
             "holds the state of another search strategy; a GA run has none".into(),
         );
     }
-    let genes = |field: &str, g: &[f64]| crate::strategy::check_genes(field, g, bounds);
-    if state.population.len() != n {
-        return fail(
-            "population".into(),
-            format!(
-                "has {} genomes, this run has a population of {n}",
-                state.population.len()
-            ),
-        );
-    }
-    for (i, g) in state.population.iter().enumerate() {
-        genes(&format!("population[{i}]"), g)?;
-    }
-    if state.costs.len() != n {
-        return fail(
-            "costs".into(),
-            format!("has {} costs for {n} genomes", state.costs.len()),
-        );
-    }
-    genes("best_genome", &state.best_genome)?;
-    let lowest = state.costs.iter().copied().fold(f64::INFINITY, f64::min);
-    if state.best_cost.is_nan() || state.best_cost > lowest {
-        return fail(
-            "best_cost".into(),
-            format!(
-                "{} is above the population's lowest cost {lowest}",
-                state.best_cost
-            ),
-        );
-    }
+    crate::strategy::check_population_len(state, n)?;
+    crate::strategy::check_members(state, bounds)?;
+    crate::strategy::check_costs_len(state)?;
+    crate::strategy::check_genes("best_genome", &state.best_genome, bounds)?;
+    crate::strategy::check_best_cost(state)?;
     crate::strategy::check_counters(state)?;
     let g = state.generation;
     // A run evaluates the initial population, then population - elitism per generation.
@@ -318,8 +295,7 @@ pub struct GaStep {
     bounds: Bounds,
     settings: GaSettings,
     selection: Box<dyn Selection>,
-    crossover: Box<dyn Crossover>,
-    mutation: Box<dyn Mutation>,
+    variation: Variation,
     /// The population being built: elites, then the individuals handed out by `ask`.
     next: Vec<Vec<f64>>,
     /// Their costs (the elites' copied in `ask`, the others' written by `tell`).
@@ -364,8 +340,7 @@ impl GaStep {
         }
         Ok(GaStep {
             selection: settings.selection.build()?,
-            crossover: settings.crossover.build()?,
-            mutation: settings.mutation.build()?,
+            variation: settings.variation()?,
             next: vec![vec![0.0; dim]; n],
             next_costs: vec![0.0; n],
             order: (0..n).collect(),
@@ -408,13 +383,13 @@ impl GaStep {
 
     /// Replaces the crossover operator.
     pub fn with_crossover(mut self, c: Box<dyn Crossover>) -> Self {
-        self.crossover = c;
+        self.variation.crossover = c;
         self
     }
 
     /// Replaces the mutation operator.
     pub fn with_mutation(mut self, m: Box<dyn Mutation>) -> Self {
-        self.mutation = m;
+        self.variation.mutation = m;
         self
     }
 
@@ -437,31 +412,28 @@ impl GaStep {
     /// provenance).
     pub fn describe(&self) -> String {
         format!(
-            "population={};elitism={};crossover_probability={:?};selection={};crossover={};mutation={};bounds={:?};seed={};dim={};lo={:?};hi={:?}",
+            "population={};elitism={};crossover_probability={:?};selection={};crossover={};mutation={};bounds={:?};{}",
             self.settings.population,
             self.settings.elitism,
             self.settings.crossover_probability,
             self.selection.name(),
-            self.crossover.name(),
-            self.mutation.name(),
+            self.variation.crossover.name(),
+            self.variation.mutation.name(),
             self.settings.bound_handling,
-            self.settings.seed,
-            self.bounds.dim(),
-            self.bounds.lo(),
-            self.bounds.hi(),
+            describe_run(self.settings.seed, &self.bounds),
         )
     }
 
     /// The initial population, `population` genomes drawn uniformly in the bounds from a
     /// `ChaCha8Rng` seeded with the settings' seed; answer with [`GaStep::tell_initial`].
     pub fn ask_initial(&mut self) -> &[Vec<f64>] {
-        self.rng = ChaCha8Rng::seed_from_u64(self.settings.seed);
-        for g in &mut self.next {
-            self.bounds.sample_into(&mut self.rng, g);
-        }
-        for (g, s) in self.next.iter_mut().zip(&self.seeds) {
-            g.copy_from_slice(s);
-        }
+        initial_population(
+            &mut self.rng,
+            self.settings.seed,
+            &mut self.next,
+            &self.seeds,
+            |rng, genomes| sample_uniform(&self.bounds, rng, genomes),
+        );
         self.pending = Pending::Initial;
         &self.next
     }
@@ -469,33 +441,11 @@ impl GaStep {
     /// The state of generation 0 from the costs of the genomes [`GaStep::ask_initial`]
     /// handed out (index-aligned); non-finite costs become [`f64::MAX`].
     pub fn tell_initial(&mut self, costs: &[f64]) -> Result<GaState, GaError> {
-        let n = self.settings.population;
-        if self.pending != Pending::Initial {
-            return Err(self.out_of_turn("tell_initial"));
-        }
-        if costs.len() != n {
-            return Err(GaError::AskTell(format!(
-                "{} costs for the {n} genomes of the initial population",
-                costs.len()
-            )));
-        }
-        let costs: Vec<f64> = costs.iter().map(|&c| finite_or_max(c)).collect();
-        let population = self.next.clone();
-        let stats = stats(0, &costs, &mut self.sorted, n as u64);
-        let b = argmin(&costs);
+        self.pending
+            .check_initial(costs.len(), self.settings.population)?;
+        let state = initial_state(self.next.clone(), costs, &mut self.sorted, &self.rng);
         self.pending = Pending::Nothing;
-        Ok(GaState {
-            generation: 0,
-            best_genome: population[b].clone(),
-            best_cost: costs[b],
-            population,
-            costs,
-            stall: 0,
-            evaluations: n as u64,
-            rng: self.rng.clone(),
-            history: vec![stats],
-            strategy: None,
-        })
+        Ok(state)
     }
 
     /// Breeds the next generation from `state` and hands out the genomes that need a cost
@@ -507,39 +457,19 @@ impl GaStep {
         let e = self.settings.elitism;
         state.check_shape(n, self.bounds.dim())?;
         self.rng.clone_from(&state.rng);
-        for (i, o) in self.order.iter_mut().enumerate() {
-            *o = i;
-        }
-        let costs = &state.costs;
-        self.order
-            .sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+        sort_by_cost(&mut self.order, &state.costs);
         for k in 0..e {
             self.next[k].copy_from_slice(&state.population[self.order[k]]);
             self.next_costs[k] = state.costs[self.order[k]];
         }
-        let rng = &mut self.rng;
-        let mut i = e;
-        while i < n {
-            let a = self.selection.select(&state.costs, rng);
-            let b = self.selection.select(&state.costs, rng);
-            let (head, tail) = self.next.split_at_mut(i + 1);
-            let c1 = &mut head[i];
-            let c2: &mut [f64] = match tail.first_mut() {
-                Some(g) => g,
-                None => &mut self.scratch,
-            };
-            crate::operators::breed_pair(
-                self.crossover.as_ref(),
-                self.mutation.as_ref(),
-                &self.bounds,
-                self.settings.bound_handling,
-                self.settings.crossover_probability,
-                (&state.population[a], &state.population[b]),
-                rng,
-                (c1, c2),
-            );
-            i += 2;
-        }
+        self.variation.breed_pairs(
+            &self.bounds,
+            &state.population,
+            &mut self.next[e..],
+            &mut self.scratch,
+            &mut self.rng,
+            |rng| self.selection.select(&state.costs, rng),
+        );
         self.pending = Pending::Generation(state.generation);
         Ok(&self.next[e..])
     }
@@ -551,16 +481,8 @@ impl GaStep {
     pub fn tell(&mut self, state: &mut GaState, costs: &[f64]) -> Result<(), GaError> {
         let n = self.settings.population;
         let e = self.settings.elitism;
-        if self.pending != Pending::Generation(state.generation) {
-            return Err(self.out_of_turn("tell"));
-        }
-        if costs.len() != n - e {
-            return Err(GaError::AskTell(format!(
-                "{} costs for the {} genomes handed out",
-                costs.len(),
-                n - e
-            )));
-        }
+        self.pending.check_tell(state.generation)?;
+        check_batch(costs.len(), n - e)?;
         state.check_shape(n, self.bounds.dim())?;
         for (slot, &c) in self.next_costs[e..].iter_mut().zip(costs) {
             *slot = finite_or_max(c);
@@ -570,28 +492,9 @@ impl GaStep {
         }
         state.costs.copy_from_slice(&self.next_costs);
         std::mem::swap(&mut state.rng, &mut self.rng);
-        state.generation += 1;
-        state.evaluations += (n - e) as u64;
-        let b = argmin(&state.costs);
-        if state.costs[b] < state.best_cost {
-            state.best_cost = state.costs[b];
-            state.best_genome.copy_from_slice(&state.population[b]);
-            state.stall = 0;
-        } else {
-            state.stall += 1;
-        }
-        state.history.push(stats(
-            state.generation,
-            &state.costs,
-            &mut self.sorted,
-            state.evaluations,
-        ));
+        crate::strategy::record_generation(state, n - e, &mut self.sorted);
         self.pending = Pending::Nothing;
         Ok(())
-    }
-
-    fn out_of_turn(&self, call: &str) -> GaError {
-        self.pending.out_of_turn(call)
     }
 }
 
@@ -608,10 +511,112 @@ impl Pending {
             ),
         })
     }
+
+    /// Checks that a `tell_initial` with `got` costs answers a pending ask for the `n`
+    /// genomes of the initial population.
+    pub(crate) fn check_initial(self, got: usize, n: usize) -> Result<(), GaError> {
+        if self != Pending::Initial {
+            return Err(self.out_of_turn("tell_initial"));
+        }
+        if got != n {
+            return Err(GaError::AskTell(format!(
+                "{got} costs for the {n} genomes of the initial population"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Checks that a `tell` answers the pending ask on the state after `generation`
+    /// generations.
+    pub(crate) fn check_tell(self, generation: u64) -> Result<(), GaError> {
+        if self != Pending::Generation(generation) {
+            return Err(self.out_of_turn("tell"));
+        }
+        Ok(())
+    }
+}
+
+/// Checks that a `tell` brings `got` costs for the `n` genomes the ask handed out.
+pub(crate) fn check_batch(got: usize, n: usize) -> Result<(), GaError> {
+    if got != n {
+        return Err(GaError::AskTell(format!(
+            "{got} costs for the {n} genomes handed out"
+        )));
+    }
+    Ok(())
+}
+
+/// The initial population of every strategy: `rng` restarts from `seed`, `draw` fills
+/// `genomes` from it, then `seeds` replace their first members (the draws stay those of a
+/// run without seeds).
+pub(crate) fn initial_population(
+    rng: &mut ChaCha8Rng,
+    seed: u64,
+    genomes: &mut [Vec<f64>],
+    seeds: &[Vec<f64>],
+    draw: impl FnOnce(&mut ChaCha8Rng, &mut [Vec<f64>]),
+) {
+    *rng = ChaCha8Rng::seed_from_u64(seed);
+    draw(rng, genomes);
+    for (g, s) in genomes.iter_mut().zip(seeds) {
+        g.copy_from_slice(s);
+    }
+}
+
+/// Draws every genome of `genomes` uniformly in `bounds`, one after the other.
+pub(crate) fn sample_uniform(bounds: &Bounds, rng: &mut ChaCha8Rng, genomes: &mut [Vec<f64>]) {
+    for g in genomes {
+        bounds.sample_into(rng, g);
+    }
+}
+
+/// The state of generation 0 of every strategy from the initial `population` and its
+/// `costs` (index-aligned; non-finite costs become [`f64::MAX`]), with `rng` as the ask
+/// left it and no strategy part.
+pub(crate) fn initial_state(
+    population: Vec<Vec<f64>>,
+    costs: &[f64],
+    sorted: &mut Vec<f64>,
+    rng: &ChaCha8Rng,
+) -> GaState {
+    let costs: Vec<f64> = costs.iter().map(|&c| finite_or_max(c)).collect();
+    let n = costs.len();
+    sorted.resize(n, 0.0);
+    let row = stats(0, &costs, sorted, n as u64);
+    let b = argmin(&costs);
+    GaState {
+        generation: 0,
+        best_genome: population[b].clone(),
+        best_cost: costs[b],
+        population,
+        costs,
+        stall: 0,
+        evaluations: n as u64,
+        rng: rng.clone(),
+        history: vec![row],
+        strategy: None,
+    }
+}
+
+/// Fills `order` with the indices of `costs` sorted by (cost, index).
+pub(crate) fn sort_by_cost(order: &mut Vec<usize>, costs: &[f64]) {
+    order.clear();
+    order.extend(0..costs.len());
+    order.sort_by(|&a, &b| costs[a].total_cmp(&costs[b]).then(a.cmp(&b)));
+}
+
+/// The end of every strategy's description: `seed=..;dim=..;lo=[..];hi=[..]`.
+pub(crate) fn describe_run(seed: u64, bounds: &Bounds) -> String {
+    format!(
+        "seed={seed};dim={};lo={:?};hi={:?}",
+        bounds.dim(),
+        bounds.lo(),
+        bounds.hi()
+    )
 }
 
 /// `c`, or [`f64::MAX`] if it is not finite.
-fn finite_or_max(c: f64) -> f64 {
+pub(crate) fn finite_or_max(c: f64) -> f64 {
     if c.is_finite() {
         c
     } else {

@@ -310,33 +310,14 @@ pub(crate) fn check_common(
 ) -> Result<(), (String, String)> {
     let fail = |field: String, rule: String| Err((field, rule));
     if let Some(n) = population {
-        if state.population.len() != n {
-            return fail(
-                "population".into(),
-                format!(
-                    "has {} genomes, this run has a population of {n}",
-                    state.population.len()
-                ),
-            );
-        }
+        check_population_len(state, n)?;
     }
     if state.population.is_empty() {
         return fail("population".into(), "is empty".into());
     }
     check_genes("best_genome", &state.best_genome, bounds)?;
-    for (i, g) in state.population.iter().enumerate() {
-        check_genes(&format!("population[{i}]"), g, bounds)?;
-    }
-    if state.costs.len() != state.population.len() {
-        return fail(
-            "costs".into(),
-            format!(
-                "has {} costs for {} genomes",
-                state.costs.len(),
-                state.population.len()
-            ),
-        );
-    }
+    check_members(state, bounds)?;
+    check_costs_len(state)?;
     check_counters(state)?;
     let mut last = 0;
     for (k, h) in state.history.iter().enumerate() {
@@ -363,15 +344,57 @@ pub(crate) fn check_common(
             ),
         );
     }
+    check_best_cost(state)
+}
+
+/// Checks that the state has `n` genomes.
+pub(crate) fn check_population_len(state: &GaState, n: usize) -> Result<(), (String, String)> {
+    if state.population.len() != n {
+        return Err((
+            "population".into(),
+            format!(
+                "has {} genomes, this run has a population of {n}",
+                state.population.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks every genome of the population with [`check_genes`].
+pub(crate) fn check_members(state: &GaState, bounds: &Bounds) -> Result<(), (String, String)> {
+    for (i, g) in state.population.iter().enumerate() {
+        check_genes(&format!("population[{i}]"), g, bounds)?;
+    }
+    Ok(())
+}
+
+/// Checks that the state has one cost per genome.
+pub(crate) fn check_costs_len(state: &GaState) -> Result<(), (String, String)> {
+    if state.costs.len() != state.population.len() {
+        return Err((
+            "costs".into(),
+            format!(
+                "has {} costs for {} genomes",
+                state.costs.len(),
+                state.population.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that the best cost is not NaN and no higher than the population's lowest.
+pub(crate) fn check_best_cost(state: &GaState) -> Result<(), (String, String)> {
     let lowest = state.costs.iter().copied().fold(f64::INFINITY, f64::min);
     if state.best_cost.is_nan() || state.best_cost > lowest {
-        return fail(
+        return Err((
             "best_cost".into(),
             format!(
                 "{} is above the population's lowest cost {lowest}",
                 state.best_cost
             ),
-        );
+        ));
     }
     Ok(())
 }

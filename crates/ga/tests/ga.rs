@@ -5,36 +5,15 @@
 use std::cell::RefCell;
 use std::rc::Rc;
 
+mod common;
+
+use common::{cube, pool, rastrigin, rosenbrock, sphere};
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use ga::operators::{CrossoverConfig, MutationConfig};
 use ga::{
     Bounds, CheckpointSink, Executor, GaError, GaSettings, GaState, Observer, ObserverMode,
     Termination, TerminationReason,
 };
-
-/// Sphere: global minimum 0 at the origin.
-fn sphere(g: &[f64]) -> f64 {
-    g.iter().map(|x| (x - 0.5) * (x - 0.5)).sum()
-}
-
-/// Rosenbrock: global minimum 0 at (1, ..., 1).
-fn rosenbrock(g: &[f64]) -> f64 {
-    g.windows(2)
-        .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
-        .sum()
-}
-
-/// Rastrigin: global minimum 0 at the origin, a local minimum near every integer point.
-fn rastrigin(g: &[f64]) -> f64 {
-    10.0 * g.len() as f64
-        + g.iter()
-            .map(|x| x * x - 10.0 * (2.0 * std::f64::consts::PI * x).cos())
-            .sum::<f64>()
-}
-
-fn cube(dim: usize, lo: f64, hi: f64) -> Bounds {
-    Bounds::new(vec![lo; dim], vec![hi; dim]).unwrap()
-}
 
 fn run_in_pool(
     threads: usize,
@@ -44,11 +23,7 @@ fn run_in_pool(
     gens: u64,
     resume: Option<GaState>,
 ) -> GaState {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
-    pool.install(|| {
+    pool(threads).install(|| {
         Executor::new(&f, bounds, settings, Termination::generations(gens))
             .unwrap()
             .run(resume)

@@ -4,48 +4,15 @@
 //! byte-identical resume from a checkpoint file, independence of the thread count, the
 //! evaluation budget, bounds, and validation errors that name the field.
 
+mod common;
+
+use common::{ackley, cube, pool, rastrigin, rosenbrock, sphere};
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use ga::{
     build_strategy, Algorithm, Bounds, CmaesSettings, DeSettings, Executor, GaError, GaSettings,
     GaState, Initialisation, PolishSettings, ShadeSettings, StrategyState, Termination,
     TerminationReason,
 };
-
-/// Shifted sphere: minimum 0 at (0.5, ..., 0.5).
-fn sphere(g: &[f64]) -> f64 {
-    g.iter().map(|x| (x - 0.5) * (x - 0.5)).sum()
-}
-
-/// Rosenbrock: minimum 0 at (1, ..., 1).
-fn rosenbrock(g: &[f64]) -> f64 {
-    g.windows(2)
-        .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
-        .sum()
-}
-
-/// Rastrigin: minimum 0 at the origin, a local minimum near every integer point.
-fn rastrigin(g: &[f64]) -> f64 {
-    10.0 * g.len() as f64
-        + g.iter()
-            .map(|x| x * x - 10.0 * (2.0 * std::f64::consts::PI * x).cos())
-            .sum::<f64>()
-}
-
-/// Ackley: minimum 0 at the origin.
-fn ackley(g: &[f64]) -> f64 {
-    let n = g.len() as f64;
-    let s2 = g.iter().map(|x| x * x).sum::<f64>() / n;
-    let sc = g
-        .iter()
-        .map(|x| (2.0 * std::f64::consts::PI * x).cos())
-        .sum::<f64>()
-        / n;
-    -20.0 * (-0.2 * s2.sqrt()).exp() - sc.exp() + 20.0 + std::f64::consts::E
-}
-
-fn cube(dim: usize, lo: f64, hi: f64) -> Bounds {
-    Bounds::new(vec![lo; dim], vec![hi; dim]).unwrap()
-}
 
 fn settings(algorithm: Algorithm, population: usize, seed: u64) -> GaSettings {
     GaSettings {
@@ -72,10 +39,7 @@ fn run(
     t: Termination,
     resume: Option<GaState>,
 ) -> GaState {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
+    let pool = pool(threads);
     let step = build_strategy(bounds, s).unwrap();
     Executor::from_strategy(&f, step, t)
         .with_pool(&pool)
@@ -207,23 +171,17 @@ fn a_seed_gives_one_run_and_another_seed_another() {
     let j = |s: &GaState| serde_json::to_string(s).unwrap();
     for alg in ALL {
         let b = cube(4, -2.0, 2.0);
-        let a = run(
-            1,
-            rosenbrock,
-            b.clone(),
-            &settings(alg, 12, 5),
-            budget(2_000),
-            None,
-        );
-        let again = run(
-            1,
-            rosenbrock,
-            b.clone(),
-            &settings(alg, 12, 5),
-            budget(2_000),
-            None,
-        );
-        let other = run(1, rosenbrock, b, &settings(alg, 12, 6), budget(2_000), None);
+        let seeded = |seed| {
+            run(
+                1,
+                rosenbrock,
+                b.clone(),
+                &settings(alg, 12, seed),
+                budget(2_000),
+                None,
+            )
+        };
+        let (a, again, other) = (seeded(5), seeded(5), seeded(6));
         assert_eq!(j(&a), j(&again), "{}", alg.name());
         assert_ne!(j(&a), j(&other), "{}", alg.name());
     }
@@ -334,17 +292,34 @@ fn a_state_of_another_strategy_or_shape_is_refused() {
     }
 }
 
+/// Three genes of unequal ranges: [-1, 1] x [0, 0.5] x [10, 11].
+fn uneven_box() -> Bounds {
+    Bounds::new(vec![-1.0, 0.0, 10.0], vec![1.0, 0.5, 11.0]).unwrap()
+}
+
+/// A cost that asserts every genome it is asked for lies within the bounds it holds; its
+/// optimum (3, 3, 3) lies outside [`uneven_box`], so the search is pulled onto the bounds.
+struct InBounds(Bounds);
+
+impl ga::Problem for InBounds {
+    fn cost(&self, g: &[f64]) -> f64 {
+        assert!(self.0.contains(g), "{g:?} outside the bounds");
+        g.iter().map(|x| (x - 3.0).powi(2)).sum()
+    }
+}
+
+/// Asserts that `best` is the corner of [`uneven_box`] nearest (3, 3, 3) in its first two
+/// genes, (1, 0.5).
+fn assert_near_the_corner(best: &[f64]) {
+    assert!(
+        (best[0] - 1.0).abs() < 1e-3 && (best[1] - 0.5).abs() < 1e-3,
+        "{best:?}"
+    );
+}
+
 #[test]
 fn the_evaluation_budget_is_never_exceeded_and_genomes_stay_in_bounds() {
-    struct InBounds(Bounds);
-    impl ga::Problem for InBounds {
-        fn cost(&self, g: &[f64]) -> f64 {
-            assert!(self.0.contains(g), "{g:?} outside the bounds");
-            // Optimum outside the box, at a corner: pulls the search onto the bounds.
-            g.iter().map(|x| (x - 3.0).powi(2)).sum()
-        }
-    }
-    let b = Bounds::new(vec![-1.0, 0.0, 10.0], vec![1.0, 0.5, 11.0]).unwrap();
+    let b = uneven_box();
     for alg in ALL {
         let step = build_strategy(b.clone(), &settings(alg, 10, 2)).unwrap();
         let out = Executor::from_strategy(&InBounds(b.clone()), step, budget(1_234))
@@ -362,12 +337,7 @@ fn the_evaluation_budget_is_never_exceeded_and_genomes_stay_in_bounds() {
             _ => 10,
         };
         assert!(out.state.evaluations + next > 1_234);
-        // The best point is the corner nearest (3, 3, 3).
-        let best = &out.state.best_genome;
-        assert!(
-            (best[0] - 1.0).abs() < 1e-3 && (best[1] - 0.5).abs() < 1e-3,
-            "{best:?}"
-        );
+        assert_near_the_corner(&out.state.best_genome);
     }
 }
 
@@ -645,14 +615,7 @@ fn lshade_is_deterministic_thread_independent_and_resumes_byte_identically() {
 
 #[test]
 fn lshade_budget_bounds_and_its_own_schedule_budget() {
-    struct InBounds(Bounds);
-    impl ga::Problem for InBounds {
-        fn cost(&self, g: &[f64]) -> f64 {
-            assert!(self.0.contains(g), "{g:?} outside the bounds");
-            g.iter().map(|x| (x - 3.0).powi(2)).sum()
-        }
-    }
-    let b = Bounds::new(vec![-1.0, 0.0, 10.0], vec![1.0, 0.5, 11.0]).unwrap();
+    let b = uneven_box();
     for lhs in [false, true] {
         let step = build_strategy(b.clone(), &lshade(20, 4, 2, lhs)).unwrap();
         let out = Executor::from_strategy(&InBounds(b.clone()), step, budget(1_234))
@@ -660,11 +623,7 @@ fn lshade_budget_bounds_and_its_own_schedule_budget() {
             .unwrap();
         assert_eq!(out.reason, TerminationReason::MaxEvaluations);
         assert!(out.state.evaluations <= 1_234 && out.state.evaluations + 4 > 1_234);
-        let best = &out.state.best_genome;
-        assert!(
-            (best[0] - 1.0).abs() < 1e-3 && (best[1] - 0.5).abs() < 1e-3,
-            "{best:?}"
-        );
+        assert_near_the_corner(&out.state.best_genome);
     }
     // Without max_evaluations the reduction needs its own budget...
     let step = build_strategy(b.clone(), &lshade(20, 4, 2, false)).unwrap();
@@ -695,10 +654,7 @@ fn lshade_budget_bounds_and_its_own_schedule_budget() {
 
 #[test]
 fn latin_hypercube_puts_one_member_in_every_stratum_of_every_gene() {
-    let (np, b) = (
-        16,
-        Bounds::new(vec![-1.0, 0.0, 10.0], vec![1.0, 0.5, 11.0]).unwrap(),
-    );
+    let (np, b) = (16, uneven_box());
     let mut step = build_strategy(b.clone(), &lshade(np, 4, 5, true)).unwrap();
     let pop = step.ask_initial().to_vec();
     assert_eq!(pop.len(), np);
