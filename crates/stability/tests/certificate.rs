@@ -143,17 +143,28 @@ fn synthetic(k_c1: f64, k_h1: f64, k_h2: f64, fv: (f64, f64)) -> RobotConstants 
     }
 }
 
+/// SFC constants lmin{A} = `a`, lmin{B} = `b`, lmax{Z} = `z`, lmax{R} = `r`.
+fn sfc_constants(a: f64, b: f64, z: f64, r: Option<f64>) -> SfcConstants {
+    SfcConstants {
+        lambda_min_a: a,
+        lambda_min_b: b,
+        lambda_max_z: z,
+        lambda_max_r: r,
+    }
+}
+
+/// Round SFC constants of the size of the paper's (the sfc crate computes the real ones):
+/// verdicts with them depend only on the arm.
+fn paper_sized_sfc() -> SfcConstants {
+    sfc_constants(15.0, 24.0, 61.0, Some(1600.0))
+}
+
 #[test]
 fn theorem1_by_hand() {
     // k_C1 = k_h1 = k_h2 = 0: (71) is Fv > 4 gamma and (70) is
     // A > gamma c^2 / (4 (Fv - 4 gamma)) with c = Z + lmax Fv: holds for a small gamma.
     let robot = synthetic(0.0, 0.0, 0.0, (2.0, 3.0));
-    let sfc = SfcConstants {
-        lambda_min_a: 5.0,
-        lambda_min_b: 16.0,
-        lambda_max_z: 1.0,
-        lambda_max_r: Some(50.0),
-    };
+    let sfc = sfc_constants(5.0, 16.0, 1.0, Some(50.0));
     let r = theorem1(&robot, &sfc);
     assert!((r.gamma_max - 1.0).abs() < 1e-15); // sqrt(1 * 16) / 4
     assert!((r.c - 4.0).abs() < 1e-15 && (r.e - 4.0).abs() < 1e-15);
@@ -195,12 +206,7 @@ fn theorem1_by_hand() {
 #[test]
 fn theorem1_reports_failing_premises() {
     let robot = synthetic(0.1, 3.2, 10.0, (0.175, 2.288));
-    let sfc = SfcConstants {
-        lambda_min_a: 50.0,
-        lambda_min_b: 16.0,
-        lambda_max_z: 1.0,
-        lambda_max_r: None,
-    };
+    let sfc = sfc_constants(50.0, 16.0, 1.0, None);
     let r = theorem1(&robot, &sfc);
     assert!(!r.certified);
     assert!(
@@ -240,12 +246,7 @@ fn theorem1_reports_failing_premises() {
 #[test]
 fn sensitivity_bound_by_hand() {
     let robot = synthetic(0.0, 0.0, 0.0, (2.0, 3.0));
-    let sfc = SfcConstants {
-        lambda_min_a: 5.0,
-        lambda_min_b: 16.0,
-        lambda_max_z: 1.0,
-        lambda_max_r: Some(50.0),
-    };
+    let sfc = sfc_constants(5.0, 16.0, 1.0, Some(50.0));
     let th = theorem1(&robot, &sfc);
     let s = sensitivity(&robot, &sfc, &th, 0.1, est(1e-4)).unwrap();
     let (r, k) = (s.radius.unwrap(), s.k_sup.unwrap());
@@ -294,12 +295,7 @@ fn k_dh_is_zero_without_deviation_and_linear_in_it() {
 fn paper_arm_verdict() {
     // Paper SFC constants are inputs here (the sfc crate computes them); use round values
     // of the right size: the verdict below depends only on the arm.
-    let sfc = SfcConstants {
-        lambda_min_a: 15.0,
-        lambda_min_b: 24.0,
-        lambda_max_z: 61.0,
-        lambda_max_r: Some(1600.0),
-    };
+    let sfc = paper_sized_sfc();
     let rep = stability::certify_two_link(
         &TwoLinkParams::paper(),
         &ExpSine::paper(),
@@ -351,12 +347,7 @@ fn bad_end_times_and_fractions_are_errors_not_panics() {
     // t_end = 0 is a (degenerate) valid range [0, 0].
     assert!(robot_constants(&arm, &ExpSine::paper(), 0.0, &few).is_ok());
     let robot = robot_constants(&arm, &ExpSine::paper(), 1.0, &few).unwrap();
-    let sfc = SfcConstants {
-        lambda_min_a: 15.0,
-        lambda_min_b: 24.0,
-        lambda_max_z: 61.0,
-        lambda_max_r: Some(1600.0),
-    };
+    let sfc = paper_sized_sfc();
     let th = theorem1(&robot, &sfc);
     for f in [-0.1, 1.0, 1.5, f64::NAN, f64::INFINITY] {
         let e = sensitivity(&robot, &sfc, &th, f, est(1.0)).unwrap_err();
