@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use crate::bounds::{BoundHandling, Bounds};
 use crate::operators::{CrossoverConfig, MutationConfig, Variation, VariationSettings};
 use crate::pareto::{crowding_distance, non_dominated_sort};
-use crate::step::Pending;
+use crate::step::{finite_or_max, Pending};
 use crate::GaError;
 
 /// NSGA-II settings.
@@ -189,11 +189,7 @@ impl Nsga2Step {
         }
         Ok(rows
             .iter()
-            .map(|r| {
-                r.iter()
-                    .map(|&v| if v.is_finite() { v } else { f64::MAX })
-                    .collect()
-            })
+            .map(|r| r.iter().map(|&v| finite_or_max(v)).collect())
             .collect())
     }
 
@@ -209,10 +205,7 @@ impl Nsga2Step {
         let population = self.offspring.clone();
         let n = population.len();
         let (rank, crowding) = rank_and_crowding(&objectives, &(0..n).collect::<Vec<_>>());
-        let crowding = crowding
-            .into_iter()
-            .map(crate::step::finite_or_max)
-            .collect();
+        let crowding = crowding.into_iter().map(finite_or_max).collect();
         self.pending = Pending::Nothing;
         Ok(Nsga2State {
             generation: 0,
@@ -302,7 +295,7 @@ impl Nsga2Step {
         state.population = chosen.iter().map(|&i| all_g[i].clone()).collect();
         state.objectives = chosen.iter().map(|&i| all_o[i].clone()).collect();
         state.rank = rank;
-        state.crowding = crowd.into_iter().map(crate::step::finite_or_max).collect();
+        state.crowding = crowd.into_iter().map(finite_or_max).collect();
         state.generation += 1;
         state.evaluations += n as u64;
         std::mem::swap(&mut state.rng, &mut self.rng);
