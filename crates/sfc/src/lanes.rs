@@ -198,13 +198,7 @@ mod tests {
 
     fn check<const K: usize>(maps: [&Sfc; K]) {
         let lanes = SfcLanes::new(maps);
-        let mut seed = 11_u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::test_rng::uniform_pm1(11);
         let mut pts: Vec<([f64; K], [f64; K])> = (0..2000)
             .map(|_| {
                 (

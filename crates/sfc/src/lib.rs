@@ -21,6 +21,8 @@ mod lanes;
 mod map;
 pub mod numfmt;
 mod spec;
+#[cfg(test)]
+mod test_rng;
 
 pub use error::SfcError;
 pub use lanes::SfcLanes;

@@ -175,32 +175,10 @@ impl Axis {
         j
     }
 
-    /// Slot 2j + (x < 0) of `x` and the membership `t` of the outer of its two sets.
+    /// Slot 2j + (x < 0) of `x` and the membership `t` of the outer of its two sets (the
+    /// sets of [`Axis::slot_sets`]). `x` must not be NaN.
     #[inline(always)]
     fn slot(&self, x: f64) -> (usize, f64) {
-        let ax = x.abs();
-        let ax = if ax > self.top { self.top } else { ax };
-        let j = self.cell_index(ax);
-        let cell = &self.cells[j];
-        let t = cell.c + (ax - cell.start) * cell.k;
-        let t = if t > 1.0 { 1.0 } else { t };
-        (2 * j + usize::from(x < 0.0), t)
-    }
-
-    /// Table positions (inner set, outer set) of slot `slot`.
-    fn slot_sets(&self, slot: usize) -> (usize, usize) {
-        let lower = self.cells[slot / 2].lower;
-        if slot % 2 == 1 {
-            (self.m - lower, self.m - lower - 1)
-        } else {
-            (self.m + lower, self.m + lower + 1)
-        }
-    }
-
-    /// Column (or row) positions `lo`, `hi` (0..2m) of the two possibly active sets at `x`
-    /// and the membership `t` of set `hi` (set `lo` has 1 - t). `x` must not be NaN.
-    #[inline(always)]
-    fn locate(&self, x: f64) -> (usize, usize, f64) {
         let ax = x.abs();
         // +-inf saturate onto the outermost set: beyond `top` nothing changes.
         let ax = if ax > self.top { self.top } else { ax };
@@ -209,10 +187,18 @@ impl Axis {
         let t = cell.c + (ax - cell.start) * cell.k;
         // Multiplying by the precomputed 1/width may round a hair above 1.
         let t = if t > 1.0 { 1.0 } else { t };
-        if x < 0.0 {
-            (self.m - cell.lower, self.m - cell.lower - 1, t)
+        (2 * j + usize::from(x < 0.0), t)
+    }
+
+    /// Table positions (inner set, outer set), columns (or rows) 0..2m, of slot `slot`:
+    /// the two possibly active sets, the outer one with membership `t` of [`Axis::slot`],
+    /// the inner one with 1 - t.
+    fn slot_sets(&self, slot: usize) -> (usize, usize) {
+        let lower = self.cells[slot / 2].lower;
+        if slot % 2 == 1 {
+            (self.m - lower, self.m - lower - 1)
         } else {
-            (self.m + cell.lower, self.m + cell.lower + 1, t)
+            (self.m + lower, self.m + lower + 1)
         }
     }
 }
@@ -368,7 +354,8 @@ impl Sfc {
             return f64::NAN;
         }
         let axis = self.axis(input);
-        let (lo, hi, t) = axis.locate(x);
+        let (slot, t) = axis.slot(x);
+        let (lo, hi) = axis.slot_sets(slot);
         let l = set as i64 + axis.m as i64;
         if l == lo as i64 {
             1.0 - t
@@ -549,13 +536,7 @@ mod tests {
                 };
                 assert_eq!(s.lanes, fast);
                 let (t1, t2) = (s.x1.top, s.x2.top);
-                let mut seed = 7_u64;
-                let mut next = || {
-                    seed = seed
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-                };
+                let mut next = crate::test_rng::uniform_pm1(7);
                 let mut pts: Vec<(f64, f64)> = (0..400)
                     .map(|_| (next() * 1.3 * t1, next() * 1.3 * t2))
                     .collect();

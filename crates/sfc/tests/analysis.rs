@@ -9,8 +9,8 @@ use std::f64::consts::PI;
 use common::{paper_joint1, paper_joint2};
 use proptest::prelude::*;
 use sfc::analysis::{
-    analyse, check_properties, constants, inert_parameters, local_gains, Probe, Property,
-    PropertyCheck,
+    analyse, check_properties, constants, inert_parameters, local_gains, Constants, Probe,
+    Property, PropertyCheck,
 };
 use sfc::{Family, Inference, Input, Sfc, SfcSpec};
 
@@ -50,13 +50,32 @@ fn root(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 ///           sinh(2x)/2 = 2x - a (derivative of (x - a/2)/tanh^2 x);
 ///   kp    = Y1/a, kv = Y1/c (phi(x1,0) = Y1 x1/P1 on the first cell; same for x2).
 struct Hand {
-    alpha: f64,
-    rho: f64,
-    zeta: f64,
-    delta: f64,
-    beta: f64,
+    constants: Expected,
     kp: f64,
     kv: f64,
+}
+
+/// The five constants of docs/sfc.md §4 worked out without the analysis module (by hand or
+/// by sampling).
+struct Expected {
+    alpha: f64,
+    beta: f64,
+    zeta: f64,
+    rho: f64,
+    delta: f64,
+}
+
+impl Expected {
+    /// Each constant of `c` (got) with this one (want), by name.
+    fn against(&self, c: &Constants) -> [(&'static str, f64, f64); 5] {
+        [
+            ("alpha", c.alpha.value, self.alpha),
+            ("beta", c.beta.value, self.beta),
+            ("zeta", c.zeta.value, self.zeta),
+            ("rho", c.rho.value, self.rho),
+            ("delta", c.delta.value, self.delta),
+        ]
+    }
 }
 
 fn hand(spec: &SfcSpec) -> Hand {
@@ -66,11 +85,13 @@ fn hand(spec: &SfcSpec) -> Hand {
     let xs = root(|x| (2.0 * x).sinh() / 2.0 - 2.0 * x + a, 0.5, 3.0);
     let interior = y1 * (xs - a / 2.0) / xs.tanh().powi(2);
     Hand {
-        alpha: y1.min(y2 - y1),
-        rho: y1.max(y2 - y1) / a,
-        zeta: y1.max(y2 - y1) / c,
-        delta: y2,
-        beta: (y1 / (2.0 * a)).min(interior),
+        constants: Expected {
+            alpha: y1.min(y2 - y1),
+            beta: (y1 / (2.0 * a)).min(interior),
+            zeta: y1.max(y2 - y1) / c,
+            rho: y1.max(y2 - y1) / a,
+            delta: y2,
+        },
         kp: y1 / a,
         kv: y1 / c,
     }
@@ -83,34 +104,20 @@ fn paper_constants_match_hand_derivation() {
         let sfc = Sfc::new(spec).unwrap();
         let c = constants(&Probe::from_sfc(&sfc));
         let g = local_gains(&Probe::from_sfc(&sfc));
-        for (name, got, want) in [
-            ("alpha", c.alpha.value, h.alpha),
-            ("beta", c.beta.value, h.beta),
-            ("zeta", c.zeta.value, h.zeta),
-            ("rho", c.rho.value, h.rho),
-            ("delta", c.delta.value, h.delta),
+        let gains = [
             ("kp", g.kp, h.kp),
             ("kp_left", g.kp_left, h.kp),
             ("kv", g.kv, h.kv),
             ("kv_left", g.kv_left, h.kv),
-        ] {
+        ];
+        for (name, got, want) in h.constants.against(&c).into_iter().chain(gains) {
             assert!(rel(got, want) < 1e-9, "{name}: {got} vs hand {want}");
         }
     }
     // The published joint-1 numbers, to 4 figures, as a sanity anchor of the formulas.
-    let h = hand(&paper_joint1());
+    let h = hand(&paper_joint1()).constants;
     assert!((h.rho - 1074.27).abs() < 0.01 && (h.zeta - 57.300).abs() < 0.001);
     assert!((h.beta - 133.696).abs() < 0.001, "{}", h.beta);
-}
-
-/// Brute-force estimates by plain sampling of `phi` (no structure used beyond including the
-/// breakpoints in the grids).
-struct Brute {
-    alpha: f64,
-    beta: f64,
-    zeta: f64,
-    rho: f64,
-    delta: f64,
 }
 
 fn grid(breaks: &[f64], per_cell: usize, far: f64) -> Vec<f64> {
@@ -148,7 +155,9 @@ fn sampled_min(f: &dyn Fn(f64) -> f64, xs: &[f64]) -> f64 {
     bv
 }
 
-fn brute(sfc: &Sfc) -> Brute {
+/// Brute-force estimates by plain sampling of `phi` (no structure used beyond including the
+/// breakpoints in the grids).
+fn brute(sfc: &Sfc) -> Expected {
     let b1 = sfc.breakpoints(Input::X1);
     let b2 = sfc.breakpoints(Input::X2);
     let g1 = grid(b1, 40, 3e3);
@@ -216,7 +225,7 @@ fn brute(sfc: &Sfc) -> Brute {
             beta = beta.min(integral / x.tanh().powi(2));
         }
     }
-    Brute {
+    Expected {
         alpha,
         beta,
         zeta,
@@ -229,13 +238,7 @@ fn assert_matches_brute(sfc: &Sfc, tol: f64) {
     let c = constants(&Probe::from_sfc(sfc));
     let b = brute(sfc);
     let floor = 1e-9 * sfc.delta();
-    for (name, got, want) in [
-        ("alpha", c.alpha.value, b.alpha),
-        ("beta", c.beta.value, b.beta),
-        ("zeta", c.zeta.value, b.zeta),
-        ("rho", c.rho.value, b.rho),
-        ("delta", c.delta.value, b.delta),
-    ] {
+    for (name, got, want) in b.against(&c) {
         assert!(
             (got - want).abs() <= tol * want.abs() + floor,
             "{name}: analysis {got} vs sampling {want} (rel {:e}) for {:?}",

@@ -10,8 +10,8 @@
 
 mod common;
 
-use common::{paper_joint1, table1};
-use sfc::{Family, Inference, Input, Sfc, SfcSpec};
+use common::paper_joint1;
+use sfc::{paper_rule_table, Family, Inference, Input, Sfc, SfcSpec};
 
 const Y1: f64 = 82.29;
 const Y2: f64 = 204.5;
@@ -155,7 +155,7 @@ fn triangular_family_by_hand() {
         x1_supports: vec![1.0, 3.0],
         x2_supports: vec![1.0, 3.0],
         singletons: vec![10.0, 30.0],
-        rules: table1(),
+        rules: paper_rule_table(),
     };
     let sfc = Sfc::new(spec).unwrap();
     // x1 = 2: PS .5, PB .5; x2 = .5: Z .5, PS .5.

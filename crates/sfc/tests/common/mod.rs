@@ -1,19 +1,9 @@
-//! Shared test helpers: the paper's SFCs (docs/paper-values.md §6) and an independent reference evaluation
+//! Shared test helpers: the paper's SFCs (docs/paper-values.md §6, with the crate's Table 1,
+//! which the hand derivations of the tests check) and an independent reference evaluation
 //! (memberships written straight from the definitions of docs/sfc.md §4, all rules summed).
 #![allow(dead_code)]
 
-use sfc::{Family, Inference, SfcSpec};
-
-/// Table 1 of the paper, written out here rather than taken from the crate.
-pub fn table1() -> Vec<Vec<i32>> {
-    vec![
-        vec![-2, -2, -1, 0, 0],
-        vec![-2, -2, -1, 0, 0],
-        vec![-1, -1, 0, 1, 1],
-        vec![0, 0, 1, 2, 2],
-        vec![0, 0, 1, 2, 2],
-    ]
-}
+use sfc::{paper_rule_table, Family, Inference, SfcSpec};
 
 /// A trapezoidal product SFC with Table 1: supports `x1`, `x2`, singletons `y`.
 fn trapezoidal_product(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> SfcSpec {
@@ -23,7 +13,7 @@ fn trapezoidal_product(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> SfcSpec {
         x1_supports: x1.to_vec(),
         x2_supports: x2.to_vec(),
         singletons: y.to_vec(),
-        rules: table1(),
+        rules: paper_rule_table(),
     }
 }
 
