@@ -635,16 +635,9 @@ mod tests {
     use super::*;
     use robot::Vector;
 
+    /// Joint 1's SFC of the paper's SFC+ff (docs/paper-values.md §6).
     fn paper_sfc() -> Sfc {
-        Sfc::new(sfc::SfcSpec {
-            family: sfc::Family::Trapezoidal,
-            inference: sfc::Inference::Product,
-            x1_supports: vec![6.518, 53.77, 125.5],
-            x2_supports: vec![122.2, 138.5, 871.8],
-            singletons: vec![82.29, 204.5],
-            rules: sfc::paper_rule_table(),
-        })
-        .unwrap()
+        sim::testing::paper_sfc().sfcs()[0].clone()
     }
 
     #[test]

@@ -13,15 +13,14 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use sim::batch::{BatchPlan, Simd};
 use sim::SfcFf;
 
-#[allow(dead_code)] // the shared setup also offers PD+ff
-mod common;
+use sim::testing;
 
 const N: usize = 8;
 
 fn batch(c: &mut Criterion) {
-    let plan = common::paper_plan(true);
+    let plan = testing::paper_plan(true);
     let bp = BatchPlan::new(&plan);
-    let base = common::paper_sfc();
+    let base = testing::paper_sfc();
     let cands: Vec<SfcFf<2>> = (0..N).map(|_| base.clone()).collect();
     let cs: Vec<&SfcFf<2>> = cands.iter().collect();
     c.bench_function("batch/scalar_x8", |b| {
@@ -56,10 +55,10 @@ fn batch(c: &mut Criterion) {
 }
 
 fn rig(c: &mut Criterion) {
-    let base = common::paper_sfc();
+    let base = testing::paper_sfc();
     let cands: Vec<SfcFf<2>> = (0..N).map(|_| base.clone()).collect();
     let cs: Vec<&SfcFf<2>> = cands.iter().collect();
-    let plan = common::paper_rig_plan(common::paper_rig());
+    let plan = testing::rig_plan(2.5e-3, testing::paper_rig());
     c.bench_function("batch/rig_scalar", |b| {
         b.iter(|| black_box(plan.metrics(black_box(&base))))
     });
@@ -83,14 +82,14 @@ fn rig(c: &mut Criterion) {
             })
         });
     }
-    let mut variant = common::paper_rig();
+    let mut variant = testing::paper_rig();
     variant.delay_samples = 1.0;
     variant.noise_seed = 7;
     for (j, gain) in variant.joints.iter_mut().zip([0.93, 1.07]) {
         j.amplifier_gain = gain;
         j.noise_std_rad = 2e-5;
     }
-    let plan = common::paper_rig_plan(variant);
+    let plan = testing::rig_plan(2.5e-3, variant);
     c.bench_function("batch/rig_variant_scalar", |b| {
         b.iter(|| black_box(plan.metrics(black_box(&base))))
     });

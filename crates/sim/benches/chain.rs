@@ -4,83 +4,47 @@
 //! scalar simulation (`chain/puma560_10s`; per candidate: the 8-candidate time / 8).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
-use robot::{
-    ChainParams, DhConvention, ExpSine, ExpSineJoint, LinkParams, RobotModel, SerialChain, Vector,
-};
+use robot::{ChainParams, DhConvention, LinkParams, RobotModel, SerialChain, Vector};
 use sim::batch::{PlanBatch, Simd};
-use sim::{ControllerMode, IntegratorKind, PdFf, SfcFf, SimConfig, SimPlan};
+use sim::testing::{chain_params, chain_plan, chain_sfcs, geared_link};
+use sim::{PdFf, SfcFf, SimPlan};
 use std::f64::consts::FRAC_PI_2;
 
-fn puma() -> SerialChain<6> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/puma560/arm.json"
-    );
-    let text = std::fs::read_to_string(path).expect("PUMA 560 fixture");
-    SerialChain::new(serde_json::from_str(&text).expect("fixture JSON")).expect("valid chain")
-}
+#[path = "../../robot/tests/common/mod.rs"]
+#[allow(dead_code)] // the fixture reader is for the chain tests
+mod common;
+use common::puma;
 
 /// A synthetic anthropomorphic chain of `n` links: twists alternating +-90 deg, 0.3 m links
 /// getting lighter outwards, geared motors (G = 50, Jm = 1e-4 kg m^2), viscous and Coulomb
 /// friction, base z up.
 fn synthetic(n: usize) -> ChainParams {
-    let links = (0..n)
-        .map(|i| {
-            let m = 8.0 / (1.0 + i as f64);
-            LinkParams {
-                a_m: 0.3,
-                alpha_rad: if i % 2 == 0 { FRAC_PI_2 } else { -FRAC_PI_2 },
-                d_m: 0.05,
-                theta_offset_rad: 0.0,
-                mass_kg: m,
-                com_m: [-0.15, 0.01, 0.02],
-                inertia_kg_m2: [0.02 * m, 0.08 * m, 0.08 * m, 0.001, 0.0, 0.002],
-                motor_inertia_kg_m2: 1e-4,
-                gear_ratio: 50.0,
-                viscous_friction_nm_s_rad: 1.0,
-                coulomb_friction_nm: 0.5,
-                torque_limit_nm: 1e3,
-                joint_limits_rad: [-3.0, 3.0],
-                joint_origin: None,
-            }
-        })
-        .collect();
-    ChainParams {
-        convention: DhConvention::StandardDh,
-        gravity_m_s2: [0.0, 0.0, -9.81],
-        links,
-    }
+    chain_params(DhConvention::StandardDh, n, |i| {
+        let m = 8.0 / (1.0 + i as f64);
+        LinkParams {
+            a_m: 0.3,
+            alpha_rad: if i % 2 == 0 { FRAC_PI_2 } else { -FRAC_PI_2 },
+            d_m: 0.05,
+            mass_kg: m,
+            com_m: [-0.15, 0.01, 0.02],
+            inertia_kg_m2: [0.02 * m, 0.08 * m, 0.08 * m, 0.001, 0.0, 0.002],
+            gear_ratio: 50.0,
+            viscous_friction_nm_s_rad: 1.0,
+            coulomb_friction_nm: 0.5,
+            torque_limit_nm: 1e3,
+            ..geared_link()
+        }
+    })
 }
 
+/// The synthetic chain of N links with exp-sine references (w_i = 2 + i rad/s), 10 s of DP5
+/// at 2.5 ms from rest at zero, its torque limits, and a PD+ff law scaled to its inertia.
 fn plan<const N: usize>() -> (SimPlan<SerialChain<N>, N>, PdFf<N>) {
     let chain = SerialChain::<N>::new(synthetic(N)).expect("synthetic chain");
-    let joints = std::array::from_fn(|i| ExpSineJoint {
-        a: 0.0,
-        b: 0.3,
-        c: 0.2,
-        d: 2.0,
-        w: 2.0 + i as f64,
-    });
     let m0 = chain.mass_matrix(&Vector::<N>::zeros()).diagonal();
     let pd = PdFf::new(m0 * 400.0, m0 * 40.0);
-    let config = SimConfig {
-        duration: 10.0,
-        step: 2.5e-3,
-        integrator: IntegratorKind::Dp5,
-        mode: ControllerMode::Continuous,
-        torque_limits: chain.torque_limits(),
-        steady_state_start: 5.0,
-        q0: Vector::<N>::zeros(),
-        qd0: Vector::<N>::zeros(),
-    };
-    let plan = SimPlan::new(
-        chain.clone(),
-        Box::new(chain),
-        Box::new(ExpSine { joints }),
-        config,
-    )
-    .expect("plan");
-    (plan, pd)
+    let lim = chain.torque_limits();
+    (chain_plan(chain, |i| 2.0 + i as f64, 10.0, lim, 0.0), pd)
 }
 
 fn puma_kernels(c: &mut Criterion) {
@@ -137,52 +101,8 @@ fn sim_sweep(c: &mut Criterion) {
 /// torque limits, starting 0.1 rad off.
 fn puma_plan() -> SimPlan<SerialChain<6>, 6> {
     let chain = puma();
-    let joints = std::array::from_fn(|i| ExpSineJoint {
-        a: 0.0,
-        b: 0.3,
-        c: 0.2,
-        d: 2.0,
-        w: 1.5 + 0.25 * i as f64,
-    });
-    let config = SimConfig {
-        duration: 10.0,
-        step: 2.5e-3,
-        integrator: IntegratorKind::Dp5,
-        mode: ControllerMode::Continuous,
-        torque_limits: chain.torque_limits(),
-        steady_state_start: 5.0,
-        q0: Vector::<6>::repeat(0.1),
-        qd0: Vector::<6>::zeros(),
-    };
-    SimPlan::new(
-        chain.clone(),
-        Box::new(chain),
-        Box::new(ExpSine { joints }),
-        config,
-    )
-    .expect("plan")
-}
-
-/// Eight SFC+ff laws of the paper's trapezoidal form, scaled per candidate and joint.
-fn puma_sfcs() -> Vec<SfcFf<6>> {
-    let map = |t: f64| {
-        sfc::Sfc::new(sfc::SfcSpec {
-            family: sfc::Family::Trapezoidal,
-            inference: sfc::Inference::Product,
-            x1_supports: vec![2.0 * t, 8.0 * t, 20.0 * t],
-            x2_supports: vec![20.0 * t, 60.0 * t, 200.0 * t],
-            singletons: vec![40.0 * t, 120.0 * t],
-            rules: sfc::paper_rule_table(),
-        })
-        .expect("valid SFC")
-    };
-    (0..8)
-        .map(|c| {
-            SfcFf::new(std::array::from_fn(|j| {
-                map((0.5 + 0.11 * c as f64) / (1.0 + 0.3 * j as f64))
-            }))
-        })
-        .collect()
+    let lim = chain.torque_limits();
+    chain_plan(chain, |i| 1.5 + 0.25 * i as f64, 10.0, lim, 0.1)
 }
 
 fn puma_lockstep(c: &mut Criterion) {
@@ -191,7 +111,8 @@ fn puma_lockstep(c: &mut Criterion) {
     let pds: Vec<PdFf<6>> = (0..8)
         .map(|i| PdFf::new(m0 * (300.0 + 40.0 * i as f64), m0 * 30.0))
         .collect();
-    let sfcs = puma_sfcs();
+    // Eight SFC+ff laws of the paper's trapezoidal form, scaled per candidate and joint.
+    let sfcs = chain_sfcs::<6>(8);
     let pd_refs: Vec<&PdFf<6>> = pds.iter().collect();
     let sfc_refs: Vec<&SfcFf<6>> = sfcs.iter().collect();
     let mut g = c.benchmark_group("chain/puma560_10s");

@@ -3,12 +3,12 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 
-mod common;
+use sim::testing;
 
 fn full_sim(c: &mut Criterion) {
-    let plan = common::paper_plan(true);
-    let sfc = common::paper_sfc();
-    let pd = common::paper_pd();
+    let plan = testing::paper_plan(true);
+    let sfc = testing::paper_sfc();
+    let pd = testing::paper_pd();
     c.bench_function("full_sim/sfc_ff_coulomb", |b| {
         b.iter(|| black_box(plan.metrics(black_box(&sfc)).unwrap()))
     });
@@ -16,7 +16,7 @@ fn full_sim(c: &mut Criterion) {
         b.iter(|| black_box(plan.metrics(black_box(&pd)).unwrap()))
     });
     c.bench_function("full_sim/plan_new", |b| {
-        b.iter(|| black_box(common::paper_plan(true)))
+        b.iter(|| black_box(testing::paper_plan(true)))
     });
 }
 

@@ -5,12 +5,12 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use robot::Vector;
 use sim::State;
 
-mod common;
+use sim::testing;
 
 fn sim_step(c: &mut Criterion) {
-    let plan = common::paper_plan(true);
-    let sfc = common::paper_sfc();
-    let pd = common::paper_pd();
+    let plan = testing::paper_plan(true);
+    let sfc = testing::paper_sfc();
+    let pd = testing::paper_pd();
     let y = State {
         q: Vector::<2>::new(1.2, 0.9),
         v: Vector::<2>::new(0.3, -0.5),

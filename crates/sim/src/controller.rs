@@ -89,10 +89,7 @@ mod tests {
 
     #[test]
     fn pd_feedback_and_forwarding() {
-        let pd = PdFf::new(
-            Vector::<2>::new(70.7137, 9.5283),
-            Vector::<2>::new(16.1162, 4.377),
-        );
+        let pd = crate::testing::paper_pd();
         let e = Vector::<2>::new(0.1, -0.2);
         let ed = Vector::<2>::new(-1.0, 0.5);
         let u = pd.feedback(&e, &ed);
@@ -104,16 +101,9 @@ mod tests {
         assert_eq!(Controller::feedback(&by_ref, &e, &ed), u);
     }
 
+    /// Joint 1's SFC of the paper's SFC+ff (docs/paper-values.md §6).
     fn paper_joint1() -> sfc::Sfc {
-        sfc::Sfc::new(sfc::SfcSpec {
-            family: sfc::Family::Trapezoidal,
-            inference: sfc::Inference::Product,
-            x1_supports: vec![6.518, 53.77, 125.5],
-            x2_supports: vec![122.2, 138.5, 871.8],
-            singletons: vec![82.29, 204.5],
-            rules: sfc::paper_rule_table(),
-        })
-        .unwrap()
+        crate::testing::paper_sfc().sfcs()[0].clone()
     }
 
     #[test]

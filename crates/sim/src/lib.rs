@@ -12,6 +12,7 @@
 //! - [`metrics`]: the per-joint figures of docs/simulation.md.
 //! - [`rig`]: sensing, actuation and friction between the sampled law and the arm
 //!   (docs/rig.md §9.3).
+//! - `testing` (hidden): the fixtures this crate's tests and benches share.
 
 #![warn(missing_docs)]
 
@@ -22,6 +23,8 @@ pub mod metrics;
 pub mod rig;
 pub mod sim;
 pub mod tableau;
+#[doc(hidden)]
+pub mod testing;
 
 pub use controller::{Controller, PdFf, SfcFf};
 pub use integrator::State;

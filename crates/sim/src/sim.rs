@@ -1066,7 +1066,7 @@ fn finite_reference<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{PdFf, SfcFf};
+    use crate::testing::paper_sfc;
     use robot::model::{sgn, TwoLinkParams};
     use robot::{ExpSine, Matrix};
 
@@ -1111,24 +1111,6 @@ mod tests {
         .unwrap()
     }
 
-    fn paper_sfc() -> SfcFf<2> {
-        let s = |x1: [f64; 3], x2: [f64; 3], y: [f64; 2]| {
-            sfc::Sfc::new(sfc::SfcSpec {
-                family: sfc::Family::Trapezoidal,
-                inference: sfc::Inference::Product,
-                x1_supports: x1.to_vec(),
-                x2_supports: x2.to_vec(),
-                singletons: y.to_vec(),
-                rules: sfc::paper_rule_table(),
-            })
-            .unwrap()
-        };
-        SfcFf::new([
-            s([6.518, 53.77, 125.5], [122.2, 138.5, 871.8], [82.29, 204.5]),
-            s([5.982, 36.67, 163.5], [153.8, 318.7, 1016.0], [15.0, 180.0]),
-        ])
-    }
-
     fn close(a: &Metrics<2>, b: &Metrics<2>, rel: f64) {
         for (x, y) in a.joints.iter().zip(&b.joints) {
             let pairs = [
@@ -1169,10 +1151,7 @@ mod tests {
             let generic = plan(Generic(arm(coulomb)));
             assert!(fast.plant().as_two_link().is_some());
             assert!(generic.plant().as_two_link().is_none());
-            let pd = PdFf::new(
-                Vector::<2>::new(70.7137, 9.5283),
-                Vector::<2>::new(16.1162, 4.377),
-            );
+            let pd = crate::testing::paper_pd();
             close(
                 &fast.metrics(&pd).unwrap(),
                 &generic.metrics(&pd).unwrap(),
@@ -1203,21 +1182,12 @@ mod tests {
     /// velocities and a D/A converter on joint 1, or exact positions with an offset, a
     /// filtered difference on joint 1 and the exact velocity on joint 2.
     fn busy_rig(delay: f64, from: crate::rig::PositionSource, quantised: bool) -> Rig<2> {
-        use crate::rig::{Encoder, Rounding, VelocityEstimator};
-        let mut rig = Rig::<2> {
-            delay_samples: delay,
-            noise_seed: 11,
-            metrics_from: from,
-            ..Rig::default()
-        };
-        for (j, counts) in rig.joints.iter_mut().zip([1_024_000, 655_360]) {
-            j.encoder = Some(Encoder {
-                counts_per_rev: counts,
-                rounding: Rounding::Floor,
-            });
-            j.velocity = VelocityEstimator::FilteredDifference {
-                cutoff_rad_s: 200.0,
-            };
+        use crate::rig::VelocityEstimator;
+        let mut rig = crate::testing::paper_rig();
+        rig.delay_samples = delay;
+        rig.noise_seed = 11;
+        rig.metrics_from = from;
+        for j in &mut rig.joints {
             j.noise_std_rad = 2e-5;
         }
         rig.joints[0].amplifier_gain = 0.93;
@@ -1284,10 +1254,7 @@ mod tests {
             );
             assert!(fast.rig_two_link().is_some());
             assert!(generic.rig_two_link().is_none());
-            let pd = PdFf::new(
-                Vector::<2>::new(70.7137, 41.7283),
-                Vector::<2>::new(11.1162, 4.377),
-            );
+            let pd = crate::testing::rig_pd();
             let s = paper_sfc();
             for c in [&pd as &dyn Controller<2>, &s] {
                 let a = fast.metrics(c).unwrap();

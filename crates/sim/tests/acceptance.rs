@@ -1,27 +1,17 @@
 //! Acceptance test of docs/simulation.md §7: the paper's PD+ff figure without Coulomb friction.
 
-use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
-use sim::{PdFf, SimConfig, SimPlan};
+use robot::{ExpSine, TwoLinkArm, TwoLinkParams};
+use sim::testing;
+use sim::{SimConfig, SimPlan};
 
 fn paper_plan_without_coulomb() -> SimPlan<TwoLinkArm, 2> {
-    let plant = TwoLinkArm::new(TwoLinkParams::paper().without_coulomb());
-    let model = TwoLinkArm::new(TwoLinkParams::paper());
-    SimPlan::new(
-        plant,
-        Box::new(model),
-        Box::new(ExpSine::paper()),
-        SimConfig::paper(),
-    )
-    .unwrap()
+    testing::plan_with(false, SimConfig::paper()).unwrap()
 }
 
 #[test]
 fn pd_ff_ga_gains_reproduce_the_published_rms_errors() {
     let plan = paper_plan_without_coulomb();
-    let pd = PdFf::new(
-        Vector::<2>::new(70.7137, 9.5283),
-        Vector::<2>::new(16.1162, 4.377),
-    );
+    let pd = testing::paper_pd();
     let m = plan.metrics(&pd).unwrap();
     let (e1, e2) = (m.joints[0].rms_error_deg, m.joints[1].rms_error_deg);
     eprintln!(
@@ -44,15 +34,11 @@ fn pd_ff_ga_gains_reproduce_the_published_rms_errors() {
     );
 }
 
-#[path = "../benches/common/mod.rs"]
-#[allow(dead_code)]
-mod common;
-
 #[test]
 fn paper_sfc_ff_tracks_without_saturating() {
     // docs/tuning.md §8: the paper's tuned controllers stay inside the actuator limits (Coulomb on).
-    let plan = common::paper_plan(true);
-    let out = plan.run(&common::paper_sfc()).unwrap();
+    let plan = testing::paper_plan(true);
+    let out = plan.run(&testing::paper_sfc()).unwrap();
     let m = &out.metrics;
     for j in &m.joints {
         assert_eq!(j.saturated_fraction, 0.0, "{j:?}");
@@ -62,7 +48,7 @@ fn paper_sfc_ff_tracks_without_saturating() {
     assert!((out.log.tau[0][1] - 15.0).abs() < 1e-12);
     // It tracks: the steady-state error is a small fraction of the 90 deg initial error.
     assert!(m.joints[0].rms_error_ss_deg < 1.0 && m.joints[1].rms_error_ss_deg < 1.0);
-    assert_eq!(m, &plan.metrics(&common::paper_sfc()).unwrap());
+    assert_eq!(m, &plan.metrics(&testing::paper_sfc()).unwrap());
 }
 
 #[test]
@@ -81,10 +67,7 @@ fn printed_lc2_does_not_reproduce_the_published_figure() {
         SimConfig::paper(),
     )
     .unwrap();
-    let pd = PdFf::new(
-        Vector::<2>::new(70.7137, 9.5283),
-        Vector::<2>::new(16.1162, 4.377),
-    );
+    let pd = testing::paper_pd();
     let m = plan.metrics(&pd).unwrap();
     let (e1, e2) = (m.joints[0].rms_error_deg, m.joints[1].rms_error_deg);
     eprintln!("lc2 = 0.091: RMS {e1} {e2}");

@@ -1,35 +1,14 @@
 //! The lockstep batch path equals the scalar `SimPlan::metrics` per candidate.
 
-use robot::{TwoLinkArm, Vector};
+use robot::TwoLinkArm;
 use sim::batch::{BatchPlan, Simd, LANES};
+use sim::testing::{assert_same, diverging_pd_mix, nan_pd, paper_pd, scaled_sfc, Blows};
 use sim::{
     Controller, ControllerMode, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError, SimPlan,
 };
 
-#[path = "../benches/common/mod.rs"]
-#[allow(dead_code)]
-mod common;
-use common::sfc;
-
 fn plan_with(coulomb: bool, cfg: SimConfig<2>) -> SimPlan<TwoLinkArm, 2> {
-    common::plan_with(coulomb, cfg).unwrap()
-}
-
-/// The paper's SFC+ff scaled: `s` scales supports and singletons (s = 1: docs/paper-values.md §6).
-fn scaled_sfc(s: f64) -> SfcFf<2> {
-    let m = |a: [f64; 3]| a.map(|x| x * s);
-    SfcFf::new([
-        sfc(
-            m([6.518, 53.77, 125.5]),
-            m([122.2, 138.5, 871.8]),
-            [82.29 * s, 204.5 * s],
-        ),
-        sfc(
-            m([5.982, 36.67, 163.5]),
-            m([153.8, 318.7, 1016.0]),
-            [15.0 * s, 180.0 * s],
-        ),
-    ])
+    sim::testing::plan_with(coulomb, cfg).unwrap()
 }
 
 fn candidates(n: usize) -> Vec<SfcFf<2>> {
@@ -37,11 +16,7 @@ fn candidates(n: usize) -> Vec<SfcFf<2>> {
 }
 
 fn same(a: &[Result<Metrics<2>, SimError>], b: &[Result<Metrics<2>, SimError>]) {
-    assert_eq!(a.len(), b.len());
-    for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        // Bitwise equal (PartialEq of f64; NaN never occurs in finished metrics).
-        assert_eq!(x, y, "candidate {i}");
-    }
+    assert_same(a, b, "lockstep vs scalar");
 }
 
 #[test]
@@ -79,28 +54,13 @@ fn sfc_batches_equal_scalar_metrics_for_every_length() {
 #[test]
 fn mixed_dyn_controllers_and_no_coulomb() {
     let plan = plan_with(false, SimConfig::paper());
-    let pd = PdFf::new(
-        Vector::<2>::new(70.7137, 9.5283),
-        Vector::<2>::new(16.1162, 4.377),
-    );
+    let pd = paper_pd();
     let s = scaled_sfc(1.0);
     let s2 = scaled_sfc(0.8);
     let cs: Vec<&dyn Controller<2>> = vec![&pd, &s, &s2, &pd, &s];
     let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
     same(&plan.metrics_batch(&cs), &scalar);
     same(&BatchPlan::new(&plan).metrics_lanes::<4, _>(&cs), &scalar);
-}
-
-/// A PD law that turns NaN once joint 1's error falls below a threshold (rad).
-struct Blows(f64);
-impl Controller<2> for Blows {
-    fn feedback(&self, e: &Vector<2>, ed: &Vector<2>) -> Vector<2> {
-        if e[0].abs() < self.0 {
-            Vector::<2>::new(f64::NAN, 0.0)
-        } else {
-            Vector::<2>::new(100.0 * e[0] + 20.0 * ed[0], 20.0 * e[1] + 5.0 * ed[1])
-        }
-    }
 }
 
 /// Saturation keeps every finite law bounded, so divergence is a NaN law: here later.
@@ -111,10 +71,7 @@ fn unstable() -> Blows {
 #[test]
 fn diverging_lanes_are_masked_and_the_others_continue() {
     let plan = plan_with(true, SimConfig::paper());
-    let good = PdFf::new(
-        Vector::<2>::new(70.7137, 9.5283),
-        Vector::<2>::new(16.1162, 4.377),
-    );
+    let good = paper_pd();
     let nan = Blows(0.05);
     let big = unstable();
     let cs: Vec<&dyn Controller<2>> = vec![&good, &nan, &big, &good, &nan, &good, &big, &good];
@@ -140,15 +97,8 @@ fn pd_batches_and_diverging_lanes_in_every_loop() {
     // A NaN gain gives NaN commands, so those lanes diverge at once; the
     // others must go on unchanged, in the AVX2 loop (4 and 8 lanes) and without SIMD.
     let plan = plan_with(true, SimConfig::paper());
-    let good = PdFf::new(
-        Vector::<2>::new(70.7137, 9.5283),
-        Vector::<2>::new(16.1162, 4.377),
-    );
-    let stiff = PdFf::new(Vector::<2>::new(700.0, 90.0), Vector::<2>::new(60.0, 10.0));
-    let nan = PdFf::new(Vector::<2>::new(f64::NAN, 9.5), Vector::<2>::new(16.0, 4.0));
-    let cs = [
-        &good, &nan, &stiff, &good, &stiff, &good, &nan, &good, &stiff,
-    ];
+    let laws = diverging_pd_mix(&paper_pd());
+    let cs: Vec<&PdFf<2>> = laws.iter().collect();
     let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
     assert!(
         matches!(scalar[1], Err(SimError::Diverged { .. })),
@@ -165,6 +115,7 @@ fn pd_batches_and_diverging_lanes_in_every_loop() {
         &scalar,
     );
     // A chunk whose lanes all diverge ends early.
+    let nan = nan_pd();
     let all = [&nan; 8];
     let scalar: Vec<_> = all.iter().map(|c| plan.metrics(*c)).collect();
     same(&bp.metrics_lanes::<4, _>(&all), &scalar);

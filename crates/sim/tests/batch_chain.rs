@@ -7,89 +7,58 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use robot::urdf::chain_from_urdf;
-use robot::{
-    ChainParams, DhConvention, ExpSine, ExpSineJoint, LinkParams, RobotModel, SerialChain, Vector,
-};
+use robot::{ChainParams, DhConvention, LinkParams, RobotModel, SerialChain, Vector};
 use sim::batch::{PlanBatch, Simd};
-use sim::{ControllerMode, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError, SimPlan};
+use sim::testing::{chain_params, chain_plan, chain_sfcs as sfcs, geared_link};
+use sim::{Metrics, PdFf, SimError, SimPlan};
 use std::f64::consts::FRAC_PI_2;
 
-fn fixture(rel: &str) -> String {
-    let path = format!("{}/../../fixtures/{rel}", env!("CARGO_MANIFEST_DIR"));
-    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
+#[path = "../../robot/tests/common/mod.rs"]
+#[allow(dead_code)] // the PUMA is read as parameters here
+mod common;
 
 fn puma() -> ChainParams {
-    serde_json::from_str(&fixture("puma560/arm.json")).expect("PUMA fixture JSON")
+    common::fixture("puma560")
 }
 
 fn urdf(rel: &str, base: &str, tip: &str) -> ChainParams {
-    chain_from_urdf(&fixture(rel), base, tip, [0.0, 0.0, -9.81]).expect("URDF chain")
+    let path = format!("{}/../../fixtures/{rel}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    chain_from_urdf(&text, base, tip, [0.0, 0.0, -9.81]).expect("URDF chain")
 }
 
 /// A 7-joint modified-DH arm with offsets, armature, viscous and Coulomb friction.
 fn modified7() -> ChainParams {
-    let links = (0..7)
-        .map(|i| {
-            let m = 6.0 / (1.0 + i as f64);
-            LinkParams {
-                a_m: if i == 0 { 0.0 } else { 0.2 },
-                alpha_rad: [0.0, -FRAC_PI_2, FRAC_PI_2][i % 3],
-                d_m: 0.1 + 0.02 * i as f64,
-                theta_offset_rad: 0.1 * i as f64,
-                mass_kg: m,
-                com_m: [0.05, -0.02, 0.1],
-                inertia_kg_m2: [0.03 * m, 0.02 * m, 0.025 * m, 0.001, -0.002, 0.003],
-                motor_inertia_kg_m2: 1e-4,
-                gear_ratio: 40.0,
-                viscous_friction_nm_s_rad: 0.8,
-                coulomb_friction_nm: 0.3,
-                torque_limit_nm: 300.0,
-                joint_limits_rad: [-3.0, 3.0],
-                joint_origin: None,
-            }
-        })
-        .collect();
-    ChainParams {
-        convention: DhConvention::ModifiedDh,
-        gravity_m_s2: [0.0, 0.0, -9.81],
-        links,
-    }
+    chain_params(DhConvention::ModifiedDh, 7, |i| {
+        let m = 6.0 / (1.0 + i as f64);
+        LinkParams {
+            a_m: if i == 0 { 0.0 } else { 0.2 },
+            alpha_rad: [0.0, -FRAC_PI_2, FRAC_PI_2][i % 3],
+            d_m: 0.1 + 0.02 * i as f64,
+            theta_offset_rad: 0.1 * i as f64,
+            mass_kg: m,
+            com_m: [0.05, -0.02, 0.1],
+            inertia_kg_m2: [0.03 * m, 0.02 * m, 0.025 * m, 0.001, -0.002, 0.003],
+            gear_ratio: 40.0,
+            viscous_friction_nm_s_rad: 0.8,
+            coulomb_friction_nm: 0.3,
+            torque_limit_nm: 300.0,
+            ..geared_link()
+        }
+    })
 }
 
-/// The chain plan: exp-sine on every joint, DP5 at 2.5 ms over `duration` s, continuous
-/// controller, the chain's torque limits capped at `cap` N m (infinite `cap`: no
-/// saturation at all), starting 0.1 rad off.
+/// The chain plan: exp-sine on every joint (w_i = 1.5 + 0.25 i rad/s), DP5 at 2.5 ms over
+/// `duration` s, continuous controller, the chain's torque limits capped at `cap` N m
+/// (infinite `cap`: no saturation at all), starting 0.1 rad off.
 fn plan<const N: usize>(p: ChainParams, duration: f64, cap: f64) -> SimPlan<SerialChain<N>, N> {
     let chain = SerialChain::<N>::new(p).expect("valid chain");
-    let joints = std::array::from_fn(|i| ExpSineJoint {
-        a: 0.0,
-        b: 0.3,
-        c: 0.2,
-        d: 2.0,
-        w: 1.5 + 0.25 * i as f64,
-    });
-    let config = SimConfig {
-        duration,
-        step: 2.5e-3,
-        integrator: IntegratorKind::Dp5,
-        mode: ControllerMode::Continuous,
-        torque_limits: if cap.is_finite() {
-            chain.torque_limits().map(|l| l.min(cap))
-        } else {
-            Vector::<N>::repeat(f64::INFINITY)
-        },
-        steady_state_start: duration / 2.0,
-        q0: Vector::<N>::repeat(0.1),
-        qd0: Vector::<N>::zeros(),
+    let lim = if cap.is_finite() {
+        chain.torque_limits().map(|l| l.min(cap))
+    } else {
+        Vector::<N>::repeat(f64::INFINITY)
     };
-    SimPlan::new(
-        chain.clone(),
-        Box::new(chain),
-        Box::new(ExpSine { joints }),
-        config,
-    )
-    .expect("plan")
+    chain_plan(chain, |i| 1.5 + 0.25 * i as f64, duration, lim, 0.1)
 }
 
 /// `n` PD+ff laws around gains scaled to the arm's diagonal inertia.
@@ -99,35 +68,6 @@ fn pds<const N: usize>(plan: &SimPlan<SerialChain<N>, N>, n: usize) -> Vec<PdFf<
         .map(|i| {
             let s = 1.0 + 0.37 * i as f64;
             PdFf::new(m0 * (300.0 * s), m0 * (30.0 + 7.0 * i as f64))
-        })
-        .collect()
-}
-
-fn sfc_map(x1: [f64; 3], x2: [f64; 3], y: [f64; 2]) -> sfc::Sfc {
-    sfc::Sfc::new(sfc::SfcSpec {
-        family: sfc::Family::Trapezoidal,
-        inference: sfc::Inference::Product,
-        x1_supports: x1.to_vec(),
-        x2_supports: x2.to_vec(),
-        singletons: y.to_vec(),
-        rules: sfc::paper_rule_table(),
-    })
-    .unwrap()
-}
-
-/// `n` SFC+ff laws, scaled per candidate and per joint.
-fn sfcs<const N: usize>(n: usize) -> Vec<SfcFf<N>> {
-    (0..n)
-        .map(|c| {
-            let s = 0.5 + 0.11 * c as f64;
-            SfcFf::new(std::array::from_fn(|j| {
-                let t = s / (1.0 + 0.3 * j as f64);
-                sfc_map(
-                    [2.0 * t, 8.0 * t, 20.0 * t],
-                    [20.0 * t, 60.0 * t, 200.0 * t],
-                    [40.0 * t, 120.0 * t],
-                )
-            }))
         })
         .collect()
 }

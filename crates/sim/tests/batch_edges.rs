@@ -183,10 +183,7 @@ fn mid_run_divergence() {
     c.steady_state_start = 1.0;
     c.torque_limits = Vector::<2>::new(f64::INFINITY, f64::INFINITY);
     let p = plan(c);
-    let good = PdFf::new(
-        Vector::<2>::new(70.7137, 9.5283),
-        Vector::<2>::new(16.1162, 4.377),
-    );
+    let good = sim::testing::paper_pd();
     let mut laws = vec![];
     for i in 0..11 {
         if i % 3 == 1 {

@@ -4,50 +4,13 @@
 //! periods of one and two steps; SFC+ff, PD+ff and per-lane laws; diverging lanes; every
 //! instruction set the processor has, 2, 4 and 8 lanes, every chunk remainder.
 
-use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
+use robot::TwoLinkArm;
 use sim::batch::{BatchPlan, Simd};
-use sim::rig::{Encoder, Friction, PositionSource, Rounding, VelocityEstimator};
-use sim::{Controller, ControllerMode, Metrics, PdFf, Rig, SfcFf, SimConfig, SimError, SimPlan};
-
-#[path = "../benches/common/mod.rs"]
-#[allow(dead_code)]
-mod common;
-use common::sfc;
-
-/// The paper rig's plant (joint-1 Coulomb 17.925 N m, fixtures/paper-rig) under the
-/// paper's protocol with a controller sampled every `period` s, and `rig`.
-fn rig_plan(period: f64, rig: Rig<2>) -> SimPlan<TwoLinkArm, 2> {
-    let mut p = TwoLinkParams::paper();
-    p.fc[0] = 17.925;
-    SimPlan::new(
-        TwoLinkArm::new(p),
-        Box::new(TwoLinkArm::new(TwoLinkParams::paper())),
-        Box::new(ExpSine::paper()),
-        SimConfig {
-            mode: ControllerMode::Sampled { period },
-            ..SimConfig::paper()
-        },
-    )
-    .unwrap()
-    .with_rig(rig)
-    .unwrap()
-}
-
-/// The rig of fixtures/paper-rig/scenario.json: encoders of 1,024,000 and 655,360 counts
-/// (floor), filtered-difference velocities at 200 rad/s, metrics from the measured positions.
-fn paper_rig() -> Rig<2> {
-    let mut rig = Rig::<2>::default();
-    for (j, counts) in rig.joints.iter_mut().zip([1_024_000, 655_360]) {
-        j.encoder = Some(Encoder {
-            counts_per_rev: counts,
-            rounding: Rounding::Floor,
-        });
-        j.velocity = VelocityEstimator::FilteredDifference {
-            cutoff_rad_s: 200.0,
-        };
-    }
-    rig
-}
+use sim::rig::{Friction, PositionSource, VelocityEstimator};
+use sim::testing::{
+    assert_same, diverging_pd_mix, nan_pd, paper_rig, rig_pd, rig_plan, scaled_sfc, Blows,
+};
+use sim::{Controller, Metrics, PdFf, Rig, SfcFf, SimError, SimPlan};
 
 /// A robust variant of the paper rig: seeded noise, a delay of one sample, amplifier gains
 /// 0.93 and 1.07, a 16-bit D/A converter on joint 1, a 1 ms lag on joint 2.
@@ -89,31 +52,6 @@ fn plans() -> Vec<SimPlan<TwoLinkArm, 2>> {
     ]
 }
 
-/// The paper's SFC+ff scaled by `s` (supports and singletons).
-fn scaled_sfc(s: f64) -> SfcFf<2> {
-    let m = |a: [f64; 3]| a.map(|x| x * s);
-    SfcFf::new([
-        sfc(
-            m([6.518, 53.77, 125.5]),
-            m([122.2, 138.5, 871.8]),
-            [82.29 * s, 204.5 * s],
-        ),
-        sfc(
-            m([5.982, 36.67, 163.5]),
-            m([153.8, 318.7, 1016.0]),
-            [15.0 * s, 180.0 * s],
-        ),
-    ])
-}
-
-fn same(a: &[Result<Metrics<2>, SimError>], b: &[Result<Metrics<2>, SimError>], what: &str) {
-    assert_eq!(a.len(), b.len(), "{what}");
-    for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        // Bitwise equal (PartialEq of f64; NaN never occurs in finished metrics).
-        assert_eq!(x, y, "{what}: candidate {i}");
-    }
-}
-
 /// Every lockstep entry point on `cs[..len]` for every length, lane count and instruction
 /// set, against `scalar`.
 fn check_all<C: sim::batch::BatchController + ?Sized>(
@@ -123,15 +61,15 @@ fn check_all<C: sim::batch::BatchController + ?Sized>(
 ) {
     for len in 0..=cs.len() {
         let refs = &cs[..len];
-        same(&plan.metrics_batch(refs), &scalar[..len], "metrics_batch");
+        assert_same(&plan.metrics_batch(refs), &scalar[..len], "metrics_batch");
         for isa in [Simd::Portable, Simd::Avx2, Simd::Avx512] {
             let p = BatchPlan::new(plan).with_simd(isa);
             assert!(p.is_lockstep() && p.simd() <= isa);
             let what = format!("{isa:?}, length {len}");
-            same(&p.metrics_lanes::<2, _>(refs), &scalar[..len], &what);
-            same(&p.metrics_lanes::<4, _>(refs), &scalar[..len], &what);
-            same(&p.metrics_lanes::<8, _>(refs), &scalar[..len], &what);
-            same(&p.metrics_batch(refs), &scalar[..len], &what);
+            assert_same(&p.metrics_lanes::<2, _>(refs), &scalar[..len], &what);
+            assert_same(&p.metrics_lanes::<4, _>(refs), &scalar[..len], &what);
+            assert_same(&p.metrics_lanes::<8, _>(refs), &scalar[..len], &what);
+            assert_same(&p.metrics_batch(refs), &scalar[..len], &what);
         }
     }
 }
@@ -162,15 +100,9 @@ fn rig_batches_equal_scalar_metrics_bitwise() {
 fn rig_batches_of_pd_laws_with_diverging_lanes() {
     // A NaN gain gives NaN commands: those lanes diverge once the command arrives, the
     // others go on unchanged.
-    let good = PdFf::new(
-        Vector::<2>::new(70.7137, 41.7283),
-        Vector::<2>::new(11.1162, 4.377),
-    );
-    let stiff = PdFf::new(Vector::<2>::new(700.0, 90.0), Vector::<2>::new(60.0, 10.0));
-    let nan = PdFf::new(Vector::<2>::new(f64::NAN, 9.5), Vector::<2>::new(16.0, 4.0));
-    let cs = [
-        &good, &nan, &stiff, &good, &stiff, &good, &nan, &good, &stiff,
-    ];
+    let laws = diverging_pd_mix(&rig_pd());
+    let cs: Vec<&PdFf<2>> = laws.iter().collect();
+    let nan = nan_pd();
     for plan in plans() {
         let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
         assert!(
@@ -187,24 +119,9 @@ fn rig_batches_of_pd_laws_with_diverging_lanes() {
     }
 }
 
-/// A PD law that turns NaN once joint 1's error falls below a threshold (rad).
-struct Blows(f64);
-impl Controller<2> for Blows {
-    fn feedback(&self, e: &Vector<2>, ed: &Vector<2>) -> Vector<2> {
-        if e[0].abs() < self.0 {
-            Vector::<2>::new(f64::NAN, 0.0)
-        } else {
-            Vector::<2>::new(100.0 * e[0] + 20.0 * ed[0], 20.0 * e[1] + 5.0 * ed[1])
-        }
-    }
-}
-
 #[test]
 fn rig_batches_of_mixed_laws_lane_by_lane() {
-    let pd = PdFf::new(
-        Vector::<2>::new(70.7137, 41.7283),
-        Vector::<2>::new(11.1162, 4.377),
-    );
+    let pd = rig_pd();
     let s = scaled_sfc(1.0);
     let s2 = scaled_sfc(0.8);
     let late = Blows(0.05);
@@ -234,5 +151,5 @@ fn rigs_with_friction_laws_fall_back_to_scalar() {
     let cands: Vec<SfcFf<2>> = (0..3).map(|i| scaled_sfc(0.8 + 0.1 * i as f64)).collect();
     let refs: Vec<&SfcFf<2>> = cands.iter().collect();
     let scalar: Vec<_> = cands.iter().map(|c| plan.metrics(c)).collect();
-    same(&plan.metrics_batch(&refs), &scalar, "fallback");
+    assert_same(&plan.metrics_batch(&refs), &scalar, "fallback");
 }

@@ -2,39 +2,17 @@
 //! closed-form case, a constant command, through the scalar loop, every lockstep loop, and a
 //! rig whose delay line holds the first command back.
 
-use robot::{ExpSine, Matrix, RobotModel, TwoLinkArm, TwoLinkParams, Vector};
+use robot::{ExpSine, TwoLinkArm, TwoLinkParams, Vector};
 use sim::batch::{BatchPlan, Simd};
-use sim::{ControllerMode, PdFf, Rig, SimConfig, SimPlan};
-
-/// A controller model whose feedforward is the constant (60, -20) N m: gravity only, no
-/// inertia, Coriolis or friction, so `ff = M qdd + C qd + g + friction = g`.
-struct ConstantFf;
-impl RobotModel<2> for ConstantFf {
-    fn mass_matrix(&self, _: &Vector<2>) -> Matrix<2> {
-        Matrix::<2>::zeros()
-    }
-    fn coriolis_matrix(&self, _: &Vector<2>, _: &Vector<2>) -> Matrix<2> {
-        Matrix::<2>::zeros()
-    }
-    fn coriolis_times_qd(&self, _: &Vector<2>, _: &Vector<2>) -> Vector<2> {
-        Vector::<2>::zeros()
-    }
-    fn gravity(&self, _: &Vector<2>) -> Vector<2> {
-        Vector::<2>::new(60.0, -20.0)
-    }
-    fn viscous(&self) -> Vector<2> {
-        Vector::<2>::zeros()
-    }
-    fn coulomb(&self) -> Vector<2> {
-        Vector::<2>::zeros()
-    }
-}
+use sim::testing::ConstantGravity;
+use sim::{ControllerMode, Metrics, PdFf, Rig, SimConfig, SimPlan};
 
 /// The paper's arm driven by the constant command under limits (40, 25) N m.
 fn plan(mode: ControllerMode) -> SimPlan<TwoLinkArm, 2> {
     SimPlan::new(
         TwoLinkArm::new(TwoLinkParams::paper()),
-        Box::new(ConstantFf),
+        // Gravity (60, -20) N m and nothing else: the feedforward is that constant.
+        Box::new(ConstantGravity([60.0, -20.0])),
         Box::new(ExpSine::paper()),
         SimConfig {
             torque_limits: Vector::<2>::new(40.0, 25.0),
@@ -50,6 +28,18 @@ fn ff_only() -> PdFf<2> {
     PdFf::new(Vector::<2>::zeros(), Vector::<2>::zeros())
 }
 
+/// Every lockstep loop gives the scalar bits `m` of `ff_only` on `p`, this figure included.
+fn every_lockstep_loop_gives(p: &SimPlan<TwoLinkArm, 2>, m: &Metrics<2>) {
+    let c = ff_only();
+    for isa in [Simd::Portable, Simd::Avx2, Simd::Avx512] {
+        let bp = BatchPlan::new(p).with_simd(isa);
+        assert!(bp.is_lockstep());
+        for r in bp.metrics_lanes::<4, _>(&[&c, &c]) {
+            assert_eq!(&r.unwrap(), m, "{isa:?}");
+        }
+    }
+}
+
 #[test]
 fn a_constant_command_above_the_limit() {
     // Joint 1 commands 60 N m against 40 at all 4001 samples: excess 20 N m throughout,
@@ -61,15 +51,7 @@ fn a_constant_command_above_the_limit() {
     assert_eq!(m.joints[0].max_abs_torque, 40.0);
     assert_eq!(m.joints[1].rms_excess_ratio, 0.0);
     assert_eq!(m.joints[1].saturated_fraction, 0.0);
-    // Every lockstep loop gives the scalar bits, this figure included.
-    let c = ff_only();
-    for isa in [Simd::Portable, Simd::Avx2, Simd::Avx512] {
-        let bp = BatchPlan::new(&p).with_simd(isa);
-        assert!(bp.is_lockstep());
-        for r in bp.metrics_lanes::<4, _>(&[&c, &c]) {
-            assert_eq!(r.unwrap(), m, "{isa:?}");
-        }
-    }
+    every_lockstep_loop_gives(&p, &m);
 }
 
 #[test]
@@ -89,12 +71,5 @@ fn a_rig_delay_holds_the_excess_back() {
     assert!((m.joints[0].rms_excess_ratio - want).abs() < 1e-15);
     assert!((m.joints[0].saturated_fraction - 3993.0 / 4001.0).abs() < 1e-15);
     assert_eq!(m.joints[1].rms_excess_ratio, 0.0);
-    let c = ff_only();
-    for isa in [Simd::Portable, Simd::Avx2, Simd::Avx512] {
-        let bp = BatchPlan::new(&p).with_simd(isa);
-        assert!(bp.is_lockstep());
-        for r in bp.metrics_lanes::<4, _>(&[&c, &c]) {
-            assert_eq!(r.unwrap(), m, "{isa:?}");
-        }
-    }
+    every_lockstep_loop_gives(&p, &m);
 }

@@ -7,10 +7,7 @@ use robot::{RobotModel, TwoLinkArm, TwoLinkParams, Vector};
 use sim::rig::{Encoder, Friction, PositionSource, Rounding, VelocityEstimator};
 use sim::{ControllerMode, JointRig, PdFf, Rig, SimConfig, SimError, SimPlan};
 
-#[path = "../benches/common/mod.rs"]
-#[allow(dead_code)]
-mod common;
-use common::{paper_pd, paper_sfc, plan_with};
+use sim::testing::{paper_pd, paper_sfc, plan_with};
 
 fn sampled() -> SimConfig<2> {
     SimConfig {

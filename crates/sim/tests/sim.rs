@@ -1,13 +1,10 @@
 //! Integration tests of the simulation loop: validation, integrator cross-checks, modes,
 //! saturation, divergence and the adaptive integrator's collapse report.
 
-use robot::{ExpSine, Matrix, RobotModel, TwoLinkArm, TwoLinkParams, Vector};
+use robot::{ExpSine, RobotModel, TwoLinkArm, TwoLinkParams, Vector};
 use sim::{Controller, ControllerMode, IntegratorKind, PdFf, SimConfig, SimError, SimPlan, State};
 
-#[path = "../benches/common/mod.rs"]
-#[allow(dead_code)]
-mod common;
-use common::{paper_pd as pd, plan_with};
+use sim::testing::{dp45, paper_pd as pd, plan_with, ConstantGravity};
 
 fn field_of(r: Result<SimPlan<TwoLinkArm, 2>, SimError>) -> &'static str {
     match r {
@@ -134,39 +131,9 @@ fn invalid_configs_name_the_field() {
                 ..base()
             },
         ),
-        (
-            "integrator.rtol",
-            SimConfig {
-                integrator: IntegratorKind::Dp45 {
-                    rtol: 0.0,
-                    atol: 1e-9,
-                    h_min: 1e-9,
-                },
-                ..base()
-            },
-        ),
-        (
-            "integrator.atol",
-            SimConfig {
-                integrator: IntegratorKind::Dp45 {
-                    rtol: 1e-6,
-                    atol: -1.0,
-                    h_min: 1e-9,
-                },
-                ..base()
-            },
-        ),
-        (
-            "integrator.h_min",
-            SimConfig {
-                integrator: IntegratorKind::Dp45 {
-                    rtol: 1e-6,
-                    atol: 1e-9,
-                    h_min: 0.0,
-                },
-                ..base()
-            },
-        ),
+        ("integrator.rtol", dp45(0.0, 1e-9, 1e-9)),
+        ("integrator.atol", dp45(1e-6, -1.0, 1e-9)),
+        ("integrator.h_min", dp45(1e-6, 1e-9, 0.0)),
     ];
     for (field, cfg) in cases {
         assert_eq!(field_of(plan_with(false, cfg.clone())), field, "{cfg:?}");
@@ -205,14 +172,7 @@ fn dp5_agrees_with_a_tight_adaptive_reference_and_with_rk4() {
         .unwrap()
         .metrics(&pd())
         .unwrap();
-    let cfg = SimConfig {
-        integrator: IntegratorKind::Dp45 {
-            rtol: 1e-10,
-            atol: 1e-12,
-            h_min: 1e-12,
-        },
-        ..SimConfig::paper()
-    };
+    let cfg = dp45(1e-10, 1e-12, 1e-12);
     let reference = plan_with(false, cfg).unwrap().metrics(&pd()).unwrap();
     let rk4 = plan_with(
         false,
@@ -242,29 +202,6 @@ fn dp5_agrees_with_a_tight_adaptive_reference_and_with_rk4() {
     }
 }
 
-/// A model without inertia, gravity or friction: its feedforward is zero.
-struct Nothing;
-impl RobotModel<2> for Nothing {
-    fn mass_matrix(&self, _: &Vector<2>) -> Matrix<2> {
-        Matrix::<2>::zeros()
-    }
-    fn coriolis_matrix(&self, _: &Vector<2>, _: &Vector<2>) -> Matrix<2> {
-        Matrix::<2>::zeros()
-    }
-    fn coriolis_times_qd(&self, _: &Vector<2>, _: &Vector<2>) -> Vector<2> {
-        Vector::<2>::zeros()
-    }
-    fn gravity(&self, _: &Vector<2>) -> Vector<2> {
-        Vector::<2>::zeros()
-    }
-    fn viscous(&self) -> Vector<2> {
-        Vector::<2>::zeros()
-    }
-    fn coulomb(&self) -> Vector<2> {
-        Vector::<2>::zeros()
-    }
-}
-
 struct Zero;
 impl Controller<2> for Zero {
     fn feedback(&self, _: &Vector<2>, _: &Vector<2>) -> Vector<2> {
@@ -287,7 +224,8 @@ fn unforced_frictionless_arm_conserves_energy() {
     };
     let plan = SimPlan::new(
         arm.clone(),
-        Box::new(Nothing),
+        // No inertia, gravity or friction: the feedforward is zero.
+        Box::new(ConstantGravity([0.0, 0.0])),
         Box::new(ExpSine::paper()),
         cfg,
     )
@@ -421,14 +359,7 @@ fn non_finite_state_is_reported_as_divergence() {
         Err(SimError::Diverged { .. })
     ));
     // The adaptive path reports divergence too, not a step-size collapse.
-    let cfg = SimConfig {
-        integrator: IntegratorKind::Dp45 {
-            rtol: 1e-6,
-            atol: 1e-8,
-            h_min: 1e-10,
-        },
-        ..SimConfig::paper()
-    };
+    let cfg = dp45(1e-6, 1e-8, 1e-10);
     let r = plan_with(false, cfg).unwrap().metrics(&NanController);
     match r {
         Err(SimError::Diverged { t, .. }) => assert!(t > 0.0 && t < 2.5e-3, "{t}"),
@@ -438,14 +369,7 @@ fn non_finite_state_is_reported_as_divergence() {
 
 #[test]
 fn adaptive_integrator_reports_collapse_at_coulomb_friction() {
-    let cfg = SimConfig {
-        integrator: IntegratorKind::Dp45 {
-            rtol: 1e-10,
-            atol: 1e-12,
-            h_min: 1e-8,
-        },
-        ..SimConfig::paper()
-    };
+    let cfg = dp45(1e-10, 1e-12, 1e-8);
     match plan_with(true, cfg).unwrap().metrics(&pd()) {
         Err(e @ SimError::StepSizeCollapsed { .. }) => {
             let SimError::StepSizeCollapsed { t, h } = e else {

@@ -1,5 +1,5 @@
 //! The arm fixtures of the repository (`fixtures/NAME/arm.json`), shared by the chain tests
-//! of this crate and of `sim` (which includes this file by path).
+//! of this crate and the chain tests and benches of `sim` (which include this file by path).
 
 use robot::{ChainParams, SerialChain};
 
