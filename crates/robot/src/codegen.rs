@@ -115,33 +115,19 @@ impl<const N: usize> SerialChain<N> {
 
 #[cfg(test)]
 mod tests {
-    use crate::chain::{ChainParams, DhConvention, LinkParams};
     use crate::{LinkTransform, SerialChain};
 
     #[test]
     fn constants_of_a_one_link_chain() {
-        let link = LinkParams {
-            a_m: 0.5,
-            alpha_rad: 0.3,
-            d_m: 0.1,
-            theta_offset_rad: 0.2,
-            mass_kg: 2.0,
-            com_m: [-0.25, 0.0, 0.0],
-            inertia_kg_m2: [0.01, 0.04, 0.04, 0.0, 0.0, 0.0],
-            motor_inertia_kg_m2: 1e-4,
-            gear_ratio: -20.0,
-            viscous_friction_nm_s_rad: 0.1,
-            coulomb_friction_nm: 0.2,
-            torque_limit_nm: 10.0,
-            joint_limits_rad: [-1.0, 1.0],
-            joint_origin: None,
-        };
-        let c = SerialChain::<1>::new(ChainParams {
-            convention: DhConvention::StandardDh,
-            gravity_m_s2: [0.0, -9.81, 0.0],
-            links: vec![link],
-        })
-        .unwrap();
+        // The chain tests' rod, twisted by 0.3 rad, offset by 0.1 m and 0.2 rad, with
+        // Ixx = 0.01 kg m^2.
+        let mut p = crate::chain::tests::one_link();
+        let link = &mut p.links[0];
+        link.alpha_rad = 0.3;
+        link.d_m = 0.1;
+        link.theta_offset_rad = 0.2;
+        link.inertia_kg_m2[0] = 0.01;
+        let c = SerialChain::<1>::new(p).unwrap();
         let [l] = c.rnea_links();
         assert_eq!(
             l.transform,

@@ -11,6 +11,7 @@ use robot::{
 
 mod common;
 use common::{fixture, puma};
+use robot::chain::inertia_entries;
 
 fn paper_dh() -> SerialChain<2> {
     SerialChain::new(fixture("paper-dh")).expect("paper-dh fixture")
@@ -52,14 +53,7 @@ fn general7(convention: DhConvention) -> SerialChain<7> {
         let rx = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, s, -c, 0.0, c, s);
         let r = rz * rx;
         let i = r * nalgebra::Matrix3::from_diagonal(&Vector3::new(0.2, 0.3, 0.4)) * r.transpose();
-        l.inertia_kg_m2 = [
-            i[(0, 0)],
-            i[(1, 1)],
-            i[(2, 2)],
-            i[(0, 1)],
-            i[(1, 2)],
-            i[(0, 2)],
-        ];
+        l.inertia_kg_m2 = inertia_entries(&i);
     }
     SerialChain::new(p).expect("general chain")
 }
@@ -173,69 +167,88 @@ fn invalid_parameters_name_link_and_field() {
     assert!(matches!(err, ChainError::SingularInertia { .. }), "{err}");
 }
 
+/// A check of one chain from a random seed, run on every test chain ([`on_test_chains`]).
+trait ChainCheck {
+    /// Checks `chain` at random states from `seed`.
+    fn check<const N: usize>(&self, chain: &SerialChain<N>, seed: u64);
+}
+
+/// `c` on the PUMA 560, the paper's arm in DH and the general 7-link chain in both
+/// conventions, with the seeds `seed`, `seed + 1`, `seed + 2` and `seed + 3`.
+fn on_test_chains(c: impl ChainCheck, seed: u64) {
+    c.check(&puma(), seed);
+    c.check(&paper_dh(), seed + 1);
+    c.check(&general7(DhConvention::StandardDh), seed + 2);
+    c.check(&general7(DhConvention::ModifiedDh), seed + 3);
+}
+
 /// CRBA's M equals M rebuilt column by column from RNEA (q'' = e_i, q' = 0, no gravity).
-fn check_crba_vs_rnea<const N: usize>(chain: &SerialChain<N>, seed: u64) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let z = Vector::<N>::zeros();
-    for _ in 0..50 {
-        let q = rand_vec::<N>(&mut rng, 3.0);
-        let m = chain.mass_matrix(&q);
-        let from_rnea = Matrix::<N>::from_fn(|i, j| {
-            let mut e = z;
-            e[j] = 1.0;
-            chain.rnea(&q, &z, &e, false)[i]
-        });
-        assert_mat_close(&m, &from_rnea, 1e-13, "CRBA vs RNEA");
-        assert_mat_close(&m, &m.transpose(), 0.0, "symmetry");
+struct CrbaVsRnea;
+
+impl ChainCheck for CrbaVsRnea {
+    fn check<const N: usize>(&self, chain: &SerialChain<N>, seed: u64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let z = Vector::<N>::zeros();
+        for _ in 0..50 {
+            let q = rand_vec::<N>(&mut rng, 3.0);
+            let m = chain.mass_matrix(&q);
+            let from_rnea = Matrix::<N>::from_fn(|i, j| {
+                let mut e = z;
+                e[j] = 1.0;
+                chain.rnea(&q, &z, &e, false)[i]
+            });
+            assert_mat_close(&m, &from_rnea, 1e-13, "CRBA vs RNEA");
+            assert_mat_close(&m, &m.transpose(), 0.0, "symmetry");
+        }
     }
 }
 
 #[test]
 fn crba_equals_mass_matrix_from_rnea_columns() {
-    check_crba_vs_rnea(&puma(), 1);
-    check_crba_vs_rnea(&paper_dh(), 2);
-    check_crba_vs_rnea(&general7(DhConvention::StandardDh), 3);
-    check_crba_vs_rnea(&general7(DhConvention::ModifiedDh), 4);
+    on_test_chains(CrbaVsRnea, 1);
 }
 
-fn check_forward_inverts_inverse<const N: usize>(chain: &SerialChain<N>, seed: u64) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    for _ in 0..100 {
-        let q = rand_vec::<N>(&mut rng, 3.0);
-        let qd = rand_vec::<N>(&mut rng, 2.0);
-        let qdd = rand_vec::<N>(&mut rng, 5.0);
-        // tau of (1) from RNEA and the friction (2), then back through forward dynamics.
-        let tau = chain.inverse_dynamics(&q, &qd, &qdd) + chain.friction(&qd);
-        let back = chain.forward_dynamics(&q, &qd, &tau);
-        assert_vec_close(&back, &qdd, 1e-10, "forward(inverse(qdd))");
-        // The articulated-body algorithm (a second, O(N) forward dynamics) agrees.
-        let aba = chain.forward_dynamics_aba(&q, &qd, &tau);
-        assert_vec_close(&aba, &qdd, 1e-10, "ABA(inverse(qdd))");
-        // The pieces add up: RNEA = M qdd + C qd + g; feedforward adds Fv qd.
-        let sum =
-            chain.mass_matrix(&q) * qdd + chain.coriolis_times_qd(&q, &qd) + chain.gravity(&q);
-        assert_vec_close(
-            &sum,
-            &chain.inverse_dynamics(&q, &qd, &qdd),
-            1e-12,
-            "M qdd + C qd + g",
-        );
-        let ff = chain.feedforward(&q, &qd, &qdd);
-        assert_vec_close(
-            &ff,
-            &(sum + chain.viscous().component_mul(&qd)),
-            1e-12,
-            "feedforward",
-        );
+/// Forward dynamics (CRBA + Cholesky, and ABA) inverts RNEA's inverse dynamics, whose parts
+/// add up.
+struct ForwardInvertsInverse;
+
+impl ChainCheck for ForwardInvertsInverse {
+    fn check<const N: usize>(&self, chain: &SerialChain<N>, seed: u64) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for _ in 0..100 {
+            let q = rand_vec::<N>(&mut rng, 3.0);
+            let qd = rand_vec::<N>(&mut rng, 2.0);
+            let qdd = rand_vec::<N>(&mut rng, 5.0);
+            // tau of (1) from RNEA and the friction (2), then back through forward dynamics.
+            let tau = chain.inverse_dynamics(&q, &qd, &qdd) + chain.friction(&qd);
+            let back = chain.forward_dynamics(&q, &qd, &tau);
+            assert_vec_close(&back, &qdd, 1e-10, "forward(inverse(qdd))");
+            // The articulated-body algorithm (a second, O(N) forward dynamics) agrees.
+            let aba = chain.forward_dynamics_aba(&q, &qd, &tau);
+            assert_vec_close(&aba, &qdd, 1e-10, "ABA(inverse(qdd))");
+            // The pieces add up: RNEA = M qdd + C qd + g; feedforward adds Fv qd.
+            let sum =
+                chain.mass_matrix(&q) * qdd + chain.coriolis_times_qd(&q, &qd) + chain.gravity(&q);
+            assert_vec_close(
+                &sum,
+                &chain.inverse_dynamics(&q, &qd, &qdd),
+                1e-12,
+                "M qdd + C qd + g",
+            );
+            let ff = chain.feedforward(&q, &qd, &qdd);
+            assert_vec_close(
+                &ff,
+                &(sum + chain.viscous().component_mul(&qd)),
+                1e-12,
+                "feedforward",
+            );
+        }
     }
 }
 
 #[test]
 fn forward_dynamics_inverts_inverse_dynamics() {
-    check_forward_inverts_inverse(&puma(), 5);
-    check_forward_inverts_inverse(&paper_dh(), 6);
-    check_forward_inverts_inverse(&general7(DhConvention::StandardDh), 7);
-    check_forward_inverts_inverse(&general7(DhConvention::ModifiedDh), 8);
+    on_test_chains(ForwardInvertsInverse, 5);
 }
 
 /// The paper's arm in modified DH (frames on the joints): COMs at +lc_i along x_i.
@@ -325,19 +338,30 @@ fn energy_drift<const N: usize>(
     drift
 }
 
-#[test]
-fn energy_is_conserved_without_friction_and_torque() {
-    // RK4's energy error is O(h^4): halving h divides the drift by about 16.
-    let chain = SerialChain::<6>::new(no_friction(fixture("puma560"))).unwrap();
-    let q0 = Vector::<6>::from_column_slice(&[0.3, 0.8, -1.9, 0.5, 1.0, -0.4]);
-    let qd0 = Vector::<6>::from_column_slice(&[1.0, -1.5, 2.0, 3.0, -2.0, 4.0]);
-    let coarse = energy_drift(&chain, q0, qd0, 8e-3, 2.0);
-    let fine = energy_drift(&chain, q0, qd0, 4e-3, 2.0);
+/// The energy drift over 2 s from `(q0, qd0)` with h = 4 ms (J), after asserting that
+/// h = 8 ms drifts 11 to 24 times more: RK4's energy error is O(h^4), so halving h divides
+/// the drift by about 16.
+fn fourth_order_drift<const N: usize>(
+    chain: &SerialChain<N>,
+    q0: Vector<N>,
+    qd0: Vector<N>,
+) -> f64 {
+    let coarse = energy_drift(chain, q0, qd0, 8e-3, 2.0);
+    let fine = energy_drift(chain, q0, qd0, 4e-3, 2.0);
     let ratio = coarse / fine;
     assert!(
         (11.0..24.0).contains(&ratio),
         "drift {coarse:e} / {fine:e} = {ratio}"
     );
+    fine
+}
+
+#[test]
+fn energy_is_conserved_without_friction_and_torque() {
+    let chain = SerialChain::<6>::new(no_friction(fixture("puma560"))).unwrap();
+    let q0 = Vector::<6>::from_column_slice(&[0.3, 0.8, -1.9, 0.5, 1.0, -0.4]);
+    let qd0 = Vector::<6>::from_column_slice(&[1.0, -1.5, 2.0, 3.0, -2.0, 4.0]);
+    let fine = fourth_order_drift(&chain, q0, qd0);
     let e_scale = chain.kinetic_energy(&q0, &qd0);
     assert!(fine < 1e-6 * e_scale, "drift {fine:e} J of {e_scale} J");
 
@@ -345,13 +369,24 @@ fn energy_is_conserved_without_friction_and_torque() {
     let chain = SerialChain::<7>::new(no_friction(chain.params().clone())).unwrap();
     let q0 = Vector::<7>::from_fn(|i, _| 0.3 * i as f64 - 0.8);
     let qd0 = Vector::<7>::from_fn(|i, _| 1.5 - 0.4 * i as f64);
-    let coarse = energy_drift(&chain, q0, qd0, 8e-3, 2.0);
-    let fine = energy_drift(&chain, q0, qd0, 4e-3, 2.0);
-    let ratio = coarse / fine;
-    assert!(
-        (11.0..24.0).contains(&ratio),
-        "drift {coarse:e} / {fine:e} = {ratio}"
-    );
+    fourth_order_drift(&chain, q0, qd0);
+}
+
+/// The central difference `(f(q + eps e_k) - f(q - eps e_k)) / (2 eps)` along joint k.
+fn central_difference<const N: usize, R>(
+    q: &Vector<N>,
+    k: usize,
+    eps: f64,
+    f: impl Fn(&Vector<N>) -> R,
+) -> R
+where
+    R: std::ops::Sub<Output = R> + std::ops::Div<f64, Output = R>,
+{
+    let mut qp = *q;
+    let mut qm = *q;
+    qp[k] += eps;
+    qm[k] -= eps;
+    (f(&qp) - f(&qm)) / (2.0 * eps)
 }
 
 #[test]
@@ -374,12 +409,7 @@ fn gravity_is_the_gradient_of_the_potential_energy() {
         let q = rand_vec::<7>(&mut rng, 3.0);
         let g = chain.gravity(&q);
         for k in 0..7 {
-            let e = 1e-6;
-            let mut qp = q;
-            let mut qm = q;
-            qp[k] += e;
-            qm[k] -= e;
-            let fd = (chain.potential_energy(&qp) - chain.potential_energy(&qm)) / (2.0 * e);
+            let fd = central_difference(&q, k, 1e-6, |q| chain.potential_energy(q));
             assert!(
                 (fd - g[k]).abs() < 1e-7 * g.amax().max(1.0),
                 "g[{k}] {} vs {fd}",
@@ -399,11 +429,7 @@ fn check_christoffel<const N: usize>(chain: &SerialChain<N>, seed: u64) {
         let dm = chain.mass_matrix_partials(&q);
         let scale = chain.mass_matrix(&q).amax();
         for (k, dmk) in dm.iter().enumerate() {
-            let mut qp = q;
-            let mut qm = q;
-            qp[k] += eps;
-            qm[k] -= eps;
-            let fd = (chain.mass_matrix(&qp) - chain.mass_matrix(&qm)) / (2.0 * eps);
+            let fd = central_difference(&q, k, eps, |q| chain.mass_matrix(q));
             assert!((fd - dmk).amax() < 1e-8 * scale, "dM/dq{k}");
         }
         // M' along the motion, by central differences.
@@ -472,14 +498,7 @@ fn standard_and_modified_dh_descriptions_of_the_puma_agree() {
         m.a_m = a_prev;
         m.alpha_rad = alpha_prev;
         m.com_m = com.into();
-        m.inertia_kg_m2 = [
-            i3[(0, 0)],
-            i3[(1, 1)],
-            i3[(2, 2)],
-            i3[(0, 1)],
-            i3[(1, 2)],
-            i3[(0, 2)],
-        ];
+        m.inertia_kg_m2 = inertia_entries(&i3);
     }
     let a = puma();
     let b = SerialChain::<6>::new(md).unwrap();

@@ -269,6 +269,19 @@ fn check_nonneg(link: usize, field: &'static str, x: f64) -> Result<(), ChainErr
     }
 }
 
+/// The `[ixx, iyy, izz, ixy, iyz, ixz]` ([`LinkParams::inertia_kg_m2`]) of the symmetric
+/// inertia tensor `i` (kg m^2; read from its upper triangle).
+pub fn inertia_entries(i: &Matrix3<f64>) -> [f64; 6] {
+    [
+        i[(0, 0)],
+        i[(1, 1)],
+        i[(2, 2)],
+        i[(0, 1)],
+        i[(1, 2)],
+        i[(0, 2)],
+    ]
+}
+
 /// The COM inertia tensor of `[ixx, iyy, izz, ixy, iyz, ixz]`.
 fn inertia_tensor(i: &[f64; 6]) -> Matrix3<f64> {
     let [ixx, iyy, izz, ixy, iyz, ixz] = *i;
@@ -556,10 +569,12 @@ impl<const N: usize> crate::RobotModel<N> for SerialChain<N> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn one_link() -> ChainParams {
+    /// A geared rod of 2 kg and 0.5 m about z (COM at its middle), gravity -9.81 m/s^2
+    /// along y, standard DH with no twist or offsets.
+    pub(crate) fn one_link() -> ChainParams {
         ChainParams {
             convention: DhConvention::StandardDh,
             gravity_m_s2: [0.0, -9.81, 0.0],
