@@ -280,7 +280,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
             self.plan.n_steps(),
             *self.plan.dp5_weights(),
             [cfg.torque_limits[0], cfg.torque_limits[1]],
-            [cfg.q0[0], cfg.q0[1], cfg.qd0[0], cfg.qd0[1]],
+            self.plan.start2(),
         )
     }
 }

@@ -206,22 +206,99 @@ mod simd;
 #[cfg(target_arch = "x86_64")]
 pub(crate) use simd::MetricsAccV;
 
-/// Streaming accumulator of all joints; samples must be pushed for k = 0, 1, 2, ... in order.
+/// The sample count and controller-sample countdown of an accumulator of all joints
+/// ([`MetricsAcc`], and the lockstep's `MetricsAccV`).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct MetricsAcc<const N: usize> {
-    joints: [JointAcc; N],
+pub(crate) struct SampleClock {
     h: f64,
     k_ss: u64,
+    /// Samples pushed, and those in the steady state.
     n: u64,
     n_ss: u64,
     /// Controller samples every this many logged samples (0: no increment figure).
     every: u64,
     /// Samples until the next controller sample (`k % every` without a division).
     left: u64,
-    /// Torque at the last controller sample, the sum of squared increments, their count.
+    /// Torque increments accumulated.
+    n_d: u64,
+}
+
+impl SampleClock {
+    /// Samples are `t_k = k h`; those with `k >= k_ss` are steady state.
+    #[inline(always)]
+    fn new(h: f64, k_ss: u64) -> Self {
+        SampleClock {
+            h,
+            k_ss,
+            n: 0,
+            n_ss: 0,
+            every: 0,
+            left: 0,
+            n_d: 0,
+        }
+    }
+
+    /// Controller samples every `every` (>= 1) logged samples, with the increment figure.
+    #[inline(always)]
+    fn with_increments(mut self, every: u64) -> Self {
+        self.every = every.max(1);
+        self
+    }
+
+    /// The sample being pushed: k (= the samples pushed so far), whether it is in the
+    /// steady state, and t_k (s).
+    #[inline(always)]
+    fn sample(&self) -> (u64, bool, f64) {
+        let k = self.n;
+        (k, k >= self.k_ss, k as f64 * self.h)
+    }
+
+    /// With the increment figure, at sample `k`: whether it is a controller sample (`k %
+    /// every == 0`), then whether it has an increment to the last one (k > 0, counted).
+    #[inline(always)]
+    fn controller_sample(&mut self, k: u64) -> Option<bool> {
+        if self.every == 0 {
+            return None;
+        }
+        let due = self.left == 0;
+        self.left = if due { self.every - 1 } else { self.left - 1 };
+        if !due {
+            return None;
+        }
+        self.n_d += u64::from(k > 0);
+        Some(k > 0)
+    }
+
+    /// Moves to the next sample, `ss` that of the one pushed.
+    #[inline(always)]
+    fn advance(&mut self, ss: bool) {
+        self.n += 1;
+        self.n_ss += u64::from(ss);
+    }
+
+    /// A joint's figures from its accumulator `j`, with the RMS torque increment (N m) of
+    /// the squared increments `sum_d2` (N m^2) if the figure is on.
+    fn finish(&self, j: &JointAcc, sum_d2: f64) -> JointMetrics {
+        let mut m = j.finish(self.n, self.n_ss);
+        if self.every > 0 {
+            m.rms_torque_increment_nm = Some(if self.n_d == 0 {
+                0.0
+            } else {
+                (sum_d2 / self.n_d as f64).sqrt()
+            });
+        }
+        m
+    }
+}
+
+/// Streaming accumulator of all joints; samples must be pushed for k = 0, 1, 2, ... in order.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MetricsAcc<const N: usize> {
+    joints: [JointAcc; N],
+    clock: SampleClock,
+    /// Torque at the last controller sample, the sum of squared increments.
     last_tau: [f64; N],
     sum_d2: [f64; N],
-    n_d: u64,
 }
 
 impl<const N: usize> MetricsAcc<N> {
@@ -230,22 +307,16 @@ impl<const N: usize> MetricsAcc<N> {
     pub(crate) fn new(h: f64, k_ss: u64, lim: &[f64; N]) -> Self {
         MetricsAcc {
             joints: std::array::from_fn(|i| JointAcc::with_limit(lim[i])),
-            h,
-            k_ss,
-            n: 0,
-            n_ss: 0,
-            every: 0,
-            left: 0,
+            clock: SampleClock::new(h, k_ss),
             last_tau: [0.0; N],
             sum_d2: [0.0; N],
-            n_d: 0,
         }
     }
 
     /// Also accumulates the torque increment between controller samples, which fall every
     /// `every` (>= 1) logged samples ([`JointMetrics::rms_torque_increment_nm`]).
     pub(crate) fn with_increments(mut self, every: u64) -> Self {
-        self.every = every.max(1);
+        self.clock = self.clock.with_increments(every);
         self
     }
 
@@ -253,32 +324,21 @@ impl<const N: usize> MetricsAcc<N> {
     /// commanded torque (the law's output before clipping) in N m.
     #[inline(always)]
     pub(crate) fn push(&mut self, e_deg: &[f64; N], tau: &[f64; N], u: &[f64; N]) {
-        let k = self.n;
-        let ss = k >= self.k_ss;
-        let t = k as f64 * self.h;
+        let (k, ss, t) = self.clock.sample();
+        let h = self.clock.h;
         for i in 0..N {
-            self.joints[i].push(k == 0, ss, t, self.h, e_deg[i], tau[i], u[i]);
+            self.joints[i].push(k == 0, ss, t, h, e_deg[i], tau[i], u[i]);
         }
-        if self.every > 0 && self.tick() {
-            if k > 0 {
+        if let Some(increment) = self.clock.controller_sample(k) {
+            if increment {
                 for ((s, t), l) in self.sum_d2.iter_mut().zip(tau).zip(&self.last_tau) {
                     let d = t - l;
                     *s += d * d;
                 }
-                self.n_d += 1;
             }
             self.last_tau = *tau;
         }
-        self.n += 1;
-        self.n_ss += u64::from(ss);
-    }
-
-    /// Whether this sample is a controller sample (`k % every == 0`); moves to the next.
-    #[inline(always)]
-    fn tick(&mut self) -> bool {
-        let due = self.left == 0;
-        self.left = if due { self.every - 1 } else { self.left - 1 };
-        due
+        self.clock.advance(ss);
     }
 
     pub(crate) fn finish(&self) -> super::Metrics<N> {
@@ -286,18 +346,8 @@ impl<const N: usize> MetricsAcc<N> {
             joints: self
                 .joints
                 .iter()
-                .enumerate()
-                .map(|(i, j)| {
-                    let mut m = j.finish(self.n, self.n_ss);
-                    if self.every > 0 {
-                        m.rms_torque_increment_nm = Some(if self.n_d == 0 {
-                            0.0
-                        } else {
-                            (self.sum_d2[i] / self.n_d as f64).sqrt()
-                        });
-                    }
-                    m
-                })
+                .zip(&self.sum_d2)
+                .map(|(j, s)| self.clock.finish(j, *s))
                 .collect(),
         }
     }

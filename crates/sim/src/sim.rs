@@ -168,6 +168,18 @@ enum Fixed {
     Rk4,
 }
 
+/// What the loops call at every sample k = 0..=N: `observe(k, qd(t_k), y(t_k), tau(t_k),
+/// u(t_k))` ([`SimPlan::simulate`]).
+pub(crate) trait Observe<const N: usize>:
+    FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N])
+{
+}
+
+impl<const N: usize, F: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N])> Observe<N>
+    for F
+{
+}
+
 /// Desired state and feedforward at one stage time.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Reference<const N: usize> {
@@ -630,6 +642,44 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         (tau, std::array::from_fn(|i| u[i]))
     }
 
+    /// The torque and command of sample `k` at reference `r` and state `y`
+    /// ([`SimPlan::command`]): computed at every sample with a continuous controller; in
+    /// sampled mode computed into `held` at the controller's samples and held in between.
+    #[inline(always)]
+    fn sample_command<C: Controller<N> + ?Sized>(
+        &self,
+        c: &C,
+        k: usize,
+        r: &Reference<N>,
+        y: &State<N>,
+        held: &mut (Vector<N>, [f64; N]),
+    ) -> (Vector<N>, [f64; N]) {
+        if self.hold > 0 {
+            if k.is_multiple_of(self.hold) {
+                *held = self.command(c, r, y);
+            }
+            *held
+        } else {
+            self.command(c, r, y)
+        }
+    }
+
+    /// The initial state `(q0, qd0)` of the configuration.
+    #[inline(always)]
+    fn start(&self) -> State<N> {
+        State {
+            q: self.config.q0,
+            v: self.config.qd0,
+        }
+    }
+
+    /// The initial state as `[q1, q2, q1', q2']` (only called with N = 2).
+    #[inline(always)]
+    pub(crate) fn start2(&self) -> [f64; 4] {
+        let (q0, qd0) = (&self.config.q0, &self.config.qd0);
+        [q0[0], q0[1], qd0[0], qd0[1]]
+    }
+
     #[inline(always)]
     fn slope(&self, y: &State<N>, tau: &Vector<N>) -> State<N> {
         let v = match &self.friction {
@@ -715,11 +765,12 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     }
 
     #[inline(always)]
-    fn simulate_fixed<C, O>(&self, method: Fixed, c: &C, mut observe: O) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    fn simulate_fixed<C: Controller<N> + ?Sized, O: Observe<N>>(
+        &self,
+        method: Fixed,
+        c: &C,
+        mut observe: O,
+    ) -> Result<(), SimError> {
         if self.rig.is_some() {
             if method == Fixed::Dp5 {
                 if let Some((arm, rp)) = self.rig_two_link() {
@@ -734,35 +785,20 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             }
         }
         let h = self.config.step;
-        let mut y = State {
-            q: self.config.q0,
-            v: self.config.qd0,
-        };
+        let mut y = self.start();
         let mut held = (Vector::<N>::zeros(), [0.0; N]);
         for k in 0..=self.n_steps {
             let base = k * self.slots_per_step;
             let r0 = &self.refs[base];
-            let sampled = self.hold > 0;
-            let (tau, sat) = if sampled {
-                if k % self.hold == 0 {
-                    held = self.command(c, r0, &y);
-                }
-                held
-            } else {
-                self.command(c, r0, &y)
-            };
+            let (tau, sat) = self.sample_command(c, k, r0, &y, &mut held);
             observe(k, &r0.q, &y, &tau, &sat);
             if k == self.n_steps {
                 break;
             }
             let k1 = self.slope(&y, &tau);
+            let sampled = self.hold > 0;
             y = self.fixed_step_k1(method, c, base, &y, k1, sampled.then_some(tau));
-            if let Some(joint) = y.first_non_finite() {
-                return Err(SimError::Diverged {
-                    t: (k + 1) as f64 * h,
-                    joint,
-                });
-            }
+            check_finite(&y, (k + 1) as f64 * h)?;
         }
         Ok(())
     }
@@ -774,24 +810,15 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     /// the step's start ([`sin_cos2_near`]), one finiteness test per step. The results
     /// agree with the generic loop up to rounding (tested).
     #[inline(always)]
-    fn simulate_dp5_two_link<C, O>(
+    fn simulate_dp5_two_link<C: Controller<N> + ?Sized, O: Observe<N>>(
         &self,
         arm: &TwoLinkArm,
         c: &C,
         mut observe: O,
-    ) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    ) -> Result<(), SimError> {
         let h = self.config.step;
         let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
-        let mut y = [
-            self.config.q0[0],
-            self.config.q0[1],
-            self.config.qd0[0],
-            self.config.qd0[1],
-        ];
+        let mut y = self.start2();
         for k in 0..=self.n_steps {
             if k == self.n_steps {
                 let r0 = &self.refs[k * 5];
@@ -864,21 +891,14 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     }
 
     /// DP45 path: references computed on the fly from the boxed model and trajectory.
-    fn simulate_adaptive<C, O>(
+    fn simulate_adaptive<C: Controller<N> + ?Sized, O: Observe<N>>(
         &self,
         tol: Tolerances,
         c: &C,
         mut observe: O,
-    ) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    ) -> Result<(), SimError> {
         let h = self.config.step;
-        let mut y = State {
-            q: self.config.q0,
-            v: self.config.qd0,
-        };
+        let mut y = self.start();
         let mut h_adapt = h;
         let mut stats = AdaptiveStats::default();
         let mut held = (Vector::<N>::zeros(), [0.0; N]);
@@ -886,29 +906,13 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         let traj = &*self.trajectory;
         for k in 0..=self.n_steps {
             let t = k as f64 * h;
-            let r0 = reference(cm, traj, t);
-            if !(r0
-                .q
-                .iter()
-                .chain(r0.v.iter())
-                .chain(r0.ff.iter())
-                .all(|x| x.is_finite()))
-            {
-                return Err(SimError::NonFiniteReference { t });
-            }
-            let sampled = self.hold > 0;
-            let (tau, sat) = if sampled {
-                if k % self.hold == 0 {
-                    held = self.command(c, &r0, &y);
-                }
-                held
-            } else {
-                self.command(c, &r0, &y)
-            };
+            let r0 = finite_reference(cm, traj, t)?;
+            let (tau, sat) = self.sample_command(c, k, &r0, &y, &mut held);
             observe(k, &r0.q, &y, &tau, &sat);
             if k == self.n_steps {
                 break;
             }
+            let sampled = self.hold > 0;
             let t1 = (k + 1) as f64 * h;
             // A non-finite slope from a finite stage state (a NaN control law, a singular
             // model): remember where, the run then reports divergence.
@@ -946,9 +950,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 }
             })?;
             y = yn;
-            if let Some(joint) = y.first_non_finite() {
-                return Err(SimError::Diverged { t: t1, joint });
-            }
+            check_finite(&y, t1)?;
         }
         Ok(())
     }
@@ -997,15 +999,23 @@ fn state2<const N: usize>(y: &[f64; 4]) -> State<N> {
     }
 }
 
+/// [`SimError::Diverged`] at time `t` (s) if `y` is not finite (naming the first joint whose
+/// angle or velocity is not).
+#[inline(always)]
+pub(crate) fn check_finite<const N: usize>(y: &State<N>, t: f64) -> Result<(), SimError> {
+    match y.first_non_finite() {
+        Some(joint) => Err(SimError::Diverged { t, joint }),
+        None => Ok(()),
+    }
+}
+
 /// [`SimError::Diverged`] at time `t` (s) if `[q1, q2, q1', q2']` is not finite (only
 /// called with N = 2). One test for the common case: a sum of finite numbers is finite
 /// unless it overflows; only then are the components looked at.
 #[inline(always)]
 pub(crate) fn check_finite2<const N: usize>(y: &[f64; 4], t: f64) -> Result<(), SimError> {
     if !(y[0] + y[1] + y[2] + y[3]).is_finite() {
-        if let Some(joint) = state2::<N>(y).first_non_finite() {
-            return Err(SimError::Diverged { t, joint });
-        }
+        return check_finite(&state2::<N>(y), t);
     }
     Ok(())
 }

@@ -65,15 +65,8 @@ pub const DP_A: [[f64; 7]; 7] = [
         0.0,
         0.0,
     ],
-    [
-        35.0 / 384.0,
-        0.0,
-        500.0 / 1113.0,
-        125.0 / 192.0,
-        -2187.0 / 6784.0,
-        11.0 / 84.0,
-        0.0,
-    ],
+    // FSAL: the last stage is evaluated at the step's fifth-order solution.
+    DP_B5,
 ];
 
 /// Fifth-order weights of Dormand-Prince (docs/simulation.md §7: 35/384, 0, 500/1113, 125/192, -2187/6784, 11/84).

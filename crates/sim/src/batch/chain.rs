@@ -55,50 +55,45 @@ pub(super) type Out<const K: usize, const N: usize> = [Result<Metrics<N>, SimErr
 
 /// An instruction set with a compiled chain dynamics entry.
 pub(super) trait ChainIsa<const K: usize>: Isa<K> {
-    /// `chain.forward_dynamics_v` through its non-inlined entry for this set.
-    fn forward_dynamics<const N: usize>(
-        self,
+    /// `SimPlan::slope` in lanes: `(q', q'')` of `y` under the torques `tau` (N m), the
+    /// accelerations from `chain.forward_dynamics_v` through its non-inlined entry for
+    /// this set.
+    fn slope<const N: usize>(
         chain: &SerialChain<N>,
-        q: &[Self::V; N],
-        qd: &[Self::V; N],
+        y: &Yv<Self, K, N>,
         tau: &[Self::V; N],
-    ) -> [Self::V; N];
+    ) -> Yv<Self, K, N>;
 }
 
-impl ChainIsa<4> for Avx2 {
-    #[inline(always)]
-    fn forward_dynamics<const N: usize>(
-        self,
-        chain: &SerialChain<N>,
-        q: &[Self::V; N],
-        qd: &[Self::V; N],
-        tau: &[Self::V; N],
-    ) -> [Self::V; N] {
-        let mut out = *tau;
-        // SAFETY: the token proves AVX2.
-        unsafe { chain.forward_dynamics_avx2(self, q, qd, tau, &mut out) };
-        out
-    }
+/// [`ChainIsa`] for the instruction set `$isa` of `$k` lanes through the chain's entry
+/// `$entry`, compiled with that set.
+macro_rules! chain_isa {
+    ($isa:ty, $k:literal, $entry:ident) => {
+        impl ChainIsa<$k> for $isa {
+            #[inline(always)]
+            fn slope<const N: usize>(
+                chain: &SerialChain<N>,
+                y: &Yv<Self, $k, N>,
+                tau: &[Self::V; N],
+            ) -> Yv<Self, $k, N> {
+                let mut acc = *tau;
+                // SAFETY: the token `y.v` proves the entry's instruction set.
+                unsafe { chain.$entry(y.v, &y.q, &y.qd, tau, &mut acc) };
+                Yv {
+                    v: y.v,
+                    q: y.qd,
+                    qd: acc,
+                }
+            }
+        }
+    };
 }
 
-impl ChainIsa<8> for Avx512 {
-    #[inline(always)]
-    fn forward_dynamics<const N: usize>(
-        self,
-        chain: &SerialChain<N>,
-        q: &[Self::V; N],
-        qd: &[Self::V; N],
-        tau: &[Self::V; N],
-    ) -> [Self::V; N] {
-        let mut out = *tau;
-        // SAFETY: the token proves AVX-512F and AVX2.
-        unsafe { chain.forward_dynamics_avx512(self, q, qd, tau, &mut out) };
-        out
-    }
-}
+chain_isa!(Avx2, 4, forward_dynamics_avx2);
+chain_isa!(Avx512, 8, forward_dynamics_avx512);
 
 /// The state `(q, q')` of K lanes with its token, for [`dp5_step`].
-struct Yv<T: Isa<K>, const K: usize, const N: usize> {
+pub(super) struct Yv<T: Isa<K>, const K: usize, const N: usize> {
     v: T,
     q: [T::V; N],
     qd: [T::V; N],
@@ -141,22 +136,7 @@ impl<T: ChainIsa<K>, const K: usize, const N: usize> Slopes<Yv<T, K, N>>
     #[inline(always)]
     fn slope(&mut self, i: usize, y: &Yv<T, K, N>) -> Yv<T, K, N> {
         let (tau, _) = command(y.v, self.law, &self.lp.lim, &self.r[i], y);
-        slope(self.lp.chain, y, &tau)
-    }
-}
-
-/// `SimPlan::slope` in lanes: `(q', q'')`.
-#[inline(always)]
-fn slope<T: ChainIsa<K>, const K: usize, const N: usize>(
-    chain: &SerialChain<N>,
-    y: &Yv<T, K, N>,
-    tau: &[T::V; N],
-) -> Yv<T, K, N> {
-    let acc = y.v.forward_dynamics(chain, &y.q, &y.qd, tau);
-    Yv {
-        v: y.v,
-        q: y.qd,
-        qd: acc,
+        T::slope(self.lp.chain, y, &tau)
     }
 }
 
@@ -251,7 +231,7 @@ impl<const N: usize> ChainLoop<'_, N> {
             if k == self.n_steps {
                 break;
             }
-            let k1 = slope(self.chain, &y, &tau);
+            let k1 = T::slope(self.chain, &y, &tau);
             let mut stages = StagesV {
                 lp: self,
                 law,

@@ -33,11 +33,8 @@ type Yv<V> = [V; 4];
 /// Sines and cosines of both joint angles of the K lanes.
 type Scv<V> = ([V; 2], [V; 2]);
 
-/// A stage's slopes, applied torques and commands per joint.
-type StageOut<V> = (Yv<V>, [V; 2], [V; 2]);
-
-/// A step's new states, and the first stage's applied torques and commands, per group.
-type StepOut<V, const G: usize> = ([Yv<V>; G], [[V; 2]; G], [[V; 2]; G]);
+/// The divergence of every lane of `G` groups of K lanes, if it diverged.
+type Errors<const K: usize, const G: usize> = [[Option<SimError>; K]; G];
 
 /// The result of `G` groups of K lanes.
 type Out<const K: usize, const G: usize> = [[Result<Metrics<2>, SimError>; K]; G];
@@ -84,38 +81,27 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         laws: &[F; G],
     ) -> Out<K, G> {
         let (h, n, w, lim, y0) = self.loop_params();
-        let start: Yv<T::V> = [
-            v.splat(y0[0]),
-            v.splat(y0[1]),
-            v.splat(y0[2]),
-            v.splat(y0[3]),
-        ];
-        let mut y = [start; G];
+        let (mut y, mut err) = start_groups::<T, K, G>(v, y0);
         let mut acc = [MetricsAccV::<T, K>::new(v, h, self.k_ss, lim); G];
-        let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
         let mut live = K * G;
+        let z = v.splat(0.0);
+        let mut tau = [[z; 2]; G];
         for k in 0..=n {
+            let r0 = &self.refs[k * 5];
+            for g in 0..G {
+                let (t, u) = command(v, &laws[g], lim, r0, &y[g]);
+                tau[g] = t;
+                observe(v, &mut acc[g], r0, [y[g][0], y[g][1]], t, u);
+            }
             if k == n {
-                let r0 = &self.refs[k * 5];
-                for g in 0..G {
-                    let sc = sin_cos2_v(v, [y[g][0], y[g][1]]);
-                    let (_, tau, u) = stage(v, arm, &laws[g], lim, r0, &y[g], &sc);
-                    observe(v, &mut acc[g], r0, [y[g][0], y[g][1]], tau, u);
-                }
                 break;
             }
-            let (yn, tau, u) = self.step_v(v, arm, laws, &w, lim, k, &y);
-            for g in 0..G {
-                observe(
-                    v,
-                    &mut acc[g],
-                    &self.refs[k * 5],
-                    [y[g][0], y[g][1]],
-                    tau[g],
-                    u[g],
-                );
-            }
-            y = yn;
+            let src = LawTorques {
+                laws,
+                lim,
+                r: &self.refs[k * 5..k * 5 + 6],
+            };
+            y = step_groups(v, arm, &w, &y, &tau, &src);
             for g in 0..G {
                 mask_diverged_v(v, &mut y[g], y0, &mut err[g], &mut live, (k + 1) as f64 * h);
             }
@@ -125,42 +111,85 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         }
         finish_groups(&mut err, &acc)
     }
+}
 
-    /// One DP5 step of every group from `y` at t_k (the scalar `dp5_two_link_step` of
-    /// `sim.rs`, lane-wise, group after group at each stage).
+/// Every group at the initial state `y0` (`[q1, q2, q1', q2']`) before step 0, and no lane
+/// diverged.
+#[inline(always)]
+fn start_groups<T: Isa<K>, const K: usize, const G: usize>(
+    v: T,
+    y0: [f64; 4],
+) -> ([Yv<T::V>; G], Errors<K, G>) {
+    let start: Yv<T::V> = [
+        v.splat(y0[0]),
+        v.splat(y0[1]),
+        v.splat(y0[2]),
+        v.splat(y0[3]),
+    ];
+    let err = std::array::from_fn(|_| [const { None }; K]);
+    ([start; G], err)
+}
+
+/// Where the stages of a step take their applied torques from: the laws at the stage
+/// references (continuous controller, [`LawTorques`]) or the rig's lagged commands
+/// ([`RigTorques`]).
+trait StageTorques<T: Isa<K>, const K: usize> {
+    /// The applied torques (N m) of group `g` at stage `i` (0..6) of the step, in state `y`.
+    fn torques(&self, v: T, g: usize, i: usize, y: &Yv<T::V>) -> [T::V; 2];
+}
+
+/// The laws of every group at the step's six stage references `r`, saturated at `lim`.
+struct LawTorques<'s, F, const G: usize> {
+    laws: &'s [F; G],
+    lim: [f64; 2],
+    r: &'s [Ref],
+}
+
+impl<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize> StageTorques<T, K>
+    for LawTorques<'_, F, G>
+{
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)] // the scalar step's arguments plus the token
-    fn step_v<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
-        &self,
-        v: T,
-        arm: &TwoLinkArm,
-        laws: &[F; G],
-        w: &Dp5Weights,
-        lim: [f64; 2],
-        k: usize,
-        y: &[Yv<T::V>; G],
-    ) -> StepOut<T::V, G> {
-        let r = &self.refs[k * 5..k * 5 + 6];
-        let z = v.splat(0.0);
-        let mut sc0 = [([z; 2], [z; 2]); G];
-        let mut tau = [[z; 2]; G];
-        let mut u = [[z; 2]; G];
-        let mut k1 = [[z; 4]; G];
-        for g in 0..G {
-            sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
-            (k1[g], tau[g], u[g]) = stage(v, arm, &laws[g], lim, &r[0], &y[g], &sc0[g]);
-        }
-        let mut slopes = StagesV {
-            arm,
-            laws,
-            lim,
-            r,
-            y0: y,
-            sc0: &sc0,
-        };
-        let yn = dp5_step(w, &Groups { v, y: *y }, &Groups { v, y: k1 }, &mut slopes);
-        (yn.y, tau, u)
+    fn torques(&self, v: T, g: usize, i: usize, y: &Yv<T::V>) -> [T::V; 2] {
+        command(v, &self.laws[g], self.lim, &self.r[i], y).0
     }
+}
+
+/// The rig's applied torques of every stage of the step, `[group][stage][joint]`.
+struct RigTorques<'s, V, const G: usize>(&'s StageTaus<V, G>);
+
+impl<T: Isa<K>, const K: usize, const G: usize> StageTorques<T, K> for RigTorques<'_, T::V, G> {
+    #[inline(always)]
+    fn torques(&self, _: T, g: usize, i: usize, _: &Yv<T::V>) -> [T::V; 2] {
+        self.0[g][i]
+    }
+}
+
+/// One DP5 step of every group from `y` at t_k with the stage torques of `src`, `tau0` at
+/// stage 1 (the scalar `dp5_two_link_step` of `sim.rs` and the 2-DOF rig loop's step,
+/// lane-wise, group after group at each stage).
+#[inline(always)]
+fn step_groups<T: Isa<K>, S: StageTorques<T, K>, const K: usize, const G: usize>(
+    v: T,
+    arm: &TwoLinkArm,
+    w: &Dp5Weights,
+    y: &[Yv<T::V>; G],
+    tau0: &[[T::V; 2]; G],
+    src: &S,
+) -> [Yv<T::V>; G] {
+    let z = v.splat(0.0);
+    let mut sc0 = [([z; 2], [z; 2]); G];
+    let mut k1 = [[z; 4]; G];
+    for g in 0..G {
+        sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
+        k1[g] = slope(v, arm, &y[g], &sc0[g], tau0[g]);
+    }
+    let mut slopes = StagesV {
+        arm,
+        src,
+        y0: y,
+        sc0: &sc0,
+    };
+    dp5_step(w, &Groups { v, y: *y }, &Groups { v, y: k1 }, &mut slopes).y
 }
 
 /// The states of `G` groups of K lanes, with the token that makes their vectors: the
@@ -195,19 +224,17 @@ impl<T: Isa<K>, const K: usize, const G: usize> Axpy for Groups<T, K, G> {
     }
 }
 
-/// The stages 2..=6 of one step of every group (angles near the step's start `y0`).
-struct StagesV<'s, T: Isa<K>, F, const K: usize, const G: usize> {
+/// The stages 2..=6 of one step of every group with the torques of `src` (angles near those
+/// of the step's start `y0`, sines and cosines by rotation from `sc0`).
+struct StagesV<'s, T: Isa<K>, S, const K: usize, const G: usize> {
     arm: &'s TwoLinkArm,
-    laws: &'s [F; G],
-    lim: [f64; 2],
-    /// The step's six stage references.
-    r: &'s [Ref],
+    src: &'s S,
     y0: &'s [Yv<T::V>; G],
     sc0: &'s [Scv<T::V>; G],
 }
 
-impl<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
-    for StagesV<'_, T, F, K, G>
+impl<T: Isa<K>, S: StageTorques<T, K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
+    for StagesV<'_, T, S, K, G>
 {
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
@@ -215,58 +242,45 @@ impl<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize> Slopes<Group
         let v = y.v;
         let mut out = y.y;
         for g in 0..G {
-            out[g] = stage_near(
-                v,
-                self.arm,
-                &self.laws[g],
-                self.lim,
-                &self.r[i],
-                &y.y[g],
-                &self.y0[g],
-                &self.sc0[g],
-            );
+            let yg = &y.y[g];
+            let y0 = &self.y0[g];
+            let sc = sin_cos2_near_v(v, [yg[0], yg[1]], [y0[0], y0[1]], self.sc0[g]);
+            let tau = self.src.torques(v, g, i, yg);
+            out[g] = slope(v, self.arm, yg, &sc, tau);
         }
         Groups { v, y: out }
     }
 }
 
-/// A stage whose angles are near those of the step's start `y0` (sines and cosines by
-/// rotation from `sc0`).
+/// The slope `[q1', q2', q1'', q2'']` of the K lanes in state `y` (`sc`: the sines and
+/// cosines of its angles) under the applied torques `tau` (N m).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)] // `stage`'s arguments plus the step's start
-fn stage_near<T: Isa<K>, F: LaneFeedback<K>, const K: usize>(
+fn slope<T: Isa<K>, const K: usize>(
     v: T,
     arm: &TwoLinkArm,
-    law: &F,
-    lim: [f64; 2],
-    r: &Ref,
-    y: &Yv<T::V>,
-    y0: &Yv<T::V>,
-    sc0: &Scv<T::V>,
-) -> Yv<T::V> {
-    let sc = sin_cos2_near_v(v, [y[0], y[1]], [y0[0], y0[1]], *sc0);
-    stage(v, arm, law, lim, r, y, &sc).0
-}
-
-/// One stage of the K lanes: slopes, applied torques and commands (the scalar `stage2` of
-/// `sim.rs`, lane-wise).
-#[inline(always)]
-fn stage<T: Isa<K>, F: LaneFeedback<K>, const K: usize>(
-    v: T,
-    arm: &TwoLinkArm,
-    law: &F,
-    lim: [f64; 2],
-    r: &Ref,
     y: &Yv<T::V>,
     sc: &Scv<T::V>,
-) -> StageOut<T::V> {
+    tau: [T::V; 2],
+) -> Yv<T::V> {
+    let a = arm.accel_v(v, *sc, [y[2], y[3]], tau);
+    [y[2], y[3], a[0], a[1]]
+}
+
+/// The applied torques and the commands (N m) of the K lanes of `law` at reference `r` and
+/// state `y` (the scalar `stage2` of `sim.rs` before the dynamics, lane-wise).
+#[inline(always)]
+fn command<T: Isa<K>, F: LaneFeedback<K>, const K: usize>(
+    v: T,
+    law: &F,
+    lim: [f64; 2],
+    r: &Ref,
+    y: &Yv<T::V>,
+) -> ([T::V; 2], [T::V; 2]) {
     let e = [v.splat(r.q[0]).sub(y[0]), v.splat(r.q[1]).sub(y[1])];
     let ed = [v.splat(r.v[0]).sub(y[2]), v.splat(r.v[1]).sub(y[3])];
     let fb = law.feedback_v(v, e, ed);
     let u = [fb[0].add(v.splat(r.ff[0])), fb[1].add(v.splat(r.ff[1]))];
-    let tau = [clip(v, u[0], lim[0]), clip(v, u[1], lim[1])];
-    let acc = arm.accel_v(v, *sc, [y[2], y[3]], tau);
-    ([y[2], y[3], acc[0], acc[1]], tau, u)
+    ([clip(v, u[0], lim[0]), clip(v, u[1], lim[1])], u)
 }
 
 /// Pushes sample k of the K lanes: the error of the positions `q` the metrics use (rad;
@@ -321,7 +335,7 @@ fn mask_diverged_v<T: Isa<K>, const K: usize>(
 
 /// Every lane's result: its divergence, else its metrics.
 fn finish_groups<T: Isa<K>, const K: usize, const G: usize>(
-    err: &mut [[Option<SimError>; K]; G],
+    err: &mut Errors<K, G>,
     acc: &[MetricsAccV<T, K>; G],
 ) -> Out<K, G> {
     std::array::from_fn(|g| {
@@ -393,16 +407,9 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         let (h, n, w, lim, y0) = self.loop_params();
         let hold = self.plan.hold().max(1);
         let qd0 = self.plan.config().qd0;
-        let start: Yv<T::V> = [
-            v.splat(y0[0]),
-            v.splat(y0[1]),
-            v.splat(y0[2]),
-            v.splat(y0[3]),
-        ];
-        let mut y = [start; G];
+        let (mut y, mut err) = start_groups::<T, K, G>(v, y0);
         let mut acc =
             [MetricsAccV::<T, K>::new(v, h, self.k_ss, lim).with_increments(hold as u64); G];
-        let mut err: [[Option<SimError>; K]; G] = std::array::from_fn(|_| [const { None }; K]);
         let mut live = K * G;
         let zero = v.splat(0.0);
         let mut noise = RigNoise::new(&rp.rig);
@@ -412,6 +419,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         let measured = rp.rig.metrics_from == PositionSource::Measured;
         let decay = rp.decay();
         let mut taus: StageTaus<T::V, G> = [[[zero; 2]; 6]; G];
+        let mut tau0 = [[zero; 2]; G];
         for k in 0..=n {
             let r0 = &self.refs[k * 5];
             let nz = noise.draw();
@@ -448,12 +456,13 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                     [y[g][0], y[g][1]]
                 };
                 let u = [v.load(&rg.applied_u[0]), v.load(&rg.applied_u[1])];
-                observe(v, &mut acc[g], r0, qm, taus[g][0], u);
+                tau0[g] = taus[g][0];
+                observe(v, &mut acc[g], r0, qm, tau0[g], u);
             }
             if k == n {
                 break;
             }
-            y = self.step_rig_v(v, arm, &w, &y, &taus);
+            y = step_groups(v, arm, &w, &y, &tau0, &RigTorques(&taus));
             for (g, rg) in rig.iter_mut().enumerate() {
                 rg.advance();
                 mask_diverged_v(v, &mut y[g], y0, &mut err[g], &mut live, (k + 1) as f64 * h);
@@ -463,61 +472,5 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             }
         }
         finish_groups(&mut err, &acc)
-    }
-
-    /// One DP5 step of every group from `y` at t_k with the stage torques `taus` (the
-    /// 2-DOF rig loop's step, group after group at each stage).
-    #[inline(always)]
-    fn step_rig_v<T: Isa<K>, const K: usize, const G: usize>(
-        &self,
-        v: T,
-        arm: &TwoLinkArm,
-        w: &Dp5Weights,
-        y: &[Yv<T::V>; G],
-        taus: &StageTaus<T::V, G>,
-    ) -> [Yv<T::V>; G] {
-        let z = v.splat(0.0);
-        let mut sc0 = [([z; 2], [z; 2]); G];
-        let mut k1 = [[z; 4]; G];
-        for g in 0..G {
-            sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
-            let a = arm.accel_v(v, sc0[g], [y[g][2], y[g][3]], taus[g][0]);
-            k1[g] = [y[g][2], y[g][3], a[0], a[1]];
-        }
-        let mut slopes = RigStagesV {
-            arm,
-            taus,
-            y0: y,
-            sc0: &sc0,
-        };
-        dp5_step(w, &Groups { v, y: *y }, &Groups { v, y: k1 }, &mut slopes).y
-    }
-}
-
-/// The stages 2..=6 of one step of every group with the rig's stage torques (angles near
-/// those of the step's start `y0`).
-struct RigStagesV<'s, T: Isa<K>, const K: usize, const G: usize> {
-    arm: &'s TwoLinkArm,
-    taus: &'s StageTaus<T::V, G>,
-    y0: &'s [Yv<T::V>; G],
-    sc0: &'s [Scv<T::V>; G],
-}
-
-impl<T: Isa<K>, const K: usize, const G: usize> Slopes<Groups<T, K, G>>
-    for RigStagesV<'_, T, K, G>
-{
-    #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
-    fn slope(&mut self, i: usize, y: &Groups<T, K, G>) -> Groups<T, K, G> {
-        let v = y.v;
-        let mut out = y.y;
-        for g in 0..G {
-            let yg = &y.y[g];
-            let y0 = &self.y0[g];
-            let sc = sin_cos2_near_v(v, [yg[0], yg[1]], [y0[0], y0[1]], self.sc0[g]);
-            let a = self.arm.accel_v(v, sc, [yg[2], yg[3]], self.taus[g][i]);
-            out[g] = [yg[2], yg[3], a[0], a[1]];
-        }
-        Groups { v, y: out }
     }
 }

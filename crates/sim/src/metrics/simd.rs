@@ -11,7 +11,7 @@
 //! are never read (the lane's result is the error). Lanes with e0 = 0 likewise update
 //! fields that `JointAcc::finish` ignores for them.
 
-use super::{JointAcc, Metrics, SETTLING_BAND};
+use super::{JointAcc, Metrics, SampleClock, SETTLING_BAND};
 use crate::sim::SATURATION_TOLERANCE;
 use lanes::{Isa, Mask, Vf64};
 
@@ -178,19 +178,11 @@ fn not<T: Isa<K>, const K: usize>(v: T, m: T::M) -> T::M {
 #[derive(Clone, Copy)]
 pub(crate) struct MetricsAccV<T: Isa<K>, const K: usize> {
     joints: [JointAccV<T, K>; 2],
-    h: f64,
-    k_ss: u64,
-    n: u64,
-    n_ss: u64,
-    /// Controller samples every this many logged samples (0: no increment figure).
-    every: u64,
-    /// Samples until the next controller sample.
-    left: u64,
-    /// Torque at the last controller sample, the sums of squared increments (N m, N m^2)
-    /// per joint, and their count.
+    clock: SampleClock,
+    /// Torque at the last controller sample and the sums of squared increments (N m,
+    /// N m^2) per joint.
     last_tau: [T::V; 2],
     sum_d2: [T::V; 2],
-    n_d: u64,
 }
 
 impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
@@ -200,15 +192,9 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
     pub(crate) fn new(v: T, h: f64, k_ss: u64, lim: [f64; 2]) -> Self {
         MetricsAccV {
             joints: [JointAccV::empty(v, lim[0]), JointAccV::empty(v, lim[1])],
-            h,
-            k_ss,
-            n: 0,
-            n_ss: 0,
-            every: 0,
-            left: 0,
+            clock: SampleClock::new(h, k_ss),
             last_tau: [v.splat(0.0); 2],
             sum_d2: [v.splat(0.0); 2],
-            n_d: 0,
         }
     }
 
@@ -216,7 +202,7 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
     /// (>= 1) logged samples (`MetricsAcc::with_increments`).
     #[inline(always)]
     pub(crate) fn with_increments(mut self, every: u64) -> Self {
-        self.every = every.max(1);
+        self.clock = self.clock.with_increments(every);
         self
     }
 
@@ -224,28 +210,21 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
     /// (before clipping) in N m (`MetricsAcc::push`).
     #[inline(always)]
     pub(crate) fn push(&mut self, v: T, e_deg: [T::V; 2], tau: [T::V; 2], u: [T::V; 2]) {
-        let k = self.n;
-        let ss = k >= self.k_ss;
-        let t = k as f64 * self.h;
+        let (k, ss, t) = self.clock.sample();
+        let h = self.clock.h;
         for i in 0..2 {
-            self.joints[i].push(v, k == 0, ss, t, self.h, e_deg[i], tau[i], u[i]);
+            self.joints[i].push(v, k == 0, ss, t, h, e_deg[i], tau[i], u[i]);
         }
-        if self.every > 0 {
-            let due = self.left == 0;
-            self.left = if due { self.every - 1 } else { self.left - 1 };
-            if due {
-                if k > 0 {
-                    for ((s, t), l) in self.sum_d2.iter_mut().zip(tau).zip(self.last_tau) {
-                        let d = t.sub(l);
-                        *s = s.add(d.mul(d));
-                    }
-                    self.n_d += 1;
+        if let Some(increment) = self.clock.controller_sample(k) {
+            if increment {
+                for ((s, t), l) in self.sum_d2.iter_mut().zip(tau).zip(self.last_tau) {
+                    let d = t.sub(l);
+                    *s = s.add(d.mul(d));
                 }
-                self.last_tau = tau;
             }
+            self.last_tau = tau;
         }
-        self.n += 1;
-        self.n_ss += u64::from(ss);
+        self.clock.advance(ss);
     }
 
     /// Lane `l`'s figures (`MetricsAcc::finish`).
@@ -254,18 +233,8 @@ impl<T: Isa<K>, const K: usize> MetricsAccV<T, K> {
             joints: self
                 .joints
                 .iter()
-                .enumerate()
-                .map(|(i, j)| {
-                    let mut m = j.lane(l).finish(self.n, self.n_ss);
-                    if self.every > 0 {
-                        m.rms_torque_increment_nm = Some(if self.n_d == 0 {
-                            0.0
-                        } else {
-                            (self.sum_d2[i].to_array()[l] / self.n_d as f64).sqrt()
-                        });
-                    }
-                    m
-                })
+                .zip(&self.sum_d2)
+                .map(|(j, s)| self.clock.finish(&j.lane(l), s.to_array()[l]))
                 .collect(),
         }
     }

@@ -15,9 +15,10 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use super::{
-    check_finite2, clip, invalid, state2, Fixed, IntegratorKind, Reference, SimError, SimPlan,
+    check_finite, check_finite2, clip, invalid, state2, Fixed, IntegratorKind, Observe, Reference,
+    SimError, SimPlan,
 };
-use crate::integrator::{dp5_step, rk4_step, OdeState, Slopes, State};
+use crate::integrator::{dp5_step, rk4_step, Slopes, State};
 use crate::rig::{dac, Friction, PositionSource, Rig, VelocityEstimator, VelocityState};
 use crate::tableau::{DP5, RK4};
 use crate::Controller;
@@ -61,6 +62,28 @@ fn check(ok: bool, field: &'static str, joint: usize, message: String) -> Result
     }
 }
 
+/// [`check`] that `v` is finite and above zero (`strict`) or at least zero, in `unit`
+/// (with its leading space, or empty).
+fn check_sign(
+    v: f64,
+    strict: bool,
+    field: &'static str,
+    joint: usize,
+    unit: &str,
+) -> Result<(), SimError> {
+    let (ok, op) = if strict {
+        (v > 0.0, ">")
+    } else {
+        (v >= 0.0, ">=")
+    };
+    check(
+        v.is_finite() && ok,
+        field,
+        joint,
+        format!("must be finite and {op} 0{unit}, got {v}"),
+    )
+}
+
 fn validate_joints<const N: usize>(rig: &Rig<N>, limits: &Vector<N>) -> Result<(), SimError> {
     for (i, j) in rig.joints.iter().enumerate() {
         if let Some(e) = j.encoder {
@@ -77,19 +100,9 @@ fn validate_joints<const N: usize>(rig: &Rig<N>, limits: &Vector<N>) -> Result<(
             i,
             format!("must be finite, got {}", j.offset_rad),
         )?;
-        check(
-            j.noise_std_rad.is_finite() && j.noise_std_rad >= 0.0,
-            "rig.noise_std_rad",
-            i,
-            format!("must be finite and >= 0 rad, got {}", j.noise_std_rad),
-        )?;
+        check_sign(j.noise_std_rad, false, "rig.noise_std_rad", i, " rad")?;
         if let VelocityEstimator::FilteredDifference { cutoff_rad_s } = j.velocity {
-            check(
-                cutoff_rad_s.is_finite() && cutoff_rad_s > 0.0,
-                "rig.velocity.cutoff_rad_s",
-                i,
-                format!("must be finite and > 0 rad/s, got {cutoff_rad_s}"),
-            )?;
+            check_sign(cutoff_rad_s, true, "rig.velocity.cutoff_rad_s", i, " rad/s")?;
         }
         if let Some(b) = j.dac_bits {
             check(
@@ -105,51 +118,39 @@ fn validate_joints<const N: usize>(rig: &Rig<N>, limits: &Vector<N>) -> Result<(
                 "a D/A converter needs a finite torque limit to span".into(),
             )?;
         }
-        check(
-            j.amplifier_gain.is_finite() && j.amplifier_gain > 0.0,
-            "rig.amplifier_gain",
-            i,
-            format!("must be finite and > 0, got {}", j.amplifier_gain),
-        )?;
-        check(
-            j.lag_time_constant_s.is_finite() && j.lag_time_constant_s >= 0.0,
+        check_sign(j.amplifier_gain, true, "rig.amplifier_gain", i, "")?;
+        check_sign(
+            j.lag_time_constant_s,
+            false,
             "rig.lag_time_constant_s",
             i,
-            format!("must be finite and >= 0 s, got {}", j.lag_time_constant_s),
+            " s",
         )?;
         if let Some(f) = j.friction {
             for (name, v) in [
                 ("rig.friction.coulomb_positive_nm", f.coulomb_positive_nm),
                 ("rig.friction.coulomb_negative_nm", f.coulomb_negative_nm),
             ] {
-                check(
-                    v.is_finite() && v >= 0.0,
-                    name,
-                    i,
-                    format!("must be finite and >= 0 N m, got {v}"),
-                )?;
+                check_sign(v, false, name, i, " N m")?;
             }
             if let Some(s) = f.stribeck {
-                check(
-                    s.static_nm.is_finite() && s.static_nm >= 0.0,
+                check_sign(
+                    s.static_nm,
+                    false,
                     "rig.friction.stribeck.static_nm",
                     i,
-                    format!("must be finite and >= 0 N m, got {}", s.static_nm),
+                    " N m",
                 )?;
-                check(
-                    s.velocity_rad_s.is_finite() && s.velocity_rad_s > 0.0,
+                check_sign(
+                    s.velocity_rad_s,
+                    true,
                     "rig.friction.stribeck.velocity_rad_s",
                     i,
-                    format!("must be finite and > 0 rad/s, got {}", s.velocity_rad_s),
+                    " rad/s",
                 )?;
             }
             if let Some(v) = f.smooth_velocity_rad_s {
-                check(
-                    v.is_finite() && v > 0.0,
-                    "rig.friction.smooth_velocity_rad_s",
-                    i,
-                    format!("must be finite and > 0 rad/s, got {v}"),
-                )?;
+                check_sign(v, true, "rig.friction.smooth_velocity_rad_s", i, " rad/s")?;
             }
         }
     }
@@ -244,16 +245,12 @@ impl<const N: usize> RigPlan<N> {
 impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     /// The loop with the rig; `observe(k, qd(t_k), y, tau(t_k), clipped)` as in the plain
     /// loop, with `y.q` the positions the metrics use ([`PositionSource`]).
-    pub(super) fn simulate_rig<C, O>(
+    pub(super) fn simulate_rig<C: Controller<N> + ?Sized, O: Observe<N>>(
         &self,
         method: Fixed,
         c: &C,
         mut observe: O,
-    ) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    ) -> Result<(), SimError> {
         let Some(rp) = &self.rig else {
             return Ok(());
         };
@@ -262,10 +259,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         let hold = self.hold.max(1);
         let ts = hold as f64 * h;
         let lim = self.config.torque_limits;
-        let mut y = State {
-            q: self.config.q0,
-            v: self.config.qd0,
-        };
+        let mut y = self.start();
         let mut vel: [VelocityState; N] = std::array::from_fn(|i| {
             VelocityState::new(&rig.joints[i].velocity, ts, self.config.qd0[i])
         });
@@ -340,12 +334,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 Fixed::Rk4 => rk4_step(h, &y, k1, f),
             };
             act = std::array::from_fn(|j| applied[j] + (act[j] - applied[j]) * rp.decay_step[j]);
-            if let Some(joint) = y.first_non_finite() {
-                return Err(SimError::Diverged {
-                    t: (k + 1) as f64 * h,
-                    joint,
-                });
-            }
+            check_finite(&y, (k + 1) as f64 * h)?;
         }
         Ok(())
     }
@@ -623,27 +612,18 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     /// `simulate_dp5_two_link` does for the continuous controller. The command is computed
     /// once per controller sample and held; the rig's work is [`RigLanes`] with one lane.
     /// Agrees with the generic rig loop up to rounding (tested).
-    pub(super) fn simulate_rig_two_link<C, O>(
+    pub(super) fn simulate_rig_two_link<C: Controller<N> + ?Sized, O: Observe<N>>(
         &self,
         arm: &TwoLinkArm,
         rp: &RigPlan<N>,
         c: &C,
         mut observe: O,
-    ) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    ) -> Result<(), SimError> {
         debug_assert!(N == 2);
         let h = self.config.step;
         let hold = self.hold.max(1);
         let lim: [f64; N] = std::array::from_fn(|i| self.config.torque_limits[i]);
-        let mut y = [
-            self.config.q0[0],
-            self.config.q0[1],
-            self.config.qd0[0],
-            self.config.qd0[1],
-        ];
+        let mut y = self.start2();
         let mut noise = RigNoise::new(&rp.rig);
         let mut rig = RigLanes::<N, 1>::new(rp, hold as f64 * h, &self.config.qd0);
         let mut sampler = Sampler::new(hold);
