@@ -181,6 +181,22 @@ pub fn diverging_pd_mix(good: &PdFf<2>) -> Vec<PdFf<2>> {
         .to_vec()
 }
 
+/// The scalar metrics of the laws `cs` of [`diverging_pd_mix`] on `plan`, after asserting
+/// that the NaN law diverges and the good and stiff laws finish.
+pub fn diverging_mix_metrics<P: RobotModel<2>>(
+    plan: &SimPlan<P, 2>,
+    cs: &[&PdFf<2>],
+) -> Vec<Result<Metrics<2>, SimError>> {
+    let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
+    assert!(
+        matches!(scalar[1], Err(SimError::Diverged { .. })),
+        "{:?}",
+        scalar[1]
+    );
+    assert!(scalar[0].is_ok() && scalar[2].is_ok());
+    scalar
+}
+
 /// The PD+ff law with a NaN gain of [`diverging_pd_mix`].
 pub fn nan_pd() -> PdFf<2> {
     PdFf::new(Vector::<2>::new(f64::NAN, 9.5), Vector::<2>::new(16.0, 4.0))

@@ -2,7 +2,9 @@
 
 use robot::TwoLinkArm;
 use sim::batch::{BatchPlan, Simd, LANES};
-use sim::testing::{assert_same, diverging_pd_mix, nan_pd, paper_pd, scaled_sfc, Blows};
+use sim::testing::{
+    assert_same, diverging_mix_metrics, diverging_pd_mix, nan_pd, paper_pd, scaled_sfc, Blows,
+};
 use sim::{
     Controller, ControllerMode, IntegratorKind, Metrics, PdFf, SfcFf, SimConfig, SimError, SimPlan,
 };
@@ -99,13 +101,7 @@ fn pd_batches_and_diverging_lanes_in_every_loop() {
     let plan = plan_with(true, SimConfig::paper());
     let laws = diverging_pd_mix(&paper_pd());
     let cs: Vec<&PdFf<2>> = laws.iter().collect();
-    let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
-    assert!(
-        matches!(scalar[1], Err(SimError::Diverged { .. })),
-        "{:?}",
-        scalar[1]
-    );
-    assert!(scalar[0].is_ok() && scalar[2].is_ok());
+    let scalar = diverging_mix_metrics(&plan, &cs);
     let bp = BatchPlan::new(&plan);
     same(&bp.metrics_lanes::<4, _>(&cs), &scalar);
     same(&bp.metrics_lanes::<8, _>(&cs), &scalar);

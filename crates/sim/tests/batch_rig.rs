@@ -8,7 +8,8 @@ use robot::TwoLinkArm;
 use sim::batch::{BatchPlan, Simd};
 use sim::rig::{Friction, PositionSource, VelocityEstimator};
 use sim::testing::{
-    assert_same, diverging_pd_mix, nan_pd, paper_rig, rig_pd, rig_plan, scaled_sfc, Blows,
+    assert_same, diverging_mix_metrics, diverging_pd_mix, nan_pd, paper_rig, rig_pd, rig_plan,
+    scaled_sfc, Blows,
 };
 use sim::{Controller, Metrics, PdFf, Rig, SfcFf, SimError, SimPlan};
 
@@ -104,13 +105,7 @@ fn rig_batches_of_pd_laws_with_diverging_lanes() {
     let cs: Vec<&PdFf<2>> = laws.iter().collect();
     let nan = nan_pd();
     for plan in plans() {
-        let scalar: Vec<_> = cs.iter().map(|c| plan.metrics(*c)).collect();
-        assert!(
-            matches!(scalar[1], Err(SimError::Diverged { .. })),
-            "{:?}",
-            scalar[1]
-        );
-        assert!(scalar[0].is_ok() && scalar[2].is_ok());
+        let scalar = diverging_mix_metrics(&plan, &cs);
         check_all(&plan, &cs, &scalar);
         // A chunk whose lanes all diverge ends early.
         let all = [&nan; 8];
