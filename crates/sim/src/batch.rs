@@ -232,7 +232,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         arm: &TwoLinkArm,
         chunk: &[&C],
     ) -> Option<Vec<Result<Metrics<2>, SimError>>> {
-        let four = |g: usize| -> Option<LawV<'_, 4>> {
+        let four = |g: usize| -> Option<LawV<'_, 4, 2>> {
             let cs: [&C; 4] = std::array::from_fn(|l| chunk[4 * g + l]);
             C::lanes_simd(&cs).map(|law| law.0)
         };
@@ -358,19 +358,72 @@ pub trait BatchController: Controller<2> {
 
 /// K laws in the form the SIMD lockstep loop evaluates (see
 /// [`BatchController::lanes_simd`]); opaque.
-pub struct LanesV<'a, const K: usize>(LawV<'a, K>);
+pub struct LanesV<'a, const K: usize>(LawV<'a, K, 2>);
 
-/// The laws the SIMD loop knows.
+/// K laws of one kind for N joints in the form both lockstep loops (the 2-DOF one and the
+/// serial chain's) evaluate.
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 #[allow(clippy::large_enum_variant)] // built once per chunk, on the stack
-enum LawV<'a, const K: usize> {
+pub(crate) enum LawV<'a, const K: usize, const N: usize> {
     /// One K-lane SFC per joint.
-    Sfc([sfc::SfcLanes<'a, K>; 2]),
-    /// Gains `[joint][lane]`.
-    Pd(PdFfLanes<K>),
+    Sfc([sfc::SfcLanes<'a, K>; N]),
+    /// PD gains `[joint][lane]`, N m/rad and N m s/rad.
+    Pd {
+        kp: [[f64; K]; N],
+        kv: [[f64; K]; N],
+    },
 }
 
-impl<const K: usize> LaneFeedback<K> for LawV<'_, K> {
+impl<'a, const K: usize, const N: usize> LawV<'a, K, N> {
+    /// The gains of the PD+ff laws `cs`, lane l = law l.
+    pub(crate) fn pd(cs: [&PdFf<N>; K]) -> Self {
+        LawV::Pd {
+            kp: std::array::from_fn(|i| cs.map(|c| c.kp[i])),
+            kv: std::array::from_fn(|i| cs.map(|c| c.kv[i])),
+        }
+    }
+
+    /// The K-lane maps of the SFC+ff laws `cs`, lane l = law l.
+    pub(crate) fn sfc(cs: [&'a SfcFf<N>; K]) -> Self {
+        LawV::Sfc(std::array::from_fn(|i| {
+            sfc::SfcLanes::new(cs.map(|c| &c.sfcs()[i]))
+        }))
+    }
+
+    /// The feedback torques (N m) of the K lanes per joint for the errors `e` (rad) and
+    /// `ed` (rad/s) per joint, lane l bitwise `Controller::feedback` of law l: a loop over
+    /// the joints, for the chain loop (the 2-DOF loop's [`LaneFeedback`] writes its two
+    /// joints out: a two-iteration loop around the inlined SFC maps is not unrolled, and
+    /// made that loop about 5 % slower).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
+    pub(crate) fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; N], ed: [T::V; N]) -> [T::V; N] {
+        let mut u = e;
+        match self {
+            LawV::Pd { kp, kv } => {
+                for i in 0..N {
+                    u[i] = pd_v(v, kp[i], kv[i], e[i], ed[i]);
+                }
+            }
+            LawV::Sfc(maps) => {
+                let deg = v.splat(1.0f64.to_degrees());
+                for i in 0..N {
+                    u[i] = maps[i].phi_v(v, e[i].mul(deg), ed[i].mul(deg));
+                }
+            }
+        }
+        u
+    }
+}
+
+/// `PdFf::feedback` of one joint in K lanes: `Kp e + Kv ed` with the gains `kp`, `kv`.
+#[inline(always)]
+fn pd_v<T: Isa<K>, const K: usize>(v: T, kp: [f64; K], kv: [f64; K], e: T::V, ed: T::V) -> T::V {
+    v.load(&kp).mul(e).add(v.load(&kv).mul(ed))
+}
+
+impl<const K: usize> LaneFeedback<K> for LawV<'_, K, 2> {
     #[inline(always)]
     fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2] {
         match self {
@@ -382,7 +435,10 @@ impl<const K: usize> LaneFeedback<K> for LawV<'_, K> {
                     maps[1].phi_v(v, e[1].mul(deg), ed[1].mul(deg)),
                 ]
             }
-            LawV::Pd(g) => g.feedback_v(v, e, ed),
+            LawV::Pd { kp, kv } => [
+                pd_v(v, kp[0], kv[0], e[0], ed[0]),
+                pd_v(v, kp[1], kv[1], e[1], ed[1]),
+            ],
         }
     }
 }
@@ -391,42 +447,12 @@ impl BatchController for dyn Controller<2> + '_ {}
 
 impl BatchController for SfcFf<2> {
     fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
-        let joint = |i: usize| sfc::SfcLanes::new(cs.map(|c| &c.sfcs()[i]));
-        Some(LanesV(LawV::Sfc([joint(0), joint(1)])))
-    }
-}
-
-/// K PD+ff laws: gains `[joint][lane]`.
-struct PdFfLanes<const K: usize> {
-    kp: [[f64; K]; 2],
-    kv: [[f64; K]; 2],
-}
-
-impl<const K: usize> LaneFeedback<K> for PdFfLanes<K> {
-    #[inline(always)]
-    fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2] {
-        // `PdFf::feedback`: Kp e + Kv ed, componentwise.
-        [
-            v.load(&self.kp[0])
-                .mul(e[0])
-                .add(v.load(&self.kv[0]).mul(ed[0])),
-            v.load(&self.kp[1])
-                .mul(e[1])
-                .add(v.load(&self.kv[1]).mul(ed[1])),
-        ]
+        Some(LanesV(LawV::sfc(*cs)))
     }
 }
 
 impl BatchController for PdFf<2> {
     fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
-        Some(LanesV(LawV::Pd(pd_lanes(cs))))
-    }
-}
-
-/// The gains of `cs`, `[joint][lane]`.
-fn pd_lanes<const K: usize>(cs: &[&PdFf<2>; K]) -> PdFfLanes<K> {
-    PdFfLanes {
-        kp: [0, 1].map(|i| cs.map(|c| c.kp[i])),
-        kv: [0, 1].map(|i| cs.map(|c| c.kv[i])),
+        Some(LanesV(LawV::pd(*cs)))
     }
 }

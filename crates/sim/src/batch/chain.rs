@@ -19,22 +19,12 @@
 
 #![allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
 
+use super::LawV;
 use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes, State};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::sim::{Reference, SimError};
 use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
 use robot::{SerialChain, Vector};
-
-/// K laws of one kind in the form the loop evaluates.
-pub(super) enum ChainLaw<'a, const K: usize, const N: usize> {
-    /// PD gains `[joint][lane]`, N m/rad and N m s/rad.
-    Pd {
-        kp: [[f64; K]; N],
-        kv: [[f64; K]; N],
-    },
-    /// One K-lane SFC per joint.
-    Sfc([sfc::SfcLanes<'a, K>; N]),
-}
 
 /// What the loop needs of a chain plan (borrowed; cheap to build).
 pub(super) struct ChainLoop<'a, const N: usize> {
@@ -125,7 +115,7 @@ impl<T: Isa<K>, const K: usize, const N: usize> Axpy for Yv<T, K, N> {
 /// Stages 2..=6 of one step: the step's six references.
 struct StagesV<'s, 'l, T: Isa<K>, const K: usize, const N: usize> {
     lp: &'s ChainLoop<'s, N>,
-    law: &'s ChainLaw<'l, K, N>,
+    law: &'s LawV<'l, K, N>,
     r: &'s [Reference<N>],
     _t: std::marker::PhantomData<T>,
 }
@@ -144,7 +134,7 @@ impl<T: ChainIsa<K>, const K: usize, const N: usize> Slopes<Yv<T, K, N>>
 #[inline(always)]
 fn command<T: Isa<K>, const K: usize, const N: usize>(
     v: T,
-    law: &ChainLaw<'_, K, N>,
+    law: &LawV<'_, K, N>,
     lim: &[f64; N],
     r: &Reference<N>,
     y: &Yv<T, K, N>,
@@ -156,21 +146,7 @@ fn command<T: Isa<K>, const K: usize, const N: usize>(
         e[i] = v.splat(r.q[i]).sub(y.q[i]);
         ed[i] = v.splat(r.v[i]).sub(y.qd[i]);
     }
-    let mut u = [z; N];
-    match law {
-        ChainLaw::Pd { kp, kv } => {
-            for i in 0..N {
-                u[i] = v.load(&kp[i]).mul(e[i]).add(v.load(&kv[i]).mul(ed[i]));
-            }
-        }
-        ChainLaw::Sfc(maps) => {
-            // `f64::to_degrees` is `x * (180 / pi)`.
-            let deg = v.splat(1.0f64.to_degrees());
-            for i in 0..N {
-                u[i] = maps[i].phi_v(v, e[i].mul(deg), ed[i].mul(deg));
-            }
-        }
-    }
+    let mut u = law.feedback_v(v, e, ed);
     let mut tau = [z; N];
     for i in 0..N {
         u[i] = u[i].add(v.splat(r.ff[i]));
@@ -186,7 +162,7 @@ impl<const N: usize> ChainLoop<'_, N> {
     /// The metrics of K laws (lane l = law l of `law`), each bitwise its
     /// [`crate::SimPlan::metrics`].
     #[inline(always)]
-    fn run<T: ChainIsa<K>, const K: usize>(&self, v: T, law: &ChainLaw<'_, K, N>) -> Out<K, N> {
+    fn run<T: ChainIsa<K>, const K: usize>(&self, v: T, law: &LawV<'_, K, N>) -> Out<K, N> {
         let z = v.splat(0.0);
         let mut y = Yv {
             v,
@@ -310,7 +286,7 @@ impl<const N: usize> ChainLoop<'_, N> {
     /// # Safety
     /// The processor must have AVX2 (holding `v` proves it).
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn run_avx2(&self, v: Avx2, law: &ChainLaw<'_, 4, N>) -> Out<4, N> {
+    pub(super) unsafe fn run_avx2(&self, v: Avx2, law: &LawV<'_, 4, N>) -> Out<4, N> {
         self.run(v, law)
     }
 
@@ -319,7 +295,7 @@ impl<const N: usize> ChainLoop<'_, N> {
     /// # Safety
     /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
     #[target_feature(enable = "avx512f,avx2")]
-    pub(super) unsafe fn run_avx512(&self, v: Avx512, law: &ChainLaw<'_, 8, N>) -> Out<8, N> {
+    pub(super) unsafe fn run_avx512(&self, v: Avx512, law: &LawV<'_, 8, N>) -> Out<8, N> {
         self.run(v, law)
     }
 }

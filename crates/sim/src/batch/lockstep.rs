@@ -50,7 +50,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         &self,
         v: Avx2,
         arm: &TwoLinkArm,
-        laws: &[LawV<'_, 4>; G],
+        laws: &[LawV<'_, 4, 2>; G],
     ) -> Out<4, G> {
         self.lockstep_v(v, arm, laws)
     }
@@ -65,7 +65,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         &self,
         v: Avx512,
         arm: &TwoLinkArm,
-        laws: &[LawV<'_, 8>; G],
+        laws: &[LawV<'_, 8, 2>; G],
     ) -> Out<8, G> {
         self.lockstep_v(v, arm, laws)
     }
@@ -371,7 +371,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         v: Avx2,
         arm: &TwoLinkArm,
         rp: &RigPlan<2>,
-        laws: &[LawV<'_, 4>; G],
+        laws: &[LawV<'_, 4, 2>; G],
     ) -> Out<4, G> {
         self.lockstep_rig_v(v, arm, rp, laws)
     }
@@ -387,7 +387,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         v: Avx512,
         arm: &TwoLinkArm,
         rp: &RigPlan<2>,
-        laws: &[LawV<'_, 8>; G],
+        laws: &[LawV<'_, 8, 2>; G],
     ) -> Out<8, G> {
         self.lockstep_rig_v(v, arm, rp, laws)
     }

@@ -4,7 +4,9 @@
 //! §7.9).
 
 #[cfg(target_arch = "x86_64")]
-use super::chain::{ChainLaw, ChainLoop};
+use super::chain::ChainLoop;
+#[cfg(target_arch = "x86_64")]
+use super::LawV;
 use super::{BatchPlan, Simd, LANES};
 use crate::metrics::Metrics;
 use crate::sim::{ControllerMode, IntegratorKind, SimError, SimPlan};
@@ -189,31 +191,17 @@ fn two_link<C: LockstepLaw<N>, L: super::BatchController + 'static, const N: usi
 
 #[cfg(target_arch = "x86_64")]
 /// The K laws' lane form (all PD+ff or all SFC+ff; a mixed chunk takes the kind of lane
-/// 0, and is never built: a batch holds one law type).
-fn chain_law<const K: usize, const N: usize>(forms: [LaneForm<'_, N>; K]) -> ChainLaw<'_, K, N> {
+/// 0, with lane 0's law in the other lanes, and is never built: a batch holds one law type).
+fn chain_law<const K: usize, const N: usize>(forms: [LaneForm<'_, N>; K]) -> LawV<'_, K, N> {
     match forms[0] {
-        LaneForm::Pd(_) => {
-            let mut kp = [[0.0; K]; N];
-            let mut kv = [[0.0; K]; N];
-            for (l, f) in forms.iter().enumerate() {
-                if let LaneForm::Pd(p) = f {
-                    for i in 0..N {
-                        kp[i][l] = p.kp[i];
-                        kv[i][l] = p.kv[i];
-                    }
-                }
-            }
-            ChainLaw::Pd { kp, kv }
-        }
-        LaneForm::Sfc(first) => {
-            let maps = forms.map(|f| match f {
-                LaneForm::Sfc(s) => s,
-                LaneForm::Pd(_) => first,
-            });
-            ChainLaw::Sfc(std::array::from_fn(|i| {
-                sfc::SfcLanes::new(maps.map(|m| &m.sfcs()[i]))
-            }))
-        }
+        LaneForm::Pd(first) => LawV::pd(forms.map(|f| match f {
+            LaneForm::Pd(p) => p,
+            LaneForm::Sfc(_) => first,
+        })),
+        LaneForm::Sfc(first) => LawV::sfc(forms.map(|f| match f {
+            LaneForm::Sfc(s) => s,
+            LaneForm::Pd(_) => first,
+        })),
     }
 }
 
