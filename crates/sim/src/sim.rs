@@ -168,6 +168,18 @@ enum Fixed {
     Rk4,
 }
 
+/// What the loops call at every sample k = 0..=N: `observe(k, qd(t_k), y(t_k), tau(t_k),
+/// u(t_k))` ([`SimPlan::simulate`]).
+pub(crate) trait Observe<const N: usize>:
+    FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N])
+{
+}
+
+impl<const N: usize, F: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N])> Observe<N>
+    for F
+{
+}
+
 /// Desired state and feedforward at one stage time.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Reference<const N: usize> {
@@ -630,6 +642,44 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         (tau, std::array::from_fn(|i| u[i]))
     }
 
+    /// The torque and command of sample `k` at reference `r` and state `y`
+    /// ([`SimPlan::command`]): computed at every sample with a continuous controller; in
+    /// sampled mode computed into `held` at the controller's samples and held in between.
+    #[inline(always)]
+    fn sample_command<C: Controller<N> + ?Sized>(
+        &self,
+        c: &C,
+        k: usize,
+        r: &Reference<N>,
+        y: &State<N>,
+        held: &mut (Vector<N>, [f64; N]),
+    ) -> (Vector<N>, [f64; N]) {
+        if self.hold > 0 {
+            if k.is_multiple_of(self.hold) {
+                *held = self.command(c, r, y);
+            }
+            *held
+        } else {
+            self.command(c, r, y)
+        }
+    }
+
+    /// The initial state `(q0, qd0)` of the configuration.
+    #[inline(always)]
+    fn start(&self) -> State<N> {
+        State {
+            q: self.config.q0,
+            v: self.config.qd0,
+        }
+    }
+
+    /// The initial state as `[q1, q2, q1', q2']` (only called with N = 2).
+    #[inline(always)]
+    pub(crate) fn start2(&self) -> [f64; 4] {
+        let (q0, qd0) = (&self.config.q0, &self.config.qd0);
+        [q0[0], q0[1], qd0[0], qd0[1]]
+    }
+
     #[inline(always)]
     fn slope(&self, y: &State<N>, tau: &Vector<N>) -> State<N> {
         let v = match &self.friction {
@@ -715,11 +765,12 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     }
 
     #[inline(always)]
-    fn simulate_fixed<C, O>(&self, method: Fixed, c: &C, mut observe: O) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    fn simulate_fixed<C: Controller<N> + ?Sized, O: Observe<N>>(
+        &self,
+        method: Fixed,
+        c: &C,
+        mut observe: O,
+    ) -> Result<(), SimError> {
         if self.rig.is_some() {
             if method == Fixed::Dp5 {
                 if let Some((arm, rp)) = self.rig_two_link() {
@@ -734,35 +785,20 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             }
         }
         let h = self.config.step;
-        let mut y = State {
-            q: self.config.q0,
-            v: self.config.qd0,
-        };
+        let mut y = self.start();
         let mut held = (Vector::<N>::zeros(), [0.0; N]);
         for k in 0..=self.n_steps {
             let base = k * self.slots_per_step;
             let r0 = &self.refs[base];
-            let sampled = self.hold > 0;
-            let (tau, sat) = if sampled {
-                if k % self.hold == 0 {
-                    held = self.command(c, r0, &y);
-                }
-                held
-            } else {
-                self.command(c, r0, &y)
-            };
+            let (tau, sat) = self.sample_command(c, k, r0, &y, &mut held);
             observe(k, &r0.q, &y, &tau, &sat);
             if k == self.n_steps {
                 break;
             }
             let k1 = self.slope(&y, &tau);
+            let sampled = self.hold > 0;
             y = self.fixed_step_k1(method, c, base, &y, k1, sampled.then_some(tau));
-            if let Some(joint) = y.first_non_finite() {
-                return Err(SimError::Diverged {
-                    t: (k + 1) as f64 * h,
-                    joint,
-                });
-            }
+            check_finite(&y, (k + 1) as f64 * h)?;
         }
         Ok(())
     }
@@ -774,24 +810,15 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     /// the step's start ([`sin_cos2_near`]), one finiteness test per step. The results
     /// agree with the generic loop up to rounding (tested).
     #[inline(always)]
-    fn simulate_dp5_two_link<C, O>(
+    fn simulate_dp5_two_link<C: Controller<N> + ?Sized, O: Observe<N>>(
         &self,
         arm: &TwoLinkArm,
         c: &C,
         mut observe: O,
-    ) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    ) -> Result<(), SimError> {
         let h = self.config.step;
         let lim = [self.config.torque_limits[0], self.config.torque_limits[1]];
-        let mut y = [
-            self.config.q0[0],
-            self.config.q0[1],
-            self.config.qd0[0],
-            self.config.qd0[1],
-        ];
+        let mut y = self.start2();
         for k in 0..=self.n_steps {
             if k == self.n_steps {
                 let r0 = &self.refs[k * 5];
@@ -864,21 +891,14 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
     }
 
     /// DP45 path: references computed on the fly from the boxed model and trajectory.
-    fn simulate_adaptive<C, O>(
+    fn simulate_adaptive<C: Controller<N> + ?Sized, O: Observe<N>>(
         &self,
         tol: Tolerances,
         c: &C,
         mut observe: O,
-    ) -> Result<(), SimError>
-    where
-        C: Controller<N> + ?Sized,
-        O: FnMut(usize, &Vector<N>, &State<N>, &Vector<N>, &[f64; N]),
-    {
+    ) -> Result<(), SimError> {
         let h = self.config.step;
-        let mut y = State {
-            q: self.config.q0,
-            v: self.config.qd0,
-        };
+        let mut y = self.start();
         let mut h_adapt = h;
         let mut stats = AdaptiveStats::default();
         let mut held = (Vector::<N>::zeros(), [0.0; N]);
@@ -886,29 +906,13 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         let traj = &*self.trajectory;
         for k in 0..=self.n_steps {
             let t = k as f64 * h;
-            let r0 = reference(cm, traj, t);
-            if !(r0
-                .q
-                .iter()
-                .chain(r0.v.iter())
-                .chain(r0.ff.iter())
-                .all(|x| x.is_finite()))
-            {
-                return Err(SimError::NonFiniteReference { t });
-            }
-            let sampled = self.hold > 0;
-            let (tau, sat) = if sampled {
-                if k % self.hold == 0 {
-                    held = self.command(c, &r0, &y);
-                }
-                held
-            } else {
-                self.command(c, &r0, &y)
-            };
+            let r0 = finite_reference(cm, traj, t)?;
+            let (tau, sat) = self.sample_command(c, k, &r0, &y, &mut held);
             observe(k, &r0.q, &y, &tau, &sat);
             if k == self.n_steps {
                 break;
             }
+            let sampled = self.hold > 0;
             let t1 = (k + 1) as f64 * h;
             // A non-finite slope from a finite stage state (a NaN control law, a singular
             // model): remember where, the run then reports divergence.
@@ -946,9 +950,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
                 }
             })?;
             y = yn;
-            if let Some(joint) = y.first_non_finite() {
-                return Err(SimError::Diverged { t: t1, joint });
-            }
+            check_finite(&y, t1)?;
         }
         Ok(())
     }
@@ -997,15 +999,23 @@ fn state2<const N: usize>(y: &[f64; 4]) -> State<N> {
     }
 }
 
+/// [`SimError::Diverged`] at time `t` (s) if `y` is not finite (naming the first joint whose
+/// angle or velocity is not).
+#[inline(always)]
+pub(crate) fn check_finite<const N: usize>(y: &State<N>, t: f64) -> Result<(), SimError> {
+    match y.first_non_finite() {
+        Some(joint) => Err(SimError::Diverged { t, joint }),
+        None => Ok(()),
+    }
+}
+
 /// [`SimError::Diverged`] at time `t` (s) if `[q1, q2, q1', q2']` is not finite (only
 /// called with N = 2). One test for the common case: a sum of finite numbers is finite
 /// unless it overflows; only then are the components looked at.
 #[inline(always)]
 pub(crate) fn check_finite2<const N: usize>(y: &[f64; 4], t: f64) -> Result<(), SimError> {
     if !(y[0] + y[1] + y[2] + y[3]).is_finite() {
-        if let Some(joint) = state2::<N>(y).first_non_finite() {
-            return Err(SimError::Diverged { t, joint });
-        }
+        return check_finite(&state2::<N>(y), t);
     }
     Ok(())
 }
@@ -1066,7 +1076,7 @@ fn finite_reference<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{PdFf, SfcFf};
+    use crate::testing::paper_sfc;
     use robot::model::{sgn, TwoLinkParams};
     use robot::{ExpSine, Matrix};
 
@@ -1111,24 +1121,6 @@ mod tests {
         .unwrap()
     }
 
-    fn paper_sfc() -> SfcFf<2> {
-        let s = |x1: [f64; 3], x2: [f64; 3], y: [f64; 2]| {
-            sfc::Sfc::new(sfc::SfcSpec {
-                family: sfc::Family::Trapezoidal,
-                inference: sfc::Inference::Product,
-                x1_supports: x1.to_vec(),
-                x2_supports: x2.to_vec(),
-                singletons: y.to_vec(),
-                rules: sfc::paper_rule_table(),
-            })
-            .unwrap()
-        };
-        SfcFf::new([
-            s([6.518, 53.77, 125.5], [122.2, 138.5, 871.8], [82.29, 204.5]),
-            s([5.982, 36.67, 163.5], [153.8, 318.7, 1016.0], [15.0, 180.0]),
-        ])
-    }
-
     fn close(a: &Metrics<2>, b: &Metrics<2>, rel: f64) {
         for (x, y) in a.joints.iter().zip(&b.joints) {
             let pairs = [
@@ -1169,10 +1161,7 @@ mod tests {
             let generic = plan(Generic(arm(coulomb)));
             assert!(fast.plant().as_two_link().is_some());
             assert!(generic.plant().as_two_link().is_none());
-            let pd = PdFf::new(
-                Vector::<2>::new(70.7137, 9.5283),
-                Vector::<2>::new(16.1162, 4.377),
-            );
+            let pd = crate::testing::paper_pd();
             close(
                 &fast.metrics(&pd).unwrap(),
                 &generic.metrics(&pd).unwrap(),
@@ -1203,21 +1192,12 @@ mod tests {
     /// velocities and a D/A converter on joint 1, or exact positions with an offset, a
     /// filtered difference on joint 1 and the exact velocity on joint 2.
     fn busy_rig(delay: f64, from: crate::rig::PositionSource, quantised: bool) -> Rig<2> {
-        use crate::rig::{Encoder, Rounding, VelocityEstimator};
-        let mut rig = Rig::<2> {
-            delay_samples: delay,
-            noise_seed: 11,
-            metrics_from: from,
-            ..Rig::default()
-        };
-        for (j, counts) in rig.joints.iter_mut().zip([1_024_000, 655_360]) {
-            j.encoder = Some(Encoder {
-                counts_per_rev: counts,
-                rounding: Rounding::Floor,
-            });
-            j.velocity = VelocityEstimator::FilteredDifference {
-                cutoff_rad_s: 200.0,
-            };
+        use crate::rig::VelocityEstimator;
+        let mut rig = crate::testing::paper_rig();
+        rig.delay_samples = delay;
+        rig.noise_seed = 11;
+        rig.metrics_from = from;
+        for j in &mut rig.joints {
             j.noise_std_rad = 2e-5;
         }
         rig.joints[0].amplifier_gain = 0.93;
@@ -1284,10 +1264,7 @@ mod tests {
             );
             assert!(fast.rig_two_link().is_some());
             assert!(generic.rig_two_link().is_none());
-            let pd = PdFf::new(
-                Vector::<2>::new(70.7137, 41.7283),
-                Vector::<2>::new(11.1162, 4.377),
-            );
+            let pd = crate::testing::rig_pd();
             let s = paper_sfc();
             for c in [&pd as &dyn Controller<2>, &s] {
                 let a = fast.metrics(c).unwrap();
