@@ -1,6 +1,6 @@
 //! Every JSON document a command writes (`simulate`, `compare`, `check`, `dynamics` with
-//! `--json`) validates against the schema `sfc-tune schema KIND` prints for it, and each
-//! schema rejects an unknown field and a wrong format tag.
+//! `--json`, and the checkpoints of `tune`) validates against the schema `sfc-tune schema
+//! KIND` prints for it, and each schema rejects an unknown field and a wrong format tag.
 
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -263,4 +263,93 @@ fn robustness_and_rig_metrics_json_match_their_schemas() {
     );
     assert!(doc["joints"][0]["rms_torque_increment_nm"].is_number());
     assert_strict("metrics", &m, &doc);
+}
+
+/// `tune --checkpoint` files of every search strategy validate against `schema checkpoint`
+/// (their strategy states included), the multi-objective one against `schema
+/// pareto-checkpoint`, and both schemas refuse an unknown field, another format tag and a
+/// generator state of the wrong shape.
+#[test]
+fn checkpoints_match_their_schemas() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let default = std::fs::read_to_string(root.join("fixtures/tuning/default.json")).unwrap();
+    let tune = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_sfc-tune"))
+            .args([
+                "tune",
+                "--quiet",
+                "--controller",
+                "pd",
+                "--generations",
+                "2",
+            ])
+            .args(["--population", "8"])
+            .args(args)
+            .current_dir(&root)
+            .stdin(Stdio::null())
+            .output()
+            .expect("binary runs");
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let check = |kind: &str, path: &Path, run_state: &str| {
+        let v = validator(kind);
+        let doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let errors: Vec<String> = v
+            .iter_errors(&doc)
+            .map(|e| format!("{e} at {}", e.instance_path))
+            .collect();
+        assert!(errors.is_empty(), "{path:?} against {kind}: {errors:?}");
+        assert_strict(kind, &v, &doc);
+        let mut bad = doc.clone();
+        let rng = &mut bad["runs"]["pd"]["state"]["rng"];
+        assert!(rng.is_object(), "{kind}: no generator state in {run_state}");
+        rng["seed"].as_array_mut().unwrap().pop();
+        assert!(!v.is_valid(&bad), "{kind}: a 31-byte seed accepted");
+        doc
+    };
+    for algorithm in ["ga", "de", "shade", "cmaes"] {
+        let t = d.join(format!("{algorithm}.json"));
+        let text = default.replace(
+            "\"seed\": 1\n",
+            &format!("\"seed\": 1, \"algorithm\": \"{algorithm}\"\n"),
+        );
+        assert_ne!(text, default);
+        std::fs::write(&t, text).unwrap();
+        let ck = d.join(format!("{algorithm}-ck.json"));
+        let out = d.join(algorithm);
+        tune(&[
+            "--tuning",
+            t.to_str().unwrap(),
+            "--checkpoint",
+            ck.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let doc = check("checkpoint", &ck, algorithm);
+        // The strategies other than the GA checkpoint their own state too.
+        let strategy = &doc["runs"]["pd"]["state"]["strategy"];
+        assert_eq!(
+            strategy.is_null(),
+            algorithm == "ga",
+            "{algorithm}: {strategy}"
+        );
+    }
+    let ck = d.join("pareto-ck.json");
+    let out = d.join("pareto");
+    tune(&[
+        "--objectives",
+        "rms_error,rms_torque",
+        "--checkpoint",
+        ck.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    check("pareto-checkpoint", &ck, "nsga2");
 }

@@ -103,7 +103,7 @@ run plot-j1 -- plot --controller $P/sfc-ff.json --joint 1 --out @OUT@/figs
 run report-paper -- report --controller $P/sfc-ff.json $P/pd-ff-ga.json --out @OUT@/report.html
 run report-puma -- report --controller $U/sfc-ff.json $U/pd-ff.json --scenario $U/scenario.json --out @OUT@/report.html
 # schema
-for k in controller scenario tuning metrics comparison check dynamics; do
+for k in controller scenario tuning problem metrics comparison check dynamics robustness checkpoint pareto-checkpoint; do
   run "schema-$k" -- schema "$k"
 done
 # tune

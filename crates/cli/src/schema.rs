@@ -25,6 +25,10 @@ pub enum Which {
     Dynamics,
     /// Controllers over plant variants (`robustness --json`), sfc-tune/robustness@1.
     Robustness,
+    /// GA state of `tune --checkpoint`, sfc-tune/checkpoint@1.
+    Checkpoint,
+    /// NSGA-II state of `tune --objectives --checkpoint`, sfc-tune/pareto-checkpoint@1.
+    ParetoCheckpoint,
 }
 
 /// Arguments of `sfc-tune schema`.

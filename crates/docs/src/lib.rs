@@ -30,6 +30,9 @@ pub use controller::{
 };
 pub use dynamics::{DynamicsDoc, DYNAMICS_FORMAT};
 pub use error::DocError;
+/// The GA's checkpoint file, `sfc-tune/checkpoint@1`: typed in the `ga` crate (which must
+/// stand alone, checkpoints included), listed here with the other kinds.
+pub use ga::checkpoint::{checkpoint_schema, CheckpointFile, RunCheckpoint, CHECKPOINT_FORMAT};
 pub use metrics::{
     has_increments, metric_notes, metric_rows, metrics_table, ComparisonDoc, ComparisonEntry,
     MetricRow, MetricsDoc, RowKind, COMPARISON_FORMAT, METRICS_FORMAT,
@@ -50,8 +53,8 @@ pub use schema::{
 };
 pub use tuning::cost::{CostBreakdown, CostSpec, GainCap, SaturationMeasure};
 pub use tuning::objectives::{
-    Objective, ObjectivesSpec, ParetoCheckpoint, ParetoRunState, OBJECTIVES,
-    PARETO_CHECKPOINT_FORMAT,
+    pareto_checkpoint_schema, Objective, ObjectivesSpec, ParetoCheckpoint, ParetoRunState,
+    OBJECTIVES, PARETO_CHECKPOINT_FORMAT,
 };
 pub use tuning::robust::{Aggregate, RobustSpec, MAX_VARIANTS};
 pub use tuning::{

@@ -178,7 +178,7 @@ pub struct DocumentKind {
 }
 
 /// Every versioned document kind of sfc-tune, inputs first, then outputs and checkpoints.
-pub const KINDS: [DocumentKind; 9] = [
+pub const KINDS: [DocumentKind; 11] = [
     DocumentKind {
         name: "controller",
         format: crate::CONTROLLER_FORMAT,
@@ -223,6 +223,16 @@ pub const KINDS: [DocumentKind; 9] = [
         name: "robustness",
         format: crate::ROBUSTNESS_FORMAT,
         schema: robustness_schema,
+    },
+    DocumentKind {
+        name: "checkpoint",
+        format: crate::CHECKPOINT_FORMAT,
+        schema: crate::checkpoint_schema,
+    },
+    DocumentKind {
+        name: "pareto-checkpoint",
+        format: crate::PARETO_CHECKPOINT_FORMAT,
+        schema: crate::pareto_checkpoint_schema,
     },
 ];
 

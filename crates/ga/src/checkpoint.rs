@@ -23,7 +23,7 @@ use crate::GaError;
 pub const CHECKPOINT_FORMAT: &str = "sfc-tune/checkpoint@1";
 
 /// One run's checkpoint.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunCheckpoint {
     /// Digest of the setup (see the module docs).
@@ -33,13 +33,49 @@ pub struct RunCheckpoint {
 }
 
 /// A checkpoint file's content.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CheckpointFile {
     /// Always [`CHECKPOINT_FORMAT`].
+    #[schemars(schema_with = "checkpoint_format")]
     pub format: String,
     /// Runs by name.
     pub runs: BTreeMap<String, RunCheckpoint>,
+}
+
+fn checkpoint_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({ "type": "string", "const": CHECKPOINT_FORMAT })
+}
+
+/// The JSON Schema of a serialised `ChaCha8Rng` (rand_chacha's abstract stream state:
+/// key, stream number and position in 32-bit words), for the `rng` fields of the states.
+pub fn rng_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({
+        "description": "The ChaCha8 generator mid-stream: its 32-byte seed, stream number and word position.",
+        "type": "object",
+        "properties": {
+            "seed": {
+                "type": "array",
+                "items": { "type": "integer", "minimum": 0, "maximum": 255 },
+                "minItems": 32,
+                "maxItems": 32
+            },
+            "stream": { "type": "integer", "minimum": 0 },
+            "word_pos": { "type": "integer", "minimum": 0 }
+        },
+        "required": ["seed", "stream", "word_pos"],
+        "additionalProperties": false
+    })
+}
+
+/// The JSON Schema (draft 2020-12) of checkpoint files, generated from [`CheckpointFile`].
+pub fn checkpoint_schema() -> serde_json::Value {
+    let mut s = schemars::schema_for!(CheckpointFile);
+    s.insert(
+        "title".into(),
+        format!("sfc-tune GA checkpoint ({CHECKPOINT_FORMAT})").into(),
+    );
+    s.to_value()
 }
 
 impl Default for CheckpointFile {

@@ -164,7 +164,7 @@ impl CmaesSettings {
 }
 
 /// One restart of the run, as recorded in [`CmaesState::restarts`].
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Restart {
     /// The run's generation after which it restarted.
@@ -178,7 +178,7 @@ pub struct Restart {
 
 /// CMA-ES's distribution and bookkeeping (in [`GaState::strategy`]); vectors and matrices
 /// in normalised coordinates, matrices row-major n x n.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CmaesState {
     /// Current population lambda (the next ask hands out this many).

@@ -390,7 +390,7 @@ impl ShadeSettings {
 }
 
 /// What DE keeps between generations besides the population (in [`GaState::strategy`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DeState {
     /// Parents replaced by strictly better trials (SHADE; empty for rand/1/bin).

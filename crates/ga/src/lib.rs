@@ -25,7 +25,7 @@ pub mod step;
 pub mod strategy;
 
 pub use bounds::{BoundHandling, Bounds};
-pub use checkpoint::{CheckpointFile, FileCheckpoint, CHECKPOINT_FORMAT};
+pub use checkpoint::{checkpoint_schema, CheckpointFile, FileCheckpoint, CHECKPOINT_FORMAT};
 pub use cmaes::{CmaesSettings, CmaesState, CmaesStep};
 pub use de::{DeSettings, DeState, DeStep, Initialisation, PolishSettings, ShadeSettings};
 pub use driver::{Driver, Told};

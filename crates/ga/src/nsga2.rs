@@ -62,7 +62,7 @@ impl Default for Nsga2Settings {
 }
 
 /// Everything needed to continue an NSGA-II run (checkpointed).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Nsga2State {
     /// Generations done (0 after the initial population).
@@ -79,6 +79,7 @@ pub struct Nsga2State {
     /// Objective evaluations (genomes evaluated) so far.
     pub evaluations: u64,
     /// The run's random number generator, mid-stream.
+    #[schemars(schema_with = "crate::checkpoint::rng_schema")]
     pub rng: ChaCha8Rng,
 }
 

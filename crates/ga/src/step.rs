@@ -136,7 +136,7 @@ impl GaSettings {
 }
 
 /// Cost statistics of one generation's population.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GenerationStats {
     /// Generation number (0 = initial population).
@@ -152,7 +152,7 @@ pub struct GenerationStats {
 }
 
 /// Everything needed to continue a run (checkpointed), never the problem.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GaState {
     /// Generations done (0 after the initial population).
@@ -170,6 +170,7 @@ pub struct GaState {
     /// Cost evaluations done.
     pub evaluations: u64,
     /// The run's random number generator, mid-stream.
+    #[schemars(schema_with = "crate::checkpoint::rng_schema")]
     pub rng: ChaCha8Rng,
     /// One entry per generation, 0..=generation.
     pub history: Vec<GenerationStats>,

@@ -60,7 +60,7 @@ impl Algorithm {
 }
 
 /// The part of a run's state that only one strategy has (in [`GaState::strategy`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum StrategyState {
     /// Differential evolution (rand/1/bin or SHADE): archive and parameter memories.

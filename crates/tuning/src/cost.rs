@@ -7,6 +7,19 @@ use sim::{JointMetrics, SimError};
 
 pub use sfc_docs::tuning::cost::{CostBreakdown, CostSpec, GainCap, SaturationMeasure};
 
+/// Every term 0, not diverged: where a breakdown's sums start.
+const NO_COST: CostBreakdown = CostBreakdown {
+    total: 0.0,
+    rms_error: 0.0,
+    rms_error_ss: 0.0,
+    rms_torque: 0.0,
+    saturation: 0.0,
+    peak_torque: 0.0,
+    torque_increment: 0.0,
+    gain_cap: 0.0,
+    diverged: false,
+};
+
 /// Evaluation of the cost J of a [`CostSpec`] (docs/tuning.md §8.8).
 pub trait CostEval {
     /// J of completed metrics (`joints` in joint order, `limits` in N m).
@@ -39,17 +52,7 @@ impl CostEval for CostSpec {
     }
 
     fn breakdown(&self, joints: &[JointMetrics], limits: &[f64]) -> CostBreakdown {
-        let mut b = CostBreakdown {
-            total: 0.0,
-            rms_error: 0.0,
-            rms_error_ss: 0.0,
-            rms_torque: 0.0,
-            saturation: 0.0,
-            peak_torque: 0.0,
-            torque_increment: 0.0,
-            gain_cap: 0.0,
-            diverged: false,
-        };
+        let mut b = NO_COST;
         for (i, m) in joints.iter().enumerate() {
             let l = limits[i];
             // An infinite limit disables the relative torque terms.
@@ -82,14 +85,8 @@ impl CostEval for CostSpec {
     fn diverged(&self) -> CostBreakdown {
         CostBreakdown {
             total: self.diverged_cost,
-            rms_error: 0.0,
-            rms_error_ss: 0.0,
-            rms_torque: 0.0,
-            saturation: 0.0,
-            peak_torque: 0.0,
-            torque_increment: 0.0,
-            gain_cap: 0.0,
             diverged: true,
+            ..NO_COST
         }
     }
 
@@ -203,5 +200,20 @@ mod tests {
         let with = s.with_gain_penalty(b.clone(), 25.0);
         assert_eq!(with.total, b.total + 25.0);
         assert_eq!(s.with_gain_penalty(s.diverged(), 25.0).total, 1e4);
+    }
+
+    #[test]
+    fn validation_names_fields() {
+        let mut s = spec();
+        s.saturation_weight = vec![1.0];
+        let e = s.validate("t.json").unwrap_err().to_string();
+        assert!(e.contains("cost.saturation_weight"), "{e}");
+        let mut s = spec();
+        s.rms_torque_weight[1] = -1.0;
+        let e = s.validate("t.json").unwrap_err().to_string();
+        assert!(e.contains("cost.rms_torque_weight[1]"), "{e}");
+        let mut s = spec();
+        s.diverged_cost = f64::INFINITY;
+        assert!(s.validate("t").is_err());
     }
 }

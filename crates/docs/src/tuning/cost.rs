@@ -242,38 +242,3 @@ impl CostSpec {
         self.rms_error_weight.len()
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn spec() -> CostSpec {
-        CostSpec {
-            rms_error_weight: vec![1.0, 2.0],
-            rms_error_ss_weight: vec![5.0, 5.0],
-            rms_torque_weight: vec![1.0, 1.0],
-            saturation_weight: vec![100.0, 100.0],
-            peak_torque_weight: vec![10.0, 10.0],
-            peak_torque_ratio: 0.9,
-            diverged_cost: 1e4,
-            torque_increment_weight: Vec::new(),
-            gain_cap: None,
-            saturation_measure: SaturationMeasure::Count,
-        }
-    }
-
-    #[test]
-    fn validation_names_fields() {
-        let mut s = spec();
-        s.saturation_weight = vec![1.0];
-        let e = s.validate("t.json").unwrap_err().to_string();
-        assert!(e.contains("cost.saturation_weight"), "{e}");
-        let mut s = spec();
-        s.rms_torque_weight[1] = -1.0;
-        let e = s.validate("t.json").unwrap_err().to_string();
-        assert!(e.contains("cost.rms_torque_weight[1]"), "{e}");
-        let mut s = spec();
-        s.diverged_cost = f64::INFINITY;
-        assert!(s.validate("t").is_err());
-    }
-}

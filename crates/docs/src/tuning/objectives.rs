@@ -206,17 +206,32 @@ pub const PARETO_CHECKPOINT_FORMAT: &str = "sfc-tune/pareto-checkpoint@1";
 
 /// A multi-objective checkpoint file: per controller kind, the setup digest and the
 /// NSGA-II state.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ParetoCheckpoint {
     /// Always [`PARETO_CHECKPOINT_FORMAT`].
+    #[schemars(schema_with = "pareto_checkpoint_format")]
     pub format: String,
     /// `"sfc"` / `"pd"` to their run.
     pub runs: std::collections::BTreeMap<String, ParetoRunState>,
 }
 
+fn pareto_checkpoint_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({ "type": "string", "const": PARETO_CHECKPOINT_FORMAT })
+}
+
+/// The JSON Schema of multi-objective checkpoint files, generated from [`ParetoCheckpoint`].
+pub fn pareto_checkpoint_schema() -> serde_json::Value {
+    let mut s = schemars::schema_for!(ParetoCheckpoint);
+    s.insert(
+        "title".into(),
+        format!("sfc-tune multi-objective checkpoint ({PARETO_CHECKPOINT_FORMAT})").into(),
+    );
+    s.to_value()
+}
+
 /// One checkpointed multi-objective run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ParetoRunState {
     /// The run's setup digest (`sfc_tuning::ParetoRun::digest`).
