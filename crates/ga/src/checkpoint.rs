@@ -49,7 +49,7 @@ fn checkpoint_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
 
 /// The JSON Schema of a serialised `ChaCha8Rng` (rand_chacha's abstract stream state:
 /// key, stream number and position in 32-bit words), for the `rng` fields of the states.
-pub fn rng_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+pub(crate) fn rng_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
     schemars::json_schema!({
         "description": "The ChaCha8 generator mid-stream: its 32-byte seed, stream number and word position.",
         "type": "object",

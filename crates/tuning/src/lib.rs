@@ -193,6 +193,55 @@ struct Lockstep<'a> {
     costs: BatchCosts<'a>,
 }
 
+/// The genomes of one lockstep batch on `bp`, decoded under `encoding` and simulated
+/// together: per genome, index-aligned, its simulation result and its gain-cap penalty
+/// under `cost` (0 without `cost.gain_cap`), or `None` for a genome that gives no controller.
+fn batch_runs<P: RobotModel<N> + 'static, const N: usize>(
+    bp: &PlanBatch<'_, P, N>,
+    encoding: &Encoding,
+    cost: &CostSpec,
+    genomes: &[Vec<f64>],
+) -> Vec<Option<(Result<sim::Metrics<N>, SimError>, f64)>> {
+    let capped = cost.gain_cap.is_some();
+    match encoding {
+        Encoding::Sfc(e) => {
+            let cs: Vec<Option<SfcFf<N>>> =
+                genomes.iter().map(|g| e.controller::<N>(g).ok()).collect();
+            let refs: Vec<&SfcFf<N>> = cs.iter().flatten().collect();
+            let mut results = bp.metrics_batch(&refs).into_iter();
+            cs.iter()
+                .map(|c| {
+                    let c = c.as_ref()?;
+                    let penalty = if capped {
+                        let (kp, kv) = sfc_gains(c.sfcs());
+                        cost.gain_penalty(&kp, &kv)
+                    } else {
+                        0.0
+                    };
+                    Some((results.next().expect("one result per law"), penalty))
+                })
+                .collect()
+        }
+        Encoding::Pd(e) => {
+            let cs: Vec<PdFf<N>> = genomes.iter().map(|g| e.controller::<N>(g)).collect();
+            let refs: Vec<&PdFf<N>> = cs.iter().collect();
+            bp.metrics_batch(&refs)
+                .into_iter()
+                .zip(genomes)
+                .map(|(r, g)| {
+                    let penalty = if capped {
+                        let (kp, kv) = e.gains(g);
+                        cost.gain_penalty(&kp, &kv)
+                    } else {
+                        0.0
+                    };
+                    Some((r, penalty))
+                })
+                .collect()
+        }
+    }
+}
+
 /// The lockstep batch costs of `plan` under `encoding` and `cost`, if the plan has a
 /// lockstep simulator ([`PlanBatch`]: the 2-DOF arm with DP5 and a continuous controller or
 /// a rig without friction laws, or a serial chain, DH or URDF, with DP5 and a continuous
@@ -209,41 +258,15 @@ fn lockstep<'a, P: RobotModel<N> + 'static, const N: usize>(
     }
     let lanes = bp.lanes();
     let limits = torque_limits(plan);
-    let costs = move |genomes: &[Vec<f64>], costs: &mut [f64]| match encoding {
-        Encoding::Sfc(e) => {
-            let mut idx = Vec::with_capacity(genomes.len());
-            let mut cs = Vec::with_capacity(genomes.len());
-            for (i, (c, g)) in costs.iter_mut().zip(genomes).enumerate() {
-                match e.controller::<N>(g) {
-                    Ok(ctrl) => {
-                        idx.push(i);
-                        cs.push(ctrl);
-                    }
-                    Err(_) => *c = cost.diverged_cost,
-                }
-            }
-            let refs: Vec<&SfcFf<N>> = cs.iter().collect();
-            for ((i, r), c) in idx.into_iter().zip(bp.metrics_batch(&refs)).zip(&cs) {
-                let penalty = if cost.gain_cap.is_some() {
-                    let (kp, kv) = sfc_gains(c.sfcs());
-                    cost.gain_penalty(&kp, &kv)
-                } else {
-                    0.0
-                };
-                costs[i] = penalized(cost, cost.of_result(&r, &limits), penalty);
-            }
-        }
-        Encoding::Pd(e) => {
-            let cs: Vec<PdFf<N>> = genomes.iter().map(|g| e.controller::<N>(g)).collect();
-            let refs: Vec<&PdFf<N>> = cs.iter().collect();
-            for ((c, r), g) in costs.iter_mut().zip(bp.metrics_batch(&refs)).zip(genomes) {
-                let (kp, kv) = e.gains(g);
-                *c = penalized(
-                    cost,
-                    cost.of_result(&r, &limits),
-                    cost.gain_penalty(&kp, &kv),
-                );
-            }
+    let costs = move |genomes: &[Vec<f64>], costs: &mut [f64]| {
+        for (c, run) in costs
+            .iter_mut()
+            .zip(batch_runs(&bp, encoding, cost, genomes))
+        {
+            *c = match run {
+                Some((r, penalty)) => penalized(cost, cost.of_result(&r, &limits), penalty),
+                None => cost.diverged_cost,
+            };
         }
     };
     Some(Lockstep {
@@ -336,50 +359,16 @@ pub(crate) fn breakdowns_on<P: RobotModel<N> + 'static, const N: usize>(
     }
     let cost = &run.cost;
     let limits = torque_limits(plan);
-    let of = |r: &Result<sim::Metrics<N>, SimError>, penalty: f64| match r {
-        Ok(m) => cost.with_gain_penalty(cost.breakdown(&m.joints, &limits), penalty),
-        Err(_) => cost.diverged(),
-    };
     let chunk = |gs: &[Vec<f64>]| -> Vec<CostBreakdown> {
-        match &run.encoding {
-            Encoding::Sfc(e) => {
-                let cs: Vec<Option<SfcFf<N>>> =
-                    gs.iter().map(|g| e.controller::<N>(g).ok()).collect();
-                let refs: Vec<&SfcFf<N>> = cs.iter().flatten().collect();
-                let mut results = bp.metrics_batch(&refs).into_iter();
-                cs.iter()
-                    .map(|c| match c {
-                        Some(c) => {
-                            let penalty = if cost.gain_cap.is_some() {
-                                let (kp, kv) = sfc_gains(c.sfcs());
-                                cost.gain_penalty(&kp, &kv)
-                            } else {
-                                0.0
-                            };
-                            of(&results.next().expect("one result per law"), penalty)
-                        }
-                        None => cost.diverged(),
-                    })
-                    .collect()
-            }
-            Encoding::Pd(e) => {
-                let cs: Vec<PdFf<N>> = gs.iter().map(|g| e.controller::<N>(g)).collect();
-                let refs: Vec<&PdFf<N>> = cs.iter().collect();
-                bp.metrics_batch(&refs)
-                    .iter()
-                    .zip(gs)
-                    .map(|(r, g)| {
-                        let penalty = if cost.gain_cap.is_some() {
-                            let (kp, kv) = e.gains(g);
-                            cost.gain_penalty(&kp, &kv)
-                        } else {
-                            0.0
-                        };
-                        of(r, penalty)
-                    })
-                    .collect()
-            }
-        }
+        batch_runs(&bp, &run.encoding, cost, gs)
+            .into_iter()
+            .map(|run| match run {
+                Some((Ok(m), penalty)) => {
+                    cost.with_gain_penalty(cost.breakdown(&m.joints, &limits), penalty)
+                }
+                Some((Err(_), _)) | None => cost.diverged(),
+            })
+            .collect()
     };
     Some(
         genomes

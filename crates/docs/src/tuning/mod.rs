@@ -160,10 +160,6 @@ pub struct LoadedTuning {
     pub digest: String,
 }
 
-fn err(source: &str, field: impl Into<String>, message: impl Into<String>) -> DocError {
-    DocError::new(source, field, message)
-}
-
 impl LoadedTuning {
     /// The embedded default.
     pub fn default_doc() -> LoadedTuning {
@@ -178,7 +174,7 @@ impl LoadedTuning {
             Some(p) => {
                 let name = p.display().to_string();
                 let text = sfc_json::read_document(p)
-                    .map_err(|e| err(&name, "", format!("cannot read file: {e}")))?;
+                    .map_err(|e| DocError::new(&name, "", format!("cannot read file: {e}")))?;
                 Self::parse(&text, &name)
             }
         }
@@ -188,10 +184,10 @@ impl LoadedTuning {
     /// every error (syntax errors and duplicate keys included).
     pub fn parse(text: &str, source: &str) -> Result<LoadedTuning, DocError> {
         // Strict: a syntax error names the field it sits in, a repeated key is refused.
-        let value = sfc_json::parse(text).map_err(|e| err(source, e.field, e.message))?;
+        let value = sfc_json::parse(text).map_err(|e| DocError::new(source, e.field, e.message))?;
         let fmt = value.get("format").and_then(|f| f.as_str());
         if fmt != Some(TUNING_FORMAT) {
-            return Err(err(
+            return Err(DocError::new(
                 source,
                 "format",
                 format!("must be \"{TUNING_FORMAT}\", got {fmt:?}"),
@@ -200,7 +196,7 @@ impl LoadedTuning {
         let doc: TuningDoc = serde_path_to_error::deserialize(&value).map_err(|e| {
             let path = e.path().to_string();
             let message = e.inner().to_string();
-            err(source, sfc_json::serde_field(&path, &message), message)
+            DocError::new(source, sfc_json::serde_field(&path, &message), message)
         })?;
         doc.validate(source)?;
         Ok(LoadedTuning {
@@ -215,7 +211,7 @@ fn check_range(source: &str, field: &str, r: Range) -> Result<(), DocError> {
     if r[0].is_finite() && r[1].is_finite() && r[0] > 0.0 && r[0] < r[1] {
         Ok(())
     } else {
-        Err(err(
+        Err(DocError::new(
             source,
             field,
             format!(
@@ -233,17 +229,21 @@ fn check_termination(
     population: usize,
 ) -> Result<(), DocError> {
     if let Err(ga::GaError::InvalidSettings { field: f, message }) = t.check(population) {
-        return Err(err(source, format!("{field}.{f}"), message));
+        return Err(DocError::new(source, format!("{field}.{f}"), message));
     }
     if t.target_cost.is_some_and(|c| !c.is_finite()) {
-        return Err(err(
+        return Err(DocError::new(
             source,
             format!("{field}.target_cost"),
             "must be finite",
         ));
     }
     if t.wall_clock_s.is_some_and(|w| !(w.is_finite() && w > 0.0)) {
-        return Err(err(source, format!("{field}.wall_clock_s"), "must be > 0"));
+        return Err(DocError::new(
+            source,
+            format!("{field}.wall_clock_s"),
+            "must be > 0",
+        ));
     }
     Ok(())
 }
@@ -261,9 +261,9 @@ impl TuningDoc {
         }
         self.ga.validate().map_err(|e| match e {
             ga::GaError::InvalidSettings { field, message } => {
-                err(source, format!("ga.{field}"), message)
+                DocError::new(source, format!("ga.{field}"), message)
             }
-            other => err(source, "ga", other.to_string()),
+            other => DocError::new(source, "ga", other.to_string()),
         })?;
         for (name, present, algorithm) in [
             ("de", self.ga.de.is_some(), ga::Algorithm::De),
@@ -271,7 +271,7 @@ impl TuningDoc {
             ("cmaes", self.ga.cmaes.is_some(), ga::Algorithm::Cmaes),
         ] {
             if present && self.ga.algorithm != algorithm {
-                return Err(err(
+                return Err(DocError::new(
                     source,
                     format!("ga.{name}"),
                     format!(
@@ -289,15 +289,19 @@ impl TuningDoc {
             if let Some(e) = c {
                 let msg = match e {
                     ga::GaError::InvalidSettings { field, message } => {
-                        return Err(err(source, format!("ga.{field}"), message))
+                        return Err(DocError::new(source, format!("ga.{field}"), message))
                     }
                     other => other.to_string(),
                 };
-                return Err(err(source, format!("ga.{name}"), msg));
+                return Err(DocError::new(source, format!("ga.{name}"), msg));
             }
         }
         if self.checkpoint_every == 0 {
-            return Err(err(source, "checkpoint_every", "must be at least 1"));
+            return Err(DocError::new(
+                source,
+                "checkpoint_every",
+                "must be at least 1",
+            ));
         }
         let population = self.ga.population;
         check_termination(source, "sfc.termination", &self.sfc.termination, population)?;
@@ -306,17 +310,21 @@ impl TuningDoc {
         let rows = s.rules.len();
         let cols = s.rules.first().map_or(0, Vec::len);
         if rows < 3 || cols < 3 || rows % 2 == 0 || cols % 2 == 0 {
-            return Err(err(
+            return Err(DocError::new(
                 source,
                 "sfc.rules",
                 format!("need an odd number (>= 3) of rows and columns, got {rows} x {cols}"),
             ));
         }
         if s.joints.is_empty() {
-            return Err(err(source, "sfc.joints", "needs one entry per joint"));
+            return Err(DocError::new(
+                source,
+                "sfc.joints",
+                "needs one entry per joint",
+            ));
         }
         if s.search_rules && s.inference != Inference::Product {
-            return Err(err(
+            return Err(DocError::new(
                 source,
                 "sfc.inference",
                 "search_rules needs product inference: with minimum inference the sector \
@@ -340,7 +348,7 @@ impl TuningDoc {
                 ),
             ] {
                 if ranges.len() != need {
-                    return Err(err(
+                    return Err(DocError::new(
                         source,
                         f(name),
                         format!(
@@ -356,14 +364,14 @@ impl TuningDoc {
             }
             let mp = jt.singleton_increments_nm.len();
             if mp == 0 {
-                return Err(err(
+                return Err(DocError::new(
                     source,
                     f("singleton_increments_nm"),
                     "needs at least one singleton",
                 ));
             }
             if s.search_rules && mp < 2 {
-                return Err(err(
+                return Err(DocError::new(
                     source,
                     f("singleton_increments_nm"),
                     format!(
@@ -382,7 +390,7 @@ impl TuningDoc {
             }
             let top: f64 = jt.singleton_increments_nm.iter().map(|r| r[1]).sum();
             if !(jt.singleton_max_nm.is_finite() && jt.singleton_max_nm >= top) {
-                return Err(err(
+                return Err(DocError::new(
                     source,
                     f("singleton_max_nm"),
                     format!(
@@ -405,11 +413,19 @@ impl TuningDoc {
                 rules: s.rules.clone(),
             };
             if let Err(e) = Sfc::new(probe) {
-                return Err(err(source, "sfc.rules", format!("joint {}, {e}", j + 1)));
+                return Err(DocError::new(
+                    source,
+                    "sfc.rules",
+                    format!("joint {}, {e}", j + 1),
+                ));
             }
         }
         if self.pd.joints.is_empty() {
-            return Err(err(source, "pd.joints", "needs one entry per joint"));
+            return Err(DocError::new(
+                source,
+                "pd.joints",
+                "needs one entry per joint",
+            ));
         }
         for (j, jt) in self.pd.joints.iter().enumerate() {
             check_range(source, &format!("pd.joints[{j}].kp"), jt.kp)?;
