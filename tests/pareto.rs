@@ -1,8 +1,9 @@
 //! `sfc-tune tune --objectives` through the binary (docs/tuning.md §8.17): the files it writes
 //! (front members, CSV, SVG, knee), every member non-dominated and its objective values
 //! recomputed here from `simulate --json`, the knee recomputed from its definition, the same
-//! bytes on 1 and 2 threads and after a resume, `check` passing on every SFC member, and the
-//! `objectives` section's validation naming its fields.
+//! bytes on 1 and 2 threads and after a resume, `check` passing on every SFC member, the
+//! archive front against the population front of the same search, the objective `robust`
+//! recomputed from `robustness`, and the `objectives` section's validation naming its fields.
 
 use std::path::{Path, PathBuf};
 
@@ -385,4 +386,204 @@ fn report_marks_designs_on_the_front() {
         "{}",
         r.stderr
     );
+}
+
+/// The area dominated by a two-objective front up to `r` (minimisation), by a sweep written
+/// here: sort by f1, add each point's slab below the previous best f2.
+fn area(points: &[Vec<f64>], r: [f64; 2]) -> f64 {
+    let mut p: Vec<&Vec<f64>> = points.iter().collect();
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    let mut best = r[1];
+    let mut sum = 0.0;
+    for q in p {
+        if q[1] < best {
+            sum += (r[0] - q[0]) * (best - q[1]);
+            best = q[1];
+        }
+    }
+    sum
+}
+
+#[test]
+fn archive_front_holds_what_the_population_front_holds_and_more() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, p) = (dir.path().join("a"), dir.path().join("p"));
+    let (cka, ckp) = (dir.path().join("a.json"), dir.path().join("p.json"));
+    let o = pd_run(&a, 8, &["--checkpoint", cka.to_str().unwrap()]);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let o = pd_run(
+        &p,
+        8,
+        &[
+            "--front",
+            "population",
+            "--checkpoint",
+            ckp.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    // The same search: the front set only chooses what is written.
+    let (sa, sp) = (read_json(&cka), read_json(&ckp));
+    assert_eq!(sa["runs"]["pd"]["state"], sp["runs"]["pd"]["state"]);
+    let (_, ra) = csv_rows(&a.join("front-pd.csv"));
+    let (_, rp) = csv_rows(&p.join("front-pd.csv"));
+    assert!(rp.len() <= 12, "a population front of {} members", rp.len());
+    // The archive is non-dominated, and covers the population front: each of its members
+    // is in the archive or dominated by an archived one.
+    for (i, x) in ra.iter().enumerate() {
+        for y in &ra[i + 1..] {
+            assert!(!dominates(&x.1, &y.1) && !dominates(&y.1, &x.1) && x.1 != y.1);
+        }
+    }
+    for y in &rp {
+        assert!(
+            ra.iter().any(|x| x.1 == y.1 || dominates(&x.1, &y.1)),
+            "population member {:?} is not covered by the archive",
+            y.1
+        );
+    }
+    // The checkpoint's archive is the written front.
+    let archived = sa["runs"]["pd"]["archive"]["objectives"]
+        .as_array()
+        .unwrap();
+    assert_eq!(archived.len(), ra.len());
+    // Hence at least the population front's area, against a point beyond both.
+    let pts = |rows: &[Row]| rows.iter().map(|r| r.1.clone()).collect::<Vec<_>>();
+    let r = [
+        ra.iter().chain(&rp).map(|x| x.1[0]).fold(0.0, f64::max) * 1.1,
+        ra.iter().chain(&rp).map(|x| x.1[1]).fold(0.0, f64::max) * 1.1,
+    ];
+    assert!(area(&pts(&ra), r) >= area(&pts(&rp), r));
+    // A checkpoint without its archive (as written before there was one) is refused, naming
+    // the field.
+    let mut old = sa.clone();
+    old["runs"]["pd"].as_object_mut().unwrap().remove("archive");
+    let oldp = write_json(dir.path(), "old.json", &old);
+    let o = pd_run(
+        &dir.path().join("o"),
+        9,
+        &["--resume", oldp.to_str().unwrap()],
+    );
+    support::assert_exit(&o, 2, &["runs.pd.archive", "is missing"]);
+    // --front needs a multi-objective run.
+    let o = tune_pd(&dir.path().join("x"), &["--front", "population"]);
+    support::assert_exit(&o, 2, &["--front", "--objectives"]);
+}
+
+#[test]
+fn robust_objective_is_the_aggregate_over_the_robustness_variants() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let scenario = root().join("fixtures/paper-rig/scenario.json");
+    let tuning = root().join("fixtures/paper-rig/tuning-robust.json");
+    let (sc, tu) = (scenario.to_str().unwrap(), tuning.to_str().unwrap());
+    let o = tune_pd(
+        &out,
+        &[
+            "--scenario",
+            sc,
+            "--tuning",
+            tu,
+            "--objectives",
+            "rms_error,robust",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (head, rows) = csv_rows(&out.join("front-pd.csv"));
+    assert_eq!(&head[2..4], ["rms_error", "robust"]);
+    // The document's robust section: 16 variants of seed 1, no nominal, CVaR at 0.5 (the
+    // mean of the 8 largest costs).
+    let robust = &read_json(&tuning)["robust"];
+    assert_eq!(robust["variants"], 16);
+    assert_eq!(robust["seed"], 1);
+    assert_eq!(robust["include_nominal"], false);
+    assert_eq!(robust["aggregate"]["kind"], "cvar");
+    assert_eq!(robust["aggregate"]["level"], 0.5);
+    for (file, values, _) in rows.iter().take(3) {
+        let member = out.join(file);
+        let r = run_bin(
+            &[
+                "robustness",
+                "--controller",
+                member.to_str().unwrap(),
+                "--scenario",
+                sc,
+                "--tuning",
+                tu,
+                "--variants",
+                "16",
+                "--seed",
+                "1",
+                "--json",
+                "-",
+            ],
+            None,
+        );
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        let doc: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
+        let mut costs: Vec<f64> = doc["controllers"][0]["costs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_f64().unwrap())
+            .collect();
+        assert_eq!(costs.len(), 16);
+        costs.sort_by(|a, b| b.total_cmp(a));
+        let cvar = costs[..8].iter().sum::<f64>() / 8.0;
+        assert!(
+            (cvar - values[1]).abs() <= 1e-12 * cvar.abs(),
+            "{file}: robust {} against the CVaR of robustness's costs {cvar}",
+            values[1]
+        );
+        let prov = &read_json(&member)["provenance"];
+        assert_eq!(
+            prov["pareto"]["objectives"]["robust"].as_f64(),
+            Some(values[1])
+        );
+        assert_eq!(prov["robust"]["variants"], 16);
+    }
+    // report recomputes `robust` for a member from the same variants: on the front.
+    let html = dir.path().join("r.html");
+    let member = out.join(&rows[0].0);
+    let r = run_bin(
+        &[
+            "report",
+            "--scenario",
+            sc,
+            "--tuning",
+            tu,
+            "--controller",
+            member.to_str().unwrap(),
+            "--front",
+            out.join("front-pd.csv").to_str().unwrap(),
+            "--out",
+            html.to_str().unwrap(),
+        ],
+        None,
+    );
+    assert!(r.code == 0 || r.code == 1, "{}", r.stderr);
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(
+        page.contains(&format!("on the front ({})", rows[0].0)),
+        "member not on the front"
+    );
+    // `robust` needs a robust section, and a robust section needs `robust`.
+    let o = tune_pd(&dir.path().join("x"), &["--objectives", "rms_error,robust"]);
+    support::assert_exit(&o, 2, &["objectives.names[1]", "robust section"]);
+    let o = tune_pd(
+        &dir.path().join("y"),
+        &[
+            "--scenario",
+            sc,
+            "--tuning",
+            tu,
+            "--objectives",
+            "rms_error,rms_torque",
+        ],
+    );
+    support::assert_exit(&o, 2, &["objectives.names", "\"robust\""]);
 }

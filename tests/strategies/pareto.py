@@ -12,6 +12,12 @@ and a blank line, then as many answers); the objectives are the answers' `terms`
 run: `diverged_cost` in every objective, as `tune` scores it). pymoo's NSGA2 with its
 defaults (SBX eta 15, prob 0.9; polynomial mutation eta 20; duplicate elimination), pop 40.
 
+sfc-tune runs twice per seed (the same search): its default front, the external archive of
+every distinct non-dominated design evaluated (`--front archive`), and the final population's
+non-dominated members alone (`--front population`), as NSGA-II returns them. For pymoo, both
+too: its result (the final population's non-dominated members) and the same archive kept
+here, the distinct non-dominated rows of every evaluation it asked for.
+
 Hypervolume: every front (sfc-tune's and pymoo's, all seeds) is normalised by the minimum
 and maximum of each objective over the union of all the fronts' points, f' = (f - min) /
 (max - min), and measured against the reference point (1.1, 1.1, 1.1) with pymoo's exact HV.
@@ -44,13 +50,13 @@ def read_front_csv(path):
         return [[float(line.split(",")[c]) for c in cols] for line in fh if line.strip()]
 
 
-def run_ours(binary, seed, threads, out, generations):
-    d = os.path.join(out, f"ours-s{seed}")
+def run_ours(binary, seed, threads, out, generations, front):
+    d = os.path.join(out, f"ours-{front}-s{seed}")
     t0 = time.time()
     subprocess.run([binary, "tune", "--quiet", "--force", "--controller", "sfc", "--scenario", SCENARIO,
                     "--tuning", TUNING, "--objectives", ",".join(NAMES), "--seed", str(seed),
                     "--population", str(POP), "--generations", str(generations), "--threads",
-                    str(threads), "--out", d], check=True, stdout=subprocess.DEVNULL)
+                    str(threads), "--front", front, "--out", d], check=True, stdout=subprocess.DEVNULL)
     return read_front_csv(os.path.join(d, "front-sfc.csv")), time.time() - t0
 
 
@@ -60,6 +66,7 @@ def run_pymoo(binary, seed, threads, generations):
     from pymoo.core.problem import Problem
     from pymoo.optimize import minimize
 
+    seen = []
     ev = Evaluate(binary, "sfc", threads, metrics=True,
                   extra=("--scenario", SCENARIO, "--tuning", TUNING))
     desc = json.loads(subprocess.run([binary, "evaluate", "--controller", "sfc", "--scenario", SCENARIO,
@@ -80,6 +87,7 @@ def run_pymoo(binary, seed, threads, generations):
                     rows.append([div] * len(NAMES))
                 else:
                     rows.append([t.get(n, 0.0) for n in NAMES])
+            seen.extend(rows)
             out["F"] = np.array(rows)
 
     t0 = time.time()
@@ -87,7 +95,20 @@ def run_pymoo(binary, seed, threads, generations):
     ev.close()
     used = ev.count
     F = res.F if res.F.ndim == 2 else res.F.reshape(1, -1)
-    return [list(map(float, r)) for r in F], used, time.time() - t0
+    return [list(map(float, r)) for r in F], archive(seen), used, time.time() - t0
+
+
+def archive(rows):
+    """The distinct non-dominated rows of `rows` (the first of equal rows), vectorised."""
+    import numpy as np
+    F = np.array(rows, dtype=float)
+    keep = []
+    for i, p in enumerate(F):
+        dom = np.all(F <= p, axis=1) & np.any(F < p, axis=1)
+        same = np.all(F[:i] == p, axis=1)
+        if not dom.any() and not same.any():
+            keep.append([float(x) for x in p])
+    return keep
 
 
 def nondominated(points):
@@ -115,11 +136,13 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     fronts = {}
     for seed in [int(s) for s in a.seeds.split(",")]:
-        f, secs = run_ours(a.bin, seed, a.threads, a.out, a.generations)
-        fronts[("sfc-tune", seed)] = f
-        print(f"sfc-tune seed {seed}: {len(f)} members, {secs:.0f} s", flush=True)
-        f, used, secs = run_pymoo(a.bin, seed, a.threads, a.generations)
+        for front in ("archive", "population"):
+            f, secs = run_ours(a.bin, seed, a.threads, a.out, a.generations, front)
+            fronts[(f"sfc-tune-{front}", seed)] = f
+            print(f"sfc-tune --front {front} seed {seed}: {len(f)} members, {secs:.0f} s", flush=True)
+        f, arch, used, secs = run_pymoo(a.bin, seed, a.threads, a.generations)
         fronts[("pymoo", seed)] = nondominated(f)
+        fronts[("pymoo-archive", seed)] = arch
         print(f"pymoo    seed {seed}: {len(fronts[('pymoo', seed)])} members, {used} evaluations, {secs:.0f} s",
               flush=True)
     allp = np.array([p for f in fronts.values() for p in f])
@@ -128,16 +151,16 @@ def main():
     hv = HV(ref_point=np.full(len(NAMES), 1.1))
     result = {"names": NAMES, "min": lo.tolist(), "max": hi.tolist(), "reference": [1.1] * len(NAMES),
               "runs": []}
-    per = {"sfc-tune": [], "pymoo": []}
+    per = {"sfc-tune-archive": [], "sfc-tune-population": [], "pymoo": [], "pymoo-archive": []}
     for (tool, seed), f in sorted(fronts.items()):
         v = float(hv((np.array(f) - lo) / span))
         per[tool].append(v)
         result["runs"].append({"tool": tool, "seed": seed, "members": len(f), "hypervolume": v})
-        print(f"{tool:8s} seed {seed}: hypervolume {v:.4f} ({len(f)} members)")
+        print(f"{tool:19s} seed {seed}: hypervolume {v:.4f} ({len(f)} members)")
     print(f"normalisation: min {lo.tolist()} max {hi.tolist()}, reference (1.1, 1.1, 1.1)")
     for tool, v in per.items():
         s = sorted(v)
-        print(f"{tool:8s} hypervolume median {statistics.median(s):.4f} ({s[0]:.4f}-{s[-1]:.4f})")
+        print(f"{tool:19s} hypervolume median {statistics.median(s):.4f} ({s[0]:.4f}-{s[-1]:.4f})")
     with open(os.path.join(a.out, "pareto.json"), "w") as fh:
         json.dump(result, fh, indent=1)
 

@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use robot::RobotModel;
 use sfc_docs::{ControllerDoc, LoadedScenario};
 use sfc_plot::report::{report_html, FrontSection, MapAnalysis, ReportEntry, TuningInfo};
-use sfc_tuning::{LoadedTuning, DEFAULT_TUNING_NAME};
+use sfc_tuning::{LoadedTuning, Objective, DEFAULT_TUNING_NAME};
 use sim::SimPlan;
 use stability::SamplingSettings;
 use std::path::{Path, PathBuf};
@@ -133,7 +133,7 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
             sfc_plot::parse_history_csv(&text).map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
         histories.push((source, points));
     }
-    let fronts = fronts(plan, args, &entries)?;
+    let fronts = fronts(plan, sc, args, &entries)?;
     let (html, all_ok) = report_html(
         sc,
         &entries,
@@ -152,9 +152,11 @@ pub fn run_on<P: RobotModel<N>, const N: usize>(
 }
 
 /// The `--front` sections: each front CSV with the objective values of the report's valid,
-/// completed designs on `plan` under the cost of `--tuning`.
+/// completed designs on `plan` under the cost of `--tuning` (and `robust` over the plant
+/// variants of its robust section).
 fn fronts<P: RobotModel<N>, const N: usize>(
     plan: &SimPlan<P, N>,
+    sc: &LoadedScenario,
     args: &Args,
     entries: &[ReportEntry<N>],
 ) -> Result<Vec<FrontSection>> {
@@ -168,7 +170,7 @@ fn fronts<P: RobotModel<N>, const N: usize>(
         if e.problems.is_empty() && e.doc.joints() == N {
             let s = sfc_tuning::score_on(plan, cost, &e.doc)?;
             if s.metrics.is_some() {
-                scores.push((e.name.clone(), s));
+                scores.push((e.name.clone(), &e.doc, s));
             }
         }
     }
@@ -179,11 +181,34 @@ fn fronts<P: RobotModel<N>, const N: usize>(
             sfc_json::read_document(path).with_context(|| format!("{source}: cannot read"))?;
         let csv = sfc_tuning::objectives::parse_front_csv(&text)
             .map_err(|e| anyhow::anyhow!("{source}: {e}"))?;
+        let robust = match (csv.names.contains(&Objective::Robust), &tuning.doc.robust) {
+            (false, _) => None,
+            (true, None) => anyhow::bail!(
+                "{source}: the front has the objective \"robust\", and the tuning document {} has no robust section to compute it for the designs: give --tuning the front's tuning document",
+                tuning.source
+            ),
+            (true, Some(r)) => Some((
+                r,
+                sfc_docs::variants::variants(
+                    sc,
+                    &r.parameters,
+                    r.variants,
+                    r.seed,
+                    r.include_nominal,
+                )
+                .map_err(|e| anyhow::anyhow!("{}: robust.{e}", tuning.source))?,
+            )),
+        };
         let designs: Vec<sfc_plot::MarkedDesign> = scores
             .iter()
-            .map(|(name, s)| sfc_plot::MarkedDesign {
-                name: name.clone(),
-                objectives: csv.names.iter().map(|o| o.of(&s.cost, cost)).collect(),
+            .map(|(name, doc, s)| {
+                let rv = robust
+                    .as_ref()
+                    .map(|(r, vs)| sfc_tuning::objectives::robust_objective(vs, cost, r, doc));
+                sfc_plot::MarkedDesign {
+                    name: name.clone(),
+                    objectives: csv.names.iter().map(|o| o.of(&s.cost, rv, cost)).collect(),
+                }
             })
             .collect();
         let positions = designs

@@ -127,11 +127,24 @@ pub struct Args {
     force: bool,
     /// Multi-objective tuning: NSGA-II over these comma-separated objectives, terms of the
     /// tuning document's cost (rms_error, rms_error_ss, rms_torque, torque_increment,
-    /// saturation, peak_torque, gain_cap, total); replaces the document's `objectives`
-    /// section. Writes the non-dominated set into --out/front/, front-<kind>.csv and .svg,
-    /// and the knee point as <kind>-ff.json (docs/tuning.md §8.17).
+    /// saturation, peak_torque, gain_cap, total; with a robust section, robust, its aggregate
+    /// over the plant variants); replaces the document's `objectives` section. Writes the
+    /// non-dominated set into --out/front/, front-<kind>.csv and .svg, and the knee point as
+    /// <kind>-ff.json (docs/tuning.md §8.17).
     #[arg(long, value_name = "A,B,...")]
     objectives: Option<String>,
+    /// With objectives: which designs make the written front, `archive` (every distinct
+    /// non-dominated design evaluated in the run, the default) or `population` (the final
+    /// population's non-dominated members); replaces the objectives section's `front`.
+    #[arg(long, value_name = "SET")]
+    front: Option<FrontArg>,
+}
+
+/// The values of `--front`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum FrontArg {
+    Archive,
+    Population,
 }
 
 fn kinds(w: Which) -> Vec<ControllerKind> {
@@ -158,6 +171,19 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 .map_err(|e| anyhow::anyhow!("--objectives {list}: {e}"))?,
         ),
         None => tuning.doc.objectives.clone(),
+    };
+    let objectives = match (objectives, args.front) {
+        (Some(mut spec), Some(f)) => {
+            spec.front = match f {
+                FrontArg::Archive => sfc_tuning::FrontSet::Archive,
+                FrontArg::Population => sfc_tuning::FrontSet::Population,
+            };
+            Some(spec)
+        }
+        (None, Some(_)) => anyhow::bail!(
+            "--front: only a multi-objective run writes a front: give --objectives or a tuning document with an objectives section"
+        ),
+        (o, None) => o,
     };
     if let Some(spec) = &objectives {
         return pareto::run(&args, &scenario, &tuning, runs, spec, t0);

@@ -1,7 +1,10 @@
 //! Pareto tools for minimisation over several objectives: dominance, the fast
 //! non-dominated sort and the crowding distance of NSGA-II (Deb, Pratap, Agarwal and
 //! Meyarivan, "A fast and elitist multiobjective genetic algorithm: NSGA-II", IEEE TEC 6(2),
-//! 2002), the exact hypervolume, and a knee point of a front.
+//! 2002), the exact hypervolume, a knee point of a front, and an external archive of the
+//! non-dominated points met during a search.
+
+use serde::{Deserialize, Serialize};
 
 /// Whether `a` Pareto-dominates `b` (minimisation): no objective worse, at least one
 /// better.
@@ -209,6 +212,108 @@ pub fn knee_point(front: &[Vec<f64>]) -> Option<usize> {
     Some(best)
 }
 
+/// An external Pareto archive: the non-dominated set of every (genome, objective row) offered
+/// to it, in the order they entered (a point that equals an archived point in every
+/// objective does not enter; a point that enters removes the archived points it dominates).
+///
+/// A multi-objective search keeps one beside its population, so that a design found early
+/// and later lost from the population by crowding is not lost from the result: the archive
+/// after the whole run dominates or equals the final population's first front, and its
+/// hypervolume is at least that front's (docs/tuning.md §8.17).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Archive {
+    /// The archived genomes.
+    pub genomes: Vec<Vec<f64>>,
+    /// Their objective rows (index-aligned with `genomes`; no row dominates or equals
+    /// another).
+    pub objectives: Vec<Vec<f64>>,
+}
+
+impl Archive {
+    /// An archive of the rows of `genomes` offered in index order.
+    pub fn of(genomes: &[Vec<f64>], rows: &[Vec<f64>]) -> Archive {
+        let mut a = Archive::default();
+        a.offer_all(genomes, rows);
+        a
+    }
+
+    /// Offers one point; whether it entered.
+    pub fn offer(&mut self, genome: &[f64], row: &[f64]) -> bool {
+        if self
+            .objectives
+            .iter()
+            .any(|o| o.as_slice() == row || dominates(o, row))
+        {
+            return false;
+        }
+        let mut k = 0;
+        for i in 0..self.objectives.len() {
+            if !dominates(row, &self.objectives[i]) {
+                self.objectives.swap(k, i);
+                self.genomes.swap(k, i);
+                k += 1;
+            }
+        }
+        self.objectives.truncate(k);
+        self.genomes.truncate(k);
+        self.objectives.push(row.to_vec());
+        self.genomes.push(genome.to_vec());
+        true
+    }
+
+    /// Offers the points of `genomes` and `rows` (index-aligned) in index order.
+    pub fn offer_all(&mut self, genomes: &[Vec<f64>], rows: &[Vec<f64>]) {
+        for (g, r) in genomes.iter().zip(rows) {
+            self.offer(g, r);
+        }
+    }
+
+    /// The number of archived points.
+    pub fn len(&self) -> usize {
+        self.objectives.len()
+    }
+
+    /// Whether the archive is empty.
+    pub fn is_empty(&self) -> bool {
+        self.objectives.is_empty()
+    }
+
+    /// Checks the archive's shape against a run with `m` objectives: index-aligned genomes
+    /// and rows, `m` values per row, no row dominating or equal to another; the first
+    /// violation as (field, rule).
+    pub fn check(&self, m: usize) -> Result<(), (String, String)> {
+        if self.genomes.len() != self.objectives.len() {
+            return Err((
+                "genomes".into(),
+                format!(
+                    "has {} entries, objectives has {}",
+                    self.genomes.len(),
+                    self.objectives.len()
+                ),
+            ));
+        }
+        for (i, r) in self.objectives.iter().enumerate() {
+            if r.len() != m {
+                return Err((
+                    format!("objectives[{i}]"),
+                    format!("must hold {m} values, one per objective"),
+                ));
+            }
+            if let Some(j) = self.objectives[..i]
+                .iter()
+                .position(|o| o == r || dominates(o, r) || dominates(r, o))
+            {
+                return Err((
+                    format!("objectives[{i}]"),
+                    format!("equals, dominates or is dominated by objectives[{j}]: an archive holds only non-dominated rows"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -266,5 +371,42 @@ mod tests {
             .collect();
         assert_eq!(knee_point(&front), Some(25));
         assert_eq!(knee_point(&[]), None);
+    }
+
+    #[test]
+    fn archive_is_the_brute_force_non_dominated_set_in_entry_order() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for m in [2usize, 3] {
+            // Coarse values, so that ties and equal rows happen.
+            let rows: Vec<Vec<f64>> = (0..400)
+                .map(|_| (0..m).map(|_| f64::from(rng.gen_range(0..12u8))).collect())
+                .collect();
+            let genomes: Vec<Vec<f64>> = (0..rows.len()).map(|i| vec![i as f64]).collect();
+            let mut a = Archive::default();
+            for (g, r) in genomes.iter().zip(&rows) {
+                a.offer(g, r);
+                assert!(a.check(m).is_ok());
+            }
+            // Brute force: not dominated by any offered row, the first of equal rows.
+            let expect: Vec<usize> = (0..rows.len())
+                .filter(|&i| {
+                    !rows.iter().any(|q| dominates(q, &rows[i]))
+                        && !rows[..i].iter().any(|q| *q == rows[i])
+                })
+                .collect();
+            let got: Vec<usize> = a.genomes.iter().map(|g| g[0] as usize).collect();
+            assert_eq!(got, expect, "m = {m}");
+            assert_eq!(Archive::of(&genomes, &rows), a);
+            // A front of its own: non_dominated_sort puts every member in front 0.
+            assert_eq!(non_dominated_sort(&a.objectives).len(), 1);
+        }
+        let mut bad = Archive::of(&[vec![0.0], vec![1.0]], &[vec![1.0, 2.0], vec![2.0, 1.0]]);
+        assert!(bad.check(2).is_ok());
+        assert!(bad.check(3).is_err());
+        bad.objectives[1] = vec![1.0, 3.0];
+        assert_eq!(bad.check(2).unwrap_err().0, "objectives[1]");
+        bad.genomes.pop();
+        assert_eq!(bad.check(2).unwrap_err().0, "genomes");
     }
 }

@@ -35,7 +35,7 @@ pub use encoding::{
     ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
 };
 pub use objectives::{
-    Objective, ObjectivesSpec, ParetoCheckpoint, ParetoResult, ParetoRun, ParetoRunState,
+    FrontSet, Objective, ObjectivesSpec, ParetoCheckpoint, ParetoResult, ParetoRun, ParetoRunState,
     PARETO_CHECKPOINT_FORMAT,
 };
 pub use session::{Evaluator, LoadedProblem, Session};

@@ -1,12 +1,13 @@
 //! Multi-objective tuning (docs/tuning.md §8.17): the NSGA-II run of `tune --objectives`
 //! ([`ParetoRun`]) over the named objectives of a tuning document's `objectives` section
 //! ([`ObjectivesSpec`], in the documents crate): the search, its checkpoint, and the
-//! non-dominated set as controller documents with their objective values, a CSV, an SVG and
-//! the knee point.
+//! non-dominated set (the external archive, or the final population's first front) as
+//! controller documents with their objective values, a CSV, an SVG and the knee point; with
+//! a `robust` section, the objective `robust` over its plant variants.
 
 use std::fmt::Write as _;
 
-use ga::pareto::{knee_point, non_dominated_sort};
+use ga::pareto::{knee_point, non_dominated_sort, Archive};
 use ga::{Nsga2Settings, Nsga2State, Nsga2Step};
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -15,7 +16,7 @@ use sfc_docs::{ControllerDoc, LoadedScenario};
 use crate::cost::{CostBreakdown, CostEval};
 use crate::{score_on, verify, ControllerKind, TuneError, TuneRun};
 pub use sfc_docs::tuning::objectives::{
-    Objective, ObjectivesSpec, ParetoCheckpoint, ParetoRunState, OBJECTIVES,
+    FrontSet, Objective, ObjectivesSpec, ParetoCheckpoint, ParetoRunState, OBJECTIVES,
     PARETO_CHECKPOINT_FORMAT,
 };
 
@@ -43,6 +44,8 @@ pub struct ParetoResult {
     pub knee: usize,
     /// The final NSGA-II state.
     pub state: Nsga2State,
+    /// The final external archive.
+    pub archive: Archive,
 }
 
 /// A multi-objective tuning run: a [`TuneRun`] (encoding, cost, scenario) searched by
@@ -53,20 +56,22 @@ pub struct ParetoRun {
     names: Vec<Objective>,
     settings: Nsga2Settings,
     generations: u64,
+    front: FrontSet,
     digest: String,
 }
 
 impl ParetoRun {
     /// The multi-objective run of `spec` on the single-objective setup `run` (no joint focus,
-    /// no robust section, no `--initial`); NSGA-II takes `ga`'s operators and seed, the
-    /// population of `spec` (else `ga.population`), and `generations` generations.
+    /// no `--initial`; a robust section only with the objective `robust`); NSGA-II takes
+    /// `ga`'s operators and seed, the population of `spec` (else `ga.population`), and
+    /// `generations` generations.
     pub fn new(
         run: TuneRun,
         spec: &ObjectivesSpec,
         generations: u64,
         source: &str,
     ) -> Result<ParetoRun, TuneError> {
-        spec.validate(source, run.cost())?;
+        spec.validate(source, run.cost(), run.robust().is_some())?;
         let bad = |field: &str, message: &str| TuneError::Tuning {
             source_name: source.to_string(),
             field: field.to_string(),
@@ -76,12 +81,6 @@ impl ParetoRun {
             return Err(bad(
                 "objectives",
                 "a multi-objective run tunes the whole arm: not with --joint",
-            ));
-        }
-        if run.robust().is_some() {
-            return Err(bad(
-                "objectives",
-                "a multi-objective run with a robust section is not supported yet: remove one of them",
             ));
         }
         if run.initial.is_some() {
@@ -128,14 +127,20 @@ impl ParetoRun {
         }
         let digest = ga::checkpoint::sha256_hex(
             format!(
-                "sfc-tune/pareto-run@1\nrun={}\nobjectives={}\nnsga2={}\n",
+                "sfc-tune/pareto-run@1\nrun={}\nobjectives={}\nnsga2={}\n{}",
                 run.digest(),
                 spec.names
                     .iter()
                     .map(|o| o.name())
                     .collect::<Vec<_>>()
                     .join(","),
-                serde_json::to_string(&settings).unwrap_or_default()
+                serde_json::to_string(&settings).unwrap_or_default(),
+                // The default front (the archive) adds nothing, so digests of runs before
+                // the choice existed stay as they were.
+                match spec.front {
+                    FrontSet::Archive => String::new(),
+                    f => format!("front={}\n", f.name()),
+                }
             )
             .as_bytes(),
         );
@@ -144,6 +149,7 @@ impl ParetoRun {
             names: spec.names.clone(),
             settings,
             generations,
+            front: spec.front,
             digest,
         })
     }
@@ -180,30 +186,83 @@ impl ParetoRun {
         self.generations
     }
 
-    /// The setup digest: the single-objective run's, the objectives and NSGA-II's settings
-    /// (not the budget, so a finished run can be resumed with more generations).
+    /// Which designs make the written front.
+    pub fn front(&self) -> FrontSet {
+        self.front
+    }
+
+    /// The setup digest: the single-objective run's, the objectives, NSGA-II's settings and
+    /// a non-default front set (not the budget, so a finished run can be resumed with more
+    /// generations).
     pub fn digest(&self) -> &str {
         &self.digest
     }
 
-    /// The objective rows of `genomes` on `scenario`, evaluated on the current rayon pool in
-    /// index order (the result does not depend on its thread count): in lockstep chunks
-    /// where the plan has a lockstep simulator, else one simulation per genome; the cost
-    /// terms as `score` computes them either way (bitwise those of
-    /// `sfc-tune evaluate --metrics`).
-    pub fn objective_rows(&self, scenario: &LoadedScenario, genomes: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    /// The plant variants of the run's robust section on `scenario` (`None` without one).
+    pub fn variants(
+        &self,
+        scenario: &LoadedScenario,
+    ) -> Result<Option<Vec<LoadedScenario>>, TuneError> {
+        self.run
+            .robust()
+            .map(|r| self.run.variants(scenario, r))
+            .transpose()
+    }
+
+    /// The objective rows of `genomes` on `scenario` (and, for `robust`, on the plant
+    /// `variants` of [`ParetoRun::variants`]), evaluated on the current rayon pool in index
+    /// order (the result does not depend on its thread count): in lockstep chunks where the
+    /// plan has a lockstep simulator, else one simulation per genome; the cost terms as
+    /// `score` computes them either way (bitwise those of `sfc-tune evaluate --metrics`), and
+    /// `robust` the section's aggregate of each variant's J (`total`).
+    pub fn objective_rows(
+        &self,
+        scenario: &LoadedScenario,
+        variants: Option<&[LoadedScenario]>,
+        genomes: &[Vec<f64>],
+    ) -> Vec<Vec<f64>> {
         let cost = self.run.cost();
-        let row = |b: &CostBreakdown| self.names.iter().map(|o| o.of(b, cost)).collect();
+        let nominal = if self.names.iter().any(|&o| o != Objective::Robust) {
+            self.breakdowns(scenario, genomes)
+        } else {
+            vec![cost.diverged(); genomes.len()]
+        };
+        let robust: Vec<Option<f64>> = match (self.run.robust(), variants) {
+            (Some(r), Some(vs)) if self.names.contains(&Objective::Robust) => {
+                let per: Vec<Vec<CostBreakdown>> =
+                    vs.iter().map(|v| self.breakdowns(v, genomes)).collect();
+                let mut scratch = Vec::new();
+                (0..genomes.len())
+                    .map(|g| {
+                        let totals: Vec<f64> = per
+                            .iter()
+                            .map(|bs| Objective::Total.of(&bs[g], None, cost))
+                            .collect();
+                        Some(r.aggregate.of(&totals, &mut scratch))
+                    })
+                    .collect()
+            }
+            _ => vec![None; genomes.len()],
+        };
+        nominal
+            .iter()
+            .zip(robust)
+            .map(|(b, r)| self.names.iter().map(|o| o.of(b, r, cost)).collect())
+            .collect()
+    }
+
+    /// The cost terms of `genomes` on `scenario`, index-aligned: in lockstep chunks where the
+    /// plan has a lockstep simulator, else one simulation per genome.
+    fn breakdowns(&self, scenario: &LoadedScenario, genomes: &[Vec<f64>]) -> Vec<CostBreakdown> {
         let batched = sfc_docs::with_plan!(&scenario.plan, |p| crate::breakdowns_on(
             p, &self.run, genomes
         ));
-        match batched {
-            Some(bs) => bs.iter().map(row).collect(),
-            None => genomes
+        batched.unwrap_or_else(|| {
+            genomes
                 .par_iter()
-                .map(|g| row(&self.breakdown(scenario, g)))
-                .collect(),
-        }
+                .map(|g| self.breakdown(scenario, g))
+                .collect()
+        })
     }
 
     /// The cost terms of `genome` on `scenario`.
@@ -268,72 +327,104 @@ impl ParetoRun {
         Ok(())
     }
 
-    /// Runs NSGA-II (continuing `resume` if given) on `pool` (else the current rayon pool);
-    /// `checkpoint(state)` is called every `every` generations and after the last. The result
-    /// does not depend on the pool's thread count. Every member of the front is checked as
-    /// `sfc-tune check` checks it ([`TuneError::Unverified`] names the member if one fails).
+    /// Checks a checkpointed archive against this run: present when the front is the
+    /// archive, and a valid archive of the run's objectives ([`Archive::check`]).
+    pub fn check_archive(&self, a: Option<&Archive>) -> Result<(), (String, String)> {
+        match a {
+            None if self.front == FrontSet::Archive => Err((
+                "archive".into(),
+                "is missing (the checkpoint was written before sfc-tune kept an archive of the run): a run whose front is the archive cannot continue it; start the run again".into(),
+            )),
+            None => Ok(()),
+            Some(a) => a
+                .check(self.names.len())
+                .map_err(|(f, m)| (format!("archive.{f}"), m)),
+        }
+    }
+
+    /// Runs NSGA-II (continuing `resume`, a state and its archive, if given) on `pool` (else
+    /// the current rayon pool); `checkpoint(state, archive)` is called every `every`
+    /// generations and after the last. The result does not depend on the pool's thread
+    /// count. Every member of the front is checked as `sfc-tune check` checks it
+    /// ([`TuneError::Unverified`] names the member if one fails).
     pub fn execute(
         &self,
         scenario: &LoadedScenario,
         pool: Option<&rayon::ThreadPool>,
-        resume: Option<Nsga2State>,
+        resume: Option<(Nsga2State, Option<Archive>)>,
         every: u64,
-        mut checkpoint: impl FnMut(&Nsga2State) -> Result<(), TuneError>,
+        mut checkpoint: impl FnMut(&Nsga2State, &Archive) -> Result<(), TuneError>,
         mut progress: impl FnMut(&Nsga2State),
     ) -> Result<ParetoResult, TuneError> {
-        let eval = |genomes: &[Vec<f64>]| match pool {
-            Some(p) => p.install(|| self.objective_rows(scenario, genomes)),
-            None => self.objective_rows(scenario, genomes),
+        let variants = self.variants(scenario)?;
+        let eval = |genomes: &[Vec<f64>]| {
+            let rows = || self.objective_rows(scenario, variants.as_deref(), genomes);
+            match pool {
+                Some(p) => p.install(rows),
+                None => rows(),
+            }
         };
         let mut step = Nsga2Step::new(
             self.run.encoding().bounds().clone(),
             self.settings.clone(),
             self.names.len(),
         )?;
-        let mut state = match resume {
-            Some(s) => s,
+        let (mut state, mut archive) = match resume {
+            Some((s, a)) => {
+                let a = a.unwrap_or_else(|| Archive::of(&s.population, &s.objectives));
+                (s, a)
+            }
             None => {
-                let rows = eval(step.ask_initial());
-                step.tell_initial(&rows)?
+                let genomes = step.ask_initial().to_vec();
+                let rows = eval(&genomes);
+                (step.tell_initial(&rows)?, Archive::of(&genomes, &rows))
             }
         };
         progress(&state);
         let mut saved = None;
         while state.generation < self.generations {
-            let rows = eval(step.ask(&state)?);
+            let genomes = step.ask(&state)?.to_vec();
+            let rows = eval(&genomes);
             step.tell(&mut state, &rows)?;
+            archive.offer_all(&genomes, &rows);
             progress(&state);
             if state.generation % every.max(1) == 0 {
-                checkpoint(&state)?;
+                checkpoint(&state, &archive)?;
                 saved = Some(state.generation);
             }
         }
         if saved != Some(state.generation) {
-            checkpoint(&state)?;
+            checkpoint(&state, &archive)?;
         }
-        self.finish(scenario, state)
+        match pool {
+            Some(p) => p.install(|| self.finish(scenario, state, archive)),
+            None => self.finish(scenario, state, archive),
+        }
     }
 
-    /// The front of `state` as controller documents, sorted, with the knee.
+    /// The front (of the archive, or of `state`'s population) as controller documents,
+    /// sorted, with the knee.
     fn finish(
         &self,
         scenario: &LoadedScenario,
         state: Nsga2State,
+        archive: Archive,
     ) -> Result<ParetoResult, TuneError> {
-        // The distinct rank-0 objective rows (the lowest index of each), sorted by the
-        // objectives, then by index.
+        let (genomes, objectives) = match self.front {
+            FrontSet::Archive => (&archive.genomes, &archive.objectives),
+            FrontSet::Population => (&state.population, &state.objectives),
+        };
+        // The distinct rank-0 objective rows (the lowest index of each; the whole archive),
+        // sorted by the objectives, then by index.
         let mut idx: Vec<usize> = Vec::new();
-        let fronts = non_dominated_sort(&state.objectives);
+        let fronts = non_dominated_sort(objectives);
         for &i in fronts.first().map_or(&[][..], |f| &f[..]) {
-            if !idx
-                .iter()
-                .any(|&k| state.objectives[k] == state.objectives[i])
-            {
+            if !idx.iter().any(|&k| objectives[k] == objectives[i]) {
                 idx.push(i);
             }
         }
         idx.sort_by(|&a, &b| {
-            let (oa, ob) = (&state.objectives[a], &state.objectives[b]);
+            let (oa, ob) = (&objectives[a], &objectives[b]);
             oa.iter()
                 .zip(ob)
                 .map(|(x, y)| x.total_cmp(y))
@@ -341,16 +432,17 @@ impl ParetoRun {
                 .unwrap_or(std::cmp::Ordering::Equal)
                 .then(a.cmp(&b))
         });
-        let rows: Vec<Vec<f64>> = idx.iter().map(|&i| state.objectives[i].clone()).collect();
+        let rows: Vec<Vec<f64>> = idx.iter().map(|&i| objectives[i].clone()).collect();
         let knee = knee_point(&rows).unwrap_or(0);
         let kind_label = match self.run.kind() {
             ControllerKind::Sfc => "SFC+ff",
             ControllerKind::Pd => "PD+ff",
         };
         let total = idx.len();
-        let mut members = Vec::with_capacity(total);
-        for (k, &i) in idx.iter().enumerate() {
-            let genome = &state.population[i];
+        // Each member is checked and scored on its own (in parallel: an archive front can
+        // hold hundreds); the first failure in member order is the one reported.
+        let member = |(k, &i): (usize, &usize)| -> Result<FrontMember, TuneError> {
+            let genome = &genomes[i];
             let mut doc = ControllerDoc {
                 name: Some(format!(
                     "{kind_label} Pareto member {k:03} of {total} (seed {}, NSGA-II over {}){}",
@@ -383,18 +475,26 @@ impl ParetoRun {
             let gains = crate::doc_gains(&doc);
             doc.provenance =
                 Some(self.provenance(&state, k, total, k == knee, &rows[k], &score, gains));
-            members.push(FrontMember {
+            Ok(FrontMember {
                 doc,
                 objectives: rows[k].clone(),
                 cost: score.cost,
-            });
-        }
+            })
+        };
+        let members = idx
+            .par_iter()
+            .enumerate()
+            .map(member)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(ParetoResult {
             kind: self.run.kind(),
             names: self.names.clone(),
             members,
             knee,
             state,
+            archive,
         })
     }
 
@@ -432,8 +532,15 @@ impl ParetoRun {
                 "objectives": objectives,
                 "member": member,
                 "front_size": total,
+                "front": self.front.name(),
                 "knee": knee,
             },
+            "robust": r.robust().map(|rs| json!({
+                "variants": rs.variants,
+                "seed": rs.seed,
+                "include_nominal": rs.include_nominal,
+                "aggregate": rs.aggregate,
+            })),
             "cost": score.cost.total,
             "cost_terms": score.cost,
             "metrics": score.metrics.clone().unwrap_or_default(),
@@ -447,6 +554,26 @@ impl ParetoRun {
             })),
         })
     }
+}
+
+/// The objective `robust` of a controller document: the aggregate of `robust` over the J
+/// (`total`, under `cost`) of `doc` on each plant variant (the variants of
+/// [`ParetoRun::variants`] for the same scenario and section), as a multi-objective run
+/// computes it for its members.
+pub fn robust_objective(
+    variants: &[LoadedScenario],
+    cost: &sfc_docs::CostSpec,
+    robust: &sfc_docs::RobustSpec,
+    doc: &ControllerDoc,
+) -> f64 {
+    let totals: Vec<f64> = variants
+        .par_iter()
+        .map(|v| {
+            let b = crate::score_doc(v, cost, doc).map_or_else(|_| cost.diverged(), |s| s.cost);
+            Objective::Total.of(&b, None, cost)
+        })
+        .collect();
+    robust.aggregate.of(&totals, &mut Vec::new())
 }
 
 impl ParetoResult {

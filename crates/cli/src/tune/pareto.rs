@@ -10,6 +10,7 @@
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
+use ga::pareto::Archive;
 use sfc_docs::LoadedScenario;
 use sfc_tuning::objectives::stem;
 use sfc_tuning::{
@@ -37,8 +38,13 @@ fn load_checkpoint(p: &Path) -> Result<ParetoCheckpoint> {
     serde_json::from_value(v).map_err(|e| anyhow::anyhow!("checkpoint {}: {e}", p.display()))
 }
 
-/// The resumed state of `r` in `file`, if it holds one: same setup digest, and valid for it.
-fn resumed(r: &ParetoRun, file: &ParetoCheckpoint, p: &Path) -> Result<Option<ga::Nsga2State>> {
+/// The resumed state and archive of `r` in `file`, if it holds them: same setup digest, and
+/// valid for it.
+fn resumed(
+    r: &ParetoRun,
+    file: &ParetoCheckpoint,
+    p: &Path,
+) -> Result<Option<(ga::Nsga2State, Option<Archive>)>> {
     let name = r.run().kind().name();
     let Some(s) = file.runs.get(name) else {
         return Ok(None);
@@ -57,7 +63,10 @@ fn resumed(r: &ParetoRun, file: &ParetoCheckpoint, p: &Path) -> Result<Option<ga
             p.display()
         );
     }
-    Ok(Some(s.state.clone()))
+    if let Err((field, rule)) = r.check_archive(s.archive.as_ref()) {
+        bail!("checkpoint {}: runs.{name}.{field}: {rule}", p.display());
+    }
+    Ok(Some((s.state.clone(), s.archive.clone())))
 }
 
 /// Runs the multi-objective tune of `runs` (one per controller kind) with `spec`.
@@ -152,7 +161,7 @@ pub(super) fn run(
             Some(&pool),
             state,
             ck_every,
-            |s| {
+            |s, a| {
                 let Some(ck) = &ck_path else {
                     return Ok(());
                 };
@@ -161,6 +170,7 @@ pub(super) fn run(
                     ParetoRunState {
                         digest: r.digest().to_string(),
                         state: s.clone(),
+                        archive: Some(a.clone()),
                     },
                 );
                 let text = serde_json::to_string(&carried).unwrap_or_default() + "\n";

@@ -257,7 +257,7 @@ impl TuningDoc {
             r.validate(source)?;
         }
         if let Some(o) = &self.objectives {
-            o.validate(source, &self.cost)?;
+            o.validate(source, &self.cost, self.robust.is_some())?;
         }
         self.ga.validate().map_err(|e| match e {
             ga::GaError::InvalidSettings { field, message } => {

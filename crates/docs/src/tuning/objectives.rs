@@ -6,7 +6,12 @@
 //! weights, summed over joints, so it is dimensionless like J; `total` is J itself. A run
 //! whose simulation fails (or whose genome gives no controller) scores `diverged_cost` in
 //! every objective, so it is dominated by every completed run.
+//!
+//! `robust` is the one objective that is not a term of the nominal run: with a `robust`
+//! section, it is that section's aggregate of J over the plant variants, the fitness a
+//! robust single-objective run minimises (docs/tuning.md §8.17).
 
+use ga::pareto::Archive;
 use ga::Nsga2State;
 use serde::{Deserialize, Serialize};
 
@@ -34,10 +39,13 @@ pub enum Objective {
     GainCap,
     /// J itself.
     Total,
+    /// The `robust` section's aggregate (mean, worst, CVaR or mean + k std) of J over its
+    /// plant variants (only with a `robust` section).
+    Robust,
 }
 
 /// Every objective, in the order of [`Objective::name`]'s documentation.
-pub const OBJECTIVES: [Objective; 8] = [
+pub const OBJECTIVES: [Objective; 9] = [
     Objective::RmsError,
     Objective::RmsErrorSs,
     Objective::RmsTorque,
@@ -46,6 +54,7 @@ pub const OBJECTIVES: [Objective; 8] = [
     Objective::PeakTorque,
     Objective::GainCap,
     Objective::Total,
+    Objective::Robust,
 ];
 
 impl Objective {
@@ -60,6 +69,7 @@ impl Objective {
             Objective::PeakTorque => "peak_torque",
             Objective::GainCap => "gain_cap",
             Objective::Total => "total",
+            Objective::Robust => "robust",
         }
     }
 
@@ -68,9 +78,13 @@ impl Objective {
         OBJECTIVES.into_iter().find(|o| o.name() == name)
     }
 
-    /// Its value for the cost terms `b` under `cost` (dimensionless): the term, or
-    /// `diverged_cost` for a failed simulation.
-    pub fn of(self, b: &CostBreakdown, cost: &CostSpec) -> f64 {
+    /// Its value (dimensionless) for the cost terms `b` of the nominal run under `cost` and,
+    /// for [`Objective::Robust`], the robust aggregate `robust`: the term, or
+    /// `diverged_cost` for a failed simulation (and for `Robust` without an aggregate).
+    pub fn of(self, b: &CostBreakdown, robust: Option<f64>, cost: &CostSpec) -> f64 {
+        if self == Objective::Robust {
+            return robust.unwrap_or(cost.diverged_cost);
+        }
         if b.diverged {
             return cost.diverged_cost;
         }
@@ -82,7 +96,7 @@ impl Objective {
             Objective::Saturation => b.saturation,
             Objective::PeakTorque => b.peak_torque,
             Objective::GainCap => b.gain_cap,
-            Objective::Total => b.total,
+            Objective::Total | Objective::Robust => b.total,
         }
     }
 
@@ -128,12 +142,47 @@ pub struct ObjectivesSpec {
     /// NSGA-II's population N (even, >= 4); default: `ga.population`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub population: Option<usize>,
+    /// Which designs make the written front; default [`FrontSet::Archive`].
+    #[serde(default, skip_serializing_if = "FrontSet::is_archive")]
+    pub front: FrontSet,
+}
+
+/// The designs a multi-objective run writes as its front (docs/tuning.md §8.17).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum FrontSet {
+    /// Every distinct non-dominated design evaluated during the whole run (an external
+    /// archive, [`ga::pareto::Archive`]): no design the search found is lost to crowding,
+    /// at no extra evaluation.
+    #[default]
+    Archive,
+    /// The distinct non-dominated members of the final population only (at most N), as
+    /// NSGA-II alone returns them.
+    Population,
+}
+
+impl FrontSet {
+    /// Whether this is the default, [`FrontSet::Archive`].
+    pub fn is_archive(&self) -> bool {
+        *self == FrontSet::Archive
+    }
+
+    /// Its name in documents and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            FrontSet::Archive => "archive",
+            FrontSet::Population => "population",
+        }
+    }
 }
 
 impl ObjectivesSpec {
-    /// Checks the names (2 to 4, distinct, not identically 0 under `cost`) and the
-    /// population; errors name the field (prefixed `objectives.`).
-    pub fn validate(&self, source: &str, cost: &CostSpec) -> Result<(), DocError> {
+    /// Checks the names (2 to 4, distinct, not identically 0 under `cost`; `robust` exactly
+    /// when the document has a robust section, `robust`) and the population; errors name the
+    /// field (prefixed `objectives.`).
+    pub fn validate(&self, source: &str, cost: &CostSpec, robust: bool) -> Result<(), DocError> {
         let e = |field: &str, message: String| DocError {
             source_name: source.to_string(),
             field: format!("objectives.{field}"),
@@ -156,6 +205,12 @@ impl ObjectivesSpec {
                     format!("\"{}\" is given twice", o.name()),
                 ));
             }
+            if *o == Objective::Robust && !robust {
+                return Err(e(
+                    &format!("names[{i}]"),
+                    "\"robust\" is the aggregate over the plant variants of a robust section, and the tuning document has none: add a robust section or choose another objective".into(),
+                ));
+            }
             if let Some(why) = o.off_in(cost) {
                 return Err(e(
                     &format!("names[{i}]"),
@@ -165,6 +220,12 @@ impl ObjectivesSpec {
                     ),
                 ));
             }
+        }
+        if robust && !self.names.contains(&Objective::Robust) {
+            return Err(e(
+                "names",
+                "the tuning document has a robust section, which a multi-objective run uses through the objective \"robust\": name it among the objectives, or remove the section".into(),
+            ));
         }
         if let Some(p) = self.population {
             if p < 4 || p % 2 == 1 || p > ga::MAX_POPULATION {
@@ -197,6 +258,7 @@ impl ObjectivesSpec {
         Ok(ObjectivesSpec {
             names,
             population: None,
+            front: FrontSet::Archive,
         })
     }
 }
@@ -238,4 +300,9 @@ pub struct ParetoRunState {
     pub digest: String,
     /// The NSGA-II state after the last completed generation.
     pub state: Nsga2State,
+    /// The external archive after that generation: every distinct non-dominated design
+    /// evaluated so far (absent in checkpoints written before the archive existed, which
+    /// cannot resume a run whose front is the archive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub archive: Option<Archive>,
 }
