@@ -68,6 +68,16 @@ fn csv_rows(path: &Path) -> (Vec<String>, Vec<Row>) {
     (head, rows)
 }
 
+/// `sfc-tune report ARGS --out DIR/r.html` (exit 0 or 1: a report is written either way), and
+/// the page.
+fn report_page(dir: &Path, args: &[&str]) -> String {
+    let html = dir.join("r.html");
+    let out = ["--out", html.to_str().unwrap()];
+    let r = run_bin(&[&["report"], args, &out[..]].concat(), None);
+    assert!(r.code == 0 || r.code == 1, "{}", r.stderr);
+    std::fs::read_to_string(&html).unwrap()
+}
+
 fn dominates(a: &[f64], b: &[f64]) -> bool {
     a.iter().zip(b).all(|(x, y)| x <= y) && a.iter().zip(b).any(|(x, y)| x < y)
 }
@@ -334,23 +344,17 @@ fn report_marks_designs_on_the_front() {
     let (_, rows) = csv_rows(&out.join("front-pd.csv"));
     let member = &rows[rows.len() / 2].0;
     let paper = root().join("fixtures/paper/pd-ff-ga.json");
-    let html = dir.path().join("r.html");
-    let r = run_bin(
+    let page = report_page(
+        dir.path(),
         &[
-            "report",
             "--controller",
             out.join(member).to_str().unwrap(),
             "--controller",
             paper.to_str().unwrap(),
             "--front",
             out.join("front-pd.csv").to_str().unwrap(),
-            "--out",
-            html.to_str().unwrap(),
         ],
-        None,
     );
-    assert!(r.code == 0 || r.code == 1, "{}", r.stderr);
-    let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("Pareto fronts"), "no front section");
     // The member's objectives, recomputed by report from a fresh simulation, are exactly
     // the CSV's: it sits on the front as its own file.
@@ -547,11 +551,10 @@ fn robust_objective_is_the_aggregate_over_the_robustness_variants() {
         assert_eq!(prov["robust"]["variants"], 16);
     }
     // report recomputes `robust` for a member from the same variants: on the front.
-    let html = dir.path().join("r.html");
     let member = out.join(&rows[0].0);
-    let r = run_bin(
+    let page = report_page(
+        dir.path(),
         &[
-            "report",
             "--scenario",
             sc,
             "--tuning",
@@ -560,13 +563,8 @@ fn robust_objective_is_the_aggregate_over_the_robustness_variants() {
             member.to_str().unwrap(),
             "--front",
             out.join("front-pd.csv").to_str().unwrap(),
-            "--out",
-            html.to_str().unwrap(),
         ],
-        None,
     );
-    assert!(r.code == 0 || r.code == 1, "{}", r.stderr);
-    let page = std::fs::read_to_string(&html).unwrap();
     assert!(
         page.contains(&format!("on the front ({})", rows[0].0)),
         "member not on the front"
