@@ -353,3 +353,30 @@ fn checkpoints_match_their_schemas() {
     ]);
     check("pareto-checkpoint", &ck, "nsga2");
 }
+
+#[test]
+fn problem_documents_match_their_schema() {
+    let v = validator("problem");
+    let good = serde_json::json!({
+        "format": "sfc-tune/problem@1",
+        "controller": "sfc",
+        "scenario": "scenario.json",
+        "joint": 2,
+        "base": "sfc-ff.json"
+    });
+    assert!(
+        v.is_valid(&good),
+        "{:?}",
+        v.iter_errors(&good)
+            .map(|e| e.to_string())
+            .collect::<Vec<_>>()
+    );
+    // Another format tag, another kind, an unknown field: each refused by the schema.
+    for bad in [
+        serde_json::json!({"format": "sfc-tune/problem@2", "controller": "sfc"}),
+        serde_json::json!({"format": "sfc-tune/problem@1", "controller": "lqr"}),
+        serde_json::json!({"format": "sfc-tune/problem@1", "controller": "pd", "seed": 1}),
+    ] {
+        assert!(!v.is_valid(&bad), "{bad} passed the problem schema");
+    }
+}

@@ -344,8 +344,8 @@ impl ParetoRun {
 
     /// Runs NSGA-II (continuing `resume`, a state and its archive, if given) on `pool` (else
     /// the current rayon pool); `checkpoint(state, archive)` is called every `every`
-    /// generations and after the last. The result does not depend on the pool's thread
-    /// count. Every member of the front is checked as `sfc-tune check` checks it
+    /// generations and after the last, `progress(state, archive)` after every generation.
+    /// The result does not depend on the pool's thread count. Every member of the front is checked as `sfc-tune check` checks it
     /// ([`TuneError::Unverified`] names the member if one fails).
     pub fn execute(
         &self,
@@ -354,7 +354,7 @@ impl ParetoRun {
         resume: Option<(Nsga2State, Option<Archive>)>,
         every: u64,
         mut checkpoint: impl FnMut(&Nsga2State, &Archive) -> Result<(), TuneError>,
-        mut progress: impl FnMut(&Nsga2State),
+        mut progress: impl FnMut(&Nsga2State, &Archive),
     ) -> Result<ParetoResult, TuneError> {
         let variants = self.variants(scenario)?;
         let eval = |genomes: &[Vec<f64>]| {
@@ -380,14 +380,14 @@ impl ParetoRun {
                 (step.tell_initial(&rows)?, Archive::of(&genomes, &rows))
             }
         };
-        progress(&state);
+        progress(&state, &archive);
         let mut saved = None;
         while state.generation < self.generations {
             let genomes = step.ask(&state)?.to_vec();
             let rows = eval(&genomes);
             step.tell(&mut state, &rows)?;
             archive.offer_all(&genomes, &rows);
-            progress(&state);
+            progress(&state, &archive);
             if state.generation % every.max(1) == 0 {
                 checkpoint(&state, &archive)?;
                 saved = Some(state.generation);

@@ -7,6 +7,7 @@
 //! `sfc-tune/pareto-checkpoint@1` files; a resumed run ends byte-identical to an
 //! uninterrupted one, whatever `--threads`.
 
+use std::io::IsTerminal;
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
@@ -156,6 +157,12 @@ pub(super) fn run(
             None => None,
         };
         let started = std::time::Instant::now();
+        let label = match r.run().kind() {
+            ControllerKind::Sfc => "SFC+ff",
+            ControllerKind::Pd => "PD+ff",
+        };
+        let show = !args.quiet && std::io::stderr().is_terminal();
+        let mut bar = super::progress::FrontProgress::new(label, r.generations(), show);
         let res = r.execute(
             scenario,
             Some(&pool),
@@ -182,8 +189,10 @@ pub(super) fn run(
                         })
                     })
             },
-            |_| {},
-        )?;
+            |s, a| bar.update(s, a.len()),
+        );
+        bar.finish();
+        let res = res?;
         let k = r.run().kind();
         for (i, m) in res.members.iter().enumerate() {
             let file = res.member_file(i);
@@ -193,10 +202,6 @@ pub(super) fn run(
         set.stage(&format!("front-{}.csv", k.name()), res.csv().as_bytes())?;
         let names: Vec<&str> = res.names.iter().map(|o| o.name()).collect();
         let rows: Vec<Vec<f64>> = res.members.iter().map(|m| m.objectives.clone()).collect();
-        let label = match k {
-            ControllerKind::Sfc => "SFC+ff",
-            ControllerKind::Pd => "PD+ff",
-        };
         set.stage(
             &format!("front-{}.svg", k.name()),
             sfc_plot::pareto_svg(

@@ -1,5 +1,6 @@
-//! The progress bar of `sfc-tune tune` (generation, best cost, evaluations/s, ETA), shown on
-//! a terminal only: a GA observer, so the run itself never depends on it.
+//! The progress bars of `sfc-tune tune` (generation, best cost or archive size,
+//! evaluations/s, ETA), shown on a terminal only: a GA observer, or the multi-objective
+//! run's progress callback, so the run itself never depends on them.
 
 use std::time::Instant;
 
@@ -73,6 +74,59 @@ impl Observer for Progress {
     }
 
     fn observe_final(&mut self, _s: &GaState, _r: TerminationReason) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// Progress bar of a multi-objective run (generation, archive size, evaluations/s, ETA) on a
+/// terminal; hidden otherwise.
+pub(super) struct FrontProgress {
+    bar: ProgressBar,
+    start: Instant,
+    evals0: Option<u64>,
+    generations: u64,
+}
+
+impl FrontProgress {
+    /// A bar labelled `label` over `generations` generations, shown when `show`.
+    pub(super) fn new(label: &str, generations: u64, show: bool) -> FrontProgress {
+        let bar = if show {
+            ProgressBar::new(generations)
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template("{prefix} [{bar:25}] gen {pos}/{len}, {msg}, ETA {eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(label.to_string());
+        FrontProgress {
+            bar,
+            start: Instant::now(),
+            evals0: None,
+            generations,
+        }
+    }
+
+    /// After a generation: its state and the archive's size.
+    pub(super) fn update(&mut self, s: &ga::Nsga2State, archived: usize) {
+        let evals0 = *self.evals0.get_or_insert(s.evaluations);
+        let dt = self.start.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_position(s.generation);
+        let then = if s.generation >= self.generations {
+            ", now checking every member"
+        } else {
+            ""
+        };
+        self.bar.set_message(format!(
+            "{archived} designs on the front, {:.0} evals/s{then}",
+            (s.evaluations - evals0) as f64 / dt
+        ));
+    }
+
+    /// Clears the bar.
+    pub(super) fn finish(&self) {
         self.bar.finish_and_clear();
     }
 }
