@@ -315,6 +315,12 @@ pub fn axis_probes(breaks: &[f64], dense: usize) -> Vec<f64> {
 /// case of each. A property fails if any probe violates it beyond the tolerance stated in
 /// `worst_is`.
 pub fn check_properties(probe: &Probe, dense: usize) -> Vec<PropertyCheck> {
+    check_properties_by(probe, dense, true)
+}
+
+/// [`check_properties`], reading phi(-a, -b) from the grid's mirror when `mirror` (and the
+/// axes are symmetric), else evaluating it: the same result either way (tested).
+fn check_properties_by(probe: &Probe, dense: usize, mirror: bool) -> Vec<PropertyCheck> {
     let s = probe.structure();
     let xs1 = axis_probes(&s.x1_breakpoints, dense);
     let xs2 = axis_probes(&s.x2_breakpoints, dense);
@@ -330,14 +336,32 @@ pub fn check_properties(probe: &Probe, dense: usize) -> Vec<PropertyCheck> {
         1.5 * s.x2_breakpoints.iter().copied().fold(0.0, f64::max),
     ];
 
+    // phi over the whole grid, row by row. Both axes are symmetric (every probe x comes with
+    // -x, and the dense grid has integer numerators), so phi(-a, -b) is the grid's mirrored
+    // entry and P2 needs no second evaluation; only where a or b is 0 is it evaluated again,
+    // since -0.0 is not the grid's 0.0 and phi may tell them apart.
+    let symmetric = |xs: &[f64]| xs.iter().zip(xs.iter().rev()).all(|(x, y)| *x == -*y);
+    let grid: Option<Vec<f64>> = (mirror && symmetric(&xs1) && symmetric(&xs2)).then(|| {
+        xs1.iter()
+            .flat_map(|&a| xs2.iter().map(move |&b| (a, b)))
+            .map(|(a, b)| probe.eval(a, b))
+            .collect()
+    });
+    let (l1, l2) = (xs1.len(), xs2.len());
     let mut p2 = Worst::max(region);
     let mut p3a = Worst::min(region);
     let mut p3b = Worst::min(region);
     let mut p5 = Worst::max(region);
     for (i, &a) in xs1.iter().enumerate() {
         for (j, &b) in xs2.iter().enumerate() {
-            let v = probe.eval(a, b);
-            p2.see((v + probe.eval(-a, -b)).abs(), a, b);
+            let (v, mirror) = match &grid {
+                Some(g) if a != 0.0 && b != 0.0 => {
+                    (g[i * l2 + j], g[(l1 - 1 - i) * l2 + (l2 - 1 - j)])
+                }
+                Some(g) => (g[i * l2 + j], probe.eval(-a, -b)),
+                None => (probe.eval(a, b), probe.eval(-a, -b)),
+            };
+            p2.see((v + mirror).abs(), a, b);
             p5.see(v.abs(), a, b);
             // sign(x) g / min(|x|, P1): the sector ratio near 0, g itself (scaled) far out,
             // so the worst case is informative at both ends.
@@ -1202,6 +1226,68 @@ mod tests {
         assert_eq!(mu(-2, -9.0), 1.0);
         assert_eq!(mu(2, -9.0), 0.0);
         assert_eq!(mu(3, 1.0), 0.0);
+    }
+
+    #[test]
+    fn mirrored_grid_gives_the_checks_of_two_evaluations() {
+        // The paper's joint-1 SFC and edits of it that break P2, P3 and P5 in places, so
+        // the worst cases and where they sit are not all trivial.
+        let base = SfcSpec {
+            family: Family::Trapezoidal,
+            inference: Inference::Product,
+            x1_supports: vec![6.518, 53.77, 125.5],
+            x2_supports: vec![122.2, 138.5, 871.8],
+            singletons: vec![82.29, 204.5],
+            rules: crate::paper_rule_table(),
+        };
+        let mut tri = base.clone();
+        tri.family = Family::Triangular;
+        tri.inference = Inference::Minimum;
+        tri.x1_supports = vec![6.518, 53.77];
+        tri.x2_supports = vec![122.2, 138.5];
+        let p0 = Probe::from_spec_unchecked(&base).unwrap();
+        let p0 = &p0;
+        let probes = [
+            Probe::from_spec_unchecked(&base).unwrap(),
+            Probe::from_spec_unchecked(&tri).unwrap(),
+            // Not odd (P2), not a sector in x1 (P3 (21)), and telling -0.0 from 0.0.
+            Probe::from_spec_unchecked(&base)
+                .unwrap()
+                .with_eval(move |a, b| p0.eval(a, b) + 1e-3 * a * a.abs() - 0.9 * a),
+            Probe::from_spec_unchecked(&base)
+                .unwrap()
+                .with_eval(move |a, b| {
+                    p0.eval(a, b) + if a.is_sign_negative() { 1e-6 } else { 0.0 } + 1e-9 * b * b
+                }),
+        ];
+        for (n, probe) in probes.iter().enumerate() {
+            let fast = check_properties_by(probe, 60, true);
+            let slow = check_properties_by(probe, 60, false);
+            assert!(
+                n < 2 || fast.iter().any(|c| !c.passed),
+                "probe {n} passes everything"
+            );
+            assert_eq!(fast.len(), slow.len());
+            for (f, w) in fast.iter().zip(&slow) {
+                assert_eq!(
+                    (
+                        f.passed,
+                        f.worst.to_bits(),
+                        f.at.map(f64::to_bits),
+                        f.points
+                    ),
+                    (
+                        w.passed,
+                        w.worst.to_bits(),
+                        w.at.map(f64::to_bits),
+                        w.points
+                    ),
+                    "spec {n}, {:?} {}",
+                    f.property,
+                    f.clause
+                );
+            }
+        }
     }
 
     #[test]
