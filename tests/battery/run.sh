@@ -116,6 +116,8 @@ run tune-pd-checkpoint -- tune --quiet --controller pd --population 12 --generat
 run tune-puma -- tune --quiet --scenario $U/scenario.json --tuning $U/tuning.json --out @OUT@/out
 run tune-joint2 -- tune --quiet --controller sfc --joint 2 --base $P/sfc-ff.json --population 12 --generations 4 --out @OUT@/out
 run tune-pareto -- tune --quiet --controller both --objectives rms_error,rms_torque,saturation --population 8 --generations 3 --checkpoint @OUT@/ckpt.json --out @OUT@/out
+run tune-pareto-population -- tune --quiet --controller pd --objectives rms_error,rms_torque --front population --population 8 --generations 3 --out @OUT@/out
+run tune-pareto-robust -- tune --quiet --controller pd --scenario fixtures/paper-rig/scenario.json --tuning fixtures/paper-rig/tuning-robust.json --objectives rms_error,robust --population 8 --generations 2 --out @OUT@/out
 # error paths
 run err-missing-file -- simulate --controller no-such-file.json
 run err-truncated -- simulate --controller "$work/truncated.json"
