@@ -345,8 +345,9 @@ impl ParetoRun {
     /// Runs NSGA-II (continuing `resume`, a state and its archive, if given) on `pool` (else
     /// the current rayon pool); `checkpoint(state, archive)` is called every `every`
     /// generations and after the last, `progress(state, archive)` after every generation.
-    /// The result does not depend on the pool's thread count. Every member of the front is checked as `sfc-tune check` checks it
-    /// ([`TuneError::Unverified`] names the member if one fails).
+    /// The result does not depend on the pool's thread count. Every member of the front is
+    /// checked as `sfc-tune check` checks it ([`TuneError::Unverified`] names the member if
+    /// one fails).
     pub fn execute(
         &self,
         scenario: &LoadedScenario,
