@@ -6,11 +6,12 @@
 //! here and through the lockstep simulator): the same operations in the same order on the
 //! same precomputed data. Only the control flow differs: the cell data of each input is
 //! selected with a chain of compare-and-blend over the breakpoints instead of an indexed
-//! load, and the division by the denominator (19)/(23) is computed in every lane and
-//! discarded where the denominator is exactly 1, instead of skipped.
+//! load, and the division by the denominator (19)/(23) is skipped only when the
+//! denominator is exactly 1 in every lane (else computed in every lane and discarded where
+//! it is 1).
 
 use crate::map::{FastAxis, Sfc, FAST};
-use lanes::{Isa, Vf64};
+use lanes::{Isa, Mask, Vf64};
 
 /// The cell data of one input of K maps, transposed to `[entry][lane]` (see `FastAxis`:
 /// breakpoints padded with NaN, which compares false for every |x|).
@@ -158,7 +159,16 @@ impl<const K: usize> SfcLanes<'_, K> {
         let b = s1.mul(yba).add(t1.mul(ybb));
         let num = s2.mul(a).add(t2.mul(b));
         let den = s1.add(t1).mul(s2.add(t2));
-        v.select(den.eq(one), num, num.div(den))
+        // As `combine_product`: den is exactly 1 in every lane unless an input is NaN, so
+        // the division (whose latency would sit on the loop's critical path) runs only
+        // when some lane needs it; the branch depends on t1, t2 alone, known long before
+        // the consequents are loaded, and is predicted right.
+        let unit = den.eq(one);
+        if unit.bits() == (1_u32 << K) - 1 {
+            num
+        } else {
+            v.select(unit, num, num.div(den))
+        }
     }
 }
 
