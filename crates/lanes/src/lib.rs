@@ -53,10 +53,14 @@ pub trait Isa<const K: usize>: Copy {
     type V: Vf64<K, M = Self::M>;
     /// Its comparison masks.
     type M: Mask;
+    /// Its `u64` lanes (table indexes), with the same masks.
+    type U: Vu64<K, M = Self::M>;
     /// All lanes `x`.
     fn splat(self, x: f64) -> Self::V;
     /// Lanes `a[0..K]`.
     fn load(self, a: &[f64; K]) -> Self::V;
+    /// `u64` lanes `a[0..K]`.
+    fn load_u64(self, a: &[u64; K]) -> Self::U;
     /// `if m { a } else { b }` lane-wise (bit copies).
     #[inline(always)]
     fn select(self, m: Self::M, a: Self::V, b: Self::V) -> Self::V {
@@ -106,6 +110,17 @@ pub trait Vf64<const K: usize>: Copy {
     fn to_i32(self) -> [i32; K];
 }
 
+/// K lanes of `u64`, for table indexes summed from comparison masks in the registers (so
+/// that a lookup needs no conversion from `f64` lanes, only the extraction of the indexes).
+pub trait Vu64<const K: usize>: Copy {
+    /// The comparison masks of the `f64` lanes.
+    type M: Mask;
+    /// `self + o` (wrapping) in the lanes where `m` holds, `self` elsewhere.
+    fn add_where(self, m: Self::M, o: Self) -> Self;
+    /// The lanes as an array, straight from the register (no round trip through memory).
+    fn to_array(self) -> [u64; K];
+}
+
 /// A lane-wise comparison result.
 pub trait Mask: Copy {
     /// Bit l set where lane l holds.
@@ -149,16 +164,16 @@ macro_rules! x86_lane_ops {
 }
 
 mod portable;
-pub use portable::{LaneMask, Lanes, Portable};
+pub use portable::{LaneMask, Lanes, LanesU64, Portable};
 
 #[cfg(target_arch = "x86_64")]
 mod x86;
 #[cfg(target_arch = "x86_64")]
 mod x86_512;
 #[cfg(target_arch = "x86_64")]
-pub use x86::{Avx2, F64x4, M64x4};
+pub use x86::{Avx2, F64x4, M64x4, U64x4};
 #[cfg(target_arch = "x86_64")]
-pub use x86_512::{Avx512, F64x8, M64x8};
+pub use x86_512::{Avx512, F64x8, M64x8, U64x8};
 
 #[cfg(test)]
 mod tests {
@@ -228,18 +243,80 @@ mod tests {
         }
     }
 
+    /// `add_where` and the `u64` lanes' round trip of `t` against the scalar reference, on
+    /// random `f64` lanes mixed with edge cases (NaN as in the SFC's breakpoint padding,
+    /// equal values as at a breakpoint, -0 against +0, infinities), under every comparison.
+    fn check_u64<const K: usize, T: Isa<K>>(t: T) {
+        let mut s = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            s
+        };
+        let edge = [
+            f64::NAN,
+            0.0,
+            -0.0,
+            1.5,
+            -1.5,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for _ in 0..2000 {
+            let mut f = || -> f64 {
+                let r = next();
+                match r % 4 {
+                    0 => edge[(r >> 8) as usize % edge.len()],
+                    1 => [1.5, -1.5][(r >> 8) as usize % 2],
+                    _ => ((r >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 8.0,
+                }
+            };
+            let a: [f64; K] = std::array::from_fn(|_| f());
+            let b: [f64; K] = std::array::from_fn(|_| f());
+            let base: [u64; K] = std::array::from_fn(|_| next());
+            let step: [u64; K] = std::array::from_fn(|l| [next(), next() % 64, 0, u64::MAX][l % 4]);
+            let (x, y) = (t.load(&a), t.load(&b));
+            let (u, o) = (t.load_u64(&base), t.load_u64(&step));
+            assert_eq!(u.to_array(), base);
+            type Pred = fn(f64, f64) -> bool;
+            let preds: [(T::M, Pred); 4] = [
+                (x.ge(y), |p, q| p >= q),
+                (x.gt(y), |p, q| p > q),
+                (x.lt(y), |p, q| p < q),
+                (x.eq(y), |p, q| p == q),
+            ];
+            for (m, p) in preds {
+                let want: [u64; K] = std::array::from_fn(|l| {
+                    if p(a[l], b[l]) {
+                        base[l].wrapping_add(step[l])
+                    } else {
+                        base[l]
+                    }
+                });
+                assert_eq!(u.add_where(m, o).to_array(), want, "{a:?} vs {b:?}");
+            }
+        }
+    }
+
     #[test]
     fn portable_lanes_match_scalar_operations() {
         check(Portable::<1>);
         check(Portable::<4>);
         check(Portable::<8>);
+        check_u64(Portable::<1>);
+        check_u64(Portable::<4>);
+        check_u64(Portable::<8>);
     }
 
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn avx2_lanes_match_scalar_operations() {
         match Avx2::new() {
-            Some(t) => check(t),
+            Some(t) => {
+                check(t);
+                check_u64(t);
+            }
             None => eprintln!("no AVX2 here: nothing to compare"),
         }
     }
@@ -248,7 +325,10 @@ mod tests {
     #[test]
     fn avx512_lanes_match_scalar_operations() {
         match Avx512::new() {
-            Some(t) => check(t),
+            Some(t) => {
+                check(t);
+                check_u64(t);
+            }
             None => eprintln!("no AVX-512 here: nothing to compare"),
         }
     }

@@ -1,4 +1,4 @@
-//! The portable implementation: [`Portable`], [`Lanes`], [`LaneMask`]: K lanes as plain
+//! The portable implementation: [`Portable`], [`Lanes`], [`LanesU64`], [`LaneMask`]: K lanes as plain
 //! arrays, each method a loop of the scalar operation, for processors without AVX2, for
 //! laws without a vector form, and as the reference the x86 implementations are tested
 //! against. The same code written against [`Isa`] runs here unchanged, with the same bits.
@@ -6,7 +6,7 @@
 // Index loops over the lanes, as the scalar code they stand for reads.
 #![allow(clippy::needless_range_loop)]
 
-use crate::{Isa, Mask, Vf64};
+use crate::{Isa, Mask, Vf64, Vu64};
 
 /// The portable instruction set with K lanes (always present; zero-sized).
 #[derive(Clone, Copy, Debug, Default)]
@@ -16,6 +16,10 @@ pub struct Portable<const K: usize>;
 #[derive(Clone, Copy, Debug)]
 pub struct Lanes<const K: usize>(pub [f64; K]);
 
+/// K `u64` lanes in an array.
+#[derive(Clone, Copy, Debug)]
+pub struct LanesU64<const K: usize>(pub [u64; K]);
+
 /// The result of a lane-wise comparison of [`Lanes`].
 #[derive(Clone, Copy, Debug)]
 pub struct LaneMask<const K: usize>([bool; K]);
@@ -23,6 +27,7 @@ pub struct LaneMask<const K: usize>([bool; K]);
 impl<const K: usize> Isa<K> for Portable<K> {
     type V = Lanes<K>;
     type M = LaneMask<K>;
+    type U = LanesU64<K>;
 
     #[inline(always)]
     fn splat(self, x: f64) -> Lanes<K> {
@@ -32,6 +37,11 @@ impl<const K: usize> Isa<K> for Portable<K> {
     #[inline(always)]
     fn load(self, a: &[f64; K]) -> Lanes<K> {
         Lanes(*a)
+    }
+
+    #[inline(always)]
+    fn load_u64(self, a: &[u64; K]) -> LanesU64<K> {
+        LanesU64(*a)
     }
 
     #[inline(always)]
@@ -126,6 +136,26 @@ impl<const K: usize> Vf64<K> for Lanes<K> {
             }
         }
         out
+    }
+}
+
+impl<const K: usize> Vu64<K> for LanesU64<K> {
+    type M = LaneMask<K>;
+
+    #[inline(always)]
+    fn add_where(self, m: LaneMask<K>, o: Self) -> Self {
+        let mut out = self.0;
+        for l in 0..K {
+            if m.0[l] {
+                out[l] = out[l].wrapping_add(o.0[l]);
+            }
+        }
+        LanesU64(out)
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [u64; K] {
+        self.0
     }
 }
 

@@ -1,10 +1,10 @@
-//! The AVX2 implementation: [`Avx2`], [`F64x4`], [`M64x4`].
+//! The AVX2 implementation: [`Avx2`], [`F64x4`], [`U64x4`], [`M64x4`].
 //!
 //! Soundness: an [`F64x4`] can only be made through an [`Avx2`] token, and a token only
 //! exists once AVX2 has been detected, so holding a vector proves that its instructions run
 //! here; that is what makes the methods safe.
 
-use crate::{Isa, Mask, Vf64};
+use crate::{Isa, Mask, Vf64, Vu64};
 use std::arch::x86_64::*;
 
 /// Proof that this processor has AVX2 (zero-sized; copy it freely).
@@ -26,6 +26,10 @@ impl Avx2 {
 #[derive(Clone, Copy, Debug)]
 pub struct F64x4(pub(crate) __m256d);
 
+/// Four `u64` lanes in a 256-bit register.
+#[derive(Clone, Copy, Debug)]
+pub struct U64x4(__m256i);
+
 /// The result of a lane-wise comparison of [`F64x4`]: all bits set in a lane where it holds.
 #[derive(Clone, Copy, Debug)]
 pub struct M64x4(__m256d);
@@ -33,6 +37,7 @@ pub struct M64x4(__m256d);
 impl Isa<4> for Avx2 {
     type V = F64x4;
     type M = M64x4;
+    type U = U64x4;
 
     #[inline(always)]
     fn splat(self, x: f64) -> F64x4 {
@@ -44,6 +49,12 @@ impl Isa<4> for Avx2 {
     fn load(self, a: &[f64; 4]) -> F64x4 {
         // SAFETY: AVX2 is present (token); `a` is four readable f64, loaded unaligned.
         F64x4(unsafe { _mm256_loadu_pd(a.as_ptr()) })
+    }
+
+    #[inline(always)]
+    fn load_u64(self, a: &[u64; 4]) -> U64x4 {
+        // SAFETY: AVX2 is present (token); `a` is four readable u64, loaded unaligned.
+        U64x4(unsafe { _mm256_loadu_si256(a.as_ptr().cast()) })
     }
 
     #[inline(always)]
@@ -132,6 +143,30 @@ impl Vf64<4> for F64x4 {
                 _mm_extract_epi32::<1>(i),
                 _mm_extract_epi32::<2>(i),
                 _mm_extract_epi32::<3>(i),
+            ]
+        }
+    }
+}
+
+impl Vu64<4> for U64x4 {
+    type M = M64x4;
+
+    #[inline(always)]
+    fn add_where(self, m: M64x4, o: U64x4) -> U64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token). The mask lanes
+        // are all ones or all zeros: `o & m` is `o` or 0.
+        U64x4(unsafe { _mm256_add_epi64(self.0, _mm256_and_si256(_mm256_castpd_si256(m.0), o.0)) })
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [u64; 4] {
+        // SAFETY: AVX2 is present (a vector exists only through a token).
+        unsafe {
+            [
+                _mm256_extract_epi64::<0>(self.0) as u64,
+                _mm256_extract_epi64::<1>(self.0) as u64,
+                _mm256_extract_epi64::<2>(self.0) as u64,
+                _mm256_extract_epi64::<3>(self.0) as u64,
             ]
         }
     }

@@ -1,11 +1,10 @@
-//! The AVX-512 implementation: [`Avx512`], [`F64x8`], [`M64x8`] (AVX-512F, with AVX2 for
+//! The AVX-512 implementation: [`Avx512`], [`F64x8`], [`U64x8`], [`M64x8`] (AVX-512F, with AVX2 for
 //! the 256-bit halves).
 //!
 //! Soundness: as for [`crate::Avx2`], vectors exist only through a token, which exists only
 //! once AVX-512F and AVX2 have been detected.
 
-use crate::x86::{transpose4, Avx2};
-use crate::{Isa, Mask, Vf64};
+use crate::{Isa, Mask, Vf64, Vu64};
 use std::arch::x86_64::*;
 
 /// Proof that this processor has AVX-512F and AVX2 (zero-sized; copy it freely).
@@ -27,6 +26,10 @@ impl Avx512 {
 #[derive(Clone, Copy, Debug)]
 pub struct F64x8(__m512d);
 
+/// Eight `u64` lanes in a 512-bit register.
+#[derive(Clone, Copy, Debug)]
+pub struct U64x8(__m512i);
+
 /// The result of a lane-wise comparison of [`F64x8`]: bit l set where lane l holds.
 #[derive(Clone, Copy, Debug)]
 pub struct M64x8(__mmask8);
@@ -34,6 +37,7 @@ pub struct M64x8(__mmask8);
 impl Isa<8> for Avx512 {
     type V = F64x8;
     type M = M64x8;
+    type U = U64x8;
 
     #[inline(always)]
     fn splat(self, x: f64) -> F64x8 {
@@ -48,37 +52,61 @@ impl Isa<8> for Avx512 {
     }
 
     #[inline(always)]
+    fn load_u64(self, a: &[u64; 8]) -> U64x8 {
+        // SAFETY: AVX-512F is present (token); `a` is eight readable u64, loaded unaligned.
+        U64x8(unsafe { _mm512_loadu_si512(a.as_ptr().cast()) })
+    }
+
+    #[inline(always)]
     fn ones(self, m: M64x8) -> F64x8 {
         // SAFETY: AVX-512F is present (token).
         F64x8(unsafe { _mm512_maskz_mov_pd(m.0, _mm512_set1_pd(1.0)) })
     }
 
+    /// Two rows per register as loaded (rows 2i and 2i + 2 of each group of four, the
+    /// upper one inserted straight from memory, which costs a blend rather than a
+    /// shuffle), then one in-lane unpack and one 128-bit shuffle per column: three
+    /// operations after the loads instead of the four of two 4 x 4 transposes and an
+    /// insert.
     #[inline(always)]
     fn columns(self, rows: [&[f64; 4]; 8]) -> [F64x8; 4] {
-        let avx2 = Avx2(());
-        let lo = transpose4(avx2, [rows[0], rows[1], rows[2], rows[3]]);
-        let hi = transpose4(avx2, [rows[4], rows[5], rows[6], rows[7]]);
-        // SAFETY: AVX-512F is present (token).
+        // SAFETY: AVX-512F is present (token); each row is four readable f64, loaded
+        // unaligned.
         unsafe {
+            // Blocks of two f64: z0 = [r0.lo r0.hi r2.lo r2.hi], z1 the same of r1, r3.
+            let z0 = pair(rows[0], rows[2]);
+            let z1 = pair(rows[1], rows[3]);
+            let z2 = pair(rows[4], rows[6]);
+            let z3 = pair(rows[5], rows[7]);
+            // t0 = [r0[0] r1[0] | r0[2] r1[2] | r2[0] r3[0] | r2[2] r3[2]], t2 of r4..r7.
+            let t0 = _mm512_unpacklo_pd(z0, z1);
+            let t1 = _mm512_unpackhi_pd(z0, z1);
+            let t2 = _mm512_unpacklo_pd(z2, z3);
+            let t3 = _mm512_unpackhi_pd(z2, z3);
+            // Blocks 0, 2 of a then 0, 2 of b (0x88), or 1, 3 of each (0xdd).
             [
-                F64x8(_mm512_insertf64x4::<1>(
-                    _mm512_castpd256_pd512(lo[0].0),
-                    hi[0].0,
-                )),
-                F64x8(_mm512_insertf64x4::<1>(
-                    _mm512_castpd256_pd512(lo[1].0),
-                    hi[1].0,
-                )),
-                F64x8(_mm512_insertf64x4::<1>(
-                    _mm512_castpd256_pd512(lo[2].0),
-                    hi[2].0,
-                )),
-                F64x8(_mm512_insertf64x4::<1>(
-                    _mm512_castpd256_pd512(lo[3].0),
-                    hi[3].0,
-                )),
+                F64x8(_mm512_shuffle_f64x2::<0x88>(t0, t2)),
+                F64x8(_mm512_shuffle_f64x2::<0x88>(t1, t3)),
+                F64x8(_mm512_shuffle_f64x2::<0xdd>(t0, t2)),
+                F64x8(_mm512_shuffle_f64x2::<0xdd>(t1, t3)),
             ]
         }
+    }
+}
+
+/// Rows `a` and `b` in the lower and upper halves of one register (no closure: it is
+/// compiled with the caller's features only when inlined).
+///
+/// # Safety
+/// AVX-512F must be present.
+#[inline(always)]
+unsafe fn pair(a: &[f64; 4], b: &[f64; 4]) -> __m512d {
+    // SAFETY: AVX-512F is present (caller); each row is four readable f64, loaded unaligned.
+    unsafe {
+        _mm512_insertf64x4::<1>(
+            _mm512_castpd256_pd512(_mm256_loadu_pd(a.as_ptr())),
+            _mm256_loadu_pd(b.as_ptr()),
+        )
     }
 }
 
@@ -138,6 +166,35 @@ impl Vf64<8> for F64x8 {
                 _mm256_extract_epi32::<5>(i),
                 _mm256_extract_epi32::<6>(i),
                 _mm256_extract_epi32::<7>(i),
+            ]
+        }
+    }
+}
+
+impl Vu64<8> for U64x8 {
+    type M = M64x8;
+
+    #[inline(always)]
+    fn add_where(self, m: M64x8, o: U64x8) -> U64x8 {
+        // SAFETY: AVX-512F is present (a vector exists only through a token).
+        U64x8(unsafe { _mm512_mask_add_epi64(self.0, m.0, self.0, o.0) })
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [u64; 8] {
+        // SAFETY: AVX-512F and AVX2 are present (a vector exists only through a token).
+        unsafe {
+            let lo = _mm512_castsi512_si256(self.0);
+            let hi = _mm512_extracti64x4_epi64::<1>(self.0);
+            [
+                _mm256_extract_epi64::<0>(lo) as u64,
+                _mm256_extract_epi64::<1>(lo) as u64,
+                _mm256_extract_epi64::<2>(lo) as u64,
+                _mm256_extract_epi64::<3>(lo) as u64,
+                _mm256_extract_epi64::<0>(hi) as u64,
+                _mm256_extract_epi64::<1>(hi) as u64,
+                _mm256_extract_epi64::<2>(hi) as u64,
+                _mm256_extract_epi64::<3>(hi) as u64,
             ]
         }
     }

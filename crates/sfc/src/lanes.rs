@@ -6,15 +6,18 @@
 //! here and through the lockstep simulator): the same operations in the same order on the
 //! same precomputed data. Only the control flow differs: the cell data of each input is
 //! selected with a chain of compare-and-blend over the breakpoints instead of an indexed
-//! load, and the division by the denominator (19)/(23) is skipped only when the
+//! load, the consequent index `slot1 * slots2 + slot2` is summed in `u64` lanes from the
+//! same comparisons' masks (then one row of four consequents is loaded per lane), and the
+//! division by the denominator (19)/(23) is skipped only when the
 //! denominator is exactly 1 in every lane (else computed in every lane and discarded where
 //! it is 1).
 
 use crate::map::{FastAxis, Sfc, FAST};
-use lanes::{Isa, Mask, Vf64};
+use lanes::{Isa, Mask, Vf64, Vu64};
 
 /// The cell data of one input of K maps, transposed to `[entry][lane]` (see `FastAxis`:
-/// breakpoints padded with NaN, which compares false for every |x|).
+/// breakpoints padded with NaN, which compares false for every |x|), and the input's
+/// weight in the consequent index `slot1 * slots2 + slot2` per lane.
 #[derive(Clone, Copy, Debug)]
 struct AxisLanes<const K: usize> {
     breaks: [[f64; K]; FAST],
@@ -22,16 +25,22 @@ struct AxisLanes<const K: usize> {
     c: [[f64; K]; FAST + 1],
     k: [[f64; K]; FAST + 1],
     top: [f64; K],
+    /// Index increment per breakpoint at or below |x| (slot + 2: twice the weight).
+    step: [u64; K],
+    /// Index increment for x < 0 (slot + 1: the weight; x1's is slots2, x2's 1).
+    neg: [u64; K],
 }
 
 impl<const K: usize> AxisLanes<K> {
-    fn new(axes: [&FastAxis; K]) -> Self {
+    fn new(axes: [&FastAxis; K], weight: [u64; K]) -> Self {
         AxisLanes {
             breaks: std::array::from_fn(|b| std::array::from_fn(|l| axes[l].breaks[b])),
             start: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].start[j])),
             c: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].c[j])),
             k: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].k[j])),
             top: std::array::from_fn(|l| axes[l].top),
+            step: weight.map(|w| 2 * w),
+            neg: weight,
         }
     }
 }
@@ -50,9 +59,6 @@ pub struct SfcLanes<'a, const K: usize> {
     x1: AxisLanes<K>,
     x2: AxisLanes<K>,
     quads: [&'a [[f64; 4]]; K],
-    /// Each map's x2 slot count, as f64 (exact) for the slot arithmetic of
-    /// [`SfcLanes::phi_v`].
-    slots2: [f64; K],
 }
 
 impl<'a, const K: usize> SfcLanes<'a, K> {
@@ -72,10 +78,9 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
         SfcLanes {
             maps,
             width,
-            x1: AxisLanes::new(maps.map(|m| &m.x1.fast)),
-            x2: AxisLanes::new(maps.map(|m| &m.x2.fast)),
+            x1: AxisLanes::new(maps.map(|m| &m.x1.fast), maps.map(|m| m.slots2 as u64)),
+            x2: AxisLanes::new(maps.map(|m| &m.x2.fast), [1; K]),
             quads: maps.map(|m| m.quads.as_slice()),
-            slots2: maps.map(|m| m.slots2 as f64),
         }
     }
 
@@ -98,20 +103,23 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
 }
 
 impl<const K: usize> AxisLanes<K> {
-    /// Per lane: the slot 2j + (x < 0) (as an exact f64) and the membership `t` of the
-    /// slot's outer set, the arithmetic of `FastAxis::slot::<L>` (count of breakpoints at
-    /// or below |x|, |x| clamped to `top`, `c + (|x| - start) k`, capped at 1), with the
-    /// cell data selected by compare-and-blend instead of an indexed load.
+    /// Per lane: `idx` plus this input's part of the consequent index, `weight * slot`
+    /// with the slot 2j + (x < 0), and the membership `t` of the slot's outer set: the
+    /// arithmetic of `FastAxis::slot::<L>` (count j of breakpoints at or below |x|, |x|
+    /// clamped to `top`, `c + (|x| - start) k`, capped at 1), with the cell data selected
+    /// by compare-and-blend instead of an indexed load, and the slot summed in integer
+    /// lanes straight from the comparison masks (exact, like the scalar `usize` sum).
     #[inline(always)]
-    fn slots_v<T: Isa<K>, const L: usize>(&self, v: T, x: T::V) -> (T::V, T::V) {
+    fn slots_v<T: Isa<K>, const L: usize>(&self, v: T, x: T::V, idx: T::U) -> (T::U, T::V) {
         let ax = x.abs();
-        let mut j = v.splat(0.0);
+        let mut idx = idx;
+        let step = v.load_u64(&self.step);
         let mut start = v.load(&self.start[0]);
         let mut c = v.load(&self.c[0]);
         let mut k = v.load(&self.k[0]);
         for b in 0..L {
             let m = ax.ge(v.load(&self.breaks[b]));
-            j = j.add(v.ones(m));
+            idx = idx.add_where(m, step);
             start = v.select(m, v.load(&self.start[b + 1]), start);
             c = v.select(m, v.load(&self.c[b + 1]), c);
             k = v.select(m, v.load(&self.k[b + 1]), k);
@@ -121,8 +129,8 @@ impl<const K: usize> AxisLanes<K> {
         let tl = c.add(axc.sub(start).mul(k));
         let one = v.splat(1.0);
         let t = v.select(tl.gt(one), one, tl);
-        let slot = j.add(j).add(v.ones(x.lt(v.splat(0.0))));
-        (slot, t)
+        let idx = idx.add_where(x.lt(v.splat(0.0)), v.load_u64(&self.neg));
+        (idx, t)
     }
 }
 
@@ -142,10 +150,11 @@ impl<const K: usize> SfcLanes<'_, K> {
 
     #[inline(always)]
     fn phi_fast_v<T: Isa<K>, const L: usize>(&self, v: T, x1: T::V, x2: T::V) -> T::V {
-        let (k1, t1) = self.x1.slots_v::<T, L>(v, x1);
-        let (k2, t2) = self.x2.slots_v::<T, L>(v, x2);
-        // Small exact integers: slot1 * slots2 + slot2 is exact in f64.
-        let idx = k1.mul(v.load(&self.slots2)).add(k2).to_i32();
+        // slot1 * slots2 + slot2, x1's part first: in a closed loop x2 = q~' is the input
+        // that depends on the latest stage slope (see `Sfc::quads`).
+        let (idx, t1) = self.x1.slots_v::<T, L>(v, x1, v.load_u64(&[0; K]));
+        let (idx, t2) = self.x2.slots_v::<T, L>(v, x2, idx);
+        let idx = idx.to_array();
         // A loop, not a closure: closures could stay out of line, compiled without SIMD.
         let mut rows = [&self.quads[0][0]; K];
         for l in 0..K {
@@ -229,6 +238,11 @@ mod tests {
             }
         }
         pts.push(([0.0; K], [0.0; K]));
+        pts.push(([-0.0; K], [-0.0; K]));
+        pts.push((
+            std::array::from_fn(|l| if l % 2 == 0 { -0.0 } else { 0.0 }),
+            std::array::from_fn(|l| if l % 3 == 0 { 0.0 } else { -0.0 }),
+        ));
         pts.push(([f64::INFINITY; K], [f64::NEG_INFINITY; K]));
         pts.push((
             std::array::from_fn(|l| if l == 0 { f64::NAN } else { 1.0 }),
