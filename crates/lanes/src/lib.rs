@@ -6,7 +6,11 @@
 //! Every operation is the lane-wise IEEE-754 operation of the scalar code it replaces:
 //! addition, subtraction, multiplication and division round the same at any vector width,
 //! comparisons are the ordered, quiet predicates of Rust's `<`, `>`, `>=`, `==` (false when
-//! either side is NaN), a select copies bits, and nothing is fused (no FMA). So a K-lane
+//! either side is NaN), a select copies bits, `at_most` / `at_least` are the scalar
+//! `if a > b { b } else { a }` / `if a < b { b } else { a }` (x86 `min` / `max` with the
+//! bound first return exactly that operand, NaN and signed zeros included), `xor_where`
+//! and the `u64` lanes ([`Vu64`], table indexes; [`Isa::columns_at`] turns them into row
+//! addresses in the registers) are integer bit operations, and nothing is fused (no FMA). So a K-lane
 //! computation written operation for operation like its scalar original gives the same bits
 //! in every lane, and the simulator's output does not depend on the processor.
 //!
@@ -71,6 +75,52 @@ pub trait Isa<const K: usize>: Copy {
     /// Component i of every lane's row: `out[i]` lane l is `rows[l][i]` (a K x 4
     /// transpose of four-value rows).
     fn columns(self, rows: [&[f64; 4]; K]) -> [Self::V; 4];
+    /// [`Isa::columns`] of row `idx[l]` of table l in every lane l, the rows' addresses
+    /// computed in the registers (one bounds check of all lanes, one shift and one add)
+    /// instead of lane by lane.
+    ///
+    /// # Panics
+    /// If some `idx[l]` is not below the length of table l.
+    #[inline(always)]
+    fn columns_at(self, tables: &RowTables<'_, K>, idx: Self::U) -> [Self::V; 4] {
+        let idx = idx.to_array();
+        let mut rows = [&tables.tables[0][0]; K];
+        for l in 0..K {
+            rows[l] = &tables.tables[l][idx[l] as usize];
+        }
+        self.columns(rows)
+    }
+}
+
+/// K tables of rows of four `f64`, lane l reading table l ([`Isa::columns_at`]): the
+/// tables, and their addresses and lengths as `u64` lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct RowTables<'a, const K: usize> {
+    tables: [&'a [[f64; 4]]; K],
+    /// Address of row 0 of each table (its provenance exposed).
+    addr: [u64; K],
+    /// Row count of each table.
+    len: [u64; K],
+}
+
+impl<'a, const K: usize> RowTables<'a, K> {
+    /// The tables of lanes 0..K; each must have a row (panics otherwise).
+    pub fn new(tables: [&'a [[f64; 4]]; K]) -> Self {
+        assert!(tables.iter().all(|t| !t.is_empty()), "an empty row table");
+        RowTables {
+            tables,
+            addr: tables.map(|t| t.as_ptr().expose_provenance() as u64),
+            len: tables.map(|t| t.len() as u64),
+        }
+    }
+}
+
+/// The panic of [`Isa::columns_at`], out of line.
+#[cold]
+#[inline(never)]
+#[cfg(target_arch = "x86_64")]
+fn row_out_of_bounds() -> ! {
+    panic!("row index out of bounds")
 }
 
 /// K lanes of `f64` (lane l = element l of the array it was loaded from).
@@ -102,6 +152,16 @@ pub trait Vf64<const K: usize>: Copy {
     fn copysign(self, sign: Self) -> Self;
     /// `if m { a } else { b }` lane-wise.
     fn select(m: Self::M, a: Self, b: Self) -> Self;
+    /// `if self > hi { hi } else { self }` lane-wise (a NaN `self` passes, -0 and +0 keep
+    /// `self`): one x86 `min` with `hi` first, instead of a comparison and a select.
+    fn at_most(self, hi: Self) -> Self;
+    /// `if self < lo { lo } else { self }` lane-wise (a NaN `self` passes, -0 and +0 keep
+    /// `self`): one x86 `max` with `lo` first.
+    fn at_least(self, lo: Self) -> Self;
+    /// The bits of `self` xor those of `d` where `m` holds, `self` elsewhere (a bit
+    /// operation: with `d = a ^ self` it selects `a`, for two operations where AVX2's
+    /// `select` costs three).
+    fn xor_where(self, m: Self::M, d: Self) -> Self;
     /// The lanes as an array.
     fn to_array(self) -> [f64; K];
     /// The lanes truncated to `i32` (`x as i32` for |x| < 2^31; out of range gives
@@ -219,6 +279,25 @@ mod tests {
         same(pick(x.gt(y)), f(|p, q| if p > q { p } else { q }));
         same(pick(x.lt(y)), f(|p, q| if p < q { p } else { q }));
         same(pick(x.eq(y)), f(|p, q| if p == q { p } else { q }));
+        let bits = |r: [f64; K]| r.map(f64::to_bits);
+        let cap = f(|p, q| if p > q { q } else { p });
+        let floor = f(|p, q| if p < q { q } else { p });
+        assert_eq!(bits(x.at_most(y).to_array()), bits(cap));
+        assert_eq!(bits(x.at_least(y).to_array()), bits(floor));
+        let xw = |m: T::M| -> [u64; K] { x.xor_where(m, y).to_array().map(f64::to_bits) };
+        let xb = |p: fn(f64, f64) -> bool| -> [u64; K] {
+            std::array::from_fn(|l| {
+                let (u, w) = (a[l].to_bits(), b[l].to_bits());
+                if p(a[l], b[l]) {
+                    u ^ w
+                } else {
+                    u
+                }
+            })
+        };
+        assert_eq!(xw(x.ge(y)), xb(|p, q| p >= q));
+        assert_eq!(xw(x.lt(y)), xb(|p, q| p < q));
+        assert_eq!(xw(x.eq(y)), xb(|p, q| p == q));
         let bits = |p: fn(f64, f64) -> bool| -> u32 {
             (0..K).map(|l| u32::from(p(a[l], b[l])) << l).sum()
         };
@@ -279,6 +358,19 @@ mod tests {
             let (x, y) = (t.load(&a), t.load(&b));
             let (u, o) = (t.load_u64(&base), t.load_u64(&step));
             assert_eq!(u.to_array(), base);
+            let bits = |r: [f64; K]| r.map(f64::to_bits);
+            let cap: [f64; K] = std::array::from_fn(|l| if a[l] > b[l] { b[l] } else { a[l] });
+            let floor: [f64; K] = std::array::from_fn(|l| if a[l] < b[l] { b[l] } else { a[l] });
+            assert_eq!(
+                bits(x.at_most(y).to_array()),
+                bits(cap),
+                "{a:?} at most {b:?}"
+            );
+            assert_eq!(
+                bits(x.at_least(y).to_array()),
+                bits(floor),
+                "{a:?} at least {b:?}"
+            );
             type Pred = fn(f64, f64) -> bool;
             let preds: [(T::M, Pred); 4] = [
                 (x.ge(y), |p, q| p >= q),
@@ -295,12 +387,75 @@ mod tests {
                     }
                 });
                 assert_eq!(u.add_where(m, o).to_array(), want, "{a:?} vs {b:?}");
+                let want: [u64; K] = std::array::from_fn(|l| {
+                    let (s, d) = (a[l].to_bits(), b[l].to_bits());
+                    if p(a[l], b[l]) {
+                        s ^ d
+                    } else {
+                        s
+                    }
+                });
+                let got = x.xor_where(m, y).to_array().map(f64::to_bits);
+                assert_eq!(got, want, "{a:?} xor {b:?}");
+            }
+        }
+    }
+
+    /// `columns_at` of `t` against the tables read lane by lane: random tables of several
+    /// lengths (NaN, -0 and infinities among the values, compared bit for bit), random
+    /// indexes in bounds; an index at or beyond a table's end panics.
+    fn check_rows<const K: usize, T: Isa<K>>(t: T) {
+        let mut s = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            s
+        };
+        let special = [f64::NAN, -0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY];
+        let tables: Vec<Vec<[f64; 4]>> = (0..K)
+            .map(|l| {
+                (0..1 + (7 * l + 3) % 13)
+                    .map(|_| {
+                        [0; 4].map(|_| {
+                            let r = next();
+                            if r % 5 == 0 {
+                                special[(r >> 8) as usize % special.len()]
+                            } else {
+                                f64::from_bits(r >> 1)
+                            }
+                        })
+                    })
+                    .collect()
+            })
+            .collect();
+        let rt = RowTables::new(std::array::from_fn(|l| tables[l].as_slice()));
+        for _ in 0..500 {
+            let idx: [u64; K] = std::array::from_fn(|l| next() % tables[l].len() as u64);
+            for (j, c) in t.columns_at(&rt, t.load_u64(&idx)).iter().enumerate() {
+                let got = c.to_array().map(f64::to_bits);
+                let want: [u64; K] =
+                    std::array::from_fn(|l| tables[l][idx[l] as usize][j].to_bits());
+                assert_eq!(got, want, "column {j} of rows {idx:?}");
+            }
+        }
+        for l in 0..K {
+            for bad in [tables[l].len() as u64, 1 << 63, u64::MAX] {
+                let mut idx = [0; K];
+                idx[l] = bad;
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    t.columns_at(&rt, t.load_u64(&idx)).map(|c| c.to_array())
+                }));
+                assert!(r.is_err(), "row {bad} of a table of {}", tables[l].len());
             }
         }
     }
 
     #[test]
     fn portable_lanes_match_scalar_operations() {
+        check_rows(Portable::<1>);
+        check_rows(Portable::<4>);
+        check_rows(Portable::<8>);
         check(Portable::<1>);
         check(Portable::<4>);
         check(Portable::<8>);
@@ -316,6 +471,7 @@ mod tests {
             Some(t) => {
                 check(t);
                 check_u64(t);
+                check_rows(t);
             }
             None => eprintln!("no AVX2 here: nothing to compare"),
         }
@@ -328,6 +484,7 @@ mod tests {
             Some(t) => {
                 check(t);
                 check_u64(t);
+                check_rows(t);
             }
             None => eprintln!("no AVX-512 here: nothing to compare"),
         }

@@ -120,6 +120,39 @@ impl<const K: usize> Vf64<K> for Lanes<K> {
     }
 
     #[inline(always)]
+    fn xor_where(self, m: LaneMask<K>, d: Self) -> Self {
+        let mut out = self.0;
+        for l in 0..K {
+            if m.0[l] {
+                out[l] = f64::from_bits(out[l].to_bits() ^ d.0[l].to_bits());
+            }
+        }
+        Lanes(out)
+    }
+
+    #[inline(always)]
+    fn at_most(self, hi: Self) -> Self {
+        let mut out = self.0;
+        for l in 0..K {
+            if out[l] > hi.0[l] {
+                out[l] = hi.0[l];
+            }
+        }
+        Lanes(out)
+    }
+
+    #[inline(always)]
+    fn at_least(self, lo: Self) -> Self {
+        let mut out = self.0;
+        for l in 0..K {
+            if out[l] < lo.0[l] {
+                out[l] = lo.0[l];
+            }
+        }
+        Lanes(out)
+    }
+
+    #[inline(always)]
     fn to_array(self) -> [f64; K] {
         self.0
     }

@@ -4,7 +4,7 @@
 //! exists once AVX2 has been detected, so holding a vector proves that its instructions run
 //! here; that is what makes the methods safe.
 
-use crate::{Isa, Mask, Vf64, Vu64};
+use crate::{row_out_of_bounds, Isa, Mask, RowTables, Vf64, Vu64};
 use std::arch::x86_64::*;
 
 /// Proof that this processor has AVX2 (zero-sized; copy it freely).
@@ -67,6 +67,30 @@ impl Isa<4> for Avx2 {
     fn columns(self, rows: [&[f64; 4]; 4]) -> [F64x4; 4] {
         transpose4(self, rows)
     }
+
+    #[inline(always)]
+    fn columns_at(self, tables: &RowTables<'_, 4>, idx: U64x4) -> [F64x4; 4] {
+        // SAFETY: AVX2 is present (token); `addr` and `len` are four readable u64.
+        let a = unsafe {
+            // Unsigned idx < len as a signed comparison with both sign bits flipped.
+            let flip = _mm256_set1_epi64x(i64::MIN);
+            let len = _mm256_loadu_si256(tables.len.as_ptr().cast());
+            let ok = _mm256_cmpgt_epi64(_mm256_xor_si256(len, flip), _mm256_xor_si256(idx.0, flip));
+            if _mm256_movemask_pd(_mm256_castsi256_pd(ok)) != 0xf {
+                row_out_of_bounds();
+            }
+            let base = _mm256_loadu_si256(tables.addr.as_ptr().cast());
+            // Row i starts 32 i bytes after row 0.
+            U64x4(_mm256_add_epi64(base, _mm256_slli_epi64::<5>(idx.0))).to_array()
+        };
+        // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `tables`
+        // borrows (the provenance of row 0's address was exposed by `RowTables::new`).
+        let rows = unsafe {
+            let row = |p: u64| &*std::ptr::with_exposed_provenance::<[f64; 4]>(p as usize);
+            [row(a[0]), row(a[1]), row(a[2]), row(a[3])]
+        };
+        transpose4(self, rows)
+    }
 }
 
 /// Rows -> columns of a 4 x 4 block: `out[j]` lane i is `rows[i][j]`.
@@ -123,6 +147,26 @@ impl Vf64<4> for F64x4 {
     fn select(m: M64x4, a: F64x4, b: F64x4) -> F64x4 {
         // SAFETY: AVX2 is present (a vector exists only through a token).
         F64x4(unsafe { _mm256_blendv_pd(b.0, a.0, m.0) })
+    }
+
+    #[inline(always)]
+    fn xor_where(self, m: M64x4, d: F64x4) -> F64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token).
+        F64x4(unsafe { _mm256_xor_pd(self.0, _mm256_and_pd(m.0, d.0)) })
+    }
+
+    #[inline(always)]
+    fn at_most(self, hi: F64x4) -> F64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token). MINPD returns
+        // its second operand unless the first is less: `hi < self ? hi : self`.
+        F64x4(unsafe { _mm256_min_pd(hi.0, self.0) })
+    }
+
+    #[inline(always)]
+    fn at_least(self, lo: F64x4) -> F64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token). MAXPD returns
+        // its second operand unless the first is greater: `lo > self ? lo : self`.
+        F64x4(unsafe { _mm256_max_pd(lo.0, self.0) })
     }
 
     #[inline(always)]

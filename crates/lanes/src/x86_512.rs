@@ -4,7 +4,7 @@
 //! Soundness: as for [`crate::Avx2`], vectors exist only through a token, which exists only
 //! once AVX-512F and AVX2 have been detected.
 
-use crate::{Isa, Mask, Vf64, Vu64};
+use crate::{row_out_of_bounds, Isa, Mask, RowTables, Vf64, Vu64};
 use std::arch::x86_64::*;
 
 /// Proof that this processor has AVX-512F and AVX2 (zero-sized; copy it freely).
@@ -63,6 +63,11 @@ impl Isa<8> for Avx512 {
         F64x8(unsafe { _mm512_maskz_mov_pd(m.0, _mm512_set1_pd(1.0)) })
     }
 
+    #[inline(always)]
+    fn columns_at(self, tables: &RowTables<'_, 8>, idx: U64x8) -> [F64x8; 4] {
+        self.columns(self.row_refs(tables, idx))
+    }
+
     /// Two rows per register as loaded (rows 2i and 2i + 2 of each group of four, the
     /// upper one inserted straight from memory, which costs a blend rather than a
     /// shuffle), then one in-lane unpack and one 128-bit shuffle per column: three
@@ -110,6 +115,38 @@ unsafe fn pair(a: &[f64; 4], b: &[f64; 4]) -> __m512d {
     }
 }
 
+impl Avx512 {
+    /// The rows `idx` of `t` (the addresses of [`Isa::columns_at`]), bounds checked.
+    #[inline(always)]
+    fn row_refs<'a>(self, t: &RowTables<'a, 8>, idx: U64x8) -> [&'a [f64; 4]; 8] {
+        // SAFETY: AVX-512F is present (token); `addr` and `len` are eight readable u64.
+        let a = unsafe {
+            let len = _mm512_loadu_si512(t.len.as_ptr().cast());
+            if _mm512_cmplt_epu64_mask(idx.0, len) != 0xff {
+                row_out_of_bounds();
+            }
+            let base = _mm512_loadu_si512(t.addr.as_ptr().cast());
+            // Row i starts 32 i bytes after row 0.
+            U64x8(_mm512_add_epi64(base, _mm512_slli_epi64::<5>(idx.0))).to_array()
+        };
+        // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `t` borrows
+        // for 'a (the provenance of row 0's address was exposed by `RowTables::new`).
+        unsafe {
+            let row = |p: u64| &*std::ptr::with_exposed_provenance::<[f64; 4]>(p as usize);
+            [
+                row(a[0]),
+                row(a[1]),
+                row(a[2]),
+                row(a[3]),
+                row(a[4]),
+                row(a[5]),
+                row(a[6]),
+                row(a[7]),
+            ]
+        }
+    }
+}
+
 impl Vf64<8> for F64x8 {
     type M = M64x8;
 
@@ -142,6 +179,29 @@ impl Vf64<8> for F64x8 {
     fn select(m: M64x8, a: F64x8, b: F64x8) -> F64x8 {
         // SAFETY: AVX-512F is present (a vector exists only through a token).
         F64x8(unsafe { _mm512_mask_blend_pd(m.0, b.0, a.0) })
+    }
+
+    #[inline(always)]
+    fn xor_where(self, m: M64x8, d: F64x8) -> F64x8 {
+        // SAFETY: AVX-512F is present (a vector exists only through a token).
+        F64x8(unsafe {
+            let s = _mm512_castpd_si512(self.0);
+            _mm512_castsi512_pd(_mm512_mask_xor_epi64(s, m.0, s, _mm512_castpd_si512(d.0)))
+        })
+    }
+
+    #[inline(always)]
+    fn at_most(self, hi: F64x8) -> F64x8 {
+        // SAFETY: AVX-512F is present (a vector exists only through a token). MINPD
+        // returns its second operand unless the first is less: `hi < self ? hi : self`.
+        F64x8(unsafe { _mm512_min_pd(hi.0, self.0) })
+    }
+
+    #[inline(always)]
+    fn at_least(self, lo: F64x8) -> F64x8 {
+        // SAFETY: AVX-512F is present (a vector exists only through a token). MAXPD
+        // returns its second operand unless the first is greater: `lo > self ? lo : self`.
+        F64x8(unsafe { _mm512_max_pd(lo.0, self.0) })
     }
 
     #[inline(always)]

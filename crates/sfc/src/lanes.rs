@@ -5,15 +5,18 @@
 //! [`SfcLanes::phi_v`] is bitwise equal to `maps[l].phi(x1[l], x2[l])` in every lane (tested
 //! here and through the lockstep simulator): the same operations in the same order on the
 //! same precomputed data. Only the control flow differs: the cell data of each input is
-//! selected with a chain of compare-and-blend over the breakpoints instead of an indexed
+//! selected by xor-ing the bit deltas between consecutive cells under the breakpoints'
+//! comparison masks into cell 0's bits (exactly cell j's bits) instead of an indexed
 //! load, the consequent index `slot1 * slots2 + slot2` is summed in `u64` lanes from the
-//! same comparisons' masks (then one row of four consequents is loaded per lane), and the
+//! same comparisons' masks and turned into the rows' addresses in the registers (then one
+//! row of four consequents is loaded per lane, [`lanes::Isa::columns_at`]), and the
 //! division by the denominator (19)/(23) is skipped only when the
 //! denominator is exactly 1 in every lane (else computed in every lane and discarded where
-//! it is 1).
+//! it is 1). The caps `if a > b { b } else { a }` are one `at_most` (x86 `min` with the
+//! cap first, which returns the same operand in every case, NaN and signed zeros included).
 
 use crate::map::{FastAxis, Sfc, FAST};
-use lanes::{Isa, Mask, Vf64, Vu64};
+use lanes::{Isa, Mask, RowTables, Vf64, Vu64};
 
 /// The cell data of one input of K maps, transposed to `[entry][lane]` (see `FastAxis`:
 /// breakpoints padded with NaN, which compares false for every |x|), and the input's
@@ -21,9 +24,17 @@ use lanes::{Isa, Mask, Vf64, Vu64};
 #[derive(Clone, Copy, Debug)]
 struct AxisLanes<const K: usize> {
     breaks: [[f64; K]; FAST],
-    start: [[f64; K]; FAST + 1],
-    c: [[f64; K]; FAST + 1],
-    k: [[f64; K]; FAST + 1],
+    /// Cell 0's `start`, `c`, `k`.
+    start: [f64; K],
+    c: [f64; K],
+    k: [f64; K],
+    /// The bits of cell b + 1's `start`, `c`, `k` xor those of cell b's: the masks of the
+    /// sorted breakpoints are nested (|x| >= b_{i+1} implies |x| >= b_i; NaN padding and
+    /// NaN |x| compare false), so xor-ing the deltas of the breakpoints at or below |x|
+    /// into cell 0's bits gives cell j's bits exactly, as the indexed load would.
+    dstart: [[f64; K]; FAST],
+    dc: [[f64; K]; FAST],
+    dk: [[f64; K]; FAST],
     top: [f64; K],
     /// Index increment per breakpoint at or below |x| (slot + 2: twice the weight).
     step: [u64; K],
@@ -35,14 +46,22 @@ impl<const K: usize> AxisLanes<K> {
     fn new(axes: [&FastAxis; K], weight: [u64; K]) -> Self {
         AxisLanes {
             breaks: std::array::from_fn(|b| std::array::from_fn(|l| axes[l].breaks[b])),
-            start: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].start[j])),
-            c: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].c[j])),
-            k: std::array::from_fn(|j| std::array::from_fn(|l| axes[l].k[j])),
+            start: std::array::from_fn(|l| axes[l].start[0]),
+            c: std::array::from_fn(|l| axes[l].c[0]),
+            k: std::array::from_fn(|l| axes[l].k[0]),
+            dstart: std::array::from_fn(|b| std::array::from_fn(|l| delta(&axes[l].start, b))),
+            dc: std::array::from_fn(|b| std::array::from_fn(|l| delta(&axes[l].c, b))),
+            dk: std::array::from_fn(|b| std::array::from_fn(|l| delta(&axes[l].k, b))),
             top: std::array::from_fn(|l| axes[l].top),
             step: weight.map(|w| 2 * w),
             neg: weight,
         }
     }
+}
+
+/// The bits of `cell[b + 1]` xor those of `cell[b]`, as an `f64`.
+fn delta(cell: &[f64; FAST + 1], b: usize) -> f64 {
+    f64::from_bits(cell[b + 1].to_bits() ^ cell[b].to_bits())
 }
 
 /// K validated SFC maps evaluated together; build one per lockstep chunk (it copies the
@@ -58,7 +77,8 @@ pub struct SfcLanes<'a, const K: usize> {
     width: usize,
     x1: AxisLanes<K>,
     x2: AxisLanes<K>,
-    quads: [&'a [[f64; 4]]; K],
+    /// Each map's `Sfc::quads`.
+    quads: RowTables<'a, K>,
 }
 
 impl<'a, const K: usize> SfcLanes<'a, K> {
@@ -80,7 +100,7 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
             width,
             x1: AxisLanes::new(maps.map(|m| &m.x1.fast), maps.map(|m| m.slots2 as u64)),
             x2: AxisLanes::new(maps.map(|m| &m.x2.fast), [1; K]),
-            quads: maps.map(|m| m.quads.as_slice()),
+            quads: RowTables::new(maps.map(|m| m.quads.as_slice())),
         }
     }
 
@@ -107,28 +127,28 @@ impl<const K: usize> AxisLanes<K> {
     /// with the slot 2j + (x < 0), and the membership `t` of the slot's outer set: the
     /// arithmetic of `FastAxis::slot::<L>` (count j of breakpoints at or below |x|, |x|
     /// clamped to `top`, `c + (|x| - start) k`, capped at 1), with the cell data selected
-    /// by compare-and-blend instead of an indexed load, and the slot summed in integer
+    /// by xor-ing the masked deltas instead of an indexed load, and the slot summed in integer
     /// lanes straight from the comparison masks (exact, like the scalar `usize` sum).
     #[inline(always)]
     fn slots_v<T: Isa<K>, const L: usize>(&self, v: T, x: T::V, idx: T::U) -> (T::U, T::V) {
         let ax = x.abs();
         let mut idx = idx;
         let step = v.load_u64(&self.step);
-        let mut start = v.load(&self.start[0]);
-        let mut c = v.load(&self.c[0]);
-        let mut k = v.load(&self.k[0]);
+        let mut start = v.load(&self.start);
+        let mut c = v.load(&self.c);
+        let mut k = v.load(&self.k);
         for b in 0..L {
             let m = ax.ge(v.load(&self.breaks[b]));
             idx = idx.add_where(m, step);
-            start = v.select(m, v.load(&self.start[b + 1]), start);
-            c = v.select(m, v.load(&self.c[b + 1]), c);
-            k = v.select(m, v.load(&self.k[b + 1]), k);
+            start = start.xor_where(m, v.load(&self.dstart[b]));
+            c = c.xor_where(m, v.load(&self.dc[b]));
+            k = k.xor_where(m, v.load(&self.dk[b]));
         }
         let top = v.load(&self.top);
-        let axc = v.select(ax.gt(top), top, ax);
+        let axc = ax.at_most(top);
         let tl = c.add(axc.sub(start).mul(k));
         let one = v.splat(1.0);
-        let t = v.select(tl.gt(one), one, tl);
+        let t = tl.at_most(one);
         let idx = idx.add_where(x.lt(v.splat(0.0)), v.load_u64(&self.neg));
         (idx, t)
     }
@@ -154,13 +174,9 @@ impl<const K: usize> SfcLanes<'_, K> {
         // that depends on the latest stage slope (see `Sfc::quads`).
         let (idx, t1) = self.x1.slots_v::<T, L>(v, x1, v.load_u64(&[0; K]));
         let (idx, t2) = self.x2.slots_v::<T, L>(v, x2, idx);
-        let idx = idx.to_array();
-        // A loop, not a closure: closures could stay out of line, compiled without SIMD.
-        let mut rows = [&self.quads[0][0]; K];
-        for l in 0..K {
-            rows[l] = &self.quads[l][idx[l] as usize];
-        }
-        let [yaa, yba, yab, ybb] = v.columns(rows);
+        // In bounds by construction (slot_i < 2 (n_i + 1), quads.len() = slots1 * slots2),
+        // checked for all lanes at once all the same.
+        let [yaa, yba, yab, ybb] = v.columns_at(&self.quads, idx);
         // `Sfc::combine_product`, operation for operation.
         let one = v.splat(1.0);
         let (s1, s2) = (one.sub(t1), one.sub(t2));

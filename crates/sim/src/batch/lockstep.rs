@@ -307,8 +307,7 @@ fn observe<T: Isa<K>, const K: usize>(
 #[inline(always)]
 fn clip<T: Isa<K>, const K: usize>(v: T, u: T::V, lim: f64) -> T::V {
     let (lo, hi) = (v.splat(-lim), v.splat(lim));
-    let t = v.select(u.lt(lo), lo, u);
-    v.select(t.gt(hi), hi, t)
+    u.at_least(lo).at_most(hi)
 }
 
 /// [`mask_diverged`] on one group of vectors, tested without leaving the registers first:
