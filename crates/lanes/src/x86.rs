@@ -1,10 +1,10 @@
-//! The AVX2 implementation: [`Avx2`], [`F64x4`], [`M64x4`].
+//! The AVX2 implementation: [`Avx2`], [`F64x4`], [`U64x4`], [`M64x4`].
 //!
 //! Soundness: an [`F64x4`] can only be made through an [`Avx2`] token, and a token only
 //! exists once AVX2 has been detected, so holding a vector proves that its instructions run
 //! here; that is what makes the methods safe.
 
-use crate::{Isa, Mask, Vf64};
+use crate::{row_out_of_bounds, Isa, Mask, RowTables, Vf64, Vu64};
 use std::arch::x86_64::*;
 
 /// Proof that this processor has AVX2 (zero-sized; copy it freely).
@@ -26,6 +26,10 @@ impl Avx2 {
 #[derive(Clone, Copy, Debug)]
 pub struct F64x4(pub(crate) __m256d);
 
+/// Four `u64` lanes in a 256-bit register.
+#[derive(Clone, Copy, Debug)]
+pub struct U64x4(__m256i);
+
 /// The result of a lane-wise comparison of [`F64x4`]: all bits set in a lane where it holds.
 #[derive(Clone, Copy, Debug)]
 pub struct M64x4(__m256d);
@@ -33,6 +37,7 @@ pub struct M64x4(__m256d);
 impl Isa<4> for Avx2 {
     type V = F64x4;
     type M = M64x4;
+    type U = U64x4;
 
     #[inline(always)]
     fn splat(self, x: f64) -> F64x4 {
@@ -47,6 +52,12 @@ impl Isa<4> for Avx2 {
     }
 
     #[inline(always)]
+    fn load_u64(self, a: &[u64; 4]) -> U64x4 {
+        // SAFETY: AVX2 is present (token); `a` is four readable u64, loaded unaligned.
+        U64x4(unsafe { _mm256_loadu_si256(a.as_ptr().cast()) })
+    }
+
+    #[inline(always)]
     fn ones(self, m: M64x4) -> F64x4 {
         // SAFETY: AVX2 is present (token).
         F64x4(unsafe { _mm256_and_pd(m.0, _mm256_set1_pd(1.0)) })
@@ -54,6 +65,30 @@ impl Isa<4> for Avx2 {
 
     #[inline(always)]
     fn columns(self, rows: [&[f64; 4]; 4]) -> [F64x4; 4] {
+        transpose4(self, rows)
+    }
+
+    #[inline(always)]
+    fn columns_at(self, tables: &RowTables<'_, 4>, idx: U64x4) -> [F64x4; 4] {
+        // SAFETY: AVX2 is present (token); `addr` and `len` are four readable u64.
+        let a = unsafe {
+            // Unsigned idx < len as a signed comparison with both sign bits flipped.
+            let flip = _mm256_set1_epi64x(i64::MIN);
+            let len = _mm256_loadu_si256(tables.len.as_ptr().cast());
+            let ok = _mm256_cmpgt_epi64(_mm256_xor_si256(len, flip), _mm256_xor_si256(idx.0, flip));
+            if _mm256_movemask_pd(_mm256_castsi256_pd(ok)) != 0xf {
+                row_out_of_bounds();
+            }
+            let base = _mm256_loadu_si256(tables.addr.as_ptr().cast());
+            // Row i starts 32 i bytes after row 0.
+            U64x4(_mm256_add_epi64(base, _mm256_slli_epi64::<5>(idx.0))).to_array()
+        };
+        // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `tables`
+        // borrows (the provenance of row 0's address was exposed by `RowTables::new`).
+        let rows = unsafe {
+            let row = |p: u64| &*std::ptr::with_exposed_provenance::<[f64; 4]>(p as usize);
+            [row(a[0]), row(a[1]), row(a[2]), row(a[3])]
+        };
         transpose4(self, rows)
     }
 }
@@ -115,6 +150,26 @@ impl Vf64<4> for F64x4 {
     }
 
     #[inline(always)]
+    fn xor_where(self, m: M64x4, d: F64x4) -> F64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token).
+        F64x4(unsafe { _mm256_xor_pd(self.0, _mm256_and_pd(m.0, d.0)) })
+    }
+
+    #[inline(always)]
+    fn at_most(self, hi: F64x4) -> F64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token). MINPD returns
+        // its second operand unless the first is less: `hi < self ? hi : self`.
+        F64x4(unsafe { _mm256_min_pd(hi.0, self.0) })
+    }
+
+    #[inline(always)]
+    fn at_least(self, lo: F64x4) -> F64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token). MAXPD returns
+        // its second operand unless the first is greater: `lo > self ? lo : self`.
+        F64x4(unsafe { _mm256_max_pd(lo.0, self.0) })
+    }
+
+    #[inline(always)]
     fn to_array(self) -> [f64; 4] {
         let mut out = [0.0; 4];
         // SAFETY: AVX2 is present; `out` is four writable f64, stored unaligned.
@@ -132,6 +187,30 @@ impl Vf64<4> for F64x4 {
                 _mm_extract_epi32::<1>(i),
                 _mm_extract_epi32::<2>(i),
                 _mm_extract_epi32::<3>(i),
+            ]
+        }
+    }
+}
+
+impl Vu64<4> for U64x4 {
+    type M = M64x4;
+
+    #[inline(always)]
+    fn add_where(self, m: M64x4, o: U64x4) -> U64x4 {
+        // SAFETY: AVX2 is present (a vector exists only through a token). The mask lanes
+        // are all ones or all zeros: `o & m` is `o` or 0.
+        U64x4(unsafe { _mm256_add_epi64(self.0, _mm256_and_si256(_mm256_castpd_si256(m.0), o.0)) })
+    }
+
+    #[inline(always)]
+    fn to_array(self) -> [u64; 4] {
+        // SAFETY: AVX2 is present (a vector exists only through a token).
+        unsafe {
+            [
+                _mm256_extract_epi64::<0>(self.0) as u64,
+                _mm256_extract_epi64::<1>(self.0) as u64,
+                _mm256_extract_epi64::<2>(self.0) as u64,
+                _mm256_extract_epi64::<3>(self.0) as u64,
             ]
         }
     }
