@@ -585,3 +585,68 @@ fn robust_objective_is_the_aggregate_over_the_robustness_variants() {
     );
     support::assert_exit(&o, 2, &["objectives.names", "\"robust\""]);
 }
+
+#[test]
+fn local_gain_objectives_are_the_sums_of_the_members_gains() {
+    let dir = tempfile::tempdir().unwrap();
+    // PD+ff: the gains are the document's own kp and kv.
+    let out = dir.path().join("pd");
+    let o = tune_pd(
+        &out,
+        &[
+            "--objectives",
+            "rms_error,local_kp_nm_rad,local_kv_nm_s_rad",
+            "--population",
+            "12",
+            "--generations",
+            "3",
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (head, rows) = csv_rows(&out.join("front-pd.csv"));
+    assert_eq!(
+        &head[2..5],
+        ["rms_error", "local_kp_nm_rad", "local_kv_nm_s_rad"]
+    );
+    assert!(rows.len() >= 2);
+    for (file, values, _) in &rows {
+        let doc = read_json(&out.join(file));
+        let sum = |k: &str| -> f64 {
+            doc["joints"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|j| j[k].as_f64().unwrap())
+                .sum()
+        };
+        assert_eq!(values[1], sum("kp"), "{file}");
+        assert_eq!(values[2], sum("kv"), "{file}");
+    }
+    // SFC+ff: the sums of the local gains the member's provenance reports.
+    let out = dir.path().join("sfc");
+    let o = tune_kind(
+        "sfc",
+        &[
+            "--objectives",
+            "rms_error,local_kp_nm_rad",
+            "--population",
+            "8",
+            "--generations",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let (_, rows) = csv_rows(&out.join("front-sfc.csv"));
+    for (file, values, _) in &rows {
+        let g = &read_json(&out.join(file))["provenance"]["gains"]["kp_nm_rad"];
+        let kp: f64 = g
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .sum();
+        assert_eq!(values[1], kp, "{file}");
+    }
+}

@@ -205,9 +205,13 @@ fn fronts<P: RobotModel<N>, const N: usize>(
                 let rv = robust
                     .as_ref()
                     .map(|(r, vs)| sfc_tuning::objectives::robust_objective(vs, cost, r, doc));
+                let x = sfc_tuning::ObjectiveInputs {
+                    robust: rv,
+                    gains: sfc_tuning::objectives::gain_sums(&doc.body),
+                };
                 sfc_plot::MarkedDesign {
                     name: name.clone(),
-                    objectives: csv.names.iter().map(|o| o.of(&s.cost, rv, cost)).collect(),
+                    objectives: csv.names.iter().map(|o| o.of(&s.cost, &x, cost)).collect(),
                 }
             })
             .collect();

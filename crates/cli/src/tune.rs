@@ -128,7 +128,8 @@ pub struct Args {
     /// Multi-objective tuning: NSGA-II over these comma-separated objectives, terms of the
     /// tuning document's cost (rms_error, rms_error_ss, rms_torque, torque_increment,
     /// saturation, peak_torque, gain_cap, total; with a robust section, robust, its aggregate
-    /// over the plant variants); replaces the document's `objectives` section. Writes the
+    /// over the plant variants), or the controller's gains at the origin summed over joints
+    /// (local_kp_nm_rad, local_kv_nm_s_rad); replaces the document's `objectives` section. Writes the
     /// non-dominated set into --out/front/, front-<kind>.csv and .svg, and the knee point as
     /// <kind>-ff.json (docs/tuning.md §8.17).
     #[arg(long, value_name = "A,B,...")]

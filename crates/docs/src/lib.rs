@@ -53,8 +53,8 @@ pub use schema::{
 };
 pub use tuning::cost::{CostBreakdown, CostSpec, GainCap, SaturationMeasure};
 pub use tuning::objectives::{
-    pareto_checkpoint_schema, FrontSet, Objective, ObjectivesSpec, ParetoCheckpoint,
-    ParetoRunState, OBJECTIVES, PARETO_CHECKPOINT_FORMAT,
+    pareto_checkpoint_schema, FrontSet, Objective, ObjectiveInputs, ObjectivesSpec,
+    ParetoCheckpoint, ParetoRunState, OBJECTIVES, PARETO_CHECKPOINT_FORMAT,
 };
 pub use tuning::robust::{Aggregate, RobustSpec, MAX_VARIANTS};
 pub use tuning::{

@@ -35,8 +35,8 @@ pub use encoding::{
     ControllerKind, Encoding, InertParameter, NearBound, PdEncoding, SfcEncoding, NEAR_BOUND,
 };
 pub use objectives::{
-    FrontSet, Objective, ObjectivesSpec, ParetoCheckpoint, ParetoResult, ParetoRun, ParetoRunState,
-    PARETO_CHECKPOINT_FORMAT,
+    FrontSet, Objective, ObjectiveInputs, ObjectivesSpec, ParetoCheckpoint, ParetoResult,
+    ParetoRun, ParetoRunState, PARETO_CHECKPOINT_FORMAT,
 };
 pub use session::{Evaluator, LoadedProblem, Session};
 pub use sfc_docs::tuning::{

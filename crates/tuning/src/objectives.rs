@@ -16,8 +16,8 @@ use sfc_docs::{ControllerDoc, LoadedScenario};
 use crate::cost::{CostBreakdown, CostEval};
 use crate::{score_on, verify, ControllerKind, TuneError, TuneRun};
 pub use sfc_docs::tuning::objectives::{
-    FrontSet, Objective, ObjectivesSpec, ParetoCheckpoint, ParetoRunState, OBJECTIVES,
-    PARETO_CHECKPOINT_FORMAT,
+    FrontSet, Objective, ObjectiveInputs, ObjectivesSpec, ParetoCheckpoint, ParetoRunState,
+    OBJECTIVES, PARETO_CHECKPOINT_FORMAT,
 };
 
 /// One member of the non-dominated set written by `tune --objectives`.
@@ -236,7 +236,9 @@ impl ParetoRun {
                     .map(|g| {
                         let totals: Vec<f64> = per
                             .iter()
-                            .map(|bs| Objective::Total.of(&bs[g], None, cost))
+                            .map(|bs| {
+                                Objective::Total.of(&bs[g], &ObjectiveInputs::default(), cost)
+                            })
                             .collect();
                         Some(r.aggregate.of(&totals, &mut scratch))
                     })
@@ -244,10 +246,22 @@ impl ParetoRun {
             }
             _ => vec![None; genomes.len()],
         };
+        let gains: Vec<Option<(f64, f64)>> = if self.names.iter().any(|o| o.is_gain()) {
+            genomes
+                .par_iter()
+                .map(|g| gain_sums(&self.run.body(g)))
+                .collect()
+        } else {
+            vec![None; genomes.len()]
+        };
         nominal
             .iter()
             .zip(robust)
-            .map(|(b, r)| self.names.iter().map(|o| o.of(b, r, cost)).collect())
+            .zip(gains)
+            .map(|((b, robust), gains)| {
+                let x = ObjectiveInputs { robust, gains };
+                self.names.iter().map(|o| o.of(b, &x, cost)).collect()
+            })
             .collect()
     }
 
@@ -557,6 +571,18 @@ impl ParetoRun {
     }
 }
 
+/// (sum_i Kp_i, sum_i Kv_i) of a controller body ([`crate::doc_gains`]: the PD gains, or the
+/// SFCs' local gains at the origin), N m/rad and N m s/rad; `None` for an invalid SFC.
+pub fn gain_sums(body: &sfc_docs::ControllerBody) -> Option<(f64, f64)> {
+    let doc = ControllerDoc {
+        name: None,
+        description: None,
+        body: body.clone(),
+        provenance: None,
+    };
+    crate::doc_gains(&doc).map(|(kp, kv)| (kp.iter().sum(), kv.iter().sum()))
+}
+
 /// The objective `robust` of a controller document: the aggregate of `robust` over the J
 /// (`total`, under `cost`) of `doc` on each plant variant (the variants of
 /// [`ParetoRun::variants`] for the same scenario and section), as a multi-objective run
@@ -571,7 +597,7 @@ pub fn robust_objective(
         .par_iter()
         .map(|v| {
             let b = crate::score_doc(v, cost, doc).map_or_else(|_| cost.diverged(), |s| s.cost);
-            Objective::Total.of(&b, None, cost)
+            Objective::Total.of(&b, &ObjectiveInputs::default(), cost)
         })
         .collect();
     robust.aggregate.of(&totals, &mut Vec::new())

@@ -42,10 +42,27 @@ pub enum Objective {
     /// The `robust` section's aggregate (mean, worst, CVaR or mean + k std) of J over its
     /// plant variants (only with a `robust` section).
     Robust,
+    /// sum_i Kp_i, N m/rad: the controller's stiffness at the origin (PD+ff: the gains kp;
+    /// SFC+ff: each map's local gain, the larger one-sided slope of phi in q~ at 0).
+    #[serde(rename = "local_kp_nm_rad")]
+    LocalKp,
+    /// sum_i Kv_i, N m s/rad: the damping gain at the origin (PD+ff: kv; SFC+ff: the larger
+    /// one-sided slope of phi in q~' at 0), the gain that amplifies velocity noise.
+    #[serde(rename = "local_kv_nm_s_rad")]
+    LocalKv,
+}
+
+/// What an objective row needs beside the nominal run's cost terms ([`Objective::of`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ObjectiveInputs {
+    /// The robust aggregate (objective `robust`), if computed.
+    pub robust: Option<f64>,
+    /// (sum_i Kp_i in N m/rad, sum_i Kv_i in N m s/rad), if computed.
+    pub gains: Option<(f64, f64)>,
 }
 
 /// Every objective, in the order of [`Objective::name`]'s documentation.
-pub const OBJECTIVES: [Objective; 9] = [
+pub const OBJECTIVES: [Objective; 11] = [
     Objective::RmsError,
     Objective::RmsErrorSs,
     Objective::RmsTorque,
@@ -55,6 +72,8 @@ pub const OBJECTIVES: [Objective; 9] = [
     Objective::GainCap,
     Objective::Total,
     Objective::Robust,
+    Objective::LocalKp,
+    Objective::LocalKv,
 ];
 
 impl Objective {
@@ -70,6 +89,8 @@ impl Objective {
             Objective::GainCap => "gain_cap",
             Objective::Total => "total",
             Objective::Robust => "robust",
+            Objective::LocalKp => "local_kp_nm_rad",
+            Objective::LocalKv => "local_kv_nm_s_rad",
         }
     }
 
@@ -78,15 +99,21 @@ impl Objective {
         OBJECTIVES.into_iter().find(|o| o.name() == name)
     }
 
-    /// Its value (dimensionless) for the cost terms `b` of the nominal run under `cost` and,
-    /// for [`Objective::Robust`], the robust aggregate `robust`: the term, or
-    /// `diverged_cost` for a failed simulation (and for `Robust` without an aggregate).
-    pub fn of(self, b: &CostBreakdown, robust: Option<f64>, cost: &CostSpec) -> f64 {
+    /// Its value for the cost terms `b` of the nominal run under `cost` and the inputs `x`
+    /// (the robust aggregate for [`Objective::Robust`], the gain sums for the local gains):
+    /// the term (dimensionless; the gains in their units), or `diverged_cost` for a failed
+    /// simulation (and where the input it needs is absent).
+    pub fn of(self, b: &CostBreakdown, x: &ObjectiveInputs, cost: &CostSpec) -> f64 {
         if self == Objective::Robust {
-            return robust.unwrap_or(cost.diverged_cost);
+            return x.robust.unwrap_or(cost.diverged_cost);
         }
         if b.diverged {
             return cost.diverged_cost;
+        }
+        match self {
+            Objective::LocalKp => return x.gains.map_or(cost.diverged_cost, |g| g.0),
+            Objective::LocalKv => return x.gains.map_or(cost.diverged_cost, |g| g.1),
+            _ => {}
         }
         match self {
             Objective::RmsError => b.rms_error,
@@ -96,8 +123,16 @@ impl Objective {
             Objective::Saturation => b.saturation,
             Objective::PeakTorque => b.peak_torque,
             Objective::GainCap => b.gain_cap,
-            Objective::Total | Objective::Robust => b.total,
+            Objective::Total | Objective::Robust | Objective::LocalKp | Objective::LocalKv => {
+                b.total
+            }
         }
+    }
+
+    /// Whether this objective is one of the local gains (computed from the controller, not
+    /// from a simulation).
+    pub fn is_gain(self) -> bool {
+        matches!(self, Objective::LocalKp | Objective::LocalKv)
     }
 
     /// Why `cost` makes this objective identically 0, if it does (all its weights 0, or no
