@@ -111,16 +111,6 @@ def archive(rows):
     return keep
 
 
-def nondominated(points):
-    out = []
-    for i, p in enumerate(points):
-        dominated = any(all(q[j] <= p[j] for j in range(len(p))) and any(q[j] < p[j] for j in range(len(p)))
-                        for k, q in enumerate(points) if k != i)
-        if not dominated and p not in out:
-            out.append(p)
-    return out
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--bin", default="target/release/sfc-tune")
@@ -141,7 +131,7 @@ def main():
             fronts[(f"sfc-tune-{front}", seed)] = f
             print(f"sfc-tune --front {front} seed {seed}: {len(f)} members, {secs:.0f} s", flush=True)
         f, arch, used, secs = run_pymoo(a.bin, seed, a.threads, a.generations)
-        fronts[("pymoo", seed)] = nondominated(f)
+        fronts[("pymoo", seed)] = archive(f)
         fronts[("pymoo-archive", seed)] = arch
         print(f"pymoo    seed {seed}: {len(fronts[('pymoo', seed)])} members, {used} evaluations, {secs:.0f} s",
               flush=True)

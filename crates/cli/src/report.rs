@@ -207,7 +207,12 @@ fn fronts<P: RobotModel<N>, const N: usize>(
                     .map(|(r, vs)| sfc_tuning::objectives::robust_objective(vs, cost, r, doc));
                 let x = sfc_tuning::ObjectiveInputs {
                     robust: rv,
-                    gains: sfc_tuning::objectives::gain_sums(&doc.body),
+                    gains: csv
+                        .names
+                        .iter()
+                        .any(|o| o.is_gain())
+                        .then(|| sfc_tuning::objectives::gain_sums(&doc.body))
+                        .flatten(),
                 };
                 sfc_plot::MarkedDesign {
                     name: name.clone(),

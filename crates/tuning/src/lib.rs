@@ -406,7 +406,12 @@ pub fn sfc_gains(sfcs: &[Sfc]) -> (Vec<f64>, Vec<f64>) {
 /// (Kp, Kv) per joint of a controller definition: the PD gains, or the SFCs' local gains;
 /// `None` for an invalid SFC.
 pub fn doc_gains(doc: &ControllerDoc) -> Option<(Vec<f64>, Vec<f64>)> {
-    match &doc.body {
+    body_gains(&doc.body)
+}
+
+/// (Kp, Kv) per joint of a controller body ([`doc_gains`]).
+pub fn body_gains(body: &ControllerBody) -> Option<(Vec<f64>, Vec<f64>)> {
+    match body {
         ControllerBody::PdFf { kp, kv } => Some((kp.clone(), kv.clone())),
         ControllerBody::SfcFf(specs) => {
             let sfcs: Vec<Sfc> = specs

@@ -571,16 +571,10 @@ impl ParetoRun {
     }
 }
 
-/// (sum_i Kp_i, sum_i Kv_i) of a controller body ([`crate::doc_gains`]: the PD gains, or the
+/// (sum_i Kp_i, sum_i Kv_i) of a controller body ([`crate::body_gains`]: the PD gains, or the
 /// SFCs' local gains at the origin), N m/rad and N m s/rad; `None` for an invalid SFC.
 pub fn gain_sums(body: &sfc_docs::ControllerBody) -> Option<(f64, f64)> {
-    let doc = ControllerDoc {
-        name: None,
-        description: None,
-        body: body.clone(),
-        provenance: None,
-    };
-    crate::doc_gains(&doc).map(|(kp, kv)| (kp.iter().sum(), kv.iter().sum()))
+    crate::body_gains(body).map(|(kp, kv)| (kp.iter().sum(), kv.iter().sum()))
 }
 
 /// The objective `robust` of a controller document: the aggregate of `robust` over the J

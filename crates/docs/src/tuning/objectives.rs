@@ -104,18 +104,12 @@ impl Objective {
     /// the term (dimensionless; the gains in their units), or `diverged_cost` for a failed
     /// simulation (and where the input it needs is absent).
     pub fn of(self, b: &CostBreakdown, x: &ObjectiveInputs, cost: &CostSpec) -> f64 {
-        if self == Objective::Robust {
-            return x.robust.unwrap_or(cost.diverged_cost);
-        }
-        if b.diverged {
-            return cost.diverged_cost;
-        }
+        let missing = cost.diverged_cost;
         match self {
-            Objective::LocalKp => return x.gains.map_or(cost.diverged_cost, |g| g.0),
-            Objective::LocalKv => return x.gains.map_or(cost.diverged_cost, |g| g.1),
-            _ => {}
-        }
-        match self {
+            Objective::Robust => x.robust.unwrap_or(missing),
+            _ if b.diverged => missing,
+            Objective::LocalKp => x.gains.map_or(missing, |g| g.0),
+            Objective::LocalKv => x.gains.map_or(missing, |g| g.1),
             Objective::RmsError => b.rms_error,
             Objective::RmsErrorSs => b.rms_error_ss,
             Objective::RmsTorque => b.rms_torque,
@@ -123,9 +117,7 @@ impl Objective {
             Objective::Saturation => b.saturation,
             Objective::PeakTorque => b.peak_torque,
             Objective::GainCap => b.gain_cap,
-            Objective::Total | Objective::Robust | Objective::LocalKp | Objective::LocalKv => {
-                b.total
-            }
+            Objective::Total => b.total,
         }
     }
 
