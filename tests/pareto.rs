@@ -469,6 +469,20 @@ fn archive_front_holds_what_the_population_front_holds_and_more() {
         &["--resume", oldp.to_str().unwrap()],
     );
     support::assert_exit(&o, 2, &["runs.pd.archive", "is missing"]);
+    // An archived genome of the wrong length is refused, naming it, not decoded.
+    let mut bad = sa.clone();
+    bad["runs"]["pd"]["archive"]["genomes"][0] = serde_json::json!([0.5]);
+    let badp = write_json(dir.path(), "bad.json", &bad);
+    let o = pd_run(
+        &dir.path().join("b"),
+        9,
+        &["--resume", badp.to_str().unwrap()],
+    );
+    support::assert_exit(
+        &o,
+        2,
+        &["runs.pd.archive.genomes[0]", "within the run's bounds"],
+    );
     // --front needs a multi-objective run.
     let o = tune_pd(&dir.path().join("x"), &["--front", "population"]);
     support::assert_exit(&o, 2, &["--front", "--objectives"]);

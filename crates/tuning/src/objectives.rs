@@ -350,9 +350,18 @@ impl ParetoRun {
                 "is missing (the checkpoint was written before sfc-tune kept an archive of the run): a run whose front is the archive cannot continue it; start the run again".into(),
             )),
             None => Ok(()),
-            Some(a) => a
-                .check(self.names.len())
-                .map_err(|(f, m)| (format!("archive.{f}"), m)),
+            Some(a) => {
+                a.check(self.names.len())
+                    .map_err(|(f, m)| (format!("archive.{f}"), m))?;
+                let bounds = self.run.encoding().bounds();
+                match a.genomes.iter().position(|g| !bounds.contains(g)) {
+                    Some(i) => Err((
+                        format!("archive.genomes[{i}]"),
+                        "is not a genome within the run's bounds".into(),
+                    )),
+                    None => Ok(()),
+                }
+            }
         }
     }
 
