@@ -529,3 +529,117 @@ fn the_report_covers_all_six_joints() {
         &["--scenario: the scenario's controller model has 6 joints, the controller 2"],
     );
 }
+
+/// The PUMA tuning document with a `robust` section perturbing `parameters`.
+fn puma_robust(dir: &Path, parameters: Value) -> PathBuf {
+    let mut t = read_json(&fixture("puma560/tuning.json"));
+    t["robust"] = json!({
+        "variants": 4, "seed": 1, "include_nominal": false,
+        "aggregate": {"kind": "cvar", "level": 0.5},
+        "parameters": parameters,
+    });
+    write_json(dir, "robust.json", &t)
+}
+
+/// `robustness` of both shipped PUMA controllers over `variants` variants, `--json -`.
+fn puma_robustness(tuning: &Path, variants: &str, simd: &str) -> Value {
+    let (sfc, pd) = (
+        fixture("puma560/sfc-ff.json"),
+        fixture("puma560/pd-ff.json"),
+    );
+    let sc = fixture("puma560/scenario.json");
+    let o = run(&[
+        "robustness",
+        "--controller",
+        path(&sfc),
+        "--controller",
+        path(&pd),
+        "--scenario",
+        path(&sc),
+        "--tuning",
+        path(tuning),
+        "--variants",
+        variants,
+        "--seed",
+        "5",
+        "--simd",
+        simd,
+        "--json",
+        "-",
+    ]);
+    ok(&o);
+    serde_json::from_str(&o.stdout).unwrap()
+}
+
+#[test]
+fn puma_robustness_in_lockstep_equals_one_variant_at_a_time() {
+    // Plant variants of a chain run eight (AVX-512) or four (AVX2) per lockstep; `--simd
+    // portable` simulates each on its own. Eleven variants: a full chunk and a remainder.
+    let tmp = tempfile::tempdir().unwrap();
+    let t = puma_robust(
+        tmp.path(),
+        json!([
+            {"name": "mass", "relative": [-0.2, 0.2]},
+            {"name": "inertia", "relative": [-0.2, 0.2]},
+            {"name": "com", "relative": [-0.1, 0.1]},
+            {"name": "viscous", "relative": [-0.3, 0.3]},
+            {"name": "coulomb", "relative": [-0.5, 0.5]},
+        ]),
+    );
+    let one = puma_robustness(&t, "11", "portable");
+    let costs = one["controllers"][0]["costs"].as_array().unwrap();
+    assert_eq!(costs.len(), 11);
+    assert!(
+        costs.windows(2).any(|w| w[0] != w[1]),
+        "the variants differ: {costs:?}"
+    );
+    for simd in ["avx2", "avx512", "auto"] {
+        assert_eq!(puma_robustness(&t, "11", simd), one, "--simd {simd}");
+    }
+}
+
+#[test]
+fn puma_robustness_of_unperturbed_variants_is_the_cost_of_simulate() {
+    // Zero-width perturbations: every variant is the nominal PUMA, so each cost (in
+    // lockstep) must be J recomputed here from `simulate --json` with the document's weights
+    // (docs/tuning.md §8.8): sum a e + b e_ss + c tau/L + s sat (no peak term: weight 0).
+    let tmp = tempfile::tempdir().unwrap();
+    let t = puma_robust(
+        tmp.path(),
+        json!([{"name": "mass", "relative": [0.0, 0.0]}]),
+    );
+    let r = puma_robustness(&t, "9", "auto");
+    let sc = fixture("puma560/scenario.json");
+    let w = read_json(&fixture("puma560/tuning.json"))["cost"].clone();
+    let lims: Vec<f64> = read_json(&sc)["torque_limits_nm"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_f64().unwrap())
+        .collect();
+    assert_eq!(lims.len(), 6);
+    for (c, name) in ["sfc-ff.json", "pd-ff.json"].iter().enumerate() {
+        let o = simulate_on(&sc, &fixture(&format!("puma560/{name}")), &["--json", "-"]);
+        ok(&o);
+        let m: Value = serde_json::from_str(&o.stdout).unwrap();
+        let mut want = 0.0;
+        for (j, lim) in lims.iter().enumerate() {
+            let x = &m["joints"][j];
+            let g = |k: &str| x[k].as_f64().unwrap();
+            let wt = |k: &str| w[k][j].as_f64().unwrap();
+            want += wt("rms_error_weight") * g("rms_error_deg")
+                + wt("rms_error_ss_weight") * g("rms_error_ss_deg")
+                + wt("rms_torque_weight") * g("rms_torque") / lim
+                + wt("saturation_weight") * g("saturated_fraction");
+        }
+        let entry = &r["controllers"][c];
+        assert_eq!(entry["diverged"], 0);
+        for cost in entry["costs"].as_array().unwrap() {
+            let got = cost.as_f64().unwrap();
+            assert!(
+                (got - want).abs() <= 1e-12 * want,
+                "{name}: {got} vs {want}"
+            );
+        }
+    }
+}

@@ -3,11 +3,13 @@
 //! JSON and a cost histogram SVG.
 
 use crate::common;
+use crate::tune::SimdArg;
 use anyhow::{anyhow, Result};
 use rayon::prelude::*;
 use sfc_docs::{ControllerDoc, ControllerRobustness, Distribution, MetricDistribution};
 use sfc_docs::{RobustnessDoc, ROBUSTNESS_FORMAT};
 use sfc_tuning::{LoadedTuning, Score};
+use sim::batch::Simd;
 use sim::JointMetrics;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -37,6 +39,11 @@ pub struct Args {
     /// are held out from the tuning.
     #[arg(long)]
     seed: u64,
+    /// The most SIMD the simulations may use (default: all the processor has): serial-chain
+    /// variants run eight (AVX-512) or four (AVX2) at a time in lockstep. The output is
+    /// byte-identical with every choice; this is for checking that and for comparing speeds.
+    #[arg(long, value_enum, value_name = "SET", default_value_t = SimdArg::Auto)]
+    simd: SimdArg,
     /// `--json`, `--plot` (the cost histogram), `--force`.
     #[command(flatten)]
     outputs: common::Outputs,
@@ -95,15 +102,24 @@ pub fn run(args: Args) -> Result<ExitCode> {
         docs.len() * variants.len()
     );
     let cost = &tuning.doc.cost;
-    // [variant][controller]; a document that does not fit the arm fails on the first variant.
-    let scores: Vec<Vec<Score>> = variants
-        .par_iter()
-        .map(|v| {
-            docs.iter()
-                .map(|(_, d)| sfc_docs::with_plan!(&v.plan, |p| sfc_tuning::score_on(p, cost, d)))
-                .collect::<Result<Vec<_>, _>>()
+    let simd = args.simd.max().unwrap_or(Simd::Avx512);
+    // [controller][variant], in chunks of eight variants (the lockstep's lane count); a
+    // document that does not fit the arm fails on the first chunk.
+    let plans: Vec<&sfc_docs::AnyPlan> = variants.iter().map(|v| &v.plan).collect();
+    let by_controller: Vec<Vec<Score>> = docs
+        .iter()
+        .map(|(_, d)| {
+            let chunks = plans
+                .par_chunks(sim::batch::LANES)
+                .map(|c| sfc_tuning::score_variants(c, cost, d, simd))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(chunks.concat())
         })
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, sfc_docs::DocError>>()?;
+    // [variant][controller]
+    let scores: Vec<Vec<Score>> = (0..variants.len())
+        .map(|v| by_controller.iter().map(|c| c[v].clone()).collect())
+        .collect();
     let entries: Vec<ControllerRobustness> = docs
         .iter()
         .enumerate()

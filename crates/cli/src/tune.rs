@@ -18,6 +18,7 @@ use anyhow::Result;
 use ga::checkpoint::{FileCheckpoint, RunCheckpoint};
 use ga::{Observer, ObserverMode};
 use sfc_tuning::{ControllerKind, LoadedTuning, TuneResult, TuneRun};
+use sim::batch::Simd;
 
 mod claim;
 mod files;
@@ -54,6 +55,18 @@ pub enum SimdArg {
     Avx2,
     /// At most AVX-512 (eight lanes per register).
     Avx512,
+}
+
+impl SimdArg {
+    /// The instruction set this caps the simulations at (`None`: no cap).
+    pub fn max(self) -> Option<Simd> {
+        match self {
+            SimdArg::Auto => None,
+            SimdArg::Portable => Some(Simd::Portable),
+            SimdArg::Avx2 => Some(Simd::Avx2),
+            SimdArg::Avx512 => Some(Simd::Avx512),
+        }
+    }
 }
 
 /// Tune SFC+ff and/or PD+ff controllers with a genetic algorithm on a scenario; writes the

@@ -90,6 +90,13 @@ impl AnyPlan {
         with_plan!(self, |p| p.config().steady_state_start)
     }
 
+    /// This plan as a `SimPlan<P, N>`, if it is one (the plans of one scenario's plant
+    /// variants have one type).
+    pub fn downcast<P: RobotModel<N> + 'static, const N: usize>(&self) -> Option<&SimPlan<P, N>> {
+        with_plan!(self, |p| (p as &dyn std::any::Any)
+            .downcast_ref::<SimPlan<P, N>>())
+    }
+
     /// The plan of a `two_link_arm` scenario.
     pub fn two_link(&self) -> Option<&SimPlan<TwoLinkArm, 2>> {
         match self {

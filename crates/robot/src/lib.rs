@@ -24,7 +24,9 @@ pub mod quintic;
 pub mod trajectory;
 pub mod urdf;
 
-pub use chain::{ChainError, ChainParams, DhConvention, JointOrigin, LinkParams, SerialChain};
+pub use chain::{
+    ChainDynV, ChainError, ChainParams, DhConvention, JointOrigin, LinkParams, SerialChain,
+};
 pub use codegen::{LinkTransform, RneaLink};
 pub use linalg::{Matrix, Vector};
 pub use model::{RobotModel, TwoLinkArm, TwoLinkParams};

@@ -47,7 +47,7 @@ mod chain;
 mod lockstep;
 mod plan;
 
-pub use plan::{LaneForm, LockstepLaw, PlanBatch};
+pub use plan::{metrics_over_plans, plans_in_lockstep, LaneForm, LockstepLaw, PlanBatch};
 
 /// Number of controllers simulated in lockstep by [`SimPlan::metrics_batch`]: one AVX-512
 /// register of f64, or two AVX2 registers interleaved.

@@ -261,6 +261,19 @@ pub fn chain_plan<const N: usize>(
     lim: Vector<N>,
     q0: f64,
 ) -> SimPlan<SerialChain<N>, N> {
+    chain_plan_on(chain.clone(), chain, w, duration, lim, q0)
+}
+
+/// [`chain_plan`] with the plant `plant` and the feedforward computed from `model` (a plant
+/// variant under a nominal controller model).
+pub fn chain_plan_on<const N: usize>(
+    plant: SerialChain<N>,
+    model: SerialChain<N>,
+    w: impl Fn(usize) -> f64,
+    duration: f64,
+    lim: Vector<N>,
+    q0: f64,
+) -> SimPlan<SerialChain<N>, N> {
     let joints = std::array::from_fn(|i| ExpSineJoint {
         a: 0.0,
         b: 0.3,
@@ -278,13 +291,7 @@ pub fn chain_plan<const N: usize>(
         q0: Vector::<N>::repeat(q0),
         qd0: Vector::<N>::zeros(),
     };
-    SimPlan::new(
-        chain.clone(),
-        Box::new(chain),
-        Box::new(ExpSine { joints }),
-        config,
-    )
-    .expect("plan")
+    SimPlan::new(plant, Box::new(model), Box::new(ExpSine { joints }), config).expect("plan")
 }
 
 /// `n` SFC+ff laws of the paper's trapezoidal form for N joints: candidate c, joint j has

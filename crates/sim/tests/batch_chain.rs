@@ -8,8 +8,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use robot::urdf::chain_from_urdf;
 use robot::{ChainParams, DhConvention, LinkParams, RobotModel, SerialChain, Vector};
-use sim::batch::{PlanBatch, Simd};
-use sim::testing::{chain_params, chain_plan, chain_sfcs as sfcs, geared_link};
+use sim::batch::{metrics_over_plans, plans_in_lockstep, PlanBatch, Simd};
+use sim::testing::{chain_params, chain_plan, chain_plan_on, chain_sfcs as sfcs, geared_link};
 use sim::{Metrics, PdFf, SimError, SimPlan};
 use std::f64::consts::FRAC_PI_2;
 
@@ -173,11 +173,42 @@ fn a_diverging_lane_fails_alone_as_in_the_scalar_loop() {
     check("PUMA diverging", &p, &laws, &[8, 5]);
 }
 
+/// `p` with every link's mass, centre of mass, inertia and friction scaled by factors in
+/// [0.7, 1.3] drawn from `rng` (what plant variants change).
+fn perturbed(p: &ChainParams, rng: &mut ChaCha8Rng) -> ChainParams {
+    let mut p = p.clone();
+    for l in &mut p.links {
+        let mut f = || rng.gen_range(0.7..1.3);
+        l.mass_kg *= f();
+        let c = f();
+        l.com_m.iter_mut().for_each(|x| *x *= c);
+        let i = f();
+        l.inertia_kg_m2.iter_mut().for_each(|x| *x *= i);
+        l.viscous_friction_nm_s_rad *= f();
+        l.coulomb_friction_nm *= f();
+    }
+    p
+}
+
 /// The K-lane dynamics against the scalar forward dynamics at random states, including
-/// angles beyond the lanes' reduction range and a NaN lane.
+/// angles beyond the lanes' reduction range and a NaN lane; lane 0 is the chain of `p`,
+/// lanes 1..8 plant variants of it (each lane against its own chain).
 fn kernel<const N: usize>(p: ChainParams, seed: u64) {
-    let chain = SerialChain::<N>::new(p).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let chains: Vec<SerialChain<N>> = (0..8)
+        .map(|l| {
+            let q = if l == 0 {
+                p.clone()
+            } else {
+                perturbed(&p, &mut rng)
+            };
+            SerialChain::<N>::new(q).unwrap()
+        })
+        .collect();
+    let chain = &chains[0];
+    assert!(chains.iter().all(|c| chain.same_kinematics(c)));
+    assert_ne!(chains[0], chains[1], "the variants differ");
+    let plants: [&SerialChain<N>; 8] = std::array::from_fn(|l| &chains[l]);
     for trial in 0..200 {
         let mut q = [[0.0; 8]; N];
         let mut qd = [[0.0; 8]; N];
@@ -198,7 +229,7 @@ fn kernel<const N: usize>(p: ChainParams, seed: u64) {
         let want: Vec<Vector<N>> = (0..8)
             .map(|l| {
                 let col = |a: &[[f64; 8]; N]| Vector::<N>::from_fn(|i, _| a[i][l]);
-                chain.forward_dynamics(&col(&q), &col(&qd), &col(&tau))
+                chains[l].forward_dynamics(&col(&q), &col(&qd), &col(&tau))
             })
             .collect();
         let check_lanes = |got: &[[f64; 8]; N], isa: &str| {
@@ -218,8 +249,11 @@ fn kernel<const N: usize>(p: ChainParams, seed: u64) {
             if let Some(v) = lanes::Avx512::new() {
                 let ld = |a: &[[f64; 8]; N]| std::array::from_fn(|i| v.load(&a[i]));
                 let mut out = ld(&tau);
+                let dynv = SerialChain::dynamics_lanes(v, &plants);
                 // SAFETY: the token proves AVX-512F and AVX2.
-                unsafe { chain.forward_dynamics_avx512(v, &ld(&q), &ld(&qd), &ld(&tau), &mut out) };
+                unsafe {
+                    chain.forward_dynamics_avx512(v, &dynv, &ld(&q), &ld(&qd), &ld(&tau), &mut out)
+                };
                 check_lanes(&out.map(|x| x.to_array()), "AVX-512");
             }
             if let Some(v) = lanes::Avx2::new() {
@@ -229,9 +263,18 @@ fn kernel<const N: usize>(p: ChainParams, seed: u64) {
                         std::array::from_fn(|i| v.load(&a[i][4 * g..4 * g + 4].try_into().unwrap()))
                     };
                     let mut out = ld(&tau);
+                    let four: [&SerialChain<N>; 4] = std::array::from_fn(|l| plants[4 * g + l]);
+                    let dynv = SerialChain::dynamics_lanes(v, &four);
                     // SAFETY: the token proves AVX2.
                     unsafe {
-                        chain.forward_dynamics_avx2(v, &ld(&q), &ld(&qd), &ld(&tau), &mut out)
+                        chain.forward_dynamics_avx2(
+                            v,
+                            &dynv,
+                            &ld(&q),
+                            &ld(&qd),
+                            &ld(&tau),
+                            &mut out,
+                        )
                     };
                     for i in 0..N {
                         got[i][4 * g..4 * g + 4].copy_from_slice(&out[i].to_array());
@@ -241,6 +284,89 @@ fn kernel<const N: usize>(p: ChainParams, seed: u64) {
             }
         }
     }
+}
+
+/// One law on `n` plant variants of `p` (each under the nominal model's feedforward), in
+/// lockstep over the variants, equals each variant's own simulation with every set; a plan
+/// that does not fit its chunk (another duration) runs on its own, and so does its chunk.
+fn variants_check<L: sim::batch::LockstepLaw<N>, const N: usize>(
+    what: &str,
+    p: &ChainParams,
+    law: &L,
+    n: usize,
+) {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let nominal = SerialChain::<N>::new(p.clone()).unwrap();
+    let lim = nominal.torque_limits().map(|l| l.min(150.0));
+    let w = |i: usize| 1.5 + 0.25 * i as f64;
+    let mut plans: Vec<SimPlan<SerialChain<N>, N>> = (0..n)
+        .map(|_| {
+            let plant = SerialChain::<N>::new(perturbed(p, &mut rng)).unwrap();
+            chain_plan_on(plant, nominal.clone(), w, 2.0, lim, 0.1)
+        })
+        .collect();
+    let refs: Vec<&SimPlan<SerialChain<N>, N>> = plans.iter().collect();
+    let scalar: Vec<_> = refs.iter().map(|p| p.metrics(law)).collect();
+    assert!(scalar.iter().all(|r| r.is_ok()), "{what}: {scalar:?}");
+    // Chunks of k plans (8 for AVX-512, 4 for AVX2) run in lockstep, but a chunk of one
+    // plan, or one holding plan `misfit`, runs alone.
+    let expected = |s: Simd, misfit: Option<usize>| {
+        let k = if s == Simd::Avx512 { 8 } else { 4 };
+        (0..n)
+            .step_by(k)
+            .map(|a| a..(a + k).min(n))
+            .filter(|c| c.len() > 1 && !misfit.is_some_and(|m| c.contains(&m)))
+            .map(|c| c.len())
+            .sum::<usize>()
+    };
+    assert_eq!(plans_in_lockstep(&refs, Simd::Portable), 0, "{what}");
+    for s in [Simd::Portable, Simd::Avx2, Simd::Avx512] {
+        if s != Simd::Portable && s <= Simd::detected() {
+            assert_eq!(
+                plans_in_lockstep(&refs, s),
+                expected(s, None),
+                "{what} {s:?}"
+            );
+        }
+        same(
+            &format!("{what} {s:?}"),
+            &metrics_over_plans(&refs, law, s),
+            &scalar,
+        );
+    }
+    // Plan 2 with another duration does not share its chunk's loop.
+    let plant = plans[2].plant().clone();
+    plans[2] = chain_plan_on(plant, nominal.clone(), w, 1.0, lim, 0.1);
+    let refs: Vec<&SimPlan<SerialChain<N>, N>> = plans.iter().collect();
+    let scalar: Vec<_> = refs.iter().map(|p| p.metrics(law)).collect();
+    for s in sets() {
+        assert_eq!(
+            plans_in_lockstep(&refs, s),
+            expected(s, Some(2)),
+            "{what} {s:?}"
+        );
+        same(
+            &format!("{what} {s:?}, one misfit"),
+            &metrics_over_plans(&refs, law, s),
+            &scalar,
+        );
+    }
+}
+
+#[test]
+fn plant_variants_in_lockstep_equal_their_own_simulations() {
+    let puma = puma();
+    let pd = pds(&plan::<6>(puma.clone(), 1.0, 150.0), 1).remove(0);
+    variants_check::<_, 6>("PUMA PD+ff", &puma, &pd, 11);
+    variants_check::<_, 6>("PUMA SFC+ff", &puma, &sfcs::<6>(1)[0], 9);
+    let panda = urdf("panda/panda.urdf", "panda_link0", "panda_link8");
+    variants_check::<_, 7>("Panda SFC+ff", &panda, &sfcs::<7>(1)[0], 8);
+    variants_check::<_, 7>(
+        "modified DH PD+ff",
+        &modified7(),
+        &pds(&plan::<7>(modified7(), 1.0, 300.0), 1)[0],
+        5,
+    );
 }
 
 #[test]

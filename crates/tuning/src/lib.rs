@@ -474,15 +474,29 @@ pub fn score_on<P: RobotModel<N>, const N: usize>(
     doc: &ControllerDoc,
 ) -> Result<Score, sfc_docs::DocError> {
     let c = doc.build::<N>(&doc.display_name())?;
-    let limits = torque_limits(plan);
-    // The gains (for an SFC, built and probed once more) only when a cap needs them.
-    let penalty = match &cost.gain_cap {
+    let penalty = doc_penalty(cost, doc);
+    Ok(score_of(plan, cost, penalty, plan.metrics(&c)))
+}
+
+/// The gain-cap penalty of `doc` under `cost` (the gains, for an SFC built and probed once
+/// more, only when a cap needs them).
+fn doc_penalty(cost: &CostSpec, doc: &ControllerDoc) -> f64 {
+    match &cost.gain_cap {
         Some(_) => doc_gains(doc).map_or(0.0, |(kp, kv)| cost.gain_penalty(&kp, &kv)),
         None => 0.0,
-    };
-    Ok(match plan.metrics(&c) {
+    }
+}
+
+/// The score under `cost` of a simulation result on `plan`, with the gain-cap `penalty`.
+fn score_of<P: RobotModel<N>, const N: usize>(
+    plan: &SimPlan<P, N>,
+    cost: &CostSpec,
+    penalty: f64,
+    run: Result<sim::Metrics<N>, SimError>,
+) -> Score {
+    match run {
         Ok(m) => Score {
-            cost: cost.with_gain_penalty(cost.breakdown(&m.joints, &limits), penalty),
+            cost: cost.with_gain_penalty(cost.breakdown(&m.joints, &torque_limits(plan)), penalty),
             metrics: Some(m.joints),
             error: None,
         },
@@ -491,7 +505,52 @@ pub fn score_on<P: RobotModel<N>, const N: usize>(
             metrics: None,
             error: Some(e),
         },
-    })
+    }
+}
+
+/// [`score_on`] of `doc` on each of `plans` (the plant variants of one scenario,
+/// docs/rig.md §9.6), index-aligned and bit for bit the same, with at most the instruction
+/// set `simd`: serial-chain variants run in lockstep, eight (AVX-512) or four (AVX2) at a
+/// time ([`sim::batch::metrics_over_plans`]), the others one at a time.
+pub fn score_variants(
+    plans: &[&sfc_docs::AnyPlan],
+    cost: &CostSpec,
+    doc: &ControllerDoc,
+    simd: Simd,
+) -> Result<Vec<Score>, sfc_docs::DocError> {
+    match plans.first() {
+        Some(first) => sfc_docs::with_plan!(first, |p| score_over(p, plans, cost, doc, simd)),
+        None => Ok(Vec::new()),
+    }
+}
+
+/// [`score_variants`] with the first plan's type: every plan of that type (else one at a
+/// time).
+fn score_over<P: RobotModel<N> + 'static, const N: usize>(
+    _first: &SimPlan<P, N>,
+    plans: &[&sfc_docs::AnyPlan],
+    cost: &CostSpec,
+    doc: &ControllerDoc,
+    simd: Simd,
+) -> Result<Vec<Score>, sfc_docs::DocError> {
+    let typed: Option<Vec<&SimPlan<P, N>>> = plans.iter().map(|a| a.downcast::<P, N>()).collect();
+    let Some(typed) = typed else {
+        return plans
+            .iter()
+            .map(|a| sfc_docs::with_plan!(a, |p| score_on(p, cost, doc)))
+            .collect();
+    };
+    let c = doc.build::<N>(&doc.display_name())?;
+    let penalty = doc_penalty(cost, doc);
+    let runs = match &c {
+        sfc_docs::AnyController::Sfc(law) => sim::batch::metrics_over_plans(&typed, law, simd),
+        sfc_docs::AnyController::Pd(law) => sim::batch::metrics_over_plans(&typed, law, simd),
+    };
+    Ok(typed
+        .iter()
+        .zip(runs)
+        .map(|(p, r)| score_of(p, cost, penalty, r))
+        .collect())
 }
 
 impl TuneRun {

@@ -9,9 +9,8 @@ use anyhow::{bail, Result};
 use ga::checkpoint::CheckpointFile;
 use sfc_docs::LoadedScenario;
 use sfc_tuning::{LoadedTuning, Overrides, TuneRun};
-use sim::batch::Simd;
 
-use super::{Args, SimdArg, Which};
+use super::{Args, Which};
 
 /// The run overrides of `args` (seed, population, generations, joint, base, initial, simd),
 /// after checking each against the scenario and the tuning document.
@@ -93,12 +92,7 @@ pub(super) fn overrides(
             }
             None => None,
         },
-        simd: match args.simd {
-            SimdArg::Auto => None,
-            SimdArg::Portable => Some(Simd::Portable),
-            SimdArg::Avx2 => Some(Simd::Avx2),
-            SimdArg::Avx512 => Some(Simd::Avx512),
-        },
+        simd: args.simd.max(),
     })
 }
 

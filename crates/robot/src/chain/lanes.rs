@@ -18,7 +18,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
 
-use super::frames::{BodyInertia, JointConst, Planar, Sym3};
+use super::frames::{BodyInertia, JointConst, Planar};
 use super::{LinkConst, SerialChain};
 use crate::fastmath::sin_cos_v;
 use lanes::{Isa, Mask, Vf64};
@@ -219,11 +219,11 @@ fn link_transform_v<T: Isa<K>, const K: usize>(
     }
 }
 
-/// Body inertia of [`BodyInertia`] in lanes; the mass is the same in every lane (a sum of
-/// link masses), kept scalar.
+/// Body inertia of [`BodyInertia`] in lanes (each lane its own chain's: plant variants may
+/// differ in mass, centre of mass and inertia).
 #[derive(Clone, Copy)]
 struct BodyV<V> {
-    m: f64,
+    m: V,
     h: V3<V>,
     i: SymV<V>,
 }
@@ -248,18 +248,6 @@ fn sym_add_assign<V: Vf64<K>, const K: usize>(s: &mut SymV<V>, o: &SymV<V>) {
     s.xy = s.xy.add(o.xy);
     s.yz = s.yz.add(o.yz);
     s.xz = s.xz.add(o.xz);
-}
-
-#[inline(always)]
-fn sym_splat<T: Isa<K>, const K: usize>(v: T, s: &Sym3) -> SymV<T::V> {
-    SymV {
-        xx: v.splat(s.xx),
-        yy: v.splat(s.yy),
-        zz: v.splat(s.zz),
-        xy: v.splat(s.xy),
-        yz: v.splat(s.yz),
-        xz: v.splat(s.xz),
-    }
 }
 
 /// `Sym3::rot_z` lane-wise.
@@ -326,13 +314,29 @@ fn row_dot<V: Vf64<K>, const K: usize>(t: &M3<V>, r: &M3<V>, a: usize, b: usize)
         .add(t[a][2].mul(r[b][2]))
 }
 
-/// A constant [`BodyInertia`] in lanes.
+/// The [`BodyInertia`] of K chains in lanes, lane l = `bodies[l]`.
 #[inline(always)]
-fn body_splat<T: Isa<K>, const K: usize>(v: T, b: &BodyInertia) -> BodyV<T::V> {
+fn body_lanes<T: Isa<K>, const K: usize>(v: T, bodies: &[&BodyInertia; K]) -> BodyV<T::V> {
+    let mut a = [[0.0; K]; 10];
+    for l in 0..K {
+        let b = bodies[l];
+        let i = &b.i;
+        let row = [b.m, b.h.x, b.h.y, b.h.z, i.xx, i.yy, i.zz, i.xy, i.yz, i.xz];
+        for (c, x) in row.into_iter().enumerate() {
+            a[c][l] = x;
+        }
+    }
     BodyV {
-        m: b.m,
-        h: splat3(v, &b.h),
-        i: sym_splat(v, &b.i),
+        m: v.load(&a[0]),
+        h: [v.load(&a[1]), v.load(&a[2]), v.load(&a[3])],
+        i: SymV {
+            xx: v.load(&a[4]),
+            yy: v.load(&a[5]),
+            zz: v.load(&a[6]),
+            xy: v.load(&a[7]),
+            yz: v.load(&a[8]),
+            xz: v.load(&a[9]),
+        },
     }
 }
 
@@ -379,15 +383,14 @@ fn inertia_to_parent<T: Isa<K>, const K: usize, const X: bool>(
     shifted(v, &BodyV { m: b.m, h, i }, &j.p)
 }
 
-/// `BodyInertia::shifted` lane-wise (`p` constant; `m p` and `p . (m p)` are the same in
-/// every lane, computed once).
+/// `BodyInertia::shifted` lane-wise (`p` constant).
 #[inline(always)]
 fn shifted<T: Isa<K>, const K: usize>(v: T, b: &BodyV<T::V>, p: &Vector3<f64>) -> BodyV<T::V> {
-    let mp = p * b.m;
-    let mpv = splat3(v, &mp);
-    let g = add3(&mpv, &b.h);
     let pv = splat3(v, p);
-    let diag = v.splat(p.dot(&mp)).add(v.splat(2.0).mul(dot3(&pv, &b.h)));
+    // nalgebra's `p * m`: each component times the mass.
+    let mpv = scale3(&pv, b.m);
+    let g = add3(&mpv, &b.h);
+    let diag = dot3(&pv, &mpv).add(v.splat(2.0).mul(dot3(&pv, &b.h)));
     let (i, h) = (&b.i, &b.h);
     BodyV {
         m: b.m,
@@ -420,21 +423,136 @@ fn force_to_parent<T: Isa<K>, const K: usize, const X: bool>(
     (n1, f1)
 }
 
+/// The parameters plant variants change (docs/rig.md §9.6: link masses, centres of mass,
+/// inertias, viscous and Coulomb friction) of K chains in lanes, lane l = chain l, for
+/// [`SerialChain::forward_dynamics_v`]: built once per lockstep chunk by
+/// [`SerialChain::dynamics_lanes`].
+#[derive(Clone, Copy)]
+pub struct ChainDynV<V, const N: usize> {
+    /// Link masses, kg.
+    m: [V; N],
+    /// First moments `m c` about the link-frame origins, kg m.
+    h: [V3<V>; N],
+    /// Rotational inertias about the link-frame origins, kg m^2.
+    i_o: [M3<V>; N],
+    /// The links' body inertias in joint frames (`frames.rs`).
+    body: [BodyV<V>; N],
+    /// Viscous friction coefficients, N m s/rad.
+    fv: [V; N],
+    /// Coulomb friction levels, N m.
+    fc: [V; N],
+}
+
 impl<const N: usize> SerialChain<N> {
-    /// [`crate::RobotModel::forward_dynamics`] of this chain for K states at once (lane l:
-    /// angles `q[i]` rad, velocities `qd[i]` rad/s, torques `tau[i]` N m of joint i),
-    /// bitwise equal lane by lane: q'' in rad/s^2, NaN in a lane whose M(q) is not
-    /// positive definite (see the module docs).
+    /// Whether `other` has this chain's kinematics and everything else the lane dynamics
+    /// read from the chain itself rather than from [`ChainDynV`] (link geometry, joint
+    /// frames, gravity, armature): then `self.forward_dynamics_v` with
+    /// `dynamics_lanes(.., [.., other, ..])` gives `other`'s lane its own dynamics, bit for bit.
+    pub fn same_kinematics(&self, other: &SerialChain<N>) -> bool {
+        let link = |a: &LinkConst, b: &LinkConst| {
+            (
+                a.modified, a.a, a.d, a.ca, a.sa, a.offset, a.s_w, a.s_v, a.origin,
+            ) == (
+                b.modified, b.a, b.d, b.ca, b.sa, b.offset, b.s_w, b.s_v, b.origin,
+            )
+        };
+        let joint =
+            |a: &JointConst, b: &JointConst| (a.rot, a.rx, a.r, a.p) == (b.rot, b.rx, b.r, b.p);
+        self.links.iter().zip(&other.links).all(|(a, b)| link(a, b))
+            && self
+                .joints
+                .iter()
+                .zip(&other.joints)
+                .all(|(a, b)| joint(a, b))
+            && self.placements_x == other.placements_x
+            && self.gravity == other.gravity
+            && self.armature == other.armature
+    }
+
+    /// The masses, centres of mass, inertias and friction of `chains` in K lanes, lane l =
+    /// `chains[l]` (chains with one kinematics, [`SerialChain::same_kinematics`]; for K
+    /// candidates on one chain, the same chain in every lane).
+    #[inline(always)]
+    pub fn dynamics_lanes<T: Isa<K>, const K: usize>(
+        v: T,
+        chains: &[&SerialChain<N>; K],
+    ) -> ChainDynV<T::V, N> {
+        let mut m = [[0.0; K]; N];
+        let mut h = [[[0.0; K]; 3]; N];
+        let mut io = [[[[0.0; K]; 3]; 3]; N];
+        let mut fv = [[0.0; K]; N];
+        let mut fc = [[0.0; K]; N];
+        for l in 0..K {
+            let c = chains[l];
+            for i in 0..N {
+                let link = &c.links[i];
+                m[i][l] = link.m;
+                for r in 0..3 {
+                    h[i][r][l] = link.h[r];
+                    for k in 0..3 {
+                        io[i][r][k][l] = link.i_o[(r, k)];
+                    }
+                }
+                fv[i][l] = c.fv[i];
+                fc[i][l] = c.fc[i];
+            }
+        }
+        let z = v.splat(0.0);
+        let zb = BodyV {
+            m: z,
+            h: [z; 3],
+            i: SymV {
+                xx: z,
+                yy: z,
+                zz: z,
+                xy: z,
+                yz: z,
+                xz: z,
+            },
+        };
+        let mut out = ChainDynV {
+            m: [z; N],
+            h: [[z; 3]; N],
+            i_o: [[[z; 3]; 3]; N],
+            body: [zb; N],
+            fv: [z; N],
+            fc: [z; N],
+        };
+        for i in 0..N {
+            out.m[i] = v.load(&m[i]);
+            for r in 0..3 {
+                out.h[i][r] = v.load(&h[i][r]);
+                for k in 0..3 {
+                    out.i_o[i][r][k] = v.load(&io[i][r][k]);
+                }
+            }
+            let mut bodies = [&chains[0].joints[i].body; K];
+            for l in 0..K {
+                bodies[l] = &chains[l].joints[i].body;
+            }
+            out.body[i] = body_lanes(v, &bodies);
+            out.fv[i] = v.load(&fv[i]);
+            out.fc[i] = v.load(&fc[i]);
+        }
+        out
+    }
+
+    /// [`crate::RobotModel::forward_dynamics`] for K states at once (lane l: angles `q[i]`
+    /// rad, velocities `qd[i]` rad/s, torques `tau[i]` N m of joint i) of this chain's
+    /// kinematics with the dynamic parameters `p` (lane l: chain l of
+    /// [`SerialChain::dynamics_lanes`]), bitwise equal lane by lane to that chain's: q'' in
+    /// rad/s^2, NaN in a lane whose M(q) is not positive definite (see the module docs).
     #[inline(always)]
     pub fn forward_dynamics_v<T: Isa<K>, const K: usize>(
         &self,
         v: T,
+        p: &ChainDynV<T::V, N>,
         q: &[T::V; N],
         qd: &[T::V; N],
         tau: &[T::V; N],
     ) -> [T::V; N] {
         let kin = self.kinematics_v(v, q);
-        let bias = self.rnea_bias_v(v, &kin, qd);
+        let bias = self.rnea_bias_v(v, p, &kin, qd);
         let mut rhs = *tau;
         let (one, zero) = (v.splat(1.0), v.splat(0.0));
         for i in 0..N {
@@ -445,13 +563,13 @@ impl<const N: usize> SerialChain<N> {
                 one,
                 v.select(x.lt(zero), v.splat(-1.0), x.mul(zero)),
             );
-            let fr = v.splat(self.fv[i]).mul(x).add(v.splat(self.fc[i]).mul(sg));
+            let fr = p.fv[i].mul(x).add(p.fc[i].mul(sg));
             rhs[i] = tau[i].sub(bias[i]).sub(fr);
         }
         let mut m = if self.placements_x {
-            self.crba_v::<T, K, true>(v, &kin.rz)
+            self.crba_v::<T, K, true>(v, p, &kin.rz)
         } else {
-            self.crba_v::<T, K, false>(v, &kin.rz)
+            self.crba_v::<T, K, false>(v, p, &kin.rz)
         };
         cholesky_solve(v, &mut m, rhs)
     }
@@ -484,6 +602,7 @@ impl<const N: usize> SerialChain<N> {
     fn rnea_bias_v<T: Isa<K>, const K: usize>(
         &self,
         v: T,
+        p: &ChainDynV<T::V, N>,
         kin: &KinV<T::V, N>,
         qd: &[T::V; N],
     ) -> [T::V; N] {
@@ -518,7 +637,7 @@ impl<const N: usize> SerialChain<N> {
                 a: add3(&ai0.a, &cm.a),
                 b: add3(&ai0.b, &cm.b),
             };
-            let (m, h, io) = (v.splat(l.m), splat3(v, &l.h), splat33(v, &l.i_o));
+            let (m, h, io) = (p.m[i], p.h[i], p.i_o[i]);
             let ia = inertia_mul(&m, &h, &io, &ai);
             let iv = inertia_mul(&m, &h, &io, &vi);
             // vi x_f (I vi)
@@ -554,13 +673,11 @@ impl<const N: usize> SerialChain<N> {
     fn crba_v<T: Isa<K>, const K: usize, const X: bool>(
         &self,
         v: T,
+        p: &ChainDynV<T::V, N>,
         rz: &[PlanarV<T::V>; N],
     ) -> [[T::V; N]; N] {
         let z = v.splat(0.0);
-        let mut ic = [body_splat(v, &self.joints[0].body); N];
-        for i in 1..N {
-            ic[i] = body_splat(v, &self.joints[i].body);
-        }
+        let mut ic = p.body;
         let mut n = [[z; 3]; N];
         let mut f = [[z; 3]; N];
         let mut m = [[z; N]; N];
@@ -572,7 +689,7 @@ impl<const N: usize> SerialChain<N> {
             if i > 0 {
                 let outer = inertia_to_parent::<T, K, X>(v, &self.joints[i], &rz[i], &ic[i]);
                 let p = &mut ic[i - 1];
-                p.m += outer.m;
+                p.m = p.m.add(outer.m);
                 p.h = add3(&p.h, &outer.h);
                 sym_add_assign(&mut p.i, &outer.i);
             }
@@ -670,12 +787,13 @@ impl<const N: usize> SerialChain<N> {
     pub unsafe fn forward_dynamics_avx2(
         &self,
         v: lanes::Avx2,
+        p: &ChainDynV<lanes::F64x4, N>,
         q: &[lanes::F64x4; N],
         qd: &[lanes::F64x4; N],
         tau: &[lanes::F64x4; N],
         out: &mut [lanes::F64x4; N],
     ) {
-        *out = self.forward_dynamics_v(v, q, qd, tau);
+        *out = self.forward_dynamics_v(v, p, q, qd, tau);
     }
 
     /// [`SerialChain::forward_dynamics_v`] compiled with AVX-512 (eight lanes), into `out`.
@@ -687,11 +805,12 @@ impl<const N: usize> SerialChain<N> {
     pub unsafe fn forward_dynamics_avx512(
         &self,
         v: lanes::Avx512,
+        p: &ChainDynV<lanes::F64x8, N>,
         q: &[lanes::F64x8; N],
         qd: &[lanes::F64x8; N],
         tau: &[lanes::F64x8; N],
         out: &mut [lanes::F64x8; N],
     ) {
-        *out = self.forward_dynamics_v(v, q, qd, tau);
+        *out = self.forward_dynamics_v(v, p, q, qd, tau);
     }
 }

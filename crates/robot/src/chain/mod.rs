@@ -51,6 +51,7 @@ mod rnea;
 mod spatial;
 
 pub use kinematics::LinkFrame;
+pub use lanes::ChainDynV;
 
 use crate::{Matrix, Vector};
 use nalgebra::{Matrix3, Vector3};

@@ -24,7 +24,7 @@ use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes, State};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::sim::{Reference, SimError};
 use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
-use robot::{SerialChain, Vector};
+use robot::{ChainDynV, SerialChain, Vector};
 
 /// What the loop needs of a chain plan (borrowed; cheap to build).
 pub(super) struct ChainLoop<'a, const N: usize> {
@@ -46,10 +46,11 @@ pub(super) type Out<const K: usize, const N: usize> = [Result<Metrics<N>, SimErr
 /// An instruction set with a compiled chain dynamics entry.
 pub(super) trait ChainIsa<const K: usize>: Isa<K> {
     /// `SimPlan::slope` in lanes: `(q', q'')` of `y` under the torques `tau` (N m), the
-    /// accelerations from `chain.forward_dynamics_v` through its non-inlined entry for
-    /// this set.
+    /// accelerations from `chain.forward_dynamics_v` with the lanes' dynamic parameters
+    /// `p` through its non-inlined entry for this set.
     fn slope<const N: usize>(
         chain: &SerialChain<N>,
+        p: &ChainDynV<Self::V, N>,
         y: &Yv<Self, K, N>,
         tau: &[Self::V; N],
     ) -> Yv<Self, K, N>;
@@ -63,12 +64,13 @@ macro_rules! chain_isa {
             #[inline(always)]
             fn slope<const N: usize>(
                 chain: &SerialChain<N>,
+                p: &ChainDynV<Self::V, N>,
                 y: &Yv<Self, $k, N>,
                 tau: &[Self::V; N],
             ) -> Yv<Self, $k, N> {
                 let mut acc = *tau;
                 // SAFETY: the token `y.v` proves the entry's instruction set.
-                unsafe { chain.$entry(y.v, &y.q, &y.qd, tau, &mut acc) };
+                unsafe { chain.$entry(y.v, p, &y.q, &y.qd, tau, &mut acc) };
                 Yv {
                     v: y.v,
                     q: y.qd,
@@ -115,6 +117,7 @@ impl<T: Isa<K>, const K: usize, const N: usize> Axpy for Yv<T, K, N> {
 /// Stages 2..=6 of one step: the step's six references.
 struct StagesV<'s, 'l, T: Isa<K>, const K: usize, const N: usize> {
     lp: &'s ChainLoop<'s, N>,
+    p: &'s ChainDynV<T::V, N>,
     law: &'s LawV<'l, K, N>,
     r: &'s [Reference<N>],
     _t: std::marker::PhantomData<T>,
@@ -126,7 +129,7 @@ impl<T: ChainIsa<K>, const K: usize, const N: usize> Slopes<Yv<T, K, N>>
     #[inline(always)]
     fn slope(&mut self, i: usize, y: &Yv<T, K, N>) -> Yv<T, K, N> {
         let (tau, _) = command(y.v, self.law, &self.lp.lim, &self.r[i], y);
-        T::slope(self.lp.chain, y, &tau)
+        T::slope(self.lp.chain, self.p, y, &tau)
     }
 }
 
@@ -159,10 +162,17 @@ fn command<T: Isa<K>, const K: usize, const N: usize>(
 }
 
 impl<const N: usize> ChainLoop<'_, N> {
-    /// The metrics of K laws (lane l = law l of `law`), each bitwise its
-    /// [`crate::SimPlan::metrics`].
+    /// The metrics of K laws (lane l = law l of `law`) on K plants of this loop's
+    /// kinematics (lane l = `plants[l]`: this loop's chain, or plant variants of it,
+    /// [`SerialChain::same_kinematics`]), each bitwise its [`crate::SimPlan::metrics`].
     #[inline(always)]
-    fn run<T: ChainIsa<K>, const K: usize>(&self, v: T, law: &LawV<'_, K, N>) -> Out<K, N> {
+    fn run<T: ChainIsa<K>, const K: usize>(
+        &self,
+        v: T,
+        law: &LawV<'_, K, N>,
+        plants: &[&SerialChain<N>; K],
+    ) -> Out<K, N> {
+        let p = SerialChain::dynamics_lanes(v, plants);
         let z = v.splat(0.0);
         let mut y = Yv {
             v,
@@ -207,9 +217,10 @@ impl<const N: usize> ChainLoop<'_, N> {
             if k == self.n_steps {
                 break;
             }
-            let k1 = T::slope(self.chain, &y, &tau);
+            let k1 = T::slope(self.chain, &p, &y, &tau);
             let mut stages = StagesV {
                 lp: self,
+                p: &p,
                 law,
                 r: &self.refs[base..base + 6],
                 _t: std::marker::PhantomData,
@@ -286,8 +297,13 @@ impl<const N: usize> ChainLoop<'_, N> {
     /// # Safety
     /// The processor must have AVX2 (holding `v` proves it).
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn run_avx2(&self, v: Avx2, law: &LawV<'_, 4, N>) -> Out<4, N> {
-        self.run(v, law)
+    pub(super) unsafe fn run_avx2(
+        &self,
+        v: Avx2,
+        law: &LawV<'_, 4, N>,
+        plants: &[&SerialChain<N>; 4],
+    ) -> Out<4, N> {
+        self.run(v, law, plants)
     }
 
     /// [`ChainLoop::run`] compiled with AVX-512: eight lanes.
@@ -295,7 +311,12 @@ impl<const N: usize> ChainLoop<'_, N> {
     /// # Safety
     /// The processor must have AVX-512F and AVX2 (holding `v` proves it).
     #[target_feature(enable = "avx512f,avx2")]
-    pub(super) unsafe fn run_avx512(&self, v: Avx512, law: &LawV<'_, 8, N>) -> Out<8, N> {
-        self.run(v, law)
+    pub(super) unsafe fn run_avx512(
+        &self,
+        v: Avx512,
+        law: &LawV<'_, 8, N>,
+        plants: &[&SerialChain<N>; 8],
+    ) -> Out<8, N> {
+        self.run(v, law, plants)
     }
 }

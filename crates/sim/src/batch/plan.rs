@@ -153,22 +153,159 @@ impl<'a, P: RobotModel<N> + 'static, const N: usize> PlanBatch<'a, P, N> {
                     continue;
                 }
                 let lane = |l: usize| chunk[l.min(chunk.len() - 1)].lane_form();
-                let r: Vec<Result<Metrics<N>, SimError>> = if k == 8 {
-                    let v = lanes::Avx512::new()?;
-                    let law = chain_law::<8, N>(std::array::from_fn(lane));
-                    // SAFETY: the token was just obtained.
-                    unsafe { lp.run_avx512(v, &law) }.into()
-                } else {
-                    let v = lanes::Avx2::new()?;
-                    let law = chain_law::<4, N>(std::array::from_fn(lane));
-                    // SAFETY: the token was just obtained.
-                    unsafe { lp.run_avx2(v, &law) }.into()
-                };
+                let forms: [LaneForm<'_, N>; 8] = std::array::from_fn(lane);
+                let r = chain_chunk(lp, k, &forms, &[lp.chain; 8])?;
                 out.extend(r.into_iter().take(chunk.len()));
             }
             Some(out)
         }
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+/// The chain lockstep of one chunk of `k` (8: AVX-512, else 4: AVX2) lanes, lane l = law
+/// `forms[l]` on plant `plants[l]` (the first `k` of each), or `None` without the
+/// instruction set.
+fn chain_chunk<const N: usize>(
+    lp: &ChainLoop<'_, N>,
+    k: usize,
+    forms: &[LaneForm<'_, N>; 8],
+    plants: &[&robot::SerialChain<N>; 8],
+) -> Option<Vec<Result<Metrics<N>, SimError>>> {
+    Some(if k == 8 {
+        let v = lanes::Avx512::new()?;
+        let law = chain_law::<8, N>(*forms);
+        // SAFETY: the token was just obtained.
+        unsafe { lp.run_avx512(v, &law, plants) }.into()
+    } else {
+        let v = lanes::Avx2::new()?;
+        let law = chain_law::<4, N>(std::array::from_fn(|l| forms[l]));
+        let four = std::array::from_fn(|l| plants[l]);
+        // SAFETY: the token was just obtained.
+        unsafe { lp.run_avx2(v, &law, &four) }.into()
+    })
+}
+
+/// `law`'s metrics on each of `plans` at index i, bitwise equal to `plans[i].metrics(law)`,
+/// with at most the instruction set `max`. Plans that differ only in their serial-chain
+/// plant's masses, centres of mass, inertias and friction (plant variants, docs/rig.md §9.6:
+/// the same kinematics, step, references, limits and initial state) run in lockstep, one
+/// plan per lane, in chunks of eight (AVX-512) or four (AVX2) led by their first plan; a
+/// plan that does not fit its chunk's first, and every plan without a chain lockstep (the
+/// 2-DOF arm, a rig, another integrator), is simulated on its own.
+pub fn metrics_over_plans<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N: usize>(
+    plans: &[&SimPlan<P, N>],
+    law: &C,
+    max: Simd,
+) -> Vec<Result<Metrics<N>, SimError>> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let k = match max.min(Simd::detected()) {
+            Simd::Avx512 => 8,
+            Simd::Avx2 => 4,
+            Simd::Portable => 0,
+        };
+        if k > 0 {
+            let mut out = Vec::with_capacity(plans.len());
+            for chunk in plans.chunks(k) {
+                out.extend(variant_chunk(chunk, law, k));
+            }
+            return out;
+        }
+    }
+    let _ = max;
+    plans.iter().map(|p| p.metrics(law)).collect()
+}
+
+#[cfg(target_arch = "x86_64")]
+/// [`metrics_over_plans`] of one chunk of at most `k` plans.
+fn variant_chunk<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N: usize>(
+    chunk: &[&SimPlan<P, N>],
+    law: &C,
+    k: usize,
+) -> Vec<Result<Metrics<N>, SimError>> {
+    let one_by_one = || chunk.iter().map(|p| p.metrics(law)).collect();
+    let Some((lead, plants)) = variant_lanes(chunk) else {
+        return one_by_one();
+    };
+    match chain_chunk(&lead, k, &[law.lane_form(); 8], &plants) {
+        Some(r) => r.into_iter().take(chunk.len()).collect(),
+        None => one_by_one(),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+/// The chain loop of a chunk of 2 to 8 plant variants (led by the first) and the plant of
+/// every lane (padding lanes repeat the last plan's), if they can run in lockstep.
+#[allow(clippy::type_complexity)]
+fn variant_lanes<'a, P: RobotModel<N> + 'static, const N: usize>(
+    chunk: &[&'a SimPlan<P, N>],
+) -> Option<(ChainLoop<'a, N>, [&'a robot::SerialChain<N>; 8])> {
+    if !(2..=8).contains(&chunk.len()) {
+        return None;
+    }
+    let lead = chain_loop(chunk[0])?;
+    let mut plants = [lead.chain; 8];
+    for (l, p) in chunk.iter().enumerate().skip(1) {
+        let lp = chain_loop(p).filter(|lp| same_loop(&lead, lp))?;
+        plants[l] = lp.chain;
+    }
+    for l in chunk.len()..8 {
+        plants[l] = plants[chunk.len() - 1];
+    }
+    Some((lead, plants))
+}
+
+/// How many of `plans` [`metrics_over_plans`] with at most the instruction set `max`
+/// simulates in lockstep (the rest one at a time).
+pub fn plans_in_lockstep<P: RobotModel<N> + 'static, const N: usize>(
+    plans: &[&SimPlan<P, N>],
+    max: Simd,
+) -> usize {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let k = match max.min(Simd::detected()) {
+            Simd::Avx512 => 8,
+            Simd::Avx2 => 4,
+            Simd::Portable => return 0,
+        };
+        plans
+            .chunks(k)
+            .filter(|c| variant_lanes(c).is_some())
+            .map(|c| c.len())
+            .sum()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (plans, max);
+        0
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+/// Whether the chain loops `a` and `b` differ at most in their plants' dynamic parameters
+/// (bit for bit the same step, weights, references, limits and initial state, and
+/// [`robot::SerialChain::same_kinematics`]).
+fn same_loop<const N: usize>(a: &ChainLoop<'_, N>, b: &ChainLoop<'_, N>) -> bool {
+    let bits = |x: &[f64], y: &[f64]| {
+        x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+    };
+    let refs = std::ptr::eq(a.refs, b.refs)
+        || (a.refs.len() == b.refs.len()
+            && a.refs.iter().zip(b.refs).all(|(r, s)| {
+                bits(r.q.as_slice(), s.q.as_slice())
+                    && bits(r.v.as_slice(), s.v.as_slice())
+                    && bits(r.ff.as_slice(), s.ff.as_slice())
+            }));
+    a.n_steps == b.n_steps
+        && a.h.to_bits() == b.h.to_bits()
+        && a.w == b.w
+        && a.k_ss == b.k_ss
+        && bits(&a.lim, &b.lim)
+        && bits(&a.q0, &b.q0)
+        && bits(&a.qd0, &b.qd0)
+        && refs
+        && a.chain.same_kinematics(b.chain)
 }
 
 /// The 2-DOF lockstep of `cs` if every law is a `L` (then N = 2), with the metrics as
