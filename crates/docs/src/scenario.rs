@@ -784,15 +784,20 @@ fn sim_config<const N: usize>(source: &str, doc: &ScenarioDoc) -> Result<SimConf
 }
 
 /// Builds the plan of an `N`-joint plant `plant` (lengths already checked against N).
-fn plan<P: RobotModel<N>, const N: usize>(
+fn plan<P: RobotModel<N> + 'static, const N: usize>(
     source: &str,
     doc: &ScenarioDoc,
     plant: P,
+    donor: Option<&AnyPlan>,
 ) -> Result<(SimPlan<P, N>, ModelParams), DocError> {
     let (ctrl, ctrl_params) = controller_model::<N>(source, &doc.controller_model)?;
     let traj = trajectory::<N>(source, &doc.trajectory)?;
     let config = sim_config::<N>(source, doc)?;
-    let mut plan = SimPlan::new(plant, ctrl, traj, config).map_err(|e| sim_error(source, e))?;
+    let plan = match donor.and_then(|d| d.downcast::<P, N>()) {
+        Some(d) => SimPlan::new_like(plant, ctrl, traj, config, d),
+        None => SimPlan::new(plant, ctrl, traj, config),
+    };
+    let mut plan = plan.map_err(|e| sim_error(source, e))?;
     if let IntegratorDoc::Dp45 {
         max_steps: Some(n), ..
     } = doc.simulation.integrator
@@ -822,6 +827,25 @@ impl LoadedScenario {
     /// scenario's `torque_limits_nm` are the limits the simulator saturates to; a chain's
     /// per-link `torque_limit_nm` is data only.
     pub fn parse(text: &str, source: &str) -> Result<LoadedScenario, DocError> {
+        Self::parse_like(text, source, None)
+    }
+
+    /// [`LoadedScenario::parse`] of a plant variant of `nominal` (docs/rig.md §9.6): when
+    /// its controller model and trajectory are `nominal`'s, its plan shares `nominal`'s
+    /// references ([`sim::SimPlan::new_like`]) instead of computing them again.
+    pub(crate) fn parse_variant(
+        text: &str,
+        source: &str,
+        nominal: &LoadedScenario,
+    ) -> Result<LoadedScenario, DocError> {
+        Self::parse_like(text, source, Some(nominal))
+    }
+
+    fn parse_like(
+        text: &str,
+        source: &str,
+        nominal: Option<&LoadedScenario>,
+    ) -> Result<LoadedScenario, DocError> {
         let value = parse_value(text, source)?;
         if !value.is_object() {
             return Err(DocError::new(
@@ -869,6 +893,14 @@ impl LoadedScenario {
         let digest = canonical_digest(&value);
         let original = doc.clone();
         let doc = without_replaced_coulomb(doc);
+        // The references depend on the controller model, the trajectory and the time grid
+        // (which `SimPlan::new_like` checks).
+        let donor = nominal
+            .filter(|n| {
+                n.doc.controller_model == original.controller_model
+                    && n.doc.trajectory == original.trajectory
+            })
+            .map(|n| &n.plan);
 
         let plant_part = model_part(
             source,
@@ -925,7 +957,7 @@ impl LoadedScenario {
         let (plan, plant_params, controller_params) = match plant_part {
             Ok(p) => {
                 let pp = arm_params(source, "plant", p, doc.plant.coulomb_friction)?;
-                let (plan, cp) = plan::<_, 2>(source, &doc, TwoLinkArm::new(pp.clone()))?;
+                let (plan, cp) = plan::<_, 2>(source, &doc, TwoLinkArm::new(pp.clone()), donor)?;
                 (AnyPlan::TwoLink(plan), ModelParams::TwoLink(pp), cp)
             }
             Err(c) => {
@@ -933,7 +965,7 @@ impl LoadedScenario {
                 macro_rules! chain_plan {
                     ($n:literal, $variant:ident) => {{
                         let (ch, pp) = chain::<$n>(source, "plant", c, coulomb)?;
-                        let (plan, cp) = plan::<_, $n>(source, &doc, ch)?;
+                        let (plan, cp) = plan::<_, $n>(source, &doc, ch, donor)?;
                         (AnyPlan::$variant(plan), ModelParams::Chain(pp), cp)
                     }};
                 }

@@ -304,18 +304,31 @@ pub fn variants(
     for v in 0..count {
         let mut doc = scenario.doc.clone();
         perturb(&mut doc, list, n, &mut rng);
-        out.push(reparse(
+        out.push(reparse_variant(
             &doc,
             &format!("{} variant {}", scenario.source, v + 1),
+            scenario,
         )?);
     }
     Ok(out)
 }
 
 fn reparse(doc: &ScenarioDoc, source: &str) -> Result<LoadedScenario, DocError> {
-    let text = serde_json::to_string(doc)
-        .map_err(|e| DocError::new(source, "", format!("cannot serialise the variant: {e}")))?;
-    LoadedScenario::parse(&text, source)
+    LoadedScenario::parse(&variant_text(doc, source)?, source)
+}
+
+/// [`reparse`] of a variant of `nominal`, sharing its references where they are the same.
+fn reparse_variant(
+    doc: &ScenarioDoc,
+    source: &str,
+    nominal: &LoadedScenario,
+) -> Result<LoadedScenario, DocError> {
+    LoadedScenario::parse_variant(&variant_text(doc, source)?, source, nominal)
+}
+
+fn variant_text(doc: &ScenarioDoc, source: &str) -> Result<String, DocError> {
+    serde_json::to_string(doc)
+        .map_err(|e| DocError::new(source, "", format!("cannot serialise the variant: {e}")))
 }
 
 #[cfg(test)]
@@ -363,6 +376,78 @@ mod tests {
         assert!(distinct.len() > 15);
         let c = variants(&sc, &list, 20, 4, false).unwrap();
         assert_ne!(c[0].doc, a[1].doc);
+    }
+
+    /// `v`, a variant's plan, shares the references of `nominal`'s plan; `alone`, the same
+    /// document parsed on its own, does not, and simulates `ctrl` bit for bit as `v` does
+    /// (metrics printed round-trip exact).
+    fn check_shared<P: robot::RobotModel<N> + 'static, const N: usize>(
+        v: &sim::SimPlan<P, N>,
+        nominal: &crate::AnyPlan,
+        alone: &crate::AnyPlan,
+        ctrl: &crate::ControllerDoc,
+    ) {
+        let n = nominal
+            .downcast::<P, N>()
+            .expect("a variant has the nominal's plan type");
+        let a = alone
+            .downcast::<P, N>()
+            .expect("the same document, the same type");
+        assert!(v.shares_references_with(n));
+        assert!(!a.shares_references_with(n));
+        let c = ctrl.build::<N>("controller").unwrap();
+        assert_eq!(
+            format!("{:?}", v.metrics(&c)),
+            format!("{:?}", a.metrics(&c))
+        );
+    }
+
+    /// Whether `p` shares the references of the plan `nominal`.
+    fn shares<P: robot::RobotModel<N> + 'static, const N: usize>(
+        p: &sim::SimPlan<P, N>,
+        nominal: &crate::AnyPlan,
+    ) -> bool {
+        nominal
+            .downcast::<P, N>()
+            .is_some_and(|n| p.shares_references_with(n))
+    }
+
+    /// Plant variants of `sc` share its references and simulate as if computed again.
+    fn shared_references_simulate_as_computed_ones(sc: &LoadedScenario, controller: &str) {
+        let list = vec![
+            pert(ParameterName::Mass, Some([-0.2, 0.2]), None),
+            pert(ParameterName::Inertia, Some([-0.2, 0.2]), None),
+            pert(ParameterName::Viscous, Some([-0.2, 0.2]), None),
+        ];
+        let ctrl = crate::load_controller(std::path::Path::new(controller)).unwrap();
+        for v in variants(sc, &list, 3, 11, false).unwrap() {
+            let alone = LoadedScenario::parse(&variant_text(&v.doc, "x").unwrap(), "x").unwrap();
+            crate::with_plan!(&v.plan, |p| check_shared(p, &sc.plan, &alone.plan, &ctrl));
+        }
+        // Another trajectory: the references are computed, not shared.
+        let mut doc = sc.doc.clone();
+        match &mut doc.trajectory {
+            crate::scenario::TrajectoryDoc::ExpSine { joints } => joints[0].c_rad *= 0.99,
+            crate::scenario::TrajectoryDoc::Quintic { joints } => joints[0].qf_rad *= 0.99,
+        }
+        let other = reparse_variant(&doc, "other", sc).unwrap();
+        let shared = crate::with_plan!(&other.plan, |p| shares(p, &sc.plan));
+        assert!(
+            !shared,
+            "another trajectory shares the nominal's references"
+        );
+    }
+
+    #[test]
+    fn plant_variants_share_the_nominal_references() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures");
+        let paper = load_scenario(None).unwrap();
+        shared_references_simulate_as_computed_ones(&paper, &format!("{root}/paper/pd-ff-ga.json"));
+        let puma = load_scenario(Some(std::path::Path::new(&format!(
+            "{root}/puma560/scenario.json"
+        ))))
+        .unwrap();
+        shared_references_simulate_as_computed_ones(&puma, &format!("{root}/puma560/pd-ff.json"));
     }
 
     #[test]

@@ -222,8 +222,9 @@ pub struct SimPlan<P: RobotModel<N>, const N: usize> {
     k_ss: u64,
     /// Steps per controller sample (0 = continuous).
     hold: usize,
-    /// References, `slots_per_step` per step plus one at t_N (fixed-step integrators only).
-    refs: Vec<Reference<N>>,
+    /// References, `slots_per_step` per step plus one at t_N (fixed-step integrators only);
+    /// shared with the plans built from this one by [`SimPlan::new_like`].
+    refs: std::sync::Arc<Vec<Reference<N>>>,
     slots_per_step: usize,
     /// Stage i of step k uses `refs[k * slots_per_step + slot[i]]`.
     slot: [usize; 8],
@@ -402,6 +403,43 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         trajectory: Box<dyn Trajectory<N>>,
         config: SimConfig<N>,
     ) -> Result<Self, SimError> {
+        Self::build(plant, controller_model, trajectory, config, None)
+    }
+
+    /// [`SimPlan::new`] for a plant variant of `donor` (docs/rig.md §9.6): when `config` has
+    /// `donor`'s time grid (step, duration, integrator), the references are `donor`'s,
+    /// shared rather than computed again. They are then exactly those [`SimPlan::new`] would
+    /// compute **provided `controller_model` and `trajectory` are the ones `donor` was built
+    /// from** (the caller's promise; the plant, the limits, the initial state and the rest of
+    /// `config` may differ). Otherwise this is [`SimPlan::new`].
+    pub fn new_like<Q: RobotModel<N>>(
+        plant: P,
+        controller_model: Box<dyn RobotModel<N>>,
+        trajectory: Box<dyn Trajectory<N>>,
+        config: SimConfig<N>,
+        donor: &SimPlan<Q, N>,
+    ) -> Result<Self, SimError> {
+        let (a, b) = (&config, &donor.config);
+        let same_grid = a.step.to_bits() == b.step.to_bits()
+            && a.duration.to_bits() == b.duration.to_bits()
+            && a.integrator == b.integrator;
+        let refs = same_grid.then(|| donor.refs.clone());
+        Self::build(plant, controller_model, trajectory, config, refs)
+    }
+
+    /// Whether this plan and `other` share one table of references ([`SimPlan::new_like`]).
+    pub fn shares_references_with<Q: RobotModel<N>>(&self, other: &SimPlan<Q, N>) -> bool {
+        std::sync::Arc::ptr_eq(&self.refs, &other.refs)
+    }
+
+    /// [`SimPlan::new`], with the references `shared` if given.
+    fn build(
+        plant: P,
+        controller_model: Box<dyn RobotModel<N>>,
+        trajectory: Box<dyn Trajectory<N>>,
+        config: SimConfig<N>,
+        shared: Option<std::sync::Arc<Vec<Reference<N>>>>,
+    ) -> Result<Self, SimError> {
         let (n_steps, k_ss, hold) = validate(&config)?;
         let (nodes, slot) = match config.integrator {
             IntegratorKind::Dp5 => stage_slots(&DP5),
@@ -410,7 +448,9 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         };
         let h = config.step;
         let mut refs = Vec::new();
-        if !nodes.is_empty() {
+        if shared.is_some() {
+            // The donor's grid: its references, which it validated.
+        } else if !nodes.is_empty() {
             refs.reserve_exact(n_steps * nodes.len() + 1);
             for k in 0..=n_steps {
                 for &c in if k == n_steps {
@@ -439,7 +479,7 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
             n_steps,
             k_ss,
             hold,
-            refs,
+            refs: shared.unwrap_or_else(|| std::sync::Arc::new(refs)),
             slots_per_step: nodes.len(),
             slot,
             rig: None,
