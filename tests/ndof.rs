@@ -548,25 +548,8 @@ fn puma_robustness(tuning: &Path, variants: &str, simd: &str) -> Value {
         fixture("puma560/pd-ff.json"),
     );
     let sc = fixture("puma560/scenario.json");
-    let o = run(&[
-        "robustness",
-        "--controller",
-        path(&sfc),
-        "--controller",
-        path(&pd),
-        "--scenario",
-        path(&sc),
-        "--tuning",
-        path(tuning),
-        "--variants",
-        variants,
-        "--seed",
-        "5",
-        "--simd",
-        simd,
-        "--json",
-        "-",
-    ]);
+    let extra = ["--simd", simd, "--json", "-"];
+    let o = support::robustness(&[&sfc, &pd], &sc, tuning, variants, "5", &extra);
     ok(&o);
     serde_json::from_str(&o.stdout).unwrap()
 }

@@ -33,21 +33,7 @@ fn expect_error(o: &Out, needle: &str) {
 fn robustness_on_rig(tuning: &Path, variants: &str, seed: &str, extra: &[&str]) -> Out {
     let sc = root().join("fixtures/paper-rig/scenario.json");
     let ctrl = root().join("fixtures/paper/sfc-ff.json");
-    let mut args = vec![
-        "robustness",
-        "--controller",
-        path(&ctrl),
-        "--scenario",
-        path(&sc),
-        "--tuning",
-        path(tuning),
-        "--variants",
-        variants,
-        "--seed",
-        seed,
-    ];
-    args.extend(extra);
-    run_bin(&args, None)
+    support::robustness(&[&ctrl], &sc, tuning, variants, seed, extra)
 }
 
 /// An edit of a scenario document.

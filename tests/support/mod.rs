@@ -68,6 +68,27 @@ pub fn run_bin(args: &[&str], stdin: Option<&str>) -> Out {
     run_cmd(cmd, stdin)
 }
 
+/// `sfc-tune robustness` of `controllers` on `scenario` with the tuning document `tuning`,
+/// `variants` variants drawn with `seed`, then `extra` arguments.
+pub fn robustness(
+    controllers: &[&Path],
+    scenario: &Path,
+    tuning: &Path,
+    variants: &str,
+    seed: &str,
+    extra: &[&str],
+) -> Out {
+    let mut args = vec!["robustness"];
+    for c in controllers {
+        args.extend(["--controller", c.to_str().unwrap()]);
+    }
+    let sc = [scenario, tuning].map(|p| p.to_str().unwrap());
+    args.extend(["--scenario", sc[0], "--tuning", sc[1]]);
+    args.extend(["--variants", variants, "--seed", seed]);
+    args.extend(extra);
+    run_bin(&args, None)
+}
+
 /// Asserts exit `code` with every one of `needles` in standard error, and no panic.
 pub fn assert_exit(o: &Out, code: i32, needles: &[&str]) {
     assert!(!o.stderr.contains("panicked"), "panic: {}", o.stderr);
