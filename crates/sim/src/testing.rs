@@ -274,6 +274,42 @@ pub fn chain_plan_on<const N: usize>(
     lim: Vector<N>,
     q0: f64,
 ) -> SimPlan<SerialChain<N>, N> {
+    chain_plan_mode(
+        plant,
+        model,
+        w,
+        duration,
+        lim,
+        q0,
+        ControllerMode::Continuous,
+    )
+}
+
+/// [`chain_plan`] with the controller sampled every `period` s and `rig` between the law and
+/// the arm (docs/rig.md §9.3).
+pub fn chain_rig_plan<const N: usize>(
+    chain: SerialChain<N>,
+    duration: f64,
+    lim: Vector<N>,
+    period: f64,
+    rig: Rig<N>,
+) -> SimPlan<SerialChain<N>, N> {
+    let w = |i: usize| 1.5 + 0.25 * i as f64;
+    let mode = ControllerMode::Sampled { period };
+    chain_plan_mode(chain.clone(), chain, w, duration, lim, 0.1, mode)
+        .with_rig(rig)
+        .expect("chain rig plan")
+}
+
+fn chain_plan_mode<const N: usize>(
+    plant: SerialChain<N>,
+    model: SerialChain<N>,
+    w: impl Fn(usize) -> f64,
+    duration: f64,
+    lim: Vector<N>,
+    q0: f64,
+    mode: ControllerMode,
+) -> SimPlan<SerialChain<N>, N> {
     let joints = std::array::from_fn(|i| ExpSineJoint {
         a: 0.0,
         b: 0.3,
@@ -285,7 +321,7 @@ pub fn chain_plan_on<const N: usize>(
         duration,
         step: 2.5e-3,
         integrator: IntegratorKind::Dp5,
-        mode: ControllerMode::Continuous,
+        mode,
         torque_limits: lim,
         steady_state_start: duration / 2.0,
         q0: Vector::<N>::repeat(q0),

@@ -9,7 +9,12 @@ use rand_chacha::ChaCha8Rng;
 use robot::urdf::chain_from_urdf;
 use robot::{ChainParams, DhConvention, LinkParams, RobotModel, SerialChain, Vector};
 use sim::batch::{metrics_over_plans, plans_in_lockstep, PlanBatch, Simd};
-use sim::testing::{chain_params, chain_plan, chain_plan_on, chain_sfcs as sfcs, geared_link};
+use sim::rig::PositionSource;
+use sim::rig::{Encoder, Rounding, VelocityEstimator};
+use sim::testing::{
+    chain_params, chain_plan, chain_plan_on, chain_rig_plan, chain_sfcs as sfcs, geared_link,
+};
+use sim::Rig;
 use sim::{Metrics, PdFf, SimError, SimPlan};
 use std::f64::consts::FRAC_PI_2;
 
@@ -155,6 +160,67 @@ fn ur5_lockstep_equals_scalar() {
     );
     check("UR5 PD+ff", &ur5, &pds(&ur5, 8), &[8]);
     check("UR5 SFC+ff", &ur5, &sfcs::<6>(6), &[6]);
+}
+
+/// A rig exercising every per-sample stage: encoders (both roundings), every velocity
+/// estimator, position noise, offsets, a delay of `delay` samples, D/A, gains and a lag.
+fn full_rig<const N: usize>(delay: f64, metrics_from: PositionSource) -> Rig<N> {
+    let mut rig = Rig::<N> {
+        delay_samples: delay,
+        noise_seed: 17,
+        metrics_from,
+        ..Default::default()
+    };
+    for (i, j) in rig.joints.iter_mut().enumerate() {
+        j.encoder = Some(Encoder {
+            counts_per_rev: 200_000 + 50_000 * i as u64,
+            rounding: if i % 2 == 0 {
+                Rounding::Floor
+            } else {
+                Rounding::Nearest
+            },
+        });
+        j.velocity = match i % 3 {
+            0 => VelocityEstimator::FilteredDifference {
+                cutoff_rad_s: 150.0,
+            },
+            1 => VelocityEstimator::BackwardDifference {},
+            _ => VelocityEstimator::Exact {},
+        };
+        j.offset_rad = 1e-3 * i as f64;
+        j.noise_std_rad = if i == 1 { 0.0 } else { 2e-5 };
+        j.dac_bits = Some(16);
+        j.amplifier_gain = 1.0 + 0.01 * i as f64;
+        j.lag_time_constant_s = 2e-3;
+    }
+    rig
+}
+
+#[test]
+fn chains_with_a_rig_in_lockstep_equal_the_generic_rig_loop() {
+    let puma = SerialChain::<6>::new(puma()).unwrap();
+    let lim = puma.torque_limits().map(|l| l.min(150.0));
+    let rigged = chain_rig_plan(
+        puma,
+        2.0,
+        lim,
+        5e-3,
+        full_rig::<6>(2.0, PositionSource::Measured),
+    );
+    assert!(rigged.has_rig());
+    check("PUMA rig PD+ff", &rigged, &pds(&rigged, 11), &[11]);
+    check("PUMA rig SFC+ff", &rigged, &sfcs::<6>(9), &[3, 9]);
+    let m7 = SerialChain::<7>::new(modified7()).unwrap();
+    let lim = m7.torque_limits().map(|l| l.min(300.0));
+    let rigged = chain_rig_plan(
+        m7,
+        2.0,
+        lim,
+        2.5e-3,
+        full_rig::<7>(0.0, PositionSource::True),
+    );
+    check("modified DH rig PD+ff", &rigged, &pds(&rigged, 8), &[8]);
+    check("modified DH rig SFC+ff", &rigged, &sfcs::<7>(8), &[5, 8]);
 }
 
 #[test]

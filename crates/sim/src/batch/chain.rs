@@ -1,6 +1,6 @@
-//! The lockstep loop of K SFC+ff or PD+ff laws on a serial-chain plan (DP5, continuous
-//! controller, no rig), in SIMD registers: AVX-512 with K = 8, AVX2 with K = 4
-//! (docs/simulation.md §7.9).
+//! The lockstep loop of K SFC+ff or PD+ff laws on a serial-chain plan (DP5, a continuous
+//! controller, or a rig without friction law: `ChainLoop::run_rig`), in SIMD registers:
+//! AVX-512 with K = 8, AVX2 with K = 4 (docs/simulation.md §7.9).
 //!
 //! Each lane performs the operations of the scalar generic loop of [`SimPlan::metrics`]
 //! (`simulate_fixed` with [`dp5_step`]) in the same order: the command at every stage from
@@ -22,6 +22,8 @@
 use super::LawV;
 use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes, State};
 use crate::metrics::{Metrics, MetricsAcc};
+use crate::rig::PositionSource;
+use crate::sim::rig_loop::{RigLanes, RigNoise, RigPlan, Sampler};
 use crate::sim::{Reference, SimError};
 use lanes::{Avx2, Avx512, Isa, Mask, Vf64};
 use robot::{ChainDynV, SerialChain, Vector};
@@ -29,6 +31,11 @@ use robot::{ChainDynV, SerialChain, Vector};
 /// What the loop needs of a chain plan (borrowed; cheap to build).
 pub(super) struct ChainLoop<'a, const N: usize> {
     pub(super) chain: &'a SerialChain<N>,
+    /// The plan's rig (docs/rig.md §9.3), if it has one: then the loop is the generic rig
+    /// loop's (`SimPlan::simulate_rig`).
+    pub(super) rig: Option<&'a RigPlan<N>>,
+    /// Steps per controller sample (1 without a rig).
+    pub(super) hold: usize,
     /// The plan's references: five per step plus one at t_N.
     pub(super) refs: &'a [Reference<N>],
     pub(super) n_steps: usize,
@@ -114,6 +121,23 @@ impl<T: Isa<K>, const K: usize, const N: usize> Axpy for Yv<T, K, N> {
     }
 }
 
+/// Stages 2..=6 of one step with a rig: the six stage torques of the lag, fixed for the
+/// step.
+struct RigStagesV<'s, T: Isa<K>, const K: usize, const N: usize> {
+    chain: &'s SerialChain<N>,
+    p: &'s ChainDynV<T::V, N>,
+    tau: &'s [[T::V; N]; 6],
+}
+
+impl<T: ChainIsa<K>, const K: usize, const N: usize> Slopes<Yv<T, K, N>>
+    for RigStagesV<'_, T, K, N>
+{
+    #[inline(always)]
+    fn slope(&mut self, i: usize, y: &Yv<T, K, N>) -> Yv<T, K, N> {
+        T::slope(self.chain, self.p, y, &self.tau[i])
+    }
+}
+
 /// Stages 2..=6 of one step: the step's six references.
 struct StagesV<'s, 'l, T: Isa<K>, const K: usize, const N: usize> {
     lp: &'s ChainLoop<'s, N>,
@@ -172,6 +196,9 @@ impl<const N: usize> ChainLoop<'_, N> {
         law: &LawV<'_, K, N>,
         plants: &[&SerialChain<N>; K],
     ) -> Out<K, N> {
+        if let Some(rp) = self.rig {
+            return self.run_rig(v, law, plants, rp);
+        }
         let p = SerialChain::dynamics_lanes(v, plants);
         let z = v.splat(0.0);
         let mut y = Yv {
@@ -226,6 +253,113 @@ impl<const N: usize> ChainLoop<'_, N> {
                 _t: std::marker::PhantomData,
             };
             y = dp5_step(&self.w, &y, &k1, &mut stages);
+            self.mask_diverged(&mut y, &start, &mut err, &mut live, (k + 1) as f64 * self.h);
+            if live == 0 {
+                break;
+            }
+        }
+        std::array::from_fn(|l| match err[l].take() {
+            Some(e) => Err(e),
+            None => Ok(acc[l].finish()),
+        })
+    }
+
+    /// [`ChainLoop::run`] with the rig `rp`: the generic rig loop (`SimPlan::simulate_rig`,
+    /// DP5) in lanes. The law and the dynamics stages run in vectors; the rig's per-sample
+    /// work (measurement with the plan's one noise stream, which every lane's own run would
+    /// draw; encoder; velocity estimator; D/A; gain; delay line; lag) lane by lane in the
+    /// scalar code of [`RigLanes`], in the generic loop's operations and order.
+    #[inline(always)]
+    fn run_rig<T: ChainIsa<K>, const K: usize>(
+        &self,
+        v: T,
+        law: &LawV<'_, K, N>,
+        plants: &[&SerialChain<N>; K],
+        rp: &RigPlan<N>,
+    ) -> Out<K, N> {
+        let p = SerialChain::dynamics_lanes(v, plants);
+        let z = v.splat(0.0);
+        let mut y = Yv {
+            v,
+            q: [z; N],
+            qd: [z; N],
+        };
+        for i in 0..N {
+            y.q[i] = v.splat(self.q0[i]);
+            y.qd[i] = v.splat(self.qd0[i]);
+        }
+        let start = y;
+        let acc0 =
+            MetricsAcc::<N>::new(self.h, self.k_ss, &self.lim).with_increments(self.hold as u64);
+        let mut acc = [acc0; K];
+        let mut err: [Option<SimError>; K] = std::array::from_fn(|_| None);
+        let mut live = K;
+        let qd0 = Vector::<N>::from_fn(|i, _| self.qd0[i]);
+        let mut noise = RigNoise::new(&rp.rig);
+        let mut rig = RigLanes::<N, K>::new(rp, self.hold as f64 * self.h, &qd0);
+        let mut sampler = Sampler::new(self.hold);
+        let measured = rp.rig.metrics_from == PositionSource::Measured;
+        let mut taus = [[z; N]; 6];
+        for k in 0..=self.n_steps {
+            let r0 = &self.refs[k * 5];
+            let mut qa = [[0.0; K]; N];
+            for i in 0..N {
+                qa[i] = y.q[i].to_array();
+            }
+            let ym = rig.measure(&qa, &noise.draw());
+            if sampler.due() {
+                let mut va = [[0.0; K]; N];
+                for i in 0..N {
+                    va[i] = y.qd[i].to_array();
+                }
+                let (e, ed) = rig.errors(k == 0, r0, &ym, &va);
+                let mut ev = [z; N];
+                let mut edv = [z; N];
+                for i in 0..N {
+                    ev[i] = v.load(&e[i]);
+                    edv[i] = v.load(&ed[i]);
+                }
+                let fb = law.feedback_v(v, ev, edv);
+                let mut u = [[0.0; K]; N];
+                for i in 0..N {
+                    u[i] = fb[i].add(v.splat(r0.ff[i])).to_array();
+                }
+                rig.command(k, &u, &self.lim);
+            }
+            rig.apply(k);
+            for s in 0..6 {
+                let t = rig.torque(s, &self.lim);
+                for i in 0..N {
+                    taus[s][i] = v.load(&t[i]);
+                }
+            }
+            // The scalar observe, lane by lane: errors in deg of the metrics' positions,
+            // applied torques, the law's output behind the applied command.
+            let qm = if measured { ym } else { qa };
+            for l in 0..K {
+                if err[l].is_none() {
+                    let mut el = [0.0; N];
+                    let mut tl = [0.0; N];
+                    let mut ul = [0.0; N];
+                    for i in 0..N {
+                        el[i] = (r0.q[i] - qm[i][l]).to_degrees();
+                        tl[i] = taus[0][i].to_array()[l];
+                        ul[i] = rig.applied_u[i][l];
+                    }
+                    acc[l].push(&el, &tl, &ul);
+                }
+            }
+            if k == self.n_steps {
+                break;
+            }
+            let k1 = T::slope(self.chain, &p, &y, &taus[0]);
+            let mut stages = RigStagesV {
+                chain: self.chain,
+                p: &p,
+                tau: &taus,
+            };
+            y = dp5_step(&self.w, &y, &k1, &mut stages);
+            rig.advance();
             self.mask_diverged(&mut y, &start, &mut err, &mut live, (k + 1) as f64 * self.h);
             if live == 0 {
                 break;

@@ -53,7 +53,7 @@ enum Route<'a, const N: usize> {
 }
 
 /// A [`SimPlan`] with the lockstep simulator that fits it, if any: the paper's 2-DOF arm
-/// ([`BatchPlan`]), or a serial chain (DP5, continuous controller, no rig) with SFC+ff or
+/// ([`BatchPlan`]), or a serial chain (DP5, a continuous controller or a rig without friction law) with SFC+ff or
 /// PD+ff laws in AVX-512 (8 lanes) or AVX2 (4 lanes) registers; otherwise every law is
 /// simulated on its own. Cheap to build (it borrows the plan's references); `Send + Sync`.
 pub struct PlanBatch<'a, P: RobotModel<N> + 'static, const N: usize> {
@@ -244,7 +244,9 @@ fn variant_lanes<'a, P: RobotModel<N> + 'static, const N: usize>(
     if !(2..=8).contains(&chunk.len()) {
         return None;
     }
-    let lead = chain_loop(chunk[0])?;
+    // Not with a rig: its lanes share one delay line and noise stream, which variants'
+    // rigs (other gains, delays, seeds) do not.
+    let lead = chain_loop(chunk[0]).filter(|lp| lp.rig.is_none())?;
     let mut plants = [lead.chain; 8];
     for (l, p) in chunk.iter().enumerate().skip(1) {
         let lp = chain_loop(p).filter(|lp| same_loop(&lead, lp))?;
@@ -344,19 +346,21 @@ fn chain_law<const K: usize, const N: usize>(forms: [LaneForm<'_, N>; K]) -> Law
 
 #[cfg(target_arch = "x86_64")]
 /// The chain loop of `plan`, if the chain lockstep applies: a serial-chain plant, DP5, a
-/// continuous controller, no rig.
+/// continuous controller without rig, or a rig without friction law.
 fn chain_loop<P: RobotModel<N>, const N: usize>(plan: &SimPlan<P, N>) -> Option<ChainLoop<'_, N>> {
     let cfg = plan.config();
     let chain = plan.plant().as_serial_chain()?;
     let (refs, slots) = plan.refs();
+    let rig = plan.rig_chain();
+    let continuous = cfg.mode == ControllerMode::Continuous && plan.hold() == 0;
     let applies = cfg.integrator == IntegratorKind::Dp5
-        && cfg.mode == ControllerMode::Continuous
-        && plan.hold() == 0
-        && !plan.has_rig()
+        && ((continuous && !plan.has_rig()) || rig.is_some())
         && slots == 5
         && refs.len() == plan.n_steps() * 5 + 1;
     applies.then(|| ChainLoop {
         chain,
+        rig,
+        hold: plan.hold().max(1),
         refs,
         n_steps: plan.n_steps(),
         h: cfg.step,

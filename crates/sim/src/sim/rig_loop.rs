@@ -606,6 +606,16 @@ impl<P: RobotModel<N>, const N: usize> SimPlan<P, N> {
         None
     }
 
+    /// The rig of a plan whose rig loop the serial-chain lockstep can run: a rig, DP5, no
+    /// friction law (the loop it mirrors is [`SimPlan::simulate_rig`]).
+    pub(crate) fn rig_chain(&self) -> Option<&RigPlan<N>> {
+        let rp = self.rig.as_ref()?;
+        (self.config.integrator == IntegratorKind::Dp5
+            && self.friction.is_none()
+            && self.slots_per_step == 5)
+            .then_some(rp)
+    }
+
     /// [`SimPlan::simulate_rig`] for the 2-DOF arm with DP5 and no friction law: the same
     /// operations on `[q1, q2, q1', q2']` arrays, with the stage sines and cosines rotated
     /// from the step's start ([`sin_cos2_near`]) and one finiteness test per step, as
