@@ -90,22 +90,63 @@ pub trait Isa<const K: usize>: Copy {
         }
         self.columns(rows)
     }
+    /// [`Isa::columns_at`] of tables of eight-value rows ([`Row8`]): `out[i]` lane l is
+    /// `tables[l][idx[l]].0[i]` (a K x 8 transpose).
+    ///
+    /// # Panics
+    /// If some `idx[l]` is not below the length of table l.
+    #[inline(always)]
+    fn columns8_at(self, tables: &RowTables<'_, K, Row8>, idx: Self::U) -> [Self::V; 8] {
+        let idx = idx.to_array();
+        let mut out = [[0.0; K]; 8];
+        for l in 0..K {
+            let row = &tables.tables[l][idx[l] as usize];
+            for (o, x) in out.iter_mut().zip(row.0) {
+                o[l] = x;
+            }
+        }
+        out.map(|c| self.load(&c))
+    }
+    /// Whether comparison masks are predicate registers (AVX-512), so that an operation
+    /// under a mask costs one instruction, as the operation alone; otherwise (masks as
+    /// vectors of all-ones and zero lanes) it costs two, an `and` and the operation.
+    const PREDICATE_MASKS: bool = false;
 }
 
-/// K tables of rows of four `f64`, lane l reading table l ([`Isa::columns_at`]): the
-/// tables, and their addresses and lengths as `u64` lanes.
+/// Eight `f64` on one 64-byte cache line: a row of a wide table ([`Isa::columns8_at`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct Row8(pub [f64; 8]);
+
+impl Row8 {
+    /// Values 0..4.
+    #[inline(always)]
+    pub fn lo(&self) -> &[f64; 4] {
+        self.0.first_chunk().expect("eight values")
+    }
+
+    /// Values 4..8.
+    #[inline(always)]
+    pub fn hi(&self) -> &[f64; 4] {
+        self.0.last_chunk().expect("eight values")
+    }
+}
+
+/// K tables of rows (four `f64`, or eight in a [`Row8`]), lane l reading table l
+/// ([`Isa::columns_at`], [`Isa::columns8_at`]): the tables, and their addresses and lengths
+/// as `u64` lanes.
 #[derive(Clone, Copy, Debug)]
-pub struct RowTables<'a, const K: usize> {
-    tables: [&'a [[f64; 4]]; K],
+pub struct RowTables<'a, const K: usize, R = [f64; 4]> {
+    tables: [&'a [R]; K],
     /// Address of row 0 of each table (its provenance exposed).
     addr: [u64; K],
     /// Row count of each table.
     len: [u64; K],
 }
 
-impl<'a, const K: usize> RowTables<'a, K> {
+impl<'a, const K: usize, R> RowTables<'a, K, R> {
     /// The tables of lanes 0..K; each must have a row (panics otherwise).
-    pub fn new(tables: [&'a [[f64; 4]]; K]) -> Self {
+    pub fn new(tables: [&'a [R]; K]) -> Self {
         assert!(tables.iter().all(|t| !t.is_empty()), "an empty row table");
         RowTables {
             tables,
@@ -447,6 +488,37 @@ mod tests {
                     t.columns_at(&rt, t.load_u64(&idx)).map(|c| c.to_array())
                 }));
                 assert!(r.is_err(), "row {bad} of a table of {}", tables[l].len());
+            }
+        }
+        // The same values as rows of eight.
+        let wide: Vec<Vec<Row8>> = (0..K)
+            .map(|l| {
+                (0..1 + (5 * l + 2) % 11)
+                    .map(|i| {
+                        let (a, b) = (tables[l][i % tables[l].len()], tables[(l + 1) % K][0]);
+                        Row8([a[0], a[1], a[2], a[3], b[3], b[2], b[1], b[0]])
+                    })
+                    .collect()
+            })
+            .collect();
+        let rw = RowTables::new(std::array::from_fn(|l| wide[l].as_slice()));
+        for _ in 0..500 {
+            let idx: [u64; K] = std::array::from_fn(|l| next() % wide[l].len() as u64);
+            for (j, c) in t.columns8_at(&rw, t.load_u64(&idx)).iter().enumerate() {
+                let got = c.to_array().map(f64::to_bits);
+                let want: [u64; K] =
+                    std::array::from_fn(|l| wide[l][idx[l] as usize].0[j].to_bits());
+                assert_eq!(got, want, "column {j} of wide rows {idx:?}");
+            }
+        }
+        for l in 0..K {
+            for bad in [wide[l].len() as u64, 1 << 63, u64::MAX] {
+                let mut idx = [0; K];
+                idx[l] = bad;
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    t.columns8_at(&rw, t.load_u64(&idx)).map(|c| c.to_array())
+                }));
+                assert!(r.is_err(), "wide row {bad} of a table of {}", wide[l].len());
             }
         }
     }

@@ -4,7 +4,7 @@
 //! exists once AVX2 has been detected, so holding a vector proves that its instructions run
 //! here; that is what makes the methods safe.
 
-use crate::{row_out_of_bounds, Isa, Mask, RowTables, Vf64, Vu64};
+use crate::{row_out_of_bounds, Isa, Mask, Row8, RowTables, Vf64, Vu64};
 use std::arch::x86_64::*;
 
 /// Proof that this processor has AVX2 (zero-sized; copy it freely).
@@ -70,26 +70,43 @@ impl Isa<4> for Avx2 {
 
     #[inline(always)]
     fn columns_at(self, tables: &RowTables<'_, 4>, idx: U64x4) -> [F64x4; 4] {
-        // SAFETY: AVX2 is present (token); `addr` and `len` are four readable u64.
-        let a = unsafe {
-            // Unsigned idx < len as a signed comparison with both sign bits flipped.
-            let flip = _mm256_set1_epi64x(i64::MIN);
-            let len = _mm256_loadu_si256(tables.len.as_ptr().cast());
-            let ok = _mm256_cmpgt_epi64(_mm256_xor_si256(len, flip), _mm256_xor_si256(idx.0, flip));
-            if _mm256_movemask_pd(_mm256_castsi256_pd(ok)) != 0xf {
-                row_out_of_bounds();
-            }
-            let base = _mm256_loadu_si256(tables.addr.as_ptr().cast());
-            // Row i starts 32 i bytes after row 0.
-            U64x4(_mm256_add_epi64(base, _mm256_slli_epi64::<5>(idx.0))).to_array()
-        };
-        // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `tables`
-        // borrows (the provenance of row 0's address was exposed by `RowTables::new`).
-        let rows = unsafe {
-            let row = |p: u64| &*std::ptr::with_exposed_provenance::<[f64; 4]>(p as usize);
-            [row(a[0]), row(a[1]), row(a[2]), row(a[3])]
-        };
-        transpose4(self, rows)
+        transpose4(self, row_refs::<_, 5>(tables, idx))
+    }
+
+    /// Two 4 x 4 transposes, of the rows' halves.
+    #[inline(always)]
+    fn columns8_at(self, tables: &RowTables<'_, 4, Row8>, idx: U64x4) -> [F64x4; 8] {
+        let rows = row_refs::<_, 6>(tables, idx);
+        let [a, b, c, d] = transpose4(self, rows.map(Row8::lo));
+        let [e, f, g, h] = transpose4(self, rows.map(Row8::hi));
+        [a, b, c, d, e, f, g, h]
+    }
+}
+
+/// The rows `idx` of `tables` (the addresses of [`Isa::columns_at`]), bounds checked; rows
+/// of `R` are `1 << SHIFT` bytes apart.
+#[inline(always)]
+fn row_refs<'a, R, const SHIFT: i32>(tables: &RowTables<'a, 4, R>, idx: U64x4) -> [&'a R; 4] {
+    const { assert!(std::mem::size_of::<R>() == 1 << SHIFT) };
+    // SAFETY: AVX2 is present (a vector exists only through a token); `addr` and
+    // `len` are four readable u64.
+    let a = unsafe {
+        // Unsigned idx < len as a signed comparison with both sign bits flipped.
+        let flip = _mm256_set1_epi64x(i64::MIN);
+        let len = _mm256_loadu_si256(tables.len.as_ptr().cast());
+        let ok = _mm256_cmpgt_epi64(_mm256_xor_si256(len, flip), _mm256_xor_si256(idx.0, flip));
+        if _mm256_movemask_pd(_mm256_castsi256_pd(ok)) != 0xf {
+            row_out_of_bounds();
+        }
+        let base = _mm256_loadu_si256(tables.addr.as_ptr().cast());
+        // Row i starts `i << SHIFT` bytes after row 0.
+        U64x4(_mm256_add_epi64(base, _mm256_slli_epi64::<SHIFT>(idx.0))).to_array()
+    };
+    // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `tables`
+    // borrows (the provenance of row 0's address was exposed by `RowTables::new`).
+    unsafe {
+        let row = |p: u64| &*std::ptr::with_exposed_provenance::<R>(p as usize);
+        [row(a[0]), row(a[1]), row(a[2]), row(a[3])]
     }
 }
 

@@ -4,7 +4,7 @@
 //! Soundness: as for [`crate::Avx2`], vectors exist only through a token, which exists only
 //! once AVX-512F and AVX2 have been detected.
 
-use crate::{row_out_of_bounds, Isa, Mask, RowTables, Vf64, Vu64};
+use crate::{row_out_of_bounds, Isa, Mask, Row8, RowTables, Vf64, Vu64};
 use std::arch::x86_64::*;
 
 /// Proof that this processor has AVX-512F and AVX2 (zero-sized; copy it freely).
@@ -63,9 +63,20 @@ impl Isa<8> for Avx512 {
         F64x8(unsafe { _mm512_maskz_mov_pd(m.0, _mm512_set1_pd(1.0)) })
     }
 
+    const PREDICATE_MASKS: bool = true;
+
     #[inline(always)]
     fn columns_at(self, tables: &RowTables<'_, 8>, idx: U64x8) -> [F64x8; 4] {
-        self.columns(self.row_refs(tables, idx))
+        self.columns(self.row_refs::<_, 5>(tables, idx))
+    }
+
+    /// The four-value halves of the rows, each half as in [`Isa::columns`].
+    #[inline(always)]
+    fn columns8_at(self, tables: &RowTables<'_, 8, Row8>, idx: U64x8) -> [F64x8; 8] {
+        let rows = self.row_refs::<_, 6>(tables, idx);
+        let [a, b, c, d] = self.columns(rows.map(Row8::lo));
+        let [e, f, g, h] = self.columns(rows.map(Row8::hi));
+        [a, b, c, d, e, f, g, h]
     }
 
     /// Two rows per register as loaded (rows 2i and 2i + 2 of each group of four, the
@@ -116,9 +127,11 @@ unsafe fn pair(a: &[f64; 4], b: &[f64; 4]) -> __m512d {
 }
 
 impl Avx512 {
-    /// The rows `idx` of `t` (the addresses of [`Isa::columns_at`]), bounds checked.
+    /// The rows `idx` of `t` (the addresses of [`Isa::columns_at`]), bounds checked; rows
+    /// of `R` are `1 << SHIFT` bytes apart.
     #[inline(always)]
-    fn row_refs<'a>(self, t: &RowTables<'a, 8>, idx: U64x8) -> [&'a [f64; 4]; 8] {
+    fn row_refs<'a, R, const SHIFT: u32>(self, t: &RowTables<'a, 8, R>, idx: U64x8) -> [&'a R; 8] {
+        const { assert!(std::mem::size_of::<R>() == 1 << SHIFT) };
         // SAFETY: AVX-512F is present (token); `addr` and `len` are eight readable u64.
         let a = unsafe {
             let len = _mm512_loadu_si512(t.len.as_ptr().cast());
@@ -126,13 +139,13 @@ impl Avx512 {
                 row_out_of_bounds();
             }
             let base = _mm512_loadu_si512(t.addr.as_ptr().cast());
-            // Row i starts 32 i bytes after row 0.
-            U64x8(_mm512_add_epi64(base, _mm512_slli_epi64::<5>(idx.0))).to_array()
+            // Row i starts `i << SHIFT` bytes after row 0.
+            U64x8(_mm512_add_epi64(base, _mm512_slli_epi64::<SHIFT>(idx.0))).to_array()
         };
         // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `t` borrows
         // for 'a (the provenance of row 0's address was exposed by `RowTables::new`).
         unsafe {
-            let row = |p: u64| &*std::ptr::with_exposed_provenance::<[f64; 4]>(p as usize);
+            let row = |p: u64| &*std::ptr::with_exposed_provenance::<R>(p as usize);
             [
                 row(a[0]),
                 row(a[1]),

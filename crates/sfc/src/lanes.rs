@@ -16,7 +16,7 @@
 //! cap first, which returns the same operand in every case, NaN and signed zeros included).
 
 use crate::map::{FastAxis, Sfc, FAST};
-use lanes::{Isa, Mask, RowTables, Vf64, Vu64};
+use lanes::{Isa, Mask, Row8, RowTables, Vf64, Vu64};
 
 /// The cell data of one input of K maps, transposed to `[entry][lane]` (see `FastAxis`:
 /// breakpoints padded with NaN, which compares false for every |x|), and the input's
@@ -79,7 +79,13 @@ pub struct SfcLanes<'a, const K: usize> {
     x2: AxisLanes<K>,
     /// Each map's `Sfc::quads`.
     quads: RowTables<'a, K>,
+    /// Each map's `Sfc::wide` (a placeholder row for a map without, which has width 0).
+    wide: RowTables<'a, K, Row8>,
 }
+
+/// The wide table of a map whose cells' `c` is not implied by `k` (it takes the general
+/// path, which never reads it).
+static NO_WIDE: [Row8; 1] = [Row8([0.0; 8])];
 
 impl<'a, const K: usize> SfcLanes<'a, K> {
     /// The maps of lanes 0..K.
@@ -90,7 +96,7 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
             .max()
             .unwrap_or(0);
         let width = match n {
-            _ if maps.iter().any(|m| m.lanes == 0) => 0,
+            _ if maps.iter().any(|m| m.lanes == 0 || m.wide.is_empty()) => 0,
             0..=3 => 3,
             4 => 4,
             _ => FAST,
@@ -101,6 +107,10 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
             x1: AxisLanes::new(maps.map(|m| &m.x1.fast), maps.map(|m| m.slots2 as u64)),
             x2: AxisLanes::new(maps.map(|m| &m.x2.fast), [1; K]),
             quads: RowTables::new(maps.map(|m| m.quads.as_slice())),
+            wide: RowTables::new(maps.map(|m| match m.wide.as_slice() {
+                [] => &NO_WIDE[..],
+                w => w,
+            })),
         }
     }
 
@@ -154,6 +164,33 @@ impl<const K: usize> AxisLanes<K> {
     }
 }
 
+impl<const K: usize> AxisLanes<K> {
+    /// Per lane: `idx` plus this input's part of the consequent index (as
+    /// [`AxisLanes::slots_v`]) and |x| clamped to `top`, for [`membership_v`] once the
+    /// cell's `start` and `k` are loaded with the consequents (`Sfc::wide`).
+    #[inline(always)]
+    fn index_v<T: Isa<K>, const L: usize>(&self, v: T, x: T::V, idx: T::U) -> (T::U, T::V) {
+        let ax = x.abs();
+        let mut idx = idx;
+        let step = v.load_u64(&self.step);
+        for b in 0..L {
+            idx = idx.add_where(ax.ge(v.load(&self.breaks[b])), step);
+        }
+        let axc = ax.at_most(v.load(&self.top));
+        let idx = idx.add_where(x.lt(v.splat(0.0)), v.load_u64(&self.neg));
+        (idx, axc)
+    }
+}
+
+/// The membership `t` of `FastAxis::slot` from |x| clamped to `top` (`axc`) and the cell's
+/// `start` and `k`, its `c` being 1 where `k` is 0 and 0 elsewhere (`Sfc::wide`):
+/// `c + (axc - start) k`, capped at 1.
+#[inline(always)]
+fn membership_v<T: Isa<K>, const K: usize>(v: T, axc: T::V, start: T::V, k: T::V) -> T::V {
+    let c = v.ones(k.eq(v.splat(0.0)));
+    c.add(axc.sub(start).mul(k)).at_most(v.splat(1.0))
+}
+
 impl<const K: usize> SfcLanes<'_, K> {
     /// [`SfcLanes::phi`] in SIMD registers ([`lanes`]: AVX2 for K = 4, AVX-512 for K = 8),
     /// bitwise equal lane by lane (x1 = q~ in deg, x2 = q~' in deg/s, N m).
@@ -172,11 +209,23 @@ impl<const K: usize> SfcLanes<'_, K> {
     fn phi_fast_v<T: Isa<K>, const L: usize>(&self, v: T, x1: T::V, x2: T::V) -> T::V {
         // slot1 * slots2 + slot2, x1's part first: in a closed loop x2 = q~' is the input
         // that depends on the latest stage slope (see `Sfc::quads`).
-        let (idx, t1) = self.x1.slots_v::<T, L>(v, x1, v.load_u64(&[0; K]));
-        let (idx, t2) = self.x2.slots_v::<T, L>(v, x2, idx);
         // In bounds by construction (slot_i < 2 (n_i + 1), quads.len() = slots1 * slots2),
         // checked for all lanes at once all the same.
-        let [yaa, yba, yab, ybb] = v.columns_at(&self.quads, idx);
+        let (t1, t2, [yaa, yba, yab, ybb]) = if T::PREDICATE_MASKS {
+            // A masked operation costs what the operation alone does: select the cells'
+            // data under the masks, beside the index arithmetic.
+            let (idx, t1) = self.x1.slots_v::<T, L>(v, x1, v.load_u64(&[0; K]));
+            let (idx, t2) = self.x2.slots_v::<T, L>(v, x2, idx);
+            (t1, t2, v.columns_at(&self.quads, idx))
+        } else {
+            // Masks are vectors: load the cells' data with the consequents instead, for
+            // four more shuffles per input where the selection costs 4 L operations.
+            let (idx, a1) = self.x1.index_v::<T, L>(v, x1, v.load_u64(&[0; K]));
+            let (idx, a2) = self.x2.index_v::<T, L>(v, x2, idx);
+            let [yaa, yba, yab, ybb, s1, k1, s2, k2] = v.columns8_at(&self.wide, idx);
+            let (t1, t2) = (membership_v(v, a1, s1, k1), membership_v(v, a2, s2, k2));
+            (t1, t2, [yaa, yba, yab, ybb])
+        };
         // `Sfc::combine_product`, operation for operation.
         let one = v.splat(1.0);
         let (s1, s2) = (one.sub(t1), one.sub(t2));
@@ -270,6 +319,16 @@ mod tests {
         ));
         for (x1, x2) in pts {
             let got = lanes.phi(&x1, &x2);
+            // The portable lanes (the wide rows' path, `Isa::PREDICATE_MASKS` false).
+            let v = lanes::Portable::<K>;
+            let portable = lanes.phi_v(v, v.load(&x1), v.load(&x2)).to_array();
+            for (l, p) in portable.iter().enumerate() {
+                assert!(
+                    p.to_bits() == got[l].to_bits() || (p.is_nan() && got[l].is_nan()),
+                    "portable lane {l}: {p} vs {}",
+                    got[l]
+                );
+            }
             #[cfg(target_arch = "x86_64")]
             for simd in [
                 simd_phi::<K, 4>(maps, &x1, &x2),

@@ -203,6 +203,25 @@ impl Axis {
     }
 }
 
+/// `Sfc::wide` of the axes `x1`, `x2` and their quads, or nothing when a cell's `c` is not
+/// 1 for `k` = 0 and 0 otherwise (never for the cells `Axis::new` makes: a flat cell has
+/// c = 1, k = 0, a transition c = 0, k = 1/width > 0).
+fn wide_rows(x1: &Axis, x2: &Axis, quads: &[[f64; 4]]) -> Vec<lanes::Row8> {
+    let implied = |c: &Cell| c.c.to_bits() == if c.k == 0.0 { 1.0_f64 } else { 0.0 }.to_bits();
+    if !x1.cells.iter().chain(&x2.cells).all(implied) {
+        return Vec::new();
+    }
+    let slots2 = x2.slots();
+    quads
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let (c1, c2) = (&x1.cells[i / slots2 / 2], &x2.cells[i % slots2 / 2]);
+            lanes::Row8([q[0], q[1], q[2], q[3], c1.start, c1.k, c2.start, c2.k])
+        })
+        .collect()
+}
+
 /// A validated sectorial fuzzy controller (docs/sfc.md §4): every sectorial condition holds, the
 /// breakpoints of both inputs and the consequent values are precomputed, so [`Sfc::phi`]
 /// evaluates at most four rules without allocating.
@@ -221,6 +240,12 @@ pub struct Sfc {
     /// The x2 slot is the minor index: in a closed loop q~' is the input that depends on
     /// the latest stage slope, so its slot is added last.
     pub(crate) quads: Vec<[f64; 4]>,
+    /// [`Sfc::quads`] widened for the SIMD lanes ([`crate::SfcLanes`]): row
+    /// slot1 * slots2 + slot2 is the quad followed by `start` and `k` of the cells of
+    /// x1's and x2's slots, `[yaa, yba, yab, ybb, start1, k1, start2, k2]`, so that one
+    /// row load locates both inputs' cells too; the cells' `c` is 1 where `k` is 0 and 0
+    /// elsewhere (so it is not stored). Empty when some cell's `c` is not that.
+    pub(crate) wide: Vec<lanes::Row8>,
     pub(crate) slots2: usize,
     /// Breakpoints counted by the fixed-size location of product inference: 4 or [`FAST`]
     /// lanes; 0 = the general path (an input with more than [`FAST`] breakpoints, or
@@ -258,6 +283,7 @@ impl Sfc {
                 quads.push([y(a2, a1), y(b2, a1), y(a2, b1), y(b2, b1)]);
             }
         }
+        let wide = wide_rows(&x1, &x2, &quads);
         let n = x1.breaks.len().max(x2.breaks.len());
         let lanes = match (spec.inference, n) {
             (Inference::Product, 0..=4) => 4,
@@ -272,6 +298,7 @@ impl Sfc {
             ybar,
             cols,
             quads,
+            wide,
             slots2,
             lanes,
             delta,
