@@ -107,6 +107,28 @@ pub trait Isa<const K: usize>: Copy {
         }
         out.map(|c| self.load(&c))
     }
+    /// [`Isa::columns_at`] without the bounds check, for indexes in bounds by
+    /// construction.
+    ///
+    /// # Safety
+    /// Every `idx[l]` must be below the length of table l.
+    #[inline(always)]
+    unsafe fn columns_at_unchecked(self, tables: &RowTables<'_, K>, idx: Self::U) -> [Self::V; 4] {
+        self.columns_at(tables, idx)
+    }
+    /// [`Isa::columns8_at`] without the bounds check, for indexes in bounds by
+    /// construction.
+    ///
+    /// # Safety
+    /// Every `idx[l]` must be below the length of table l.
+    #[inline(always)]
+    unsafe fn columns8_at_unchecked(
+        self,
+        tables: &RowTables<'_, K, Row8>,
+        idx: Self::U,
+    ) -> [Self::V; 8] {
+        self.columns8_at(tables, idx)
+    }
     /// Whether comparison masks are predicate registers (AVX-512), so that an operation
     /// under a mask costs one instruction, as the operation alone; otherwise (masks as
     /// vectors of all-ones and zero lanes) it costs two, an `and` and the operation.
@@ -473,11 +495,15 @@ mod tests {
         let rt = RowTables::new(std::array::from_fn(|l| tables[l].as_slice()));
         for _ in 0..500 {
             let idx: [u64; K] = std::array::from_fn(|l| next() % tables[l].len() as u64);
-            for (j, c) in t.columns_at(&rt, t.load_u64(&idx)).iter().enumerate() {
+            let checked = t.columns_at(&rt, t.load_u64(&idx));
+            // SAFETY: every idx[l] is below the length of table l.
+            let unchecked = unsafe { t.columns_at_unchecked(&rt, t.load_u64(&idx)) };
+            for (j, (c, u)) in checked.iter().zip(&unchecked).enumerate() {
                 let got = c.to_array().map(f64::to_bits);
                 let want: [u64; K] =
                     std::array::from_fn(|l| tables[l][idx[l] as usize][j].to_bits());
                 assert_eq!(got, want, "column {j} of rows {idx:?}");
+                assert_eq!(u.to_array().map(f64::to_bits), want, "unchecked column {j}");
             }
         }
         for l in 0..K {
@@ -504,11 +530,15 @@ mod tests {
         let rw = RowTables::new(std::array::from_fn(|l| wide[l].as_slice()));
         for _ in 0..500 {
             let idx: [u64; K] = std::array::from_fn(|l| next() % wide[l].len() as u64);
-            for (j, c) in t.columns8_at(&rw, t.load_u64(&idx)).iter().enumerate() {
+            let checked = t.columns8_at(&rw, t.load_u64(&idx));
+            // SAFETY: every idx[l] is below the length of table l.
+            let unchecked = unsafe { t.columns8_at_unchecked(&rw, t.load_u64(&idx)) };
+            for (j, (c, u)) in checked.iter().zip(&unchecked).enumerate() {
                 let got = c.to_array().map(f64::to_bits);
                 let want: [u64; K] =
                     std::array::from_fn(|l| wide[l][idx[l] as usize].0[j].to_bits());
                 assert_eq!(got, want, "column {j} of wide rows {idx:?}");
+                assert_eq!(u.to_array().map(f64::to_bits), want, "unchecked column {j}");
             }
         }
         for l in 0..K {

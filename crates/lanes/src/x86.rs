@@ -70,27 +70,45 @@ impl Isa<4> for Avx2 {
 
     #[inline(always)]
     fn columns_at(self, tables: &RowTables<'_, 4>, idx: U64x4) -> [F64x4; 4] {
-        transpose4(self, row_refs::<_, 5>(tables, idx))
+        check_rows(tables, idx);
+        // SAFETY: every idx[l] is below the length of table l (just checked).
+        transpose4(self, unsafe { row_refs::<_, 5>(tables, idx) })
+    }
+
+    #[inline(always)]
+    unsafe fn columns_at_unchecked(self, tables: &RowTables<'_, 4>, idx: U64x4) -> [F64x4; 4] {
+        // SAFETY: every idx[l] is below the length of table l (the caller's contract).
+        transpose4(self, unsafe { row_refs::<_, 5>(tables, idx) })
+    }
+
+    #[inline(always)]
+    fn columns8_at(self, tables: &RowTables<'_, 4, Row8>, idx: U64x4) -> [F64x4; 8] {
+        check_rows(tables, idx);
+        // SAFETY: every idx[l] is below the length of table l (just checked).
+        unsafe { self.columns8_at_unchecked(tables, idx) }
     }
 
     /// Two 4 x 4 transposes, of the rows' halves.
     #[inline(always)]
-    fn columns8_at(self, tables: &RowTables<'_, 4, Row8>, idx: U64x4) -> [F64x4; 8] {
-        let rows = row_refs::<_, 6>(tables, idx);
+    unsafe fn columns8_at_unchecked(
+        self,
+        tables: &RowTables<'_, 4, Row8>,
+        idx: U64x4,
+    ) -> [F64x4; 8] {
+        // SAFETY: every idx[l] is below the length of table l (the caller's contract).
+        let rows = unsafe { row_refs::<_, 6>(tables, idx) };
         let [a, b, c, d] = transpose4(self, rows.map(Row8::lo));
         let [e, f, g, h] = transpose4(self, rows.map(Row8::hi));
         [a, b, c, d, e, f, g, h]
     }
 }
 
-/// The rows `idx` of `tables` (the addresses of [`Isa::columns_at`]), bounds checked; rows
-/// of `R` are `1 << SHIFT` bytes apart.
+/// Panics unless every `idx[l]` is below the length of table l.
 #[inline(always)]
-fn row_refs<'a, R, const SHIFT: i32>(tables: &RowTables<'a, 4, R>, idx: U64x4) -> [&'a R; 4] {
-    const { assert!(std::mem::size_of::<R>() == 1 << SHIFT) };
-    // SAFETY: AVX2 is present (a vector exists only through a token); `addr` and
-    // `len` are four readable u64.
-    let a = unsafe {
+fn check_rows<R>(tables: &RowTables<'_, 4, R>, idx: U64x4) {
+    // SAFETY: AVX2 is present (a vector exists only through a token); `len` is four
+    // readable u64.
+    unsafe {
         // Unsigned idx < len as a signed comparison with both sign bits flipped.
         let flip = _mm256_set1_epi64x(i64::MIN);
         let len = _mm256_loadu_si256(tables.len.as_ptr().cast());
@@ -98,12 +116,30 @@ fn row_refs<'a, R, const SHIFT: i32>(tables: &RowTables<'a, 4, R>, idx: U64x4) -
         if _mm256_movemask_pd(_mm256_castsi256_pd(ok)) != 0xf {
             row_out_of_bounds();
         }
+    }
+}
+
+/// The rows `idx` of `tables` (the addresses of [`Isa::columns_at`]); rows of `R` are
+/// `1 << SHIFT` bytes apart.
+///
+/// # Safety
+/// Every `idx[l]` must be below the length of table l.
+#[inline(always)]
+unsafe fn row_refs<'a, R, const SHIFT: i32>(
+    tables: &RowTables<'a, 4, R>,
+    idx: U64x4,
+) -> [&'a R; 4] {
+    const { assert!(std::mem::size_of::<R>() == 1 << SHIFT) };
+    // SAFETY: AVX2 is present (a vector exists only through a token); `addr` is four
+    // readable u64.
+    let a = unsafe {
         let base = _mm256_loadu_si256(tables.addr.as_ptr().cast());
         // Row i starts `i << SHIFT` bytes after row 0.
         U64x4(_mm256_add_epi64(base, _mm256_slli_epi64::<SHIFT>(idx.0))).to_array()
     };
-    // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `tables`
-    // borrows (the provenance of row 0's address was exposed by `RowTables::new`).
+    // SAFETY: a[l] is the address of row idx[l] < len[l] of table l (the caller's
+    // contract), which `tables` borrows (the provenance of row 0's address was exposed by
+    // `RowTables::new`).
     unsafe {
         let row = |p: u64| &*std::ptr::with_exposed_provenance::<R>(p as usize);
         [row(a[0]), row(a[1]), row(a[2]), row(a[3])]

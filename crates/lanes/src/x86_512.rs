@@ -67,13 +67,33 @@ impl Isa<8> for Avx512 {
 
     #[inline(always)]
     fn columns_at(self, tables: &RowTables<'_, 8>, idx: U64x8) -> [F64x8; 4] {
-        self.columns(self.row_refs::<_, 5>(tables, idx))
+        self.check_rows(tables, idx);
+        // SAFETY: every idx[l] is below the length of table l (just checked).
+        self.columns(unsafe { self.row_refs::<_, 5>(tables, idx) })
+    }
+
+    #[inline(always)]
+    unsafe fn columns_at_unchecked(self, tables: &RowTables<'_, 8>, idx: U64x8) -> [F64x8; 4] {
+        // SAFETY: every idx[l] is below the length of table l (the caller's contract).
+        self.columns(unsafe { self.row_refs::<_, 5>(tables, idx) })
+    }
+
+    #[inline(always)]
+    fn columns8_at(self, tables: &RowTables<'_, 8, Row8>, idx: U64x8) -> [F64x8; 8] {
+        self.check_rows(tables, idx);
+        // SAFETY: every idx[l] is below the length of table l (just checked).
+        unsafe { self.columns8_at_unchecked(tables, idx) }
     }
 
     /// The four-value halves of the rows, each half as in [`Isa::columns`].
     #[inline(always)]
-    fn columns8_at(self, tables: &RowTables<'_, 8, Row8>, idx: U64x8) -> [F64x8; 8] {
-        let rows = self.row_refs::<_, 6>(tables, idx);
+    unsafe fn columns8_at_unchecked(
+        self,
+        tables: &RowTables<'_, 8, Row8>,
+        idx: U64x8,
+    ) -> [F64x8; 8] {
+        // SAFETY: every idx[l] is below the length of table l (the caller's contract).
+        let rows = unsafe { self.row_refs::<_, 6>(tables, idx) };
         let [a, b, c, d] = self.columns(rows.map(Row8::lo));
         let [e, f, g, h] = self.columns(rows.map(Row8::hi));
         [a, b, c, d, e, f, g, h]
@@ -127,23 +147,39 @@ unsafe fn pair(a: &[f64; 4], b: &[f64; 4]) -> __m512d {
 }
 
 impl Avx512 {
-    /// The rows `idx` of `t` (the addresses of [`Isa::columns_at`]), bounds checked; rows
-    /// of `R` are `1 << SHIFT` bytes apart.
+    /// Panics unless every `idx[l]` is below the length of table l.
     #[inline(always)]
-    fn row_refs<'a, R, const SHIFT: u32>(self, t: &RowTables<'a, 8, R>, idx: U64x8) -> [&'a R; 8] {
-        const { assert!(std::mem::size_of::<R>() == 1 << SHIFT) };
-        // SAFETY: AVX-512F is present (token); `addr` and `len` are eight readable u64.
-        let a = unsafe {
+    fn check_rows<R>(self, t: &RowTables<'_, 8, R>, idx: U64x8) {
+        // SAFETY: AVX-512F is present (token); `len` is eight readable u64.
+        unsafe {
             let len = _mm512_loadu_si512(t.len.as_ptr().cast());
             if _mm512_cmplt_epu64_mask(idx.0, len) != 0xff {
                 row_out_of_bounds();
             }
+        }
+    }
+
+    /// The rows `idx` of `t` (the addresses of [`Isa::columns_at`]); rows of `R` are
+    /// `1 << SHIFT` bytes apart.
+    ///
+    /// # Safety
+    /// Every `idx[l]` must be below the length of table l.
+    #[inline(always)]
+    unsafe fn row_refs<'a, R, const SHIFT: u32>(
+        self,
+        t: &RowTables<'a, 8, R>,
+        idx: U64x8,
+    ) -> [&'a R; 8] {
+        const { assert!(std::mem::size_of::<R>() == 1 << SHIFT) };
+        // SAFETY: AVX-512F is present (token); `addr` is eight readable u64.
+        let a = unsafe {
             let base = _mm512_loadu_si512(t.addr.as_ptr().cast());
             // Row i starts `i << SHIFT` bytes after row 0.
             U64x8(_mm512_add_epi64(base, _mm512_slli_epi64::<SHIFT>(idx.0))).to_array()
         };
-        // SAFETY: a[l] is the address of row idx[l] < len[l] of table l, which `t` borrows
-        // for 'a (the provenance of row 0's address was exposed by `RowTables::new`).
+        // SAFETY: a[l] is the address of row idx[l] < len[l] of table l (the caller's
+        // contract), which `t` borrows for 'a (the provenance of row 0's address was
+        // exposed by `RowTables::new`).
         unsafe {
             let row = |p: u64| &*std::ptr::with_exposed_provenance::<R>(p as usize);
             [

@@ -4,12 +4,15 @@
 //!
 //! [`SfcLanes::phi_v`] is bitwise equal to `maps[l].phi(x1[l], x2[l])` in every lane (tested
 //! here and through the lockstep simulator): the same operations in the same order on the
-//! same precomputed data. Only the control flow differs: the cell data of each input is
-//! selected by xor-ing the bit deltas between consecutive cells under the breakpoints'
-//! comparison masks into cell 0's bits (exactly cell j's bits) instead of an indexed
-//! load, the consequent index `slot1 * slots2 + slot2` is summed in `u64` lanes from the
-//! same comparisons' masks and turned into the rows' addresses in the registers (then one
-//! row of four consequents is loaded per lane, [`lanes::Isa::columns_at`]), and the
+//! same precomputed data. Only the control flow differs: the consequent index
+//! `slot1 * slots2 + slot2` is summed in `u64` lanes from the breakpoints' comparison masks
+//! and turned into the rows' addresses in the registers; each input's cell data (`start`,
+//! `k`; its `c` is 1 where `k` is 0, else 0) is, with AVX-512's predicate masks, selected by
+//! xor-ing the bit deltas between consecutive cells under the masks into cell 0's bits
+//! (exactly cell j's bits) and one row of four consequents is loaded per lane
+//! ([`lanes::Isa::columns_at`]), or, with masks as vectors (AVX2, portable), loaded with the
+//! consequents from one row of eight (`Sfc::wide`, [`lanes::Isa::columns8_at`]), where a
+//! masked operation would cost two; and the
 //! division by the denominator (19)/(23) is skipped only when the
 //! denominator is exactly 1 in every lane (else computed in every lane and discarded where
 //! it is 1). The caps `if a > b { b } else { a }` are one `at_most` (x86 `min` with the
@@ -24,16 +27,14 @@ use lanes::{Isa, Mask, Row8, RowTables, Vf64, Vu64};
 #[derive(Clone, Copy, Debug)]
 struct AxisLanes<const K: usize> {
     breaks: [[f64; K]; FAST],
-    /// Cell 0's `start`, `c`, `k`.
+    /// Cell 0's `start` and `k` (`c` is 1 where `k` is 0 and 0 elsewhere: `Sfc::wide`).
     start: [f64; K],
-    c: [f64; K],
     k: [f64; K],
-    /// The bits of cell b + 1's `start`, `c`, `k` xor those of cell b's: the masks of the
+    /// The bits of cell b + 1's `start`, `k` xor those of cell b's: the masks of the
     /// sorted breakpoints are nested (|x| >= b_{i+1} implies |x| >= b_i; NaN padding and
     /// NaN |x| compare false), so xor-ing the deltas of the breakpoints at or below |x|
     /// into cell 0's bits gives cell j's bits exactly, as the indexed load would.
     dstart: [[f64; K]; FAST],
-    dc: [[f64; K]; FAST],
     dk: [[f64; K]; FAST],
     top: [f64; K],
     /// Index increment per breakpoint at or below |x| (slot + 2: twice the weight).
@@ -47,10 +48,8 @@ impl<const K: usize> AxisLanes<K> {
         AxisLanes {
             breaks: std::array::from_fn(|b| std::array::from_fn(|l| axes[l].breaks[b])),
             start: std::array::from_fn(|l| axes[l].start[0]),
-            c: std::array::from_fn(|l| axes[l].c[0]),
             k: std::array::from_fn(|l| axes[l].k[0]),
             dstart: std::array::from_fn(|b| std::array::from_fn(|l| delta(&axes[l].start, b))),
-            dc: std::array::from_fn(|b| std::array::from_fn(|l| delta(&axes[l].c, b))),
             dk: std::array::from_fn(|b| std::array::from_fn(|l| delta(&axes[l].k, b))),
             top: std::array::from_fn(|l| axes[l].top),
             step: weight.map(|w| 2 * w),
@@ -101,6 +100,15 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
             4 => 4,
             _ => FAST,
         };
+        if width != 0 {
+            for m in &maps {
+                // The largest index `phi_fast_v` can form for m (every real breakpoint at or
+                // below |x| and x < 0 in both inputs) is inside both tables.
+                let (n1, n2) = (m.x1.breaks.len(), m.x2.breaks.len());
+                let last = (2 * n1 + 1) * m.slots2 + 2 * n2 + 1;
+                assert!(last < m.quads.len() && m.wide.len() == m.quads.len());
+            }
+        }
         SfcLanes {
             maps,
             width,
@@ -136,29 +144,25 @@ impl<const K: usize> AxisLanes<K> {
     /// Per lane: `idx` plus this input's part of the consequent index, `weight * slot`
     /// with the slot 2j + (x < 0), and the membership `t` of the slot's outer set: the
     /// arithmetic of `FastAxis::slot::<L>` (count j of breakpoints at or below |x|, |x|
-    /// clamped to `top`, `c + (|x| - start) k`, capped at 1), with the cell data selected
-    /// by xor-ing the masked deltas instead of an indexed load, and the slot summed in integer
-    /// lanes straight from the comparison masks (exact, like the scalar `usize` sum).
+    /// clamped to `top`, `c + (|x| - start) k`, capped at 1), with the cell's `start` and
+    /// `k` selected by xor-ing the masked deltas instead of an indexed load (`c` follows
+    /// from `k`: [`membership_v`]), and the slot summed in integer lanes straight from the
+    /// comparison masks (exact, like the scalar `usize` sum).
     #[inline(always)]
     fn slots_v<T: Isa<K>, const L: usize>(&self, v: T, x: T::V, idx: T::U) -> (T::U, T::V) {
         let ax = x.abs();
         let mut idx = idx;
         let step = v.load_u64(&self.step);
         let mut start = v.load(&self.start);
-        let mut c = v.load(&self.c);
         let mut k = v.load(&self.k);
         for b in 0..L {
             let m = ax.ge(v.load(&self.breaks[b]));
             idx = idx.add_where(m, step);
             start = start.xor_where(m, v.load(&self.dstart[b]));
-            c = c.xor_where(m, v.load(&self.dc[b]));
             k = k.xor_where(m, v.load(&self.dk[b]));
         }
         let top = v.load(&self.top);
-        let axc = ax.at_most(top);
-        let tl = c.add(axc.sub(start).mul(k));
-        let one = v.splat(1.0);
-        let t = tl.at_most(one);
+        let t = membership_v(v, ax.at_most(top), start, k);
         let idx = idx.add_where(x.lt(v.splat(0.0)), v.load_u64(&self.neg));
         (idx, t)
     }
@@ -209,20 +213,25 @@ impl<const K: usize> SfcLanes<'_, K> {
     fn phi_fast_v<T: Isa<K>, const L: usize>(&self, v: T, x1: T::V, x2: T::V) -> T::V {
         // slot1 * slots2 + slot2, x1's part first: in a closed loop x2 = q~' is the input
         // that depends on the latest stage slope (see `Sfc::quads`).
-        // In bounds by construction (slot_i < 2 (n_i + 1), quads.len() = slots1 * slots2),
-        // checked for all lanes at once all the same.
+        // SAFETY (both lookups): the index is in bounds by construction. Lane l's input i
+        // adds its step (2 weight) for each of its first L breakpoints at or below |x|, and
+        // its weight for x < 0; those past its n_i real ones are NaN padding (`FastAxis`,
+        // n_i <= FAST when the width is not 0), which never compares true, so
+        // idx <= (2 n1 + 1) slots2 + 2 n2 + 1 (weights slots2 and 1), below the length of
+        // `quads` and `wide` (asserted in `SfcLanes::new`).
         let (t1, t2, [yaa, yba, yab, ybb]) = if T::PREDICATE_MASKS {
             // A masked operation costs what the operation alone does: select the cells'
             // data under the masks, beside the index arithmetic.
             let (idx, t1) = self.x1.slots_v::<T, L>(v, x1, v.load_u64(&[0; K]));
             let (idx, t2) = self.x2.slots_v::<T, L>(v, x2, idx);
-            (t1, t2, v.columns_at(&self.quads, idx))
+            (t1, t2, unsafe { v.columns_at_unchecked(&self.quads, idx) })
         } else {
             // Masks are vectors: load the cells' data with the consequents instead, for
             // four more shuffles per input where the selection costs 4 L operations.
             let (idx, a1) = self.x1.index_v::<T, L>(v, x1, v.load_u64(&[0; K]));
             let (idx, a2) = self.x2.index_v::<T, L>(v, x2, idx);
-            let [yaa, yba, yab, ybb, s1, k1, s2, k2] = v.columns8_at(&self.wide, idx);
+            let [yaa, yba, yab, ybb, s1, k1, s2, k2] =
+                unsafe { v.columns8_at_unchecked(&self.wide, idx) };
             let (t1, t2) = (membership_v(v, a1, s1, k1), membership_v(v, a2, s2, k2));
             (t1, t2, [yaa, yba, yab, ybb])
         };
