@@ -127,6 +127,13 @@ impl<'a, const K: usize> SfcLanes<'a, K> {
         &self.maps
     }
 
+    /// The number of breakpoints per input the SIMD location counts (3, 4 or 8: the first
+    /// that covers every lane's inputs), or 0 when [`SfcLanes::phi_v`] takes the general
+    /// path lane by lane.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
     /// `[maps[l].phi(x1[l], x2[l]) for l in 0..K]` in N m (x1 = q~ in deg, x2 = q~' in
     /// deg/s; docs/sfc.md §4 (19)/(23), (37)), lane by lane: the form for code without SIMD
     /// registers, and the reference [`SfcLanes::phi_v`] equals bitwise.
@@ -207,6 +214,28 @@ impl<const K: usize> SfcLanes<'_, K> {
             FAST => self.phi_fast_v::<T, FAST>(v, x1_deg, x2_deg_s),
             _ => v.load(&self.phi(&x1_deg.to_array(), &x2_deg_s.to_array())),
         }
+    }
+
+    /// [`SfcLanes::phi_v`] for maps whose [`SfcLanes::width`] is 1..=`L` (`L` at most 8),
+    /// without the dispatch on the width, for code compiled for such maps: the location
+    /// counts `L` breakpoints, and those beyond an input's own are its NaN padding, which
+    /// counts nothing, so the bits are those of [`SfcLanes::phi_v`].
+    ///
+    /// # Panics
+    /// If the width is 0 or above `L`, or `L` above 8.
+    #[inline(always)]
+    pub fn phi_narrow_v<T: Isa<K>, const L: usize>(
+        &self,
+        v: T,
+        x1_deg: T::V,
+        x2_deg_s: T::V,
+    ) -> T::V {
+        assert!(
+            self.width != 0 && self.width <= L && L <= FAST,
+            "width {} outside 1..={L}",
+            self.width
+        );
+        self.phi_fast_v::<T, L>(v, x1_deg, x2_deg_s)
     }
 
     #[inline(always)]
@@ -330,13 +359,27 @@ mod tests {
             let got = lanes.phi(&x1, &x2);
             // The portable lanes (the wide rows' path, `Isa::PREDICATE_MASKS` false).
             let v = lanes::Portable::<K>;
-            let portable = lanes.phi_v(v, v.load(&x1), v.load(&x2)).to_array();
-            for (l, p) in portable.iter().enumerate() {
-                assert!(
-                    p.to_bits() == got[l].to_bits() || (p.is_nan() && got[l].is_nan()),
-                    "portable lane {l}: {p} vs {}",
-                    got[l]
-                );
+            let (a, b) = (v.load(&x1), v.load(&x2));
+            let mut forms = vec![lanes.phi_v(v, a, b).to_array()];
+            // Without the dispatch, at the width and wider (NaN padding counts nothing).
+            let w = lanes.width();
+            if (1..=3).contains(&w) {
+                forms.push(lanes.phi_narrow_v::<_, 3>(v, a, b).to_array());
+            }
+            if (1..=4).contains(&w) {
+                forms.push(lanes.phi_narrow_v::<_, 4>(v, a, b).to_array());
+            }
+            if w != 0 {
+                forms.push(lanes.phi_narrow_v::<_, FAST>(v, a, b).to_array());
+            }
+            for portable in forms {
+                for (l, p) in portable.iter().enumerate() {
+                    assert!(
+                        p.to_bits() == got[l].to_bits() || (p.is_nan() && got[l].is_nan()),
+                        "portable lane {l}: {p} vs {}",
+                        got[l]
+                    );
+                }
             }
             #[cfg(target_arch = "x86_64")]
             for simd in [
@@ -378,7 +421,23 @@ mod tests {
             a: &[f64; W],
             b: &[f64; W],
         ) -> [f64; W] {
-            SfcLanes::new(m).phi_v(t, t.load(a), t.load(b)).to_array()
+            let lanes = SfcLanes::new(m);
+            let (x, y) = (t.load(a), t.load(b));
+            let out = lanes.phi_v(t, x, y).to_array();
+            let w = lanes.width();
+            let mut narrow = Vec::new();
+            if (1..=3).contains(&w) {
+                narrow.push(lanes.phi_narrow_v::<_, 3>(t, x, y).to_array());
+            }
+            if w != 0 {
+                narrow.push(lanes.phi_narrow_v::<_, FAST>(t, x, y).to_array());
+            }
+            for n in narrow {
+                for (p, q) in n.iter().zip(&out) {
+                    assert!(p.to_bits() == q.to_bits() || (p.is_nan() && q.is_nan()));
+                }
+            }
+            out
         }
         fn cast<U: Copy, const A: usize, const B: usize>(x: &[U; A]) -> [U; B] {
             std::array::from_fn(|l| x[l])

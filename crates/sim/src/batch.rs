@@ -341,6 +341,33 @@ fn state<const K: usize>(y: &[[f64; K]; 4], l: usize) -> State<2> {
 pub(crate) trait LaneFeedback<const K: usize> {
     /// Feedback torques per joint, N m.
     fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2];
+
+    /// Whether this is an SFC law whose maps all have width 1..=3 ([`sfc::SfcLanes::width`]:
+    /// the paper's five-set trapezoidal inputs), for which the lockstep loop is compiled
+    /// once more with [`LaneFeedback::feedback_narrow_v`] ([`Narrow`]).
+    fn is_narrow(&self) -> bool {
+        false
+    }
+
+    /// [`LaneFeedback::feedback_v`] of a law of which [`LaneFeedback::is_narrow`] holds,
+    /// without the dispatch on the maps' widths (the same bits; panics for other laws).
+    #[inline(always)]
+    fn feedback_narrow_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2] {
+        self.feedback_v(v, e, ed)
+    }
+}
+
+/// A law of which [`LaneFeedback::is_narrow`] holds, evaluated by
+/// [`LaneFeedback::feedback_narrow_v`]: in the loop compiled for it, no SFC evaluation
+/// branches on its width or calls the general path, so fewer values are kept on the stack
+/// across the evaluations.
+pub(crate) struct Narrow<'l, F>(pub(crate) &'l F);
+
+impl<F: LaneFeedback<K>, const K: usize> LaneFeedback<K> for Narrow<'_, F> {
+    #[inline(always)]
+    fn feedback_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2] {
+        self.0.feedback_narrow_v(v, e, ed)
+    }
 }
 
 /// A 2-DOF control law the lockstep loop can batch: the K-lane SIMD form of K of them, if
@@ -439,6 +466,27 @@ impl<const K: usize> LaneFeedback<K> for LawV<'_, K, 2> {
                 pd_v(v, kp[0], kv[0], e[0], ed[0]),
                 pd_v(v, kp[1], kv[1], e[1], ed[1]),
             ],
+        }
+    }
+
+    fn is_narrow(&self) -> bool {
+        match self {
+            LawV::Sfc(maps) => maps.iter().all(|m| (1..=3).contains(&m.width())),
+            LawV::Pd { .. } => false,
+        }
+    }
+
+    #[inline(always)]
+    fn feedback_narrow_v<T: Isa<K>>(&self, v: T, e: [T::V; 2], ed: [T::V; 2]) -> [T::V; 2] {
+        match self {
+            LawV::Sfc(maps) => {
+                let deg = v.splat(1.0f64.to_degrees());
+                [
+                    maps[0].phi_narrow_v::<T, 3>(v, e[0].mul(deg), ed[0].mul(deg)),
+                    maps[1].phi_narrow_v::<T, 3>(v, e[1].mul(deg), ed[1].mul(deg)),
+                ]
+            }
+            LawV::Pd { .. } => self.feedback_v(v, e, ed),
         }
     }
 }

@@ -15,7 +15,7 @@
 
 #[cfg(target_arch = "x86_64")]
 use super::LawV;
-use super::{mask_diverged, BatchPlan, LaneFeedback, Ref};
+use super::{mask_diverged, BatchPlan, LaneFeedback, Narrow, Ref};
 use crate::integrator::{dp5_step, Axpy, Dp5Weights, Slopes};
 use crate::metrics::{Metrics, MetricsAccV};
 use crate::rig::PositionSource;
@@ -72,9 +72,25 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
 
     /// The metrics of `G` groups of K lanes (lane l of group g = law l of `laws[g]`),
     /// equal to [`crate::SimPlan::metrics`] per law. The groups are independent chains of
-    /// dependent operations, interleaved stage by stage.
+    /// dependent operations, interleaved stage by stage. Narrow SFC laws (the paper's maps)
+    /// run a copy of the loop compiled for them ([`Narrow`]).
     #[inline(always)]
     pub(super) fn lockstep_v<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
+        &self,
+        v: T,
+        arm: &TwoLinkArm,
+        laws: &[F; G],
+    ) -> Out<K, G> {
+        if laws.iter().all(F::is_narrow) {
+            let narrow: [Narrow<'_, F>; G] = std::array::from_fn(|g| Narrow(&laws[g]));
+            return self.lockstep_loop(v, arm, &narrow);
+        }
+        self.lockstep_loop(v, arm, laws)
+    }
+
+    /// [`BatchPlan::lockstep_v`] with the laws as they are.
+    #[inline(always)]
+    fn lockstep_loop<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
         &self,
         v: T,
         arm: &TwoLinkArm,
