@@ -53,8 +53,9 @@ enum Route<'a, const N: usize> {
 }
 
 /// A [`SimPlan`] with the lockstep simulator that fits it, if any: the paper's 2-DOF arm
-/// ([`BatchPlan`]), or a serial chain (DP5, a continuous controller or a rig without friction law) with SFC+ff or
-/// PD+ff laws in AVX-512 (8 lanes) or AVX2 (4 lanes) registers; otherwise every law is
+/// ([`BatchPlan`]), or a serial chain (DP5, a continuous controller or a rig without
+/// friction law) with SFC+ff or PD+ff laws in AVX-512 (8 lanes) or AVX2 (4 lanes)
+/// registers; otherwise every law is
 /// simulated on its own. Cheap to build (it borrows the plan's references); `Send + Sync`.
 pub struct PlanBatch<'a, P: RobotModel<N> + 'static, const N: usize> {
     plan: &'a SimPlan<P, N>,
@@ -141,11 +142,7 @@ impl<'a, P: RobotModel<N> + 'static, const N: usize> PlanBatch<'a, P, N> {
         cs: &[&C],
     ) -> Option<Vec<Result<Metrics<N>, SimError>>> {
         {
-            let k = match self.simd {
-                Simd::Avx512 => 8,
-                Simd::Avx2 => 4,
-                Simd::Portable => return None,
-            };
+            let k = chain_width(self.simd)?;
             let mut out = Vec::with_capacity(cs.len());
             for chunk in cs.chunks(k) {
                 if chunk.len() == 1 {
@@ -159,6 +156,16 @@ impl<'a, P: RobotModel<N> + 'static, const N: usize> PlanBatch<'a, P, N> {
             }
             Some(out)
         }
+    }
+}
+
+/// The lanes of one chain lockstep chunk with the instruction set `s` (`None`: no lockstep).
+#[cfg(target_arch = "x86_64")]
+fn chain_width(s: Simd) -> Option<usize> {
+    match s {
+        Simd::Avx512 => Some(8),
+        Simd::Avx2 => Some(4),
+        Simd::Portable => None,
     }
 }
 
@@ -199,19 +206,12 @@ pub fn metrics_over_plans<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N
     max: Simd,
 ) -> Vec<Result<Metrics<N>, SimError>> {
     #[cfg(target_arch = "x86_64")]
-    {
-        let k = match max.min(Simd::detected()) {
-            Simd::Avx512 => 8,
-            Simd::Avx2 => 4,
-            Simd::Portable => 0,
-        };
-        if k > 0 {
-            let mut out = Vec::with_capacity(plans.len());
-            for chunk in plans.chunks(k) {
-                out.extend(variant_chunk(chunk, law, k));
-            }
-            return out;
+    if let Some(k) = chain_width(max.min(Simd::detected())) {
+        let mut out = Vec::with_capacity(plans.len());
+        for chunk in plans.chunks(k) {
+            out.extend(variant_chunk(chunk, law, k));
         }
+        return out;
     }
     let _ = max;
     plans.iter().map(|p| p.metrics(law)).collect()
@@ -266,10 +266,8 @@ pub fn plans_in_lockstep<P: RobotModel<N> + 'static, const N: usize>(
 ) -> usize {
     #[cfg(target_arch = "x86_64")]
     {
-        let k = match max.min(Simd::detected()) {
-            Simd::Avx512 => 8,
-            Simd::Avx2 => 4,
-            Simd::Portable => return 0,
+        let Some(k) = chain_width(max.min(Simd::detected())) else {
+            return 0;
         };
         plans
             .chunks(k)
