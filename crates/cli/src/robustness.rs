@@ -116,14 +116,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
             Ok(chunks.concat())
         })
         .collect::<Result<_, sfc_docs::DocError>>()?;
-    // [variant][controller]
-    let scores: Vec<Vec<Score>> = (0..variants.len())
-        .map(|v| by_controller.iter().map(|c| c[v].clone()).collect())
-        .collect();
     let entries: Vec<ControllerRobustness> = docs
         .iter()
-        .enumerate()
-        .map(|(c, (path, doc))| summary(c, path, doc, &scores))
+        .zip(&by_controller)
+        .map(|((path, doc), scores)| summary(path, doc, scores))
         .collect();
     let diverged = entries.iter().any(|e| e.diverged > 0);
     let out = RobustnessDoc {
@@ -167,18 +163,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
     })
 }
 
-/// Controller `c`'s costs and metric distributions over the variants.
-fn summary(
-    c: usize,
-    path: &std::path::Path,
-    doc: &ControllerDoc,
-    scores: &[Vec<Score>],
-) -> ControllerRobustness {
-    let costs: Vec<f64> = scores.iter().map(|s| s[c].cost.total).collect();
-    let done: Vec<&Vec<JointMetrics>> = scores
-        .iter()
-        .filter_map(|s| s[c].metrics.as_ref())
-        .collect();
+/// A controller's costs and metric distributions over the variants, from its `scores`
+/// (one per variant).
+fn summary(path: &std::path::Path, doc: &ControllerDoc, scores: &[Score]) -> ControllerRobustness {
+    let costs: Vec<f64> = scores.iter().map(|s| s.cost.total).collect();
+    let done: Vec<&Vec<JointMetrics>> = scores.iter().filter_map(|s| s.metrics.as_ref()).collect();
     let joints = done.first().map_or(0, |m| m.len());
     let mut metrics = Vec::new();
     for (name, get) in METRICS {

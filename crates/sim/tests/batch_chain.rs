@@ -196,31 +196,50 @@ fn full_rig<const N: usize>(delay: f64, metrics_from: PositionSource) -> Rig<N> 
     rig
 }
 
+/// Candidates of PD+ff (`n_pd`) and SFC+ff (batches of `sfc_lens`) on the chain `p` with
+/// `rig`, the controller sampled every `period` s, limits capped at `cap` N m.
+fn rig_check<const N: usize>(
+    what: &str,
+    p: ChainParams,
+    cap: f64,
+    period: f64,
+    rig: Rig<N>,
+    n_pd: usize,
+    sfc_lens: &[usize],
+) {
+    let chain = SerialChain::<N>::new(p).unwrap();
+    let lim = chain.torque_limits().map(|l| l.min(cap));
+    let rigged = chain_rig_plan(chain, 2.0, lim, period, rig);
+    assert!(rigged.has_rig());
+    check(
+        &format!("{what} PD+ff"),
+        &rigged,
+        &pds(&rigged, n_pd),
+        &[n_pd],
+    );
+    let n_sfc = *sfc_lens.iter().max().unwrap();
+    check(
+        &format!("{what} SFC+ff"),
+        &rigged,
+        &sfcs::<N>(n_sfc),
+        sfc_lens,
+    );
+}
+
 #[test]
 fn chains_with_a_rig_in_lockstep_equal_the_generic_rig_loop() {
-    let puma = SerialChain::<6>::new(puma()).unwrap();
-    let lim = puma.torque_limits().map(|l| l.min(150.0));
-    let rigged = chain_rig_plan(
-        puma,
-        2.0,
-        lim,
-        5e-3,
-        full_rig::<6>(2.0, PositionSource::Measured),
-    );
-    assert!(rigged.has_rig());
-    check("PUMA rig PD+ff", &rigged, &pds(&rigged, 11), &[11]);
-    check("PUMA rig SFC+ff", &rigged, &sfcs::<6>(9), &[3, 9]);
-    let m7 = SerialChain::<7>::new(modified7()).unwrap();
-    let lim = m7.torque_limits().map(|l| l.min(300.0));
-    let rigged = chain_rig_plan(
-        m7,
-        2.0,
-        lim,
+    let rig = full_rig::<6>(2.0, PositionSource::Measured);
+    rig_check("PUMA rig", puma(), 150.0, 5e-3, rig, 11, &[3, 9]);
+    let rig = full_rig::<7>(0.0, PositionSource::True);
+    rig_check(
+        "modified DH rig",
+        modified7(),
+        300.0,
         2.5e-3,
-        full_rig::<7>(0.0, PositionSource::True),
+        rig,
+        8,
+        &[5, 8],
     );
-    check("modified DH rig PD+ff", &rigged, &pds(&rigged, 8), &[8]);
-    check("modified DH rig SFC+ff", &rigged, &sfcs::<7>(8), &[5, 8]);
 }
 
 #[test]

@@ -200,17 +200,8 @@ impl<const N: usize> ChainLoop<'_, N> {
             return self.run_rig(v, law, plants, rp);
         }
         let p = SerialChain::dynamics_lanes(v, plants);
-        let z = v.splat(0.0);
-        let mut y = Yv {
-            v,
-            q: [z; N],
-            qd: [z; N],
-        };
-        for i in 0..N {
-            y.q[i] = v.splat(self.q0[i]);
-            y.qd[i] = v.splat(self.qd0[i]);
-        }
-        let start = y;
+        let start = self.start(v);
+        let mut y = start;
         let mut acc = [MetricsAcc::<N>::new(self.h, self.k_ss, &self.lim); K];
         let mut err: [Option<SimError>; K] = std::array::from_fn(|_| None);
         let mut live = K;
@@ -228,19 +219,7 @@ impl<const N: usize> ChainLoop<'_, N> {
                 ta[i] = tau[i].to_array();
                 ua[i] = u[i].to_array();
             }
-            for l in 0..K {
-                if err[l].is_none() {
-                    let mut el = [0.0; N];
-                    let mut tl = [0.0; N];
-                    let mut ul = [0.0; N];
-                    for i in 0..N {
-                        el[i] = ea[i][l];
-                        tl[i] = ta[i][l];
-                        ul[i] = ua[i][l];
-                    }
-                    acc[l].push(&el, &tl, &ul);
-                }
-            }
+            push_lanes(&mut acc, &err, &ea, &ta, &ua);
             if k == self.n_steps {
                 break;
             }
@@ -258,10 +237,7 @@ impl<const N: usize> ChainLoop<'_, N> {
                 break;
             }
         }
-        std::array::from_fn(|l| match err[l].take() {
-            Some(e) => Err(e),
-            None => Ok(acc[l].finish()),
-        })
+        finish_lanes(&mut err, &acc)
     }
 
     /// [`ChainLoop::run`] with the rig `rp`: the generic rig loop (`SimPlan::simulate_rig`,
@@ -279,16 +255,8 @@ impl<const N: usize> ChainLoop<'_, N> {
     ) -> Out<K, N> {
         let p = SerialChain::dynamics_lanes(v, plants);
         let z = v.splat(0.0);
-        let mut y = Yv {
-            v,
-            q: [z; N],
-            qd: [z; N],
-        };
-        for i in 0..N {
-            y.q[i] = v.splat(self.q0[i]);
-            y.qd[i] = v.splat(self.qd0[i]);
-        }
-        let start = y;
+        let start = self.start(v);
+        let mut y = start;
         let acc0 =
             MetricsAcc::<N>::new(self.h, self.k_ss, &self.lim).with_increments(self.hold as u64);
         let mut acc = [acc0; K];
@@ -336,19 +304,15 @@ impl<const N: usize> ChainLoop<'_, N> {
             // The scalar observe, lane by lane: errors in deg of the metrics' positions,
             // applied torques, the law's output behind the applied command.
             let qm = if measured { ym } else { qa };
-            for l in 0..K {
-                if err[l].is_none() {
-                    let mut el = [0.0; N];
-                    let mut tl = [0.0; N];
-                    let mut ul = [0.0; N];
-                    for i in 0..N {
-                        el[i] = (r0.q[i] - qm[i][l]).to_degrees();
-                        tl[i] = taus[0][i].to_array()[l];
-                        ul[i] = rig.applied_u[i][l];
-                    }
-                    acc[l].push(&el, &tl, &ul);
+            let mut ea = [[0.0; K]; N];
+            let mut ta = [[0.0; K]; N];
+            for i in 0..N {
+                for l in 0..K {
+                    ea[i][l] = (r0.q[i] - qm[i][l]).to_degrees();
                 }
+                ta[i] = taus[0][i].to_array();
             }
+            push_lanes(&mut acc, &err, &ea, &ta, &rig.applied_u);
             if k == self.n_steps {
                 break;
             }
@@ -365,10 +329,23 @@ impl<const N: usize> ChainLoop<'_, N> {
                 break;
             }
         }
-        std::array::from_fn(|l| match err[l].take() {
-            Some(e) => Err(e),
-            None => Ok(acc[l].finish()),
-        })
+        finish_lanes(&mut err, &acc)
+    }
+
+    /// Every lane at the plan's initial state.
+    #[inline(always)]
+    fn start<T: Isa<K>, const K: usize>(&self, v: T) -> Yv<T, K, N> {
+        let z = v.splat(0.0);
+        let mut y = Yv {
+            v,
+            q: [z; N],
+            qd: [z; N],
+        };
+        for i in 0..N {
+            y.q[i] = v.splat(self.q0[i]);
+            y.qd[i] = v.splat(self.qd0[i]);
+        }
+        y
     }
 
     /// Records [`SimError::Diverged`] (at `t`, s; the joint the scalar loop names) for every
@@ -453,4 +430,33 @@ impl<const N: usize> ChainLoop<'_, N> {
     ) -> Out<8, N> {
         self.run(v, law, plants)
     }
+}
+
+/// Pushes one sample of every live lane into its scalar accumulator: errors `e` (deg),
+/// applied torques `tau` and the law's outputs `u` (N m), `[joint][lane]`.
+#[inline(always)]
+fn push_lanes<const K: usize, const N: usize>(
+    acc: &mut [MetricsAcc<N>; K],
+    err: &[Option<SimError>; K],
+    e: &[[f64; K]; N],
+    tau: &[[f64; K]; N],
+    u: &[[f64; K]; N],
+) {
+    for l in 0..K {
+        if err[l].is_none() {
+            let (el, tl, ul) = (e.map(|x| x[l]), tau.map(|x| x[l]), u.map(|x| x[l]));
+            acc[l].push(&el, &tl, &ul);
+        }
+    }
+}
+
+/// Every lane's result: its divergence, else its metrics.
+fn finish_lanes<const K: usize, const N: usize>(
+    err: &mut [Option<SimError>; K],
+    acc: &[MetricsAcc<N>; K],
+) -> Out<K, N> {
+    std::array::from_fn(|l| match err[l].take() {
+        Some(e) => Err(e),
+        None => Ok(acc[l].finish()),
+    })
 }
