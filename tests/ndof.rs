@@ -543,15 +543,63 @@ fn puma_robust(dir: &Path, parameters: Value) -> PathBuf {
 
 /// `robustness` of both shipped PUMA controllers over `variants` variants, `--json -`.
 fn puma_robustness(tuning: &Path, variants: &str, simd: &str) -> Value {
+    puma_robustness_on(&fixture("puma560/scenario.json"), tuning, variants, simd)
+}
+
+/// [`puma_robustness`] on the scenario `sc`.
+fn puma_robustness_on(sc: &Path, tuning: &Path, variants: &str, simd: &str) -> Value {
     let (sfc, pd) = (
         fixture("puma560/sfc-ff.json"),
         fixture("puma560/pd-ff.json"),
     );
-    let sc = fixture("puma560/scenario.json");
     let extra = ["--simd", simd, "--json", "-"];
-    let o = support::robustness(&[&sfc, &pd], &sc, tuning, variants, "5", &extra);
+    let o = support::robustness(&[&sfc, &pd], sc, tuning, variants, "5", &extra);
     ok(&o);
     serde_json::from_str(&o.stdout).unwrap()
+}
+
+#[test]
+fn puma_robustness_on_a_rig_in_lockstep_equals_one_variant_at_a_time() {
+    // The PUMA scenario sampled at 2.5 ms behind a rig (encoders, filtered-difference
+    // velocity, position noise, one sample of delay). Plant variants share the rig and run
+    // in the rig lockstep; variants that also draw their own noise seed cannot share one
+    // noise stream and run one at a time. Either way the costs are `--simd portable`'s.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut sc = read_json(&fixture("puma560/scenario.json"));
+    sc["simulation"]["controller_mode"] = json!({"kind": "sampled", "period_s": 0.0025});
+    let joint = json!({
+        "encoder": {"counts_per_rev": 1024000, "rounding": "floor"},
+        "velocity": {"kind": "filtered_difference", "cutoff_rad_s": 200.0},
+        "noise_std_rad": 2e-5,
+    });
+    sc["rig"] = json!({"delay_samples": 1, "noise_seed": 3, "joints": vec![joint; 6]});
+    let sc = write_json(tmp.path(), "rig.json", &sc);
+    let plant = json!([
+        {"name": "mass", "relative": [-0.2, 0.2]},
+        {"name": "inertia", "relative": [-0.2, 0.2]},
+        {"name": "viscous", "relative": [-0.3, 0.3]},
+    ]);
+    let mut seeded = plant.clone();
+    seeded
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"name": "noise_seed"}));
+    for (what, parameters) in [("one rig", plant), ("own noise seeds", seeded)] {
+        let dir = tmp.path().join(what.replace(' ', "-"));
+        std::fs::create_dir(&dir).unwrap();
+        let t = puma_robust(&dir, parameters);
+        let one = puma_robustness_on(&sc, &t, "9", "portable");
+        let costs = one["controllers"][0]["costs"].as_array().unwrap();
+        assert_eq!(costs.len(), 9, "{what}");
+        assert!(
+            costs.windows(2).any(|w| w[0] != w[1]),
+            "{what}: the variants differ: {costs:?}"
+        );
+        for simd in ["avx2", "avx512", "auto"] {
+            let got = puma_robustness_on(&sc, &t, "9", simd);
+            assert_eq!(got, one, "{what}, --simd {simd}");
+        }
+    }
 }
 
 #[test]

@@ -285,10 +285,11 @@ pub fn chain_plan_on<const N: usize>(
     )
 }
 
-/// [`chain_plan`] with the controller sampled every `period` s and `rig` between the law and
+/// [`chain_plan_on`] (`plant` under `model`'s feedforward, frequencies 1.5 + 0.25 i rad/s,
+/// q0 0.1 rad) with the controller sampled every `period` s and `rig` between the law and
 /// the arm (docs/rig.md §9.3).
 pub fn chain_rig_plan<const N: usize>(
-    chain: SerialChain<N>,
+    (plant, model): (SerialChain<N>, SerialChain<N>),
     duration: f64,
     lim: Vector<N>,
     period: f64,
@@ -296,7 +297,7 @@ pub fn chain_rig_plan<const N: usize>(
 ) -> SimPlan<SerialChain<N>, N> {
     let w = |i: usize| 1.5 + 0.25 * i as f64;
     let mode = ControllerMode::Sampled { period };
-    chain_plan_mode(chain.clone(), chain, w, duration, lim, 0.1, mode)
+    chain_plan_mode(plant, model, w, duration, lim, 0.1, mode)
         .with_rig(rig)
         .expect("chain rig plan")
 }

@@ -209,7 +209,7 @@ fn rig_check<const N: usize>(
 ) {
     let chain = SerialChain::<N>::new(p).unwrap();
     let lim = chain.torque_limits().map(|l| l.min(cap));
-    let rigged = chain_rig_plan(chain, 2.0, lim, period, rig);
+    let rigged = chain_rig_plan((chain.clone(), chain), 2.0, lim, period, rig);
     assert!(rigged.has_rig());
     check(
         &format!("{what} PD+ff"),
@@ -371,23 +371,40 @@ fn kernel<const N: usize>(p: ChainParams, seed: u64) {
     }
 }
 
-/// One law on `n` plant variants of `p` (each under the nominal model's feedforward), in
-/// lockstep over the variants, equals each variant's own simulation with every set; a plan
-/// that does not fit its chunk (another duration) runs on its own, and so does its chunk.
+/// A plan of a plant variant for [`variants_check`]: `(plant, nominal model, torque
+/// limits, misfit)`; a misfit plan must not share its chunk's loop.
+type MakeVariant<const N: usize> =
+    dyn Fn(SerialChain<N>, SerialChain<N>, Vector<N>, bool) -> SimPlan<SerialChain<N>, N>;
+
+/// A continuous 2 s plan of the variant; the misfit lasts 1 s.
+fn continuous<const N: usize>(
+    plant: SerialChain<N>,
+    nominal: SerialChain<N>,
+    lim: Vector<N>,
+    misfit: bool,
+) -> SimPlan<SerialChain<N>, N> {
+    let w = |i: usize| 1.5 + 0.25 * i as f64;
+    chain_plan_on(plant, nominal, w, if misfit { 1.0 } else { 2.0 }, lim, 0.1)
+}
+
+/// One law on `n` plant variants of `p` (each under the nominal model's feedforward, plans
+/// from `make`), in lockstep over the variants, equals each variant's own simulation with
+/// every set; a plan that does not fit its chunk (`make`'s misfit) runs on its own, and so
+/// does its chunk.
 fn variants_check<L: sim::batch::LockstepLaw<N>, const N: usize>(
     what: &str,
     p: &ChainParams,
     law: &L,
     n: usize,
+    make: &MakeVariant<N>,
 ) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let nominal = SerialChain::<N>::new(p.clone()).unwrap();
     let lim = nominal.torque_limits().map(|l| l.min(150.0));
-    let w = |i: usize| 1.5 + 0.25 * i as f64;
     let mut plans: Vec<SimPlan<SerialChain<N>, N>> = (0..n)
         .map(|_| {
             let plant = SerialChain::<N>::new(perturbed(p, &mut rng)).unwrap();
-            chain_plan_on(plant, nominal.clone(), w, 2.0, lim, 0.1)
+            make(plant, nominal.clone(), lim, false)
         })
         .collect();
     let refs: Vec<&SimPlan<SerialChain<N>, N>> = plans.iter().collect();
@@ -419,9 +436,9 @@ fn variants_check<L: sim::batch::LockstepLaw<N>, const N: usize>(
             &scalar,
         );
     }
-    // Plan 2 with another duration does not share its chunk's loop.
+    // Plan 2 as a misfit does not share its chunk's loop.
     let plant = plans[2].plant().clone();
-    plans[2] = chain_plan_on(plant, nominal.clone(), w, 1.0, lim, 0.1);
+    plans[2] = make(plant, nominal.clone(), lim, true);
     let refs: Vec<&SimPlan<SerialChain<N>, N>> = plans.iter().collect();
     let scalar: Vec<_> = refs.iter().map(|p| p.metrics(law)).collect();
     for s in sets() {
@@ -442,16 +459,43 @@ fn variants_check<L: sim::batch::LockstepLaw<N>, const N: usize>(
 fn plant_variants_in_lockstep_equal_their_own_simulations() {
     let puma = puma();
     let pd = pds(&plan::<6>(puma.clone(), 1.0, 150.0), 1).remove(0);
-    variants_check::<_, 6>("PUMA PD+ff", &puma, &pd, 11);
-    variants_check::<_, 6>("PUMA SFC+ff", &puma, &sfcs::<6>(1)[0], 9);
+    variants_check::<_, 6>("PUMA PD+ff", &puma, &pd, 11, &continuous);
+    variants_check::<_, 6>("PUMA SFC+ff", &puma, &sfcs::<6>(1)[0], 9, &continuous);
     let panda = urdf("panda/panda.urdf", "panda_link0", "panda_link8");
-    variants_check::<_, 7>("Panda SFC+ff", &panda, &sfcs::<7>(1)[0], 8);
+    variants_check::<_, 7>("Panda SFC+ff", &panda, &sfcs::<7>(1)[0], 8, &continuous);
     variants_check::<_, 7>(
         "modified DH PD+ff",
         &modified7(),
         &pds(&plan::<7>(modified7(), 1.0, 300.0), 1)[0],
         5,
+        &continuous,
     );
+}
+
+#[test]
+fn plant_variants_on_one_rig_in_lockstep_equal_the_generic_rig_loop() {
+    // Every variant on the same rig (every per-sample stage, noise seed 17); the misfit's rig
+    // draws another noise stream (seed 18), which its chunk cannot share.
+    fn on_rig<const N: usize>(
+        delay: f64,
+        from: PositionSource,
+        period: f64,
+    ) -> impl Fn(SerialChain<N>, SerialChain<N>, Vector<N>, bool) -> SimPlan<SerialChain<N>, N>
+    {
+        move |plant, nominal, lim, misfit| {
+            let mut rig = full_rig::<N>(delay, from);
+            rig.noise_seed += misfit as u64;
+            chain_rig_plan((plant, nominal), 1.0, lim, period, rig)
+        }
+    }
+    let puma = puma();
+    let rig6 = on_rig::<6>(2.0, PositionSource::Measured, 5e-3);
+    let pd = pds(&plan::<6>(puma.clone(), 1.0, 150.0), 1).remove(0);
+    variants_check::<_, 6>("PUMA rig PD+ff", &puma, &pd, 11, &rig6);
+    variants_check::<_, 6>("PUMA rig SFC+ff", &puma, &sfcs::<6>(1)[0], 9, &rig6);
+    let rig7 = on_rig::<7>(0.0, PositionSource::True, 2.5e-3);
+    let law = &sfcs::<7>(1)[0];
+    variants_check::<_, 7>("modified DH rig SFC+ff", &modified7(), law, 6, &rig7);
 }
 
 #[test]

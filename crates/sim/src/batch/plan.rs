@@ -9,6 +9,8 @@ use super::chain::ChainLoop;
 use super::LawV;
 use super::{BatchPlan, Simd, LANES};
 use crate::metrics::Metrics;
+#[cfg(target_arch = "x86_64")]
+use crate::sim::rig_loop::RigPlan;
 use crate::sim::{ControllerMode, IntegratorKind, SimError, SimPlan};
 use crate::{Controller, PdFf, SfcFf};
 use robot::{RobotModel, TwoLinkArm};
@@ -198,8 +200,9 @@ fn chain_chunk<const N: usize>(
 /// plant's masses, centres of mass, inertias and friction (plant variants, docs/rig.md §9.6:
 /// the same kinematics, step, references, limits and initial state) run in lockstep, one
 /// plan per lane, in chunks of eight (AVX-512) or four (AVX2) led by their first plan; a
-/// plan that does not fit its chunk's first, and every plan without a chain lockstep (the
-/// 2-DOF arm, a rig, another integrator), is simulated on its own.
+/// plan that does not fit its chunk's first (with a rig: a rig that is not the same bit for
+/// bit, such as another noise seed), and every plan without a chain lockstep (the 2-DOF arm,
+/// a rig friction law, another integrator), is simulated on its own.
 pub fn metrics_over_plans<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N: usize>(
     plans: &[&SimPlan<P, N>],
     law: &C,
@@ -244,9 +247,7 @@ fn variant_lanes<'a, P: RobotModel<N> + 'static, const N: usize>(
     if !(2..=8).contains(&chunk.len()) {
         return None;
     }
-    // Not with a rig: its lanes share one delay line and noise stream, which variants'
-    // rigs (other gains, delays, seeds) do not.
-    let lead = chain_loop(chunk[0]).filter(|lp| lp.rig.is_none())?;
+    let lead = chain_loop(chunk[0])?;
     let mut plants = [lead.chain; 8];
     for (l, p) in chunk.iter().enumerate().skip(1) {
         let lp = chain_loop(p).filter(|lp| same_loop(&lead, lp))?;
@@ -298,6 +299,8 @@ fn same_loop<const N: usize>(a: &ChainLoop<'_, N>, b: &ChainLoop<'_, N>) -> bool
                     && bits(r.ff.as_slice(), s.ff.as_slice())
             }));
     a.n_steps == b.n_steps
+        && a.hold == b.hold
+        && same_rig(a.rig, b.rig)
         && a.h.to_bits() == b.h.to_bits()
         && a.w == b.w
         && a.k_ss == b.k_ss
@@ -306,6 +309,20 @@ fn same_loop<const N: usize>(a: &ChainLoop<'_, N>, b: &ChainLoop<'_, N>) -> bool
         && bits(&a.qd0, &b.qd0)
         && refs
         && a.chain.same_kinematics(b.chain)
+}
+
+#[cfg(target_arch = "x86_64")]
+/// Whether two chain loops' rigs are the same bit for bit (or both absent): the lanes of a
+/// rig lockstep share one noise stream and one rig configuration, so variants whose rigs
+/// differ (another gain, delay or noise seed, docs/rig.md §9.6) run one at a time. The
+/// derived `Debug` prints every `f64` in its shortest round-trip form (-0 as `-0.0`), so
+/// equal texts are equal bits; a rig plan holds no NaN (validated at `SimPlan::with_rig`).
+fn same_rig<const N: usize>(a: Option<&RigPlan<N>>, b: Option<&RigPlan<N>>) -> bool {
+    match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => std::ptr::eq(a, b) || format!("{a:?}") == format!("{b:?}"),
+        _ => false,
+    }
 }
 
 /// The 2-DOF lockstep of `cs` if every law is a `L` (then N = 2), with the metrics as
