@@ -37,7 +37,7 @@ use crate::integrator::{Dp5Weights, OdeState, State};
 use crate::metrics::Metrics;
 use crate::sim::rig_loop::RigPlan;
 use crate::sim::{ControllerMode, IntegratorKind, Reference, SimError, SimPlan};
-use crate::{Controller, PdFf, SfcFf};
+use crate::{PdFf, SfcFf};
 use lanes::{Isa, Vf64};
 use robot::model::{RobotModel, TwoLinkArm};
 use robot::Vector;
@@ -166,7 +166,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     /// `cs[i]`'s metrics at index i, equal to `plan.metrics(cs[i])`: chunks of [`LANES`]
     /// controllers in lockstep, the remainder one by one (or, in SIMD, as one chunk padded
     /// with copies of its last law).
-    pub fn metrics_batch<C: BatchController + ?Sized>(
+    pub fn metrics_batch<C: LockstepLaw<2> + ?Sized>(
         &self,
         cs: &[&C],
     ) -> Vec<Result<Metrics<2>, SimError>> {
@@ -174,7 +174,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     }
 
     /// [`BatchPlan::metrics_batch`] with an explicit lane count `K` (1..=8), for benchmarks.
-    pub fn metrics_lanes<const K: usize, C: BatchController + ?Sized>(
+    pub fn metrics_lanes<const K: usize, C: LockstepLaw<2> + ?Sized>(
         &self,
         cs: &[&C],
     ) -> Vec<Result<Metrics<2>, SimError>> {
@@ -210,7 +210,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
 
     /// The SIMD loop for a chunk of 4 or 8 laws that have a SIMD form, or `None` (other
     /// lengths, laws, architectures, or [`Simd::Portable`]).
-    fn simd_chunk<C: BatchController + ?Sized>(
+    fn simd_chunk<C: LockstepLaw<2> + ?Sized>(
         &self,
         arm: &TwoLinkArm,
         chunk: &[&C],
@@ -227,14 +227,14 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     }
 
     #[cfg(target_arch = "x86_64")]
-    fn simd_chunk_x86<C: BatchController + ?Sized>(
+    fn simd_chunk_x86<C: LockstepLaw<2> + ?Sized>(
         &self,
         arm: &TwoLinkArm,
         chunk: &[&C],
     ) -> Option<Vec<Result<Metrics<2>, SimError>>> {
         let four = |g: usize| -> Option<LawV<'_, 4, 2>> {
             let cs: [&C; 4] = std::array::from_fn(|l| chunk[4 * g + l]);
-            C::lanes_simd(&cs).map(|law| law.0)
+            LawV::of(cs)
         };
         // SAFETY (each call): the token was just obtained, so the processor has the
         // instruction set.
@@ -243,7 +243,7 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
             (Simd::Avx512, 8) => {
                 let v = lanes::Avx512::new()?;
                 let cs: [&C; 8] = std::array::from_fn(|l| chunk[l]);
-                let laws = [C::lanes_simd(&cs)?.0];
+                let laws = [LawV::of(cs)?];
                 match rig {
                     Some(rp) => unsafe { self.lockstep_rig_avx512(v, arm, rp, &laws) }.concat(),
                     None => unsafe { self.lockstep_avx512(v, arm, &laws) }.concat(),
@@ -289,7 +289,7 @@ impl<P: RobotModel<2>> SimPlan<P, 2> {
     /// `cs[i]`'s metrics at index i, equal to [`SimPlan::metrics`]`(cs[i])` (bitwise for
     /// the lockstep path, tested); any slice length. Builds a [`BatchPlan`] per call (cheap: it borrows the
     /// plan's references).
-    pub fn metrics_batch<C: BatchController + ?Sized>(
+    pub fn metrics_batch<C: LockstepLaw<2> + ?Sized>(
         &self,
         cs: &[&C],
     ) -> Vec<Result<Metrics<2>, SimError>> {
@@ -370,23 +370,6 @@ impl<F: LaneFeedback<K>, const K: usize> LaneFeedback<K> for Narrow<'_, F> {
     }
 }
 
-/// A 2-DOF control law the lockstep loop can batch: the K-lane SIMD form of K of them, if
-/// it has one (built once per chunk of K simulations). Implemented for [`SfcFf`] (K-lane
-/// SIMD phi, [`sfc::SfcLanes`]), [`PdFf`] and `dyn Controller<2>` (no SIMD form: one at a
-/// time; use it for any other law).
-pub trait BatchController: Controller<2> {
-    /// The K-lane SIMD form of `cs` (K = 4 or 8), if this law has one (default: none, and
-    /// each controller is simulated on its own).
-    fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
-        let _ = cs;
-        None
-    }
-}
-
-/// K laws in the form the SIMD lockstep loop evaluates (see
-/// [`BatchController::lanes_simd`]); opaque.
-pub struct LanesV<'a, const K: usize>(LawV<'a, K, 2>);
-
 /// K laws of one kind for N joints in the form both lockstep loops (the 2-DOF one and the
 /// serial chain's) evaluate.
 #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
@@ -415,6 +398,40 @@ impl<'a, const K: usize, const N: usize> LawV<'a, K, N> {
         LawV::Sfc(std::array::from_fn(|i| {
             sfc::SfcLanes::new(cs.map(|c| &c.sfcs()[i]))
         }))
+    }
+
+    /// The lane form of `cs` (lane l = law l), if every law has one and all are of one
+    /// kind (all PD+ff or all SFC+ff); otherwise each is simulated on its own.
+    pub(crate) fn of<C: LockstepLaw<N> + ?Sized>(cs: [&'a C; K]) -> Option<Self> {
+        let forms: [LaneForm<'a, N>; K] = {
+            let mut f = [None; K];
+            for (fl, c) in f.iter_mut().zip(cs) {
+                *fl = Some(c.lane_form()?);
+            }
+            f.map(|x| x.expect("every lane set above"))
+        };
+        match forms[0] {
+            LaneForm::Pd(_) => {
+                let pd = |f: LaneForm<'a, N>| match f {
+                    LaneForm::Pd(p) => Some(p),
+                    LaneForm::Sfc(_) => None,
+                };
+                let laws: [Option<&PdFf<N>>; K] = forms.map(pd);
+                laws.iter()
+                    .all(Option::is_some)
+                    .then(|| LawV::pd(laws.map(Option::unwrap)))
+            }
+            LaneForm::Sfc(_) => {
+                let sfc = |f: LaneForm<'a, N>| match f {
+                    LaneForm::Sfc(s) => Some(s),
+                    LaneForm::Pd(_) => None,
+                };
+                let laws: [Option<&'a SfcFf<N>>; K] = forms.map(sfc);
+                laws.iter()
+                    .all(Option::is_some)
+                    .then(|| LawV::sfc(laws.map(Option::unwrap)))
+            }
+        }
     }
 
     /// The feedback torques (N m) of the K lanes per joint for the errors `e` (rad) and
@@ -488,19 +505,5 @@ impl<const K: usize> LaneFeedback<K> for LawV<'_, K, 2> {
             }
             LawV::Pd { .. } => self.feedback_v(v, e, ed),
         }
-    }
-}
-
-impl BatchController for dyn Controller<2> + '_ {}
-
-impl BatchController for SfcFf<2> {
-    fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
-        Some(LanesV(LawV::sfc(*cs)))
-    }
-}
-
-impl BatchController for PdFf<2> {
-    fn lanes_simd<'a, const K: usize>(cs: &[&'a Self; K]) -> Option<LanesV<'a, K>> {
-        Some(LanesV(LawV::pd(*cs)))
     }
 }

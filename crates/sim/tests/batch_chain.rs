@@ -15,7 +15,7 @@ use sim::testing::{
     chain_params, chain_plan, chain_plan_on, chain_rig_plan, chain_sfcs as sfcs, geared_link,
 };
 use sim::Rig;
-use sim::{Metrics, PdFf, SimError, SimPlan};
+use sim::{Controller, Metrics, PdFf, SimError, SimPlan};
 use std::f64::consts::FRAC_PI_2;
 
 #[path = "../../robot/tests/common/mod.rs"]
@@ -239,6 +239,44 @@ fn chains_with_a_rig_in_lockstep_equal_the_generic_rig_loop() {
         rig,
         8,
         &[5, 8],
+    );
+}
+
+#[test]
+fn laws_without_a_lane_form_run_one_at_a_time_through_every_entry_point() {
+    // `dyn Controller` laws (PD+ff and SFC+ff mixed) have no lane form: `PlanBatch` and
+    // `metrics_over_plans` simulate each on its own, with the bits of the typed laws'
+    // lockstep; on the chain and on the 2-DOF arm.
+    let p = plan::<6>(puma(), 1.0, 150.0);
+    let (pd, sfc) = (pds(&p, 3), sfcs::<6>(3));
+    let mixed: Vec<&dyn Controller<6>> = vec![&pd[0], &sfc[0], &pd[1], &sfc[1], &pd[2], &sfc[2]];
+    let scalar: Vec<_> = mixed.iter().map(|c| p.metrics(*c)).collect();
+    let typed = PlanBatch::new(&p).metrics_batch(&pd.iter().collect::<Vec<_>>());
+    same("typed PD+ff", &typed, &[0, 2, 4].map(|i| scalar[i].clone()));
+    for s in sets() {
+        let b = PlanBatch::new(&p).with_simd(s);
+        same(&format!("dyn {s:?}"), &b.metrics_batch(&mixed), &scalar);
+        let over = metrics_over_plans(&[&p, &p, &p], mixed[1], s);
+        same(
+            &format!("dyn over plans {s:?}"),
+            &over,
+            &[1, 1, 1].map(|i| scalar[i].clone()),
+        );
+    }
+    let paper = sim::testing::paper_plan(true);
+    let (pd2, sfc2) = (sim::testing::paper_pd(), sim::testing::paper_sfc());
+    let mixed: Vec<&dyn Controller<2>> = vec![&pd2, &sfc2, &pd2, &sfc2, &pd2, &sfc2, &pd2, &sfc2];
+    let scalar: Vec<_> = mixed.iter().map(|c| paper.metrics(*c)).collect();
+    same(
+        "2-DOF dyn",
+        &PlanBatch::new(&paper).metrics_batch(&mixed),
+        &scalar,
+    );
+    let typed = PlanBatch::new(&paper).metrics_batch(&[&sfc2; 8]);
+    same(
+        "2-DOF typed SFC+ff",
+        &typed,
+        &[1, 3, 5, 7, 1, 3, 5, 7].map(|i| scalar[i].clone()),
     );
 }
 

@@ -85,7 +85,7 @@ fn same(a: &[Result<Metrics<2>, SimError>], b: &[Result<Metrics<2>, SimError>], 
     }
 }
 
-fn all_isas<C: sim::batch::BatchController + ?Sized>(
+fn all_isas<C: sim::batch::LockstepLaw<2> + ?Sized>(
     p: &SimPlan<TwoLinkArm, 2>,
     cs: &[&C],
     what: &str,

@@ -55,7 +55,7 @@ fn plans() -> Vec<SimPlan<TwoLinkArm, 2>> {
 
 /// Every lockstep entry point on `cs[..len]` for every length, lane count and instruction
 /// set, against `scalar`.
-fn check_all<C: sim::batch::BatchController + ?Sized>(
+fn check_all<C: sim::batch::LockstepLaw<2> + ?Sized>(
     plan: &SimPlan<TwoLinkArm, 2>,
     cs: &[&C],
     scalar: &[Result<Metrics<2>, SimError>],

@@ -16,11 +16,20 @@ use crate::{Controller, PdFf, SfcFf};
 use robot::{RobotModel, TwoLinkArm};
 use std::any::Any;
 
-/// A control law [`PlanBatch::metrics_batch`] can run in lockstep: its lane form.
-pub trait LockstepLaw<const N: usize>: Controller<N> + Sized + 'static {
-    /// What the lockstep loops evaluate of this law.
-    fn lane_form(&self) -> LaneForm<'_, N>;
+/// A control law the batch entry points ([`PlanBatch::metrics_batch`],
+/// [`BatchPlan::metrics_batch`], [`metrics_over_plans`]) take: its lane form, if the
+/// lockstep loops know it. Implemented for [`PdFf`] and [`SfcFf`], and for
+/// `dyn Controller<N>` (no lane form: each law is simulated on its own; use it for any
+/// other law).
+pub trait LockstepLaw<const N: usize>: Controller<N> {
+    /// What the lockstep loops evaluate of this law (default: nothing, and the law is
+    /// simulated on its own).
+    fn lane_form(&self) -> Option<LaneForm<'_, N>> {
+        None
+    }
 }
+
+impl<const N: usize> LockstepLaw<N> for dyn Controller<N> + '_ {}
 
 /// The laws the lockstep loops know ([`LockstepLaw::lane_form`]).
 #[derive(Clone, Copy, Debug)]
@@ -32,14 +41,14 @@ pub enum LaneForm<'a, const N: usize> {
 }
 
 impl<const N: usize> LockstepLaw<N> for PdFf<N> {
-    fn lane_form(&self) -> LaneForm<'_, N> {
-        LaneForm::Pd(self)
+    fn lane_form(&self) -> Option<LaneForm<'_, N>> {
+        Some(LaneForm::Pd(self))
     }
 }
 
 impl<const N: usize> LockstepLaw<N> for SfcFf<N> {
-    fn lane_form(&self) -> LaneForm<'_, N> {
-        LaneForm::Sfc(self)
+    fn lane_form(&self) -> Option<LaneForm<'_, N>> {
+        Some(LaneForm::Sfc(self))
     }
 }
 
@@ -115,13 +124,13 @@ impl<'a, P: RobotModel<N> + 'static, const N: usize> PlanBatch<'a, P, N> {
 
     /// `cs[i]`'s metrics at index i, bitwise equal to `plan.metrics(cs[i])`; any length
     /// (remainders of the lane count run as one chunk padded with copies of the last law).
-    pub fn metrics_batch<C: LockstepLaw<N>>(&self, cs: &[&C]) -> Vec<Result<Metrics<N>, SimError>> {
+    pub fn metrics_batch<C: LockstepLaw<N> + ?Sized>(
+        &self,
+        cs: &[&C],
+    ) -> Vec<Result<Metrics<N>, SimError>> {
         match &self.route {
             Route::TwoLink(bp) if bp.is_lockstep() => {
-                if let Some(out) = two_link::<C, PdFf<2>, N>(bp, cs) {
-                    return out;
-                }
-                if let Some(out) = two_link::<C, SfcFf<2>, N>(bp, cs) {
+                if let Some(out) = two_link(bp, cs) {
                     return out;
                 }
             }
@@ -138,7 +147,7 @@ impl<'a, P: RobotModel<N> + 'static, const N: usize> PlanBatch<'a, P, N> {
 
     /// The chain lockstep over chunks of the lane count, or `None` without AVX2.
     #[cfg(target_arch = "x86_64")]
-    fn chain_batch<C: LockstepLaw<N>>(
+    fn chain_batch<C: LockstepLaw<N> + ?Sized>(
         &self,
         lp: &ChainLoop<'_, N>,
         cs: &[&C],
@@ -151,9 +160,8 @@ impl<'a, P: RobotModel<N> + 'static, const N: usize> PlanBatch<'a, P, N> {
                     out.push(self.plan.metrics(chunk[0]));
                     continue;
                 }
-                let lane = |l: usize| chunk[l.min(chunk.len() - 1)].lane_form();
-                let forms: [LaneForm<'_, N>; 8] = std::array::from_fn(lane);
-                let r = chain_chunk(lp, k, &forms, &[lp.chain; 8])?;
+                let lanes: [&C; 8] = std::array::from_fn(|l| chunk[l.min(chunk.len() - 1)]);
+                let r = chain_chunk(lp, k, lanes, &[lp.chain; 8])?;
                 out.extend(r.into_iter().take(chunk.len()));
             }
             Some(out)
@@ -173,22 +181,22 @@ fn chain_width(s: Simd) -> Option<usize> {
 
 #[cfg(target_arch = "x86_64")]
 /// The chain lockstep of one chunk of `k` (8: AVX-512, else 4: AVX2) lanes, lane l = law
-/// `forms[l]` on plant `plants[l]` (the first `k` of each), or `None` without the
-/// instruction set.
-fn chain_chunk<const N: usize>(
+/// `laws[l]` on plant `plants[l]` (the first `k` of each), or `None` without the
+/// instruction set or a lane form of the laws ([`LawV::of`]).
+fn chain_chunk<C: LockstepLaw<N> + ?Sized, const N: usize>(
     lp: &ChainLoop<'_, N>,
     k: usize,
-    forms: &[LaneForm<'_, N>; 8],
+    laws: [&C; 8],
     plants: &[&robot::SerialChain<N>; 8],
 ) -> Option<Vec<Result<Metrics<N>, SimError>>> {
     Some(if k == 8 {
         let v = lanes::Avx512::new()?;
-        let law = chain_law::<8, N>(*forms);
+        let law = LawV::<8, N>::of(laws)?;
         // SAFETY: the token was just obtained.
         unsafe { lp.run_avx512(v, &law, plants) }.into()
     } else {
         let v = lanes::Avx2::new()?;
-        let law = chain_law::<4, N>(std::array::from_fn(|l| forms[l]));
+        let law = LawV::<4, N>::of(std::array::from_fn(|l| laws[l]))?;
         let four = std::array::from_fn(|l| plants[l]);
         // SAFETY: the token was just obtained.
         unsafe { lp.run_avx2(v, &law, &four) }.into()
@@ -203,7 +211,11 @@ fn chain_chunk<const N: usize>(
 /// plan that does not fit its chunk's first (with a rig: a rig that is not the same bit for
 /// bit, such as another noise seed), and every plan without a chain lockstep (the 2-DOF arm,
 /// a rig friction law, another integrator), is simulated on its own.
-pub fn metrics_over_plans<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N: usize>(
+pub fn metrics_over_plans<
+    P: RobotModel<N> + 'static,
+    C: LockstepLaw<N> + ?Sized,
+    const N: usize,
+>(
     plans: &[&SimPlan<P, N>],
     law: &C,
     max: Simd,
@@ -222,7 +234,7 @@ pub fn metrics_over_plans<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N
 
 #[cfg(target_arch = "x86_64")]
 /// [`metrics_over_plans`] of one chunk of at most `k` plans.
-fn variant_chunk<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N: usize>(
+fn variant_chunk<P: RobotModel<N> + 'static, C: LockstepLaw<N> + ?Sized, const N: usize>(
     chunk: &[&SimPlan<P, N>],
     law: &C,
     k: usize,
@@ -231,7 +243,7 @@ fn variant_chunk<P: RobotModel<N> + 'static, C: LockstepLaw<N>, const N: usize>(
     let Some((lead, plants)) = variant_lanes(chunk) else {
         return one_by_one();
     };
-    match chain_chunk(&lead, k, &[law.lane_form(); 8], &plants) {
+    match chain_chunk(&lead, k, [law; 8], &plants) {
         Some(r) => r.into_iter().take(chunk.len()).collect(),
         None => one_by_one(),
     }
@@ -325,37 +337,45 @@ fn same_rig<const N: usize>(a: Option<&RigPlan<N>>, b: Option<&RigPlan<N>>) -> b
     }
 }
 
-/// The 2-DOF lockstep of `cs` if every law is a `L` (then N = 2), with the metrics as
-/// `Metrics<N>`.
-fn two_link<C: LockstepLaw<N>, L: super::BatchController + 'static, const N: usize>(
+/// The 2-DOF lockstep of `cs` (then N = 2) if every law has a lane form of one kind, with
+/// the metrics as `Metrics<N>`.
+fn two_link<C: LockstepLaw<N> + ?Sized, const N: usize>(
     bp: &BatchPlan<'_, TwoLinkArm>,
     cs: &[&C],
 ) -> Option<Vec<Result<Metrics<N>, SimError>>> {
-    let laws: Vec<&L> = cs
-        .iter()
-        .map(|c| (*c as &dyn Any).downcast_ref::<L>())
-        .collect::<Option<_>>()?;
-    Some(
-        bp.metrics_batch(&laws)
-            .into_iter()
+    /// The laws of `forms` as `L`s (all must be).
+    fn typed<'l, L: 'static, const N: usize>(
+        forms: &[LaneForm<'l, N>],
+        pick: impl Fn(LaneForm<'l, N>) -> Option<&'l dyn Any>,
+    ) -> Option<Vec<&'l L>> {
+        forms
+            .iter()
+            .map(|f| pick(*f)?.downcast_ref::<L>())
+            .collect()
+    }
+    fn widen<const N: usize>(
+        r: Vec<Result<Metrics<2>, SimError>>,
+    ) -> Vec<Result<Metrics<N>, SimError>> {
+        r.into_iter()
             .map(|r| r.map(|m| Metrics { joints: m.joints }))
-            .collect(),
-    )
-}
-
-#[cfg(target_arch = "x86_64")]
-/// The K laws' lane form (all PD+ff or all SFC+ff; a mixed chunk takes the kind of lane
-/// 0, with lane 0's law in the other lanes, and is never built: a batch holds one law type).
-fn chain_law<const K: usize, const N: usize>(forms: [LaneForm<'_, N>; K]) -> LawV<'_, K, N> {
-    match forms[0] {
-        LaneForm::Pd(first) => LawV::pd(forms.map(|f| match f {
-            LaneForm::Pd(p) => p,
-            LaneForm::Sfc(_) => first,
-        })),
-        LaneForm::Sfc(first) => LawV::sfc(forms.map(|f| match f {
-            LaneForm::Sfc(s) => s,
-            LaneForm::Pd(_) => first,
-        })),
+            .collect()
+    }
+    let forms: Vec<LaneForm<'_, N>> = cs.iter().map(|c| c.lane_form()).collect::<Option<_>>()?;
+    match forms.first()? {
+        LaneForm::Pd(_) => {
+            let pd = |f| match f {
+                LaneForm::Pd(p) => Some(p as &dyn Any),
+                LaneForm::Sfc(_) => None,
+            };
+            Some(widen(bp.metrics_batch(&typed::<PdFf<2>, N>(&forms, pd)?)))
+        }
+        LaneForm::Sfc(_) => {
+            let sfc = |f| match f {
+                LaneForm::Sfc(s) => Some(s as &dyn Any),
+                LaneForm::Pd(_) => None,
+            };
+            Some(widen(bp.metrics_batch(&typed::<SfcFf<2>, N>(&forms, sfc)?)))
+        }
     }
 }
 
