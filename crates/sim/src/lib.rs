@@ -23,6 +23,8 @@ pub mod metrics;
 pub mod rig;
 pub mod sim;
 pub mod tableau;
+/// Fixtures for tests and benches (the `testing` feature; not part of the API).
+#[cfg(any(test, feature = "testing"))]
 #[doc(hidden)]
 pub mod testing;
 
