@@ -22,7 +22,9 @@
 //! Options of SHADE (docs/tuning.md §8.12): L-SHADE's linear population size reduction
 //! (Tanabe and Fukunaga 2014; `min_population`, the budget from [`Strategy::set_budget`] or
 //! `schedule_evaluations`), an initial population per gene, Latin hypercube initialisation,
-//! and a final CMA-ES polish from the best genome ([`PolishSettings`]).
+//! a final CMA-ES polish from the best genome ([`PolishSettings`]), and jSO's rules (Brest,
+//! Maučec and Bošković 2017: weighted mutation, decreasing p, CR floors, an F cap, a fixed
+//! memory slot, averaged memory updates; [`JsoSettings`]).
 //!
 //! Every random number is drawn on the calling thread from the state's `ChaCha8Rng` (the
 //! trials in `ask`, the archive's removals in `tell`), so a seeded run is the same for any
@@ -78,6 +80,12 @@ pub struct ShadeSettings {
     /// not used. docs/tuning.md §8.12.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub population_per_gene: Option<f64>,
+    /// NP as a power of the budget B (evaluations, `schedule_evaluations` or else the run's
+    /// `termination.max_evaluations`), [`BudgetPopulation`], used when `population` is
+    /// `null` (not together with `population_per_gene`); `null`: not used. docs/tuning.md
+    /// §8.12.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub population_budget: Option<BudgetPopulation>,
     /// Largest greedy fraction p_max of current-to-pbest/1, in (0, 1]; 0.2 (SHADE draws
     /// p_i uniformly in [2/NP, 0.2]; a p_max below 2/NP acts as 2/NP).
     #[serde(default = "point_two")]
@@ -115,6 +123,112 @@ pub struct ShadeSettings {
     /// member in each, the strata paired at random).
     #[serde(default, skip_serializing_if = "Initialisation::is_uniform")]
     pub initialisation: Initialisation,
+    /// jSO's rules (Brest, Maučec and Bošković, CEC 2017), each switchable ([`JsoSettings`];
+    /// `{}`: all of them); `null`: none (SHADE's rules). They follow the budget, as the
+    /// reduction does. docs/tuning.md §8.12.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jso: Option<JsoSettings>,
+}
+
+/// The initial population as a function of the budget ([`ShadeSettings::population_budget`]):
+/// NP_0 = max(4, round(coefficient x B^exponent)), times the number of genes n when
+/// `per_gene`, B the budget in evaluations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct BudgetPopulation {
+    /// The factor c, > 0 (members per evaluation^exponent, per gene when `per_gene`).
+    pub coefficient: f64,
+    /// The power e of the budget, in [0, 1]; 1/3.
+    #[serde(default = "third")]
+    pub exponent: f64,
+    /// Whether NP_0 is also proportional to the number of genes; `false`.
+    #[serde(default)]
+    pub per_gene: bool,
+}
+
+impl BudgetPopulation {
+    /// NP_0 for a genome of `dim` genes and a budget of `budget` evaluations.
+    pub fn population(&self, dim: usize, budget: u64) -> usize {
+        let n = if self.per_gene { dim as f64 } else { 1.0 };
+        let np = self.coefficient * n * (budget as f64).powf(self.exponent);
+        (np.round().min(u32::MAX as f64) as usize).max(4)
+    }
+
+    fn validate(&self) -> Result<(), GaError> {
+        if !(self.coefficient.is_finite() && self.coefficient > 0.0 && self.coefficient <= 1e6) {
+            return Err(invalid(
+                "shade.population_budget.coefficient",
+                format!("must be in (0, 1e6], got {}", self.coefficient),
+            ));
+        }
+        if !(self.exponent.is_finite() && (0.0..=1.0).contains(&self.exponent)) {
+            return Err(invalid(
+                "shade.population_budget.exponent",
+                format!("must be in [0, 1], got {}", self.exponent),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// jSO's changes to SHADE (Brest, Maučec and Bošković, "Single objective real-parameter
+/// optimization: algorithm jSO", CEC 2017), [`ShadeSettings::jso`]. Every rule is on unless
+/// set `false`; t = evaluations before the generation / budget (a fraction, the budget as
+/// for the reduction).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct JsoSettings {
+    /// current-to-pbest-w/1: v = x + F_w (x_pbest - x) + F (x_r1 - x_r2), with F_w = 0.7 F
+    /// for t < 0.2, 0.8 F for t < 0.4, 1.2 F after; `true`.
+    #[serde(default = "yes")]
+    pub weighted_mutation: bool,
+    /// The greedy fraction p falls linearly from `p_max` (t = 0) to `p_max`/2 (t = 1),
+    /// the same for every member, instead of uniform in [2/NP, p_max]; `true`.
+    #[serde(default = "yes")]
+    pub p_decrease: bool,
+    /// CR = max(CR, 0.7) for t < 0.25 and max(CR, 0.6) for t < 0.5; `true`.
+    #[serde(default = "yes")]
+    pub cr_floors: bool,
+    /// F = min(F, 0.7) for t < 0.6; `true`.
+    #[serde(default = "yes")]
+    pub f_cap: bool,
+    /// The last memory slot holds M_F = M_CR = 0.9 for the whole run and is never updated
+    /// (needs `memory_size` >= 2); `true`.
+    #[serde(default = "yes")]
+    pub fixed_slot: bool,
+    /// A memory update is the mean of the slot's old value and the generation's weighted
+    /// mean: M[k] = (M[k] + mean)/2; `true`.
+    #[serde(default = "yes")]
+    pub memory_averaging: bool,
+}
+
+impl Default for JsoSettings {
+    fn default() -> Self {
+        JsoSettings {
+            weighted_mutation: true,
+            p_decrease: true,
+            cr_floors: true,
+            f_cap: true,
+            fixed_slot: true,
+            memory_averaging: true,
+        }
+    }
+}
+
+impl JsoSettings {
+    /// A short description of the rules that are on (for `describe()`).
+    fn describe(&self) -> String {
+        let rules = [
+            (self.weighted_mutation, "w"),
+            (self.p_decrease, "p"),
+            (self.cr_floors, "cr"),
+            (self.f_cap, "fcap"),
+            (self.fixed_slot, "slot"),
+            (self.memory_averaging, "avg"),
+        ];
+        let on: Vec<&str> = rules.iter().filter(|r| r.0).map(|r| r.1).collect();
+        format!("jso({})", on.join("+"))
+    }
 }
 
 /// SHADE's final local phase ([`ShadeSettings::polish`]): CMA-ES ([`CmaesStep`], its
@@ -203,6 +317,7 @@ impl Default for ShadeSettings {
         ShadeSettings {
             population: None,
             population_per_gene: None,
+            population_budget: None,
             p_max: 0.2,
             archive_rate: 1.0,
             memory_size: 6,
@@ -212,10 +327,17 @@ impl Default for ShadeSettings {
             schedule_evaluations: None,
             polish: None,
             initialisation: Initialisation::Uniform,
+            jso: None,
         }
     }
 }
 
+fn third() -> f64 {
+    1.0 / 3.0
+}
+fn yes() -> bool {
+    true
+}
 fn half() -> f64 {
     0.5
 }
@@ -298,12 +420,34 @@ impl DeSettings {
 }
 
 impl ShadeSettings {
-    /// The (initial) population NP for a genome of `dim` genes, the GA's being `population`.
+    /// The (initial) population NP for a genome of `dim` genes, the GA's being `population`
+    /// (a `population_budget` rule uses `schedule_evaluations`, or else falls back to the
+    /// GA's population: [`ShadeSettings::resolved_population_for`] takes the run's budget).
     pub fn resolved_population(&self, population: usize, dim: usize) -> usize {
-        match (self.population, self.population_per_gene) {
-            (Some(p), _) => p,
-            (None, Some(r)) => ((r * dim as f64).round() as usize).max(4),
-            (None, None) => population,
+        self.resolved_population_for(population, dim, None)
+    }
+
+    /// The (initial) population NP for a genome of `dim` genes, the GA's being `population`
+    /// and the run's budget `max_evaluations` (for `population_budget`, when
+    /// `schedule_evaluations` is not set).
+    pub fn resolved_population_for(
+        &self,
+        population: usize,
+        dim: usize,
+        max_evaluations: Option<u64>,
+    ) -> usize {
+        match (
+            self.population,
+            &self.population_budget,
+            self.population_per_gene,
+        ) {
+            (Some(p), _, _) => p,
+            (None, Some(rule), _) => match self.schedule_evaluations.or(max_evaluations) {
+                Some(b) => rule.population(dim, b),
+                None => population,
+            },
+            (None, None, Some(r)) => ((r * dim as f64).round() as usize).max(4),
+            (None, None, None) => population,
         }
     }
 
@@ -318,10 +462,24 @@ impl ShadeSettings {
                 ));
             }
         }
-        // The dimension is not known here, so a per-gene population (None) is checked by
-        // DeStep::shade, and the rules below take it as at least 4.
-        let np = match (self.population, self.population_per_gene) {
-            (None, Some(_)) => None,
+        if let Some(rule) = &self.population_budget {
+            rule.validate()?;
+            if self.population_per_gene.is_some() {
+                return Err(invalid(
+                    "shade.population_budget",
+                    "and shade.population_per_gene both set the population: keep one".into(),
+                ));
+            }
+        }
+        // The dimension and the budget are not known here, so a per-gene or budget
+        // population (None) is checked by DeStep::shade and set_budget, and the rules below
+        // take it as at least 4.
+        let np = match (
+            self.population,
+            &self.population_budget,
+            self.population_per_gene,
+        ) {
+            (None, Some(_), _) | (None, None, Some(_)) => None,
             _ => Some(self.population.unwrap_or(population)),
         };
         if let Some(np) = np {
@@ -364,11 +522,23 @@ impl ShadeSettings {
                     format!("must be at least 4 and at most the population, got {m}"),
                 ));
             }
-        } else if self.schedule_evaluations.is_some() && self.polish.is_none() {
+        } else if self.schedule_evaluations.is_some() && self.polish.is_none() && self.jso.is_none()
+        {
             return Err(invalid(
                 "shade.schedule_evaluations",
-                "is the budget of the population reduction and the polish: set shade.min_population or shade.polish too, or remove it".into(),
+                "is the budget of the population reduction, the polish and jSO's rules: set shade.min_population, shade.polish or shade.jso too, or remove it".into(),
             ));
+        }
+        if let Some(j) = &self.jso {
+            if j.fixed_slot && self.memory_size < 2 {
+                return Err(invalid(
+                    "shade.jso.fixed_slot",
+                    format!(
+                        "needs shade.memory_size at least 2 (one slot fixed, one adapted), got {}",
+                        self.memory_size
+                    ),
+                ));
+            }
         }
         if let Some(p) = &self.polish {
             p.validate()?;
@@ -420,6 +590,8 @@ enum Variant {
         /// L-SHADE's reduction: the smallest population and the schedule's own budget.
         reduction: Option<(usize, Option<u64>)>,
         latin_hypercube: bool,
+        /// jSO's rules, if any.
+        jso: Option<JsoSettings>,
     },
 }
 
@@ -444,6 +616,9 @@ pub struct DeStep {
     own_budget: Option<u64>,
     /// The final CMA-ES phase: when it starts (fraction of the budget), its settings and step.
     polish: Option<(PolishSettings, CmaesStep)>,
+    /// `shade.population_budget` when NP_0 waits for the run's budget
+    /// ([`Strategy::set_budget`]).
+    np_rule: Option<BudgetPopulation>,
 }
 
 impl DeStep {
@@ -514,12 +689,16 @@ impl DeStep {
                     .min_population
                     .map(|m| (m, settings.schedule_evaluations)),
                 latin_hypercube: settings.initialisation == Initialisation::LatinHypercube,
+                jso: settings.jso.clone(),
             },
             np,
             seed,
         );
         step.own_budget = settings.schedule_evaluations;
         step.polish = polish;
+        if settings.population.is_none() {
+            step.np_rule = settings.population_budget.clone();
+        }
         Ok(step)
     }
 
@@ -541,6 +720,7 @@ impl DeStep {
             budget: None,
             own_budget: None,
             polish: None,
+            np_rule: None,
         }
     }
 
@@ -556,6 +736,23 @@ impl DeStep {
     /// The budget the schedules refer to: `schedule_evaluations` or the run's.
     fn schedule_budget(&self) -> Option<u64> {
         self.own_budget.or(self.budget)
+    }
+
+    /// jSO's rules, if set.
+    fn jso(&self) -> Option<&JsoSettings> {
+        match &self.variant {
+            Variant::Shade { jso, .. } => jso.as_ref(),
+            Variant::Rand1 { .. } => None,
+        }
+    }
+
+    /// The number of memory slots that successful generations update (all but jSO's fixed
+    /// slot).
+    fn adapted_slots(&self, memory_size: usize) -> usize {
+        match self.jso() {
+            Some(j) if j.fixed_slot => memory_size - 1,
+            _ => memory_size,
+        }
     }
 
     /// The reduction's smallest population and budget, if the population shrinks.
@@ -634,6 +831,18 @@ impl Strategy for DeStep {
                 if *latin_hypercube {
                     extra.push_str(",init=latin_hypercube");
                 }
+                if let Some(r) = &self.np_rule {
+                    extra.push_str(&format!(
+                        ",np0=budget(coefficient={:?},exponent={:?},per_gene={})",
+                        r.coefficient, r.exponent, r.per_gene
+                    ));
+                }
+                if let Some(j) = self.jso() {
+                    let b = self
+                        .own_budget
+                        .map_or("termination".to_string(), |b| b.to_string());
+                    extra.push_str(&format!(",{}(evaluations={b})", j.describe()));
+                }
                 if let Some((p, _)) = &self.polish {
                     let b = self
                         .own_budget
@@ -682,14 +891,49 @@ impl Strategy for DeStep {
     }
 
     fn set_budget(&mut self, max_evaluations: Option<u64>) -> Result<(), GaError> {
-        let needs = self.reduction().is_some() || self.polish.is_some();
+        let needs = self.reduction().is_some() || self.polish.is_some() || self.jso().is_some();
         if needs && self.own_budget.is_none() && max_evaluations.is_none() {
             return Err(invalid(
                 "shade.schedule_evaluations",
-                "the population reduction and the polish need a budget: set termination.max_evaluations or shade.schedule_evaluations".into(),
+                "the population reduction, the polish and jSO's rules need a budget: set termination.max_evaluations or shade.schedule_evaluations".into(),
             ));
         }
         self.budget = max_evaluations;
+        if let Some(rule) = &self.np_rule {
+            // NP_0 from the budget: resize the buffers (before the first ask).
+            let Some(b) = self.own_budget.or(max_evaluations) else {
+                return Err(invalid(
+                    "shade.population_budget",
+                    "needs a budget: set termination.max_evaluations or shade.schedule_evaluations"
+                        .into(),
+                ));
+            };
+            let dim = self.bounds.dim();
+            let np = rule.population(dim, b);
+            check_population("shade.population_budget", np, dim)?;
+            if let Some((m, _)) = self.reduction() {
+                if m > np {
+                    return Err(invalid(
+                        "shade.min_population",
+                        format!("must be at most the population ({np}), got {m}"),
+                    ));
+                }
+            }
+            self.np = np;
+            self.trials = vec![vec![0.0; dim]; np];
+            self.f = vec![0.0; np];
+            self.cr = vec![0.0; np];
+            self.order = (0..np).collect();
+            self.sorted = vec![0.0; np];
+            if let Variant::Shade {
+                archive_rate,
+                archive_cap,
+                ..
+            } = &mut self.variant
+            {
+                *archive_cap = (*archive_rate * np as f64).round() as usize;
+            }
+        }
         Ok(())
     }
 
@@ -741,12 +985,21 @@ impl Strategy for DeStep {
                 initial_f,
                 initial_cr,
                 ..
-            } => DeState {
-                archive: Vec::new(),
-                memory_f: vec![initial_f; memory_size],
-                memory_cr: vec![initial_cr; memory_size],
-                memory_index: 0,
-            },
+            } => {
+                let mut memory_f = vec![initial_f; memory_size];
+                let mut memory_cr = vec![initial_cr; memory_size];
+                // jSO: the last slot stays at 0.9, 0.9.
+                if self.adapted_slots(memory_size) < memory_size {
+                    memory_f[memory_size - 1] = 0.9;
+                    memory_cr[memory_size - 1] = 0.9;
+                }
+                DeState {
+                    archive: Vec::new(),
+                    memory_f,
+                    memory_cr,
+                    memory_index: 0,
+                }
+            }
         };
         state.strategy = Some(StrategyState::De(de));
         self.pending = Pending::Nothing;
@@ -769,12 +1022,19 @@ impl Strategy for DeStep {
         state.check_shape(np, dim)?;
         self.trials.resize(np, vec![0.0; dim]);
         let de = self.de_state(state)?.clone();
+        // jSO's rules and the fraction t of the budget spent before this generation.
+        let jso = self.jso().cloned();
+        let t = match self.schedule_budget() {
+            Some(b) => (state.evaluations as f64 / b.max(1) as f64).min(1.0),
+            None => 0.0,
+        };
         self.rng.clone_from(&state.rng);
         let rng = &mut self.rng;
         let pop = &state.population;
         if let Variant::Shade { .. } = self.variant {
             crate::step::sort_by_cost(&mut self.order, &state.costs);
         }
+
         for i in 0..np {
             let x = &pop[i];
             let (f, cr) = match &self.variant {
@@ -792,7 +1052,14 @@ impl Strategy for DeStep {
                     let h = de.memory_f.len();
                     let r = rng.gen_range(0..h);
                     let z: f64 = StandardNormal.sample(rng);
-                    let cr = (de.memory_cr[r] + 0.1 * z).clamp(0.0, 1.0);
+                    let mut cr = (de.memory_cr[r] + 0.1 * z).clamp(0.0, 1.0);
+                    if jso.as_ref().is_some_and(|j| j.cr_floors) {
+                        if t < 0.25 {
+                            cr = cr.max(0.7);
+                        } else if t < 0.5 {
+                            cr = cr.max(0.6);
+                        }
+                    }
                     let mut f = 0.0;
                     for _ in 0..1000 {
                         let u: f64 = rng.gen();
@@ -801,9 +1068,28 @@ impl Strategy for DeStep {
                             break;
                         }
                     }
-                    let f = if f > 0.0 { f.min(1.0) } else { 1e-3 };
+                    let mut f = if f > 0.0 { f.min(1.0) } else { 1e-3 };
+                    if jso.as_ref().is_some_and(|j| j.f_cap) && t < 0.6 {
+                        f = f.min(0.7);
+                    }
                     let pmin = 2.0 / np as f64;
-                    let p = pmin + (p_max - pmin).max(0.0) * rng.gen::<f64>();
+                    let p = if jso.as_ref().is_some_and(|j| j.p_decrease) {
+                        p_max - 0.5 * p_max * t
+                    } else {
+                        pmin + (p_max - pmin).max(0.0) * rng.gen::<f64>()
+                    };
+                    // jSO's weighted F of the step towards x_pbest.
+                    let fw = if jso.as_ref().is_some_and(|j| j.weighted_mutation) {
+                        f * if t < 0.2 {
+                            0.7
+                        } else if t < 0.4 {
+                            0.8
+                        } else {
+                            1.2
+                        }
+                    } else {
+                        f
+                    };
                     let top = ((p * np as f64).round() as usize).clamp(2, np);
                     let pbest = self.order[rng.gen_range(0..top)];
                     let r1 = Self::pick(rng, np, &[i]);
@@ -821,7 +1107,7 @@ impl Strategy for DeStep {
                     };
                     let v = &mut self.trials[i];
                     for j in 0..dim {
-                        v[j] = x[j] + f * (pop[pbest][j] - x[j]) + f * (pop[r1][j] - x2[j]);
+                        v[j] = x[j] + fw * (pop[pbest][j] - x[j]) + f * (pop[r1][j] - x2[j]);
                     }
                     (f, cr)
                 }
@@ -925,11 +1211,14 @@ impl Strategy for DeStep {
                     crm += w * s.1;
                 }
                 let k = de.memory_index;
+                // jSO: the new value is averaged with the old one.
+                let avg = self.jso().is_some_and(|j| j.memory_averaging);
+                let mix = |old: f64, new: f64| if avg { 0.5 * (old + new) } else { new };
                 if f1 > 0.0 {
-                    de.memory_f[k] = f2 / f1;
+                    de.memory_f[k] = mix(de.memory_f[k], f2 / f1);
                 }
-                de.memory_cr[k] = crm / sw;
-                de.memory_index = (k + 1) % de.memory_f.len();
+                de.memory_cr[k] = mix(de.memory_cr[k], crm / sw);
+                de.memory_index = (k + 1) % self.adapted_slots(de.memory_f.len());
             }
         }
         std::mem::swap(&mut state.rng, &mut self.rng);
@@ -1051,11 +1340,17 @@ impl Strategy for DeStep {
                         "must be in [0, 1]".into(),
                     );
                 }
-                if de.memory_index >= *memory_size {
+                let adapted = self.adapted_slots(*memory_size);
+                if adapted < *memory_size
+                    && (de.memory_f[adapted] != 0.9 || de.memory_cr[adapted] != 0.9)
+                {
                     return fail(
-                        "strategy.memory_index",
-                        format!("must be below {memory_size}"),
+                        &format!("strategy.memory_f[{adapted}]"),
+                        "is jSO's fixed slot: M_F = M_CR = 0.9".into(),
                     );
+                }
+                if de.memory_index >= adapted {
+                    return fail("strategy.memory_index", format!("must be below {adapted}"));
                 }
             }
         }

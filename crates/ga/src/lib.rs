@@ -27,7 +27,10 @@ pub mod strategy;
 pub use bounds::{BoundHandling, Bounds};
 pub use checkpoint::{checkpoint_schema, CheckpointFile, FileCheckpoint, CHECKPOINT_FORMAT};
 pub use cmaes::{CmaesSettings, CmaesState, CmaesStep};
-pub use de::{DeSettings, DeState, DeStep, Initialisation, PolishSettings, ShadeSettings};
+pub use de::{
+    BudgetPopulation, DeSettings, DeState, DeStep, Initialisation, JsoSettings, PolishSettings,
+    ShadeSettings,
+};
 pub use driver::{Driver, Told};
 pub use executor::{
     evaluate, CheckpointSink, Executor, GaOutcome, Observer, ObserverMode, Problem, Termination,

@@ -250,9 +250,14 @@ pub fn build_strategy(bounds: Bounds, settings: &GaSettings) -> Result<Box<dyn S
 }
 
 /// The effective settings of the algorithm `settings.algorithm` names, as JSON (defaults
-/// filled in, the population resolved): for provenance. `None` for the GA, whose settings
-/// are the GA fields themselves.
-pub fn effective_settings(settings: &GaSettings, dim: usize) -> Option<serde_json::Value> {
+/// filled in, the population resolved, `max_evaluations` being the run's budget for a
+/// population that follows it): for provenance. `None` for the GA, whose settings are the GA
+/// fields themselves.
+pub fn effective_settings(
+    settings: &GaSettings,
+    dim: usize,
+    max_evaluations: Option<u64>,
+) -> Option<serde_json::Value> {
     let with_population = |mut v: serde_json::Value, p: usize| {
         if let Some(o) = v.as_object_mut() {
             o.insert("population".into(), p.into());
@@ -268,7 +273,7 @@ pub fn effective_settings(settings: &GaSettings, dim: usize) -> Option<serde_jso
         }
         Algorithm::Shade => {
             let s: ShadeSettings = settings.shade.clone().unwrap_or_default();
-            let p = s.resolved_population(settings.population, dim);
+            let p = s.resolved_population_for(settings.population, dim, max_evaluations);
             Some(with_population(serde_json::to_value(&s).ok()?, p))
         }
         Algorithm::Cmaes => {

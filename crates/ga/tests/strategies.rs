@@ -9,9 +9,9 @@ mod common;
 use common::{ackley, cube, pool, rastrigin, rosenbrock, sphere};
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use ga::{
-    build_strategy, Algorithm, Bounds, CmaesSettings, DeSettings, Executor, GaError, GaSettings,
-    GaState, Initialisation, PolishSettings, ShadeSettings, StrategyState, Termination,
-    TerminationReason,
+    build_strategy, Algorithm, Bounds, BudgetPopulation, CmaesSettings, DeSettings, Executor,
+    GaError, GaSettings, GaState, Initialisation, JsoSettings, PolishSettings, ShadeSettings,
+    StrategyState, Termination, TerminationReason,
 };
 
 fn settings(algorithm: Algorithm, population: usize, seed: u64) -> GaSettings {
@@ -879,7 +879,7 @@ fn polish_and_per_gene_population_settings_are_validated() {
     s.shade.as_mut().unwrap().population = None;
     s.shade.as_mut().unwrap().population_per_gene = Some(10.0);
     assert_eq!(build_strategy(b.clone(), &s).unwrap().initial_len(), 30);
-    let eff = ga::effective_settings(&s, 3).unwrap();
+    let eff = ga::effective_settings(&s, 3, None).unwrap();
     assert_eq!(eff["population"], 30);
     s.shade.as_mut().unwrap().population = Some(12);
     assert_eq!(build_strategy(b.clone(), &s).unwrap().initial_len(), 12);
@@ -894,4 +894,335 @@ fn polish_and_per_gene_population_settings_are_validated() {
         .run(None)
         .unwrap_err();
     assert!(e.to_string().contains("shade.schedule_evaluations"), "{e}");
+}
+
+// ---- jSO's rules and a population that follows the budget (docs/tuning.md §8.12) ----
+
+/// A problem, its bounds, the initial population, the budget and the tolerance.
+type OptimumCase = (&'static str, fn(&[f64]) -> f64, Bounds, usize, u64, f64);
+
+/// Turns one jSO rule on.
+type JsoRule = fn(&mut JsoSettings);
+
+/// [`lshade`] with jSO's rules (all of them: `JsoSettings::default()`).
+fn jso(population: usize, seed: u64) -> GaSettings {
+    let mut s = lshade(population, 4, seed, false);
+    s.shade.as_mut().unwrap().jso = Some(JsoSettings::default());
+    s
+}
+
+#[test]
+fn jso_finds_the_sphere_rastrigin_and_ackley_optima() {
+    let cases: [OptimumCase; 3] = [
+        ("sphere-10", sphere, cube(10, -5.0, 5.0), 60, 20_000, 1e-8),
+        (
+            "rastrigin-5",
+            rastrigin,
+            cube(5, -5.12, 5.12),
+            50,
+            60_000,
+            1e-6,
+        ),
+        (
+            "ackley-10",
+            ackley,
+            cube(10, -32.0, 32.0),
+            100,
+            60_000,
+            1e-6,
+        ),
+    ];
+    for (name, f, b, np, evals, tol) in cases {
+        let st = run(2, f, b, &jso(np, 3), budget(evals), None);
+        assert!(st.best_cost < tol, "jSO on {name}: best {}", st.best_cost);
+        assert!(st.evaluations <= evals);
+    }
+}
+
+#[test]
+fn jso_is_deterministic_thread_independent_and_resumes_byte_identically() {
+    let j = |s: &GaState| serde_json::to_string(s).unwrap();
+    let b = cube(5, -5.12, 5.12);
+    let s = jso(24, 9);
+    let one = run(1, rastrigin, b.clone(), &s, budget(4_000), None);
+    let two = run(2, rastrigin, b.clone(), &s, budget(4_000), None);
+    let eight = run(8, rastrigin, b.clone(), &s, budget(4_000), None);
+    assert_eq!(j(&one), j(&two));
+    assert_eq!(j(&one), j(&eight));
+    assert_ne!(
+        j(&one),
+        j(&run(
+            1,
+            rastrigin,
+            b.clone(),
+            &jso(24, 10),
+            budget(4_000),
+            None
+        ))
+    );
+    // Plain L-SHADE differs (the rules change the search).
+    assert_ne!(
+        j(&one),
+        j(&run(
+            1,
+            rastrigin,
+            b.clone(),
+            &lshade(24, 4, 9, false),
+            budget(4_000),
+            None
+        ))
+    );
+    // The last memory slot stays jSO's 0.9, 0.9 and is never the next to update.
+    let Some(StrategyState::De(de)) = &one.strategy else {
+        panic!("no DE state")
+    };
+    assert_eq!((de.memory_f[5], de.memory_cr[5]), (0.9, 0.9));
+    assert!(de.memory_index < 5);
+    assert!(
+        de.memory_f[..5].iter().any(|&f| f != 0.5),
+        "{:?}",
+        de.memory_f
+    );
+
+    // Checkpoint at generation 60 (past the CR floors' first quarter), resume from the file.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ck.json");
+    {
+        let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
+        let step = build_strategy(b.clone(), &s).unwrap();
+        let t = Termination {
+            max_generations: 60,
+            ..budget(4_000)
+        };
+        let out = Executor::from_strategy(&rastrigin, step, t)
+            .with_checkpoint(25, sink)
+            .run(None)
+            .unwrap();
+        assert_eq!(out.state.generation, 60);
+    }
+    let file = CheckpointFile::load(&path).unwrap();
+    let state = file.state_for("run", "d", &path).unwrap().unwrap();
+    assert!(state.evaluations > 1_000, "{}", state.evaluations);
+    let resumed = run(
+        2,
+        rastrigin,
+        b.clone(),
+        &s,
+        budget(4_000),
+        Some(state.clone()),
+    );
+    assert_eq!(j(&one), j(&resumed));
+    // A state whose fixed slot was changed is refused.
+    let mut bad = state;
+    if let Some(StrategyState::De(de)) = &mut bad.strategy {
+        de.memory_f[5] = 0.5;
+    }
+    let step = build_strategy(b, &s).unwrap();
+    let e = ga::Driver::new(step, budget(4_000), Some(bad))
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("strategy.memory_f[5]"), "{e}");
+}
+
+#[test]
+fn every_jso_rule_alone_changes_the_run_and_the_description_says_which() {
+    let j = |s: &GaState| serde_json::to_string(s).unwrap();
+    let b = cube(4, -5.12, 5.12);
+    let base = run(
+        1,
+        rastrigin,
+        b.clone(),
+        &lshade(20, 4, 4, false),
+        budget(2_000),
+        None,
+    );
+    let none = JsoSettings {
+        weighted_mutation: false,
+        p_decrease: false,
+        cr_floors: false,
+        f_cap: false,
+        fixed_slot: false,
+        memory_averaging: false,
+    };
+    // Every rule off is L-SHADE exactly (only the description differs).
+    let mut s = lshade(20, 4, 4, false);
+    s.shade.as_mut().unwrap().jso = Some(none.clone());
+    assert_eq!(
+        j(&base),
+        j(&run(1, rastrigin, b.clone(), &s, budget(2_000), None))
+    );
+    let rules: [(&str, JsoRule); 6] = [
+        ("w", |r| r.weighted_mutation = true),
+        ("p", |r| r.p_decrease = true),
+        ("cr", |r| r.cr_floors = true),
+        ("fcap", |r| r.f_cap = true),
+        ("slot", |r| r.fixed_slot = true),
+        ("avg", |r| r.memory_averaging = true),
+    ];
+    for (name, on) in rules {
+        let mut r = none.clone();
+        on(&mut r);
+        let mut s = lshade(20, 4, 4, false);
+        s.shade.as_mut().unwrap().jso = Some(r);
+        assert_ne!(
+            j(&base),
+            j(&run(1, rastrigin, b.clone(), &s, budget(2_000), None)),
+            "{name}"
+        );
+        let d = build_strategy(b.clone(), &s).unwrap().describe();
+        assert!(
+            d.contains(&format!(",jso({name})(evaluations=termination)")),
+            "{d}"
+        );
+    }
+    let d = build_strategy(b.clone(), &jso(20, 4)).unwrap().describe();
+    assert!(
+        d.contains(",jso(w+p+cr+fcap+slot+avg)(evaluations=termination)"),
+        "{d}"
+    );
+}
+
+#[test]
+fn jso_and_budget_population_settings_are_validated() {
+    let b = cube(2, -1.0, 1.0);
+    let with = |f: &dyn Fn(&mut ShadeSettings)| {
+        let mut s = jso(10, 1);
+        f(s.shade.as_mut().unwrap());
+        s
+    };
+    let rule = |c: f64, e: f64| BudgetPopulation {
+        coefficient: c,
+        exponent: e,
+        per_gene: false,
+    };
+    for (s, field) in [
+        (with(&|s| s.memory_size = 1), "shade.jso.fixed_slot"),
+        (
+            with(&|s| s.population_budget = Some(rule(0.0, 0.5))),
+            "shade.population_budget.coefficient",
+        ),
+        (
+            with(&|s| s.population_budget = Some(rule(1.0, 1.5))),
+            "shade.population_budget.exponent",
+        ),
+        (
+            with(&|s| {
+                s.population_budget = Some(rule(1.0, 0.5));
+                s.population_per_gene = Some(5.0)
+            }),
+            "shade.population_budget",
+        ),
+    ] {
+        match build_strategy(b.clone(), &s).err().expect("refused") {
+            GaError::InvalidSettings { field: f, .. } => assert_eq!(f, field),
+            other => panic!("{other}"),
+        }
+    }
+    // jSO alone may have its own schedule budget; without any budget it is refused.
+    let mut s = settings(Algorithm::Shade, 10, 1);
+    s.shade = Some(ShadeSettings {
+        jso: Some(JsoSettings::default()),
+        schedule_evaluations: Some(500),
+        ..ShadeSettings::default()
+    });
+    let st = run(1, sphere, b.clone(), &s, Termination::generations(20), None);
+    assert_eq!(st.evaluations, 210);
+    s.shade.as_mut().unwrap().schedule_evaluations = None;
+    let step = build_strategy(b.clone(), &s).unwrap();
+    match Executor::from_strategy(&sphere, step, Termination::generations(20))
+        .run(None)
+        .unwrap_err()
+    {
+        GaError::InvalidSettings { field, .. } => assert_eq!(field, "shade.schedule_evaluations"),
+        other => panic!("{other}"),
+    }
+    // A budget population without a budget is refused naming it; too large a one too.
+    let mut s = lshade(10, 4, 1, false);
+    s.shade.as_mut().unwrap().population_budget = Some(rule(1.0, 0.5));
+    s.shade.as_mut().unwrap().min_population = None;
+    let step = build_strategy(b.clone(), &s).unwrap();
+    match Executor::from_strategy(&sphere, step, Termination::generations(20))
+        .run(None)
+        .unwrap_err()
+    {
+        GaError::InvalidSettings { field, .. } => assert_eq!(field, "shade.population_budget"),
+        other => panic!("{other}"),
+    }
+    // 10 x sqrt(1e9) = 316,228 members, above ga::MAX_POPULATION.
+    s.shade.as_mut().unwrap().population_budget = Some(rule(10.0, 0.5));
+    let step = build_strategy(b.clone(), &s).unwrap();
+    match Executor::from_strategy(&sphere, step, budget(1_000_000_000))
+        .run(None)
+        .unwrap_err()
+    {
+        GaError::InvalidSettings { field, .. } => assert_eq!(field, "shade.population_budget"),
+        other => panic!("{other}"),
+    }
+    // The defaults serialise without the new fields.
+    let v = serde_json::to_string(&ShadeSettings::default()).unwrap();
+    assert!(
+        !v.contains("jso") && !v.contains("population_budget"),
+        "{v}"
+    );
+}
+
+#[test]
+fn a_budget_population_follows_the_budget_and_resumes_byte_identically() {
+    let j = |s: &GaState| serde_json::to_string(s).unwrap();
+    let b = cube(4, -5.12, 5.12);
+    // NP_0 = round(0.4 x 4 x B^(1/3)), per gene: 25 at 3,840 (15.66), 40 at 15,360 (24.86).
+    let mut s = lshade(10, 4, 6, false);
+    s.shade.as_mut().unwrap().population_budget = Some(BudgetPopulation {
+        coefficient: 0.4,
+        exponent: 1.0 / 3.0,
+        per_gene: true,
+    });
+    for (evals, np0) in [(3_840u64, 25usize), (15_360, 40)] {
+        let st = run(1, rastrigin, b.clone(), &s, budget(evals), None);
+        assert_eq!(st.history[0].evaluations, np0 as u64, "budget {evals}");
+        assert_eq!(st.population.len(), 4);
+        assert!(st.evaluations <= evals);
+        let eff = ga::effective_settings(&s, 4, Some(evals)).unwrap();
+        assert_eq!(eff["population"], np0);
+    }
+    // The description (digest) holds the resolved population once the budget is known.
+    let mut step = build_strategy(b.clone(), &s).unwrap();
+    step.set_budget(Some(3_840)).unwrap();
+    assert_eq!(step.initial_len(), 25);
+    let d = step.describe();
+    assert!(
+        d.contains(",np0=budget(coefficient=0.4,exponent=0.3333333333333333,per_gene=true)")
+            && d.contains(";population=25;"),
+        "{d}"
+    );
+    // schedule_evaluations is the rule's budget when set.
+    let mut own = s.clone();
+    own.shade.as_mut().unwrap().schedule_evaluations = Some(15_360);
+    let st = run(1, rastrigin, b.clone(), &own, budget(3_840), None);
+    assert_eq!(st.history[0].evaluations, 40);
+    // Thread-independent, and a checkpoint mid-run resumes byte-identically.
+    let one = run(1, rastrigin, b.clone(), &s, budget(3_840), None);
+    assert_eq!(
+        j(&one),
+        j(&run(8, rastrigin, b.clone(), &s, budget(3_840), None))
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ck.json");
+    {
+        let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
+        let step = build_strategy(b.clone(), &s).unwrap();
+        let t = Termination {
+            max_generations: 40,
+            ..budget(3_840)
+        };
+        Executor::from_strategy(&rastrigin, step, t)
+            .with_checkpoint(15, sink)
+            .run(None)
+            .unwrap();
+    }
+    let file = CheckpointFile::load(&path).unwrap();
+    let state = file.state_for("run", "d", &path).unwrap().unwrap();
+    assert_eq!(state.generation, 40);
+    let resumed = run(2, rastrigin, b, &s, budget(3_840), Some(state));
+    assert_eq!(j(&one), j(&resumed));
 }

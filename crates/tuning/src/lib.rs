@@ -708,7 +708,10 @@ impl TuneRun {
         settings.validate().map_err(named)?;
         // The digest covers everything that shapes the search, but not the budget, so a
         // finished run can be resumed with more generations.
-        let step = build_strategy(encoding.bounds().clone(), &settings).map_err(named)?;
+        let mut step = build_strategy(encoding.bounds().clone(), &settings).map_err(named)?;
+        // A population that follows the budget (shade.population_budget) is resolved here,
+        // before the digest; a refused budget is reported by the run's driver, as before.
+        let _ = step.set_budget(termination.max_evaluations);
         if let Some(m) = termination.max_evaluations {
             let first = step.initial_len();
             if m < first as u64 {
@@ -812,10 +815,11 @@ impl TuneRun {
     /// The search strategy of this run ([`ga::build_strategy`] of the settings on the
     /// encoding's bounds).
     pub fn strategy(&self) -> Result<Box<dyn Strategy>, TuneError> {
-        Ok(build_strategy(
-            self.encoding.bounds().clone(),
-            &self.settings,
-        )?)
+        let mut step = build_strategy(self.encoding.bounds().clone(), &self.settings)?;
+        // As the driver does (a population that follows the budget is resolved by it); a
+        // refused budget is reported by the driver, as before.
+        let _ = step.set_budget(self.termination.max_evaluations);
+        Ok(step)
     }
 
     /// Checks a checkpointed state against this run's strategy, population and bounds; the
@@ -1123,7 +1127,7 @@ impl TuneRun {
         // settings (defaults filled in, population resolved), and its restarts for CMA-ES.
         let dim = self.encoding.bounds().dim();
         if let (Some(eff), Some(obj)) = (
-            ga::effective_settings(&self.settings, dim),
+            ga::effective_settings(&self.settings, dim, self.termination.max_evaluations),
             v.as_object_mut(),
         ) {
             let mut a = json!({ "name": self.settings.algorithm.name(), "settings": eff });

@@ -217,3 +217,26 @@ fn an_lshade_tune_shrinks_its_population_and_resumes_byte_identical() {
     let ps = &plain["provenance"]["algorithm"]["settings"];
     assert!(ps.get("min_population").is_none() && ps.get("initialisation").is_none());
 }
+
+#[test]
+fn a_jso_tune_with_a_budget_population_resumes_byte_identical() {
+    // jSO's weighted mutation, decreasing p and CR floors, NP_0 = 0.8892 n B^(1/4) =
+    // round(0.8892 x 4 x 480^(1/4)) = 17 (docs/tuning.md §8.12), checkpointed after 6
+    // generations and resumed on one thread.
+    let extra = "\"algorithm\": \"shade\", \"shade\": {\"population_budget\": {\"coefficient\": 0.8892, \"exponent\": 0.25, \"per_gene\": true}, \"min_population\": 4, \"archive_rate\": 1.0, \"jso\": {\"f_cap\": false, \"fixed_slot\": false, \"memory_averaging\": false}}";
+    let (full, v) = tune_with(extra, 2, false);
+    let (resumed, _) = tune_with(extra, 1, true);
+    assert_eq!(full, resumed);
+    let p = &v["provenance"];
+    let s = &p["algorithm"]["settings"];
+    assert_eq!(s["population"], 17);
+    assert_eq!(s["population_budget"]["exponent"], 0.25);
+    assert_eq!(s["jso"]["cr_floors"], true);
+    assert_eq!(s["jso"]["f_cap"], false);
+    assert_eq!(p["termination_reason"], "max_evaluations");
+    assert!(p["evaluations"].as_u64().unwrap() <= 480);
+    // Plain SHADE's provenance has none of the new settings.
+    let (_, plain) = tune("shade", 2, false);
+    let ps = &plain["provenance"]["algorithm"]["settings"];
+    assert!(ps.get("jso").is_none() && ps.get("population_budget").is_none());
+}
