@@ -676,7 +676,8 @@ impl TuneRun {
                     }
                 }
                 Algorithm::Shade => {
-                    if let Some(d) = settings.shade.as_mut().filter(|d| d.population.is_some()) {
+                    // Replaces a per-gene or budget population too (docs/tuning.md §8.12).
+                    if let Some(d) = settings.shade.as_mut() {
                         d.population = Some(p);
                     }
                 }

@@ -240,3 +240,39 @@ fn a_jso_tune_with_a_budget_population_resumes_byte_identical() {
     let ps = &plain["provenance"]["algorithm"]["settings"];
     assert!(ps.get("jso").is_none() && ps.get("population_budget").is_none());
 }
+
+#[test]
+fn the_command_line_population_replaces_a_per_gene_or_budget_shade_population() {
+    // `--population` (Overrides::population) is SHADE's NP_0 even where the document states
+    // it per gene (7 x 4 genes = 28 on the PD problem) or by the budget (0.8892 x 4 x
+    // 480^(1/4) = 17, as above): the command line wins (docs/tuning.md §8.12).
+    let scenario = sfc_docs::load_scenario(None).unwrap();
+    let sections = [
+        ("{\"population_per_gene\": 7, \"min_population\": 4}", 28),
+        ("{\"population_budget\": {\"coefficient\": 0.8892, \"exponent\": 0.25, \"per_gene\": true}, \"min_population\": 4}", 17),
+    ];
+    for (section, own) in sections {
+        let text = with_ga(&format!("\"algorithm\": \"shade\", \"shade\": {section}")).replace(
+            "\"termination\": { \"max_generations\": 50 }",
+            "\"termination\": { \"max_generations\": 100000, \"max_evaluations\": 480 }",
+        );
+        let tuning = LoadedTuning::parse(&text, "t.json").unwrap();
+        for (population, want) in [(None, own), (Some(10), 10)] {
+            let o = Overrides {
+                population,
+                generations: Some(1),
+                ..Overrides::default()
+            };
+            let run = TuneRun::new(&scenario, &tuning, ControllerKind::Pd, &o).unwrap();
+            let res = run.run(&scenario, None, None, None, Vec::new()).unwrap();
+            let v: serde_json::Value = serde_json::from_str(&res.doc.to_json_pretty()).unwrap();
+            let p = &v["provenance"];
+            assert_eq!(
+                p["algorithm"]["settings"]["population"], want,
+                "{section} {population:?}"
+            );
+            // The initial population and one generation of as many trials.
+            assert_eq!(p["evaluations"], 2 * want, "{section} {population:?}");
+        }
+    }
+}
