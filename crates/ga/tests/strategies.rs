@@ -48,6 +48,36 @@ fn run(
         .state
 }
 
+/// The state a resumed run starts from: `s` on `f` over `bounds` under `t` with its
+/// `max_generations` cut to `stop`, checkpointed every `every` generations to a file and
+/// loaded back (the last checkpoint is the stop's).
+fn checkpointed(
+    f: impl Fn(&[f64]) -> f64 + Sync,
+    bounds: &Bounds,
+    s: &GaSettings,
+    t: Termination,
+    stop: u64,
+    every: u64,
+) -> GaState {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ck.json");
+    let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
+    let step = build_strategy(bounds.clone(), s).unwrap();
+    let t = Termination {
+        max_generations: stop,
+        ..t
+    };
+    let out = Executor::from_strategy(&f, step, t)
+        .with_checkpoint(every, sink)
+        .run(None)
+        .unwrap();
+    assert_eq!(out.state.generation, stop);
+    let file = CheckpointFile::load(&path).unwrap();
+    let state = file.state_for("run", "d", &path).unwrap().unwrap();
+    assert_eq!(state.generation, stop);
+    state
+}
+
 const ALL: [Algorithm; 3] = [Algorithm::De, Algorithm::Shade, Algorithm::Cmaes];
 
 /// Budgets (evaluations) and tolerances on the best cost, per strategy and problem.
@@ -206,8 +236,6 @@ fn resume_from_a_checkpoint_file_is_byte_identical() {
     // CMA-ES on a 2-D sphere converges (TolFun) and restarts within the run, so the
     // checkpoint carries restart bookkeeping and a grown population.
     for alg in ALL {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("ck.json");
         let (b, gens) = (cube(2, -3.0, 3.0), 400);
         let s = settings(alg, 8, 11);
         let full = run(
@@ -218,18 +246,7 @@ fn resume_from_a_checkpoint_file_is_byte_identical() {
             Termination::generations(gens),
             None,
         );
-        {
-            let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
-            let step = build_strategy(b.clone(), &s).unwrap();
-            let out = Executor::from_strategy(&sphere, step, Termination::generations(170))
-                .with_checkpoint(50, sink)
-                .run(None)
-                .unwrap();
-            assert_eq!(out.state.generation, 170);
-        }
-        let file = CheckpointFile::load(&path).unwrap();
-        let state = file.state_for("run", "d", &path).unwrap().unwrap();
-        assert_eq!(state.generation, 170);
+        let state = checkpointed(sphere, &b, &s, Termination::generations(gens), 170, 50);
         let resumed = run(
             1,
             sphere,
@@ -585,24 +602,7 @@ fn lshade_is_deterministic_thread_independent_and_resumes_byte_identically() {
 
         // Checkpoint mid-reduction (generation 60: the population has shrunk but not to 4),
         // stop there, resume from the file under the same budget.
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("ck.json");
-        {
-            let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
-            let step = build_strategy(b.clone(), &s).unwrap();
-            let t = Termination {
-                max_generations: 60,
-                ..budget(4_000)
-            };
-            let out = Executor::from_strategy(&rastrigin, step, t)
-                .with_checkpoint(25, sink)
-                .run(None)
-                .unwrap();
-            assert_eq!(out.state.generation, 60);
-        }
-        let file = CheckpointFile::load(&path).unwrap();
-        let state = file.state_for("run", "d", &path).unwrap().unwrap();
-        assert_eq!(state.generation, 60);
+        let state = checkpointed(rastrigin, &b, &s, budget(4_000), 60, 25);
         assert!(
             (5..24).contains(&state.population.len()),
             "{}",
@@ -818,23 +818,7 @@ fn the_polish_is_deterministic_thread_independent_and_resumes_across_the_switch(
     assert_ne!(j(&one), j(&other));
     // Checkpoints before the switch (DE state) and after it (CMA-ES state); both resume.
     for stop in [40, 150] {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("ck.json");
-        {
-            let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
-            let step = build_strategy(b.clone(), &s).unwrap();
-            let t = Termination {
-                max_generations: stop,
-                ..budget(4_000)
-            };
-            Executor::from_strategy(&rastrigin, step, t)
-                .with_checkpoint(7, sink)
-                .run(None)
-                .unwrap();
-        }
-        let file = CheckpointFile::load(&path).unwrap();
-        let state = file.state_for("run", "d", &path).unwrap().unwrap();
-        assert_eq!(state.generation, stop);
+        let state = checkpointed(rastrigin, &b, &s, budget(4_000), stop, 7);
         let polishing = matches!(state.strategy, Some(StrategyState::Cmaes(_)));
         assert_eq!(
             polishing,
@@ -985,23 +969,7 @@ fn jso_is_deterministic_thread_independent_and_resumes_byte_identically() {
     );
 
     // Checkpoint at generation 60 (past the CR floors' first quarter), resume from the file.
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("ck.json");
-    {
-        let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
-        let step = build_strategy(b.clone(), &s).unwrap();
-        let t = Termination {
-            max_generations: 60,
-            ..budget(4_000)
-        };
-        let out = Executor::from_strategy(&rastrigin, step, t)
-            .with_checkpoint(25, sink)
-            .run(None)
-            .unwrap();
-        assert_eq!(out.state.generation, 60);
-    }
-    let file = CheckpointFile::load(&path).unwrap();
-    let state = file.state_for("run", "d", &path).unwrap().unwrap();
+    let state = checkpointed(rastrigin, &b, &s, budget(4_000), 60, 25);
     assert!(state.evaluations > 1_000, "{}", state.evaluations);
     let resumed = run(
         2,
@@ -1206,23 +1174,7 @@ fn a_budget_population_follows_the_budget_and_resumes_byte_identically() {
         j(&one),
         j(&run(8, rastrigin, b.clone(), &s, budget(3_840), None))
     );
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("ck.json");
-    {
-        let sink = FileCheckpoint::new(&path, "run", "d", CheckpointFile::default());
-        let step = build_strategy(b.clone(), &s).unwrap();
-        let t = Termination {
-            max_generations: 40,
-            ..budget(3_840)
-        };
-        Executor::from_strategy(&rastrigin, step, t)
-            .with_checkpoint(15, sink)
-            .run(None)
-            .unwrap();
-    }
-    let file = CheckpointFile::load(&path).unwrap();
-    let state = file.state_for("run", "d", &path).unwrap().unwrap();
-    assert_eq!(state.generation, 40);
+    let state = checkpointed(rastrigin, &b, &s, budget(3_840), 40, 15);
     let resumed = run(2, rastrigin, b, &s, budget(3_840), Some(state));
     assert_eq!(j(&one), j(&resumed));
 }
