@@ -403,35 +403,21 @@ impl<'a, const K: usize, const N: usize> LawV<'a, K, N> {
     /// The lane form of `cs` (lane l = law l), if every law has one and all are of one
     /// kind (all PD+ff or all SFC+ff); otherwise each is simulated on its own.
     pub(crate) fn of<C: LockstepLaw<N> + ?Sized>(cs: [&'a C; K]) -> Option<Self> {
-        let forms: [LaneForm<'a, N>; K] = {
-            let mut f = [None; K];
-            for (fl, c) in f.iter_mut().zip(cs) {
-                *fl = Some(c.lane_form()?);
-            }
-            f.map(|x| x.expect("every lane set above"))
-        };
-        match forms[0] {
-            LaneForm::Pd(_) => {
-                let pd = |f: LaneForm<'a, N>| match f {
-                    LaneForm::Pd(p) => Some(p),
-                    LaneForm::Sfc(_) => None,
-                };
-                let laws: [Option<&PdFf<N>>; K] = forms.map(pd);
-                laws.iter()
-                    .all(Option::is_some)
-                    .then(|| LawV::pd(laws.map(Option::unwrap)))
-            }
-            LaneForm::Sfc(_) => {
-                let sfc = |f: LaneForm<'a, N>| match f {
-                    LaneForm::Sfc(s) => Some(s),
-                    LaneForm::Pd(_) => None,
-                };
-                let laws: [Option<&'a SfcFf<N>>; K] = forms.map(sfc);
-                laws.iter()
-                    .all(Option::is_some)
-                    .then(|| LawV::sfc(laws.map(Option::unwrap)))
-            }
+        let forms = cs.map(|c| c.lane_form());
+        /// Every lane's law of the kind `pick` takes, or `None`.
+        fn all<'a, T, const K: usize, const N: usize>(
+            forms: [Option<LaneForm<'a, N>>; K],
+            pick: fn(LaneForm<'a, N>) -> Option<&'a T>,
+        ) -> Option<[&'a T; K]> {
+            let laws = forms.map(|f| f.and_then(pick));
+            laws.iter()
+                .all(Option::is_some)
+                .then(|| laws.map(Option::unwrap))
         }
+        Some(match forms[0]? {
+            LaneForm::Pd(_) => LawV::pd(all(forms, LaneForm::pd)?),
+            LaneForm::Sfc(_) => LawV::sfc(all(forms, LaneForm::sfc)?),
+        })
     }
 
     /// The feedback torques (N m) of the K lanes per joint for the errors `e` (rad) and

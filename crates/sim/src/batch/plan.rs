@@ -40,6 +40,24 @@ pub enum LaneForm<'a, const N: usize> {
     Sfc(&'a SfcFf<N>),
 }
 
+impl<'a, const N: usize> LaneForm<'a, N> {
+    /// The PD+ff law, if this is one.
+    pub fn pd(self) -> Option<&'a PdFf<N>> {
+        match self {
+            LaneForm::Pd(p) => Some(p),
+            LaneForm::Sfc(_) => None,
+        }
+    }
+
+    /// The SFC+ff law, if this is one.
+    pub fn sfc(self) -> Option<&'a SfcFf<N>> {
+        match self {
+            LaneForm::Sfc(s) => Some(s),
+            LaneForm::Pd(_) => None,
+        }
+    }
+}
+
 impl<const N: usize> LockstepLaw<N> for PdFf<N> {
     fn lane_form(&self) -> Option<LaneForm<'_, N>> {
         Some(LaneForm::Pd(self))
@@ -343,40 +361,26 @@ fn two_link<C: LockstepLaw<N> + ?Sized, const N: usize>(
     bp: &BatchPlan<'_, TwoLinkArm>,
     cs: &[&C],
 ) -> Option<Vec<Result<Metrics<N>, SimError>>> {
-    /// The laws of `forms` as `L`s (all must be).
-    fn typed<'l, L: 'static, const N: usize>(
+    /// Every law of `forms` as an `L` (`pick` its kind), or `None`.
+    fn typed<'l, L: 'static, T: 'static, const N: usize>(
         forms: &[LaneForm<'l, N>],
-        pick: impl Fn(LaneForm<'l, N>) -> Option<&'l dyn Any>,
+        pick: fn(LaneForm<'l, N>) -> Option<&'l T>,
     ) -> Option<Vec<&'l L>> {
         forms
             .iter()
-            .map(|f| pick(*f)?.downcast_ref::<L>())
-            .collect()
-    }
-    fn widen<const N: usize>(
-        r: Vec<Result<Metrics<2>, SimError>>,
-    ) -> Vec<Result<Metrics<N>, SimError>> {
-        r.into_iter()
-            .map(|r| r.map(|m| Metrics { joints: m.joints }))
+            .map(|f| (pick(*f)? as &dyn Any).downcast_ref::<L>())
             .collect()
     }
     let forms: Vec<LaneForm<'_, N>> = cs.iter().map(|c| c.lane_form()).collect::<Option<_>>()?;
-    match forms.first()? {
-        LaneForm::Pd(_) => {
-            let pd = |f| match f {
-                LaneForm::Pd(p) => Some(p as &dyn Any),
-                LaneForm::Sfc(_) => None,
-            };
-            Some(widen(bp.metrics_batch(&typed::<PdFf<2>, N>(&forms, pd)?)))
-        }
-        LaneForm::Sfc(_) => {
-            let sfc = |f| match f {
-                LaneForm::Sfc(s) => Some(s as &dyn Any),
-                LaneForm::Pd(_) => None,
-            };
-            Some(widen(bp.metrics_batch(&typed::<SfcFf<2>, N>(&forms, sfc)?)))
-        }
-    }
+    let out = match forms.first()? {
+        LaneForm::Pd(_) => bp.metrics_batch(&typed::<PdFf<2>, _, N>(&forms, LaneForm::pd)?),
+        LaneForm::Sfc(_) => bp.metrics_batch(&typed::<SfcFf<2>, _, N>(&forms, LaneForm::sfc)?),
+    };
+    Some(
+        out.into_iter()
+            .map(|r| r.map(|m| Metrics { joints: m.joints }))
+            .collect(),
+    )
 }
 
 #[cfg(target_arch = "x86_64")]
