@@ -764,6 +764,7 @@ fn every_fixture_validates_against_the_schema_the_binary_prints() {
             "tuning",
             vec![
                 root.join("tuning/default.json"),
+                root.join("tuning/ga.json"),
                 root.join("puma560/tuning.json"),
             ],
         ),

@@ -274,7 +274,8 @@ fn checkpoints_match_their_schemas() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let default = std::fs::read_to_string(root.join("fixtures/tuning/default.json")).unwrap();
+    // The GA document: its text has no `algorithm` to replace (the embedded default is SHADE).
+    let default = std::fs::read_to_string(root.join("fixtures/tuning/ga.json")).unwrap();
     let tune = |args: &[&str]| {
         let o = Command::new(env!("CARGO_BIN_EXE_sfc-tune"))
             .args([

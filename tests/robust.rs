@@ -8,12 +8,13 @@ use std::path::{Path, PathBuf};
 mod support;
 use support::{assert_exit, assert_refused, fixture, run_bin, Out};
 
-/// The default tuning document with `from` replaced by `to`, written as `dir/t.json`.
+/// The GA tuning document (`fixtures/tuning/ga.json`, the embedded default until it became
+/// SHADE) with `from` replaced by `to`, written as `dir/t.json`.
 fn tuning_with(dir: &Path, from: &str, to: &str) -> PathBuf {
-    let text = sfc_tuning::default_tuning_text();
+    let text = std::fs::read_to_string(support::root().join("fixtures/tuning/ga.json")).unwrap();
     assert!(
         text.contains(from),
-        "{from:?} not in the default tuning document"
+        "{from:?} not in the GA tuning document"
     );
     let p = dir.join("t.json");
     std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
@@ -147,7 +148,7 @@ fn resume_from_text(dir: &Path, from: &str, to: &str, name: &str) -> Out {
     resume(dir, name)
 }
 
-/// Asserts that the small PD tune refuses the default tuning document with the first `from`
+/// Asserts that the small PD tune refuses the GA tuning document with the first `from`
 /// replaced by `to`, with `message` on standard error.
 fn tuning_refused(dir: &Path, from: &str, to: &str, message: &str) {
     let t = tuning_with(dir, from, to);
@@ -444,11 +445,17 @@ fn pd_tune_args<'a>(args: &[&'a str]) -> Vec<&'a str> {
     all
 }
 
-/// A small PD tune in `dir` with `extra` arguments (2 generations unless they say otherwise).
+/// A small PD tune in `dir` with `extra` arguments (2 generations unless they say otherwise)
+/// of the GA document (`fixtures/tuning/ga.json`) unless they give `--tuning`: the checkpoint
+/// cases below state the GA's counts (8 + 6 evaluations per generation with 2 elites).
 fn small_tune(dir: &Path, extra: &[&str]) -> Out {
     let mut a = pd_tune_args(&["--threads", "1"]);
     if !extra.contains(&"--generations") {
         a.extend(["--generations", "2"]);
+    }
+    let ga = support::root().join("fixtures/tuning/ga.json");
+    if !extra.contains(&"--tuning") {
+        a.extend(["--tuning", s(&ga)]);
     }
     a.extend_from_slice(extra);
     let mut cmd = support::bin();

@@ -178,7 +178,9 @@ fn output_is_byte_identical_for_1_2_and_8_threads() {
     let doc = sfc_docs::load_controller(&p("1").join("sfc-ff.json")).unwrap();
     let prov = doc.provenance.unwrap();
     assert_eq!(prov["generations"], 3);
-    assert_eq!(prov["evaluations"], 10 + 3 * 8);
+    // SHADE (the default) evaluates one trial per member each generation; 40 of its 3,840
+    // evaluations are too few for L-SHADE to shrink the 10 members.
+    assert_eq!(prov["evaluations"], 10 * (1 + 3));
     assert_eq!(prov["seed"], 1);
     assert_eq!(prov["inert_parameters"].as_array().unwrap().len(), 8);
     assert!(prov["scenario"]["digest"].as_str().unwrap().len() == 64);

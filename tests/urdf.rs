@@ -222,17 +222,41 @@ fn the_shipped_urdf_fixtures_reproduce_and_every_command_runs_on_them() {
         let fx = support::root().join("fixtures").join(arm);
         let sc = fx.join("scenario.json");
         let sc = sc.to_str().unwrap();
-        // The tuning document is init's output for the scenario, byte for byte.
+        // The tuning document is init's output for the scenario, written when the embedded
+        // default was the GA (fixtures/tuning/ga.json): today's output with that document's
+        // search and budgets, and the description of then.
         let o = run_bin(&["init", "--scenario", sc], None);
         assert_eq!(o.code, 0, "{}", o.stderr);
-        let shipped = std::fs::read_to_string(fx.join("tuning.json")).unwrap();
+        let shipped = support::read_json(&fx.join("tuning.json"));
         // init names the scenario as given; the shipped one was written from the repository root.
         let rel = format!("fixtures/{arm}/scenario.json");
+        let mut now: serde_json::Value = serde_json::from_str(&o.stdout.replace(sc, &rel)).unwrap();
+        let ga_path = support::root().join("fixtures/tuning/ga.json");
+        let ga = support::read_json(&ga_path);
+        let section = |t: &sfc_tuning::LoadedTuning| serde_json::to_value(&t.doc.ga).unwrap();
+        let default = sfc_tuning::LoadedTuning::default_doc();
         assert_eq!(
-            o.stdout.replace(sc, &rel),
-            shipped,
-            "{arm}: init output differs"
+            now["ga"],
+            section(&default),
+            "{arm}: init writes the default's search"
         );
+        let text = std::fs::read_to_string(&ga_path).unwrap();
+        now["ga"] = section(&sfc_tuning::LoadedTuning::parse(&text, "ga.json").unwrap());
+        for kind in ["sfc", "pd"] {
+            assert_eq!(now[kind]["termination"]["max_generations"], 1_000_000);
+            now[kind]["termination"] = shipped[kind]["termination"].clone();
+            assert_eq!(
+                shipped[kind]["termination"]["max_generations"],
+                ga[kind]["termination"]["max_generations"]
+            );
+        }
+        let then = "the default cost and GA per joint, search bounds";
+        now["description"] = now["description"]
+            .as_str()
+            .unwrap()
+            .replace("the default cost per joint and search, bounds", then)
+            .into();
+        assert_eq!(now, shipped, "{arm}: init output differs");
         // Each tuned controller's recorded metrics are what simulate gives now.
         for ctrl in ["sfc-ff.json", "pd-ff.json"] {
             let c = fx.join(ctrl);

@@ -1,8 +1,8 @@
 """An outside optimiser drives the bindings' fitness: pycma (CMA-ES, population 40, in the
 box normalised to [0, 1], as tests/strategies/external.py runs it through `sfc-tune
-evaluate`) on the default PD problem of the paper's arm at the default GA's budget (1,940
-evaluations) reaches the cost docs/python.md §12.3 states: at most 27.52, the default GA's
-median at that budget over 5 seeds (docs/tuning.md §8.13), measured by other runs."""
+evaluate`) on the default PD problem of the paper's arm at the default PD budget (1,940
+evaluations) reaches the cost docs/python.md §12.3 states: at most 27.52, the GA's
+(fixtures/tuning/ga.json, the former default) median at that budget over 5 seeds (docs/tuning.md §8.13), measured by other runs."""
 
 import numpy as np
 import pytest

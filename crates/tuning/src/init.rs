@@ -124,7 +124,7 @@ pub fn pd_space(s: &JointScale) -> PdJointSpace {
 }
 
 /// A tuning document for the arm of `sc`: the embedded default's cost weights (per joint),
-/// GA settings, rule table and budgets, with per-joint bounds from [`sfc_space`] and
+/// search settings (docs/tuning.md §8.11), rule table and budgets, with per-joint bounds from [`sfc_space`] and
 /// [`pd_space`]. It passes [`LoadedTuning::parse`].
 pub fn init_tuning(sc: &LoadedScenario) -> TuningDoc {
     let mut doc = LoadedTuning::default_doc().doc;
@@ -149,7 +149,7 @@ pub fn init_tuning(sc: &LoadedScenario) -> TuningDoc {
     c.gain_cap = None;
     doc.name = Some(format!("init: {}", sc.display_name()));
     doc.description = Some(format!(
-        "Written by sfc-tune init for {} (sha256 {}): the default cost and GA per joint, search \
+        "Written by sfc-tune init for {} (sha256 {}): the default cost per joint and search, \
          bounds scaled from each joint's torque limit L, largest position error E and desired \
          speed V (docs/tuning.md §8.15): {}.",
         sc.source,

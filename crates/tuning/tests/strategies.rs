@@ -8,8 +8,15 @@ use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use sfc_docs::default_tuning_text;
 use sfc_tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
 
+/// The GA tuning document (`fixtures/tuning/ga.json`: the embedded default before it became
+/// SHADE, kept byte for byte so that its runs and checkpoints resume).
+fn ga_text() -> &'static str {
+    include_str!("../../../fixtures/tuning/ga.json")
+}
+
+/// The GA document with `extra` added to its `ga` section.
 fn with_ga(extra: &str) -> String {
-    default_tuning_text().replace("\"seed\": 1\n", &format!("\"seed\": 1, {extra}\n"))
+    ga_text().replace("\"seed\": 1\n", &format!("\"seed\": 1, {extra}\n"))
 }
 
 fn parse_err(text: &str) -> String {
@@ -62,18 +69,57 @@ fn the_algorithm_and_its_settings_are_validated_naming_the_field() {
         let e = parse_err(&with_ga(extra));
         assert!(e.contains(field), "{field}: {e}");
     }
-    // The default document has no algorithm and serialises its GA settings without one.
-    let d = LoadedTuning::default_doc();
+    // The GA document has no algorithm and serialises its GA settings without one.
+    let d = LoadedTuning::parse(ga_text(), "ga.json").unwrap();
     assert!(d.doc.ga.algorithm.is_ga());
     assert!(!serde_json::to_string(&d.doc.ga)
         .unwrap()
         .contains("algorithm"));
 }
 
+/// The embedded default is the strategy measured as `jso-a1-r7` (docs/tuning.md §8.13): its
+/// search section, cost and bounds equal that fixture's, its budgets are the GA document's
+/// evaluations (40 + 100 x 38 and 40 + 50 x 38), and the GA document differs from it only in
+/// the search, its budgets and its name and description.
+#[test]
+fn the_embedded_default_is_the_measured_jso_setting_at_the_ga_s_budget() {
+    let json = |t: &str| serde_json::from_str::<serde_json::Value>(t).unwrap();
+    let d = json(default_tuning_text());
+    let measured = json(include_str!(
+        "../../../fixtures/tuning/strategies/jso-a1-r7-x1.json"
+    ));
+    let ga = json(ga_text());
+    assert_eq!(d["ga"], measured["ga"]);
+    assert_eq!(d["ga"]["algorithm"], "shade");
+    for part in ["cost", "checkpoint_every", "format"] {
+        assert_eq!(d[part], measured[part], "{part}");
+        assert_eq!(d[part], ga[part], "{part}");
+    }
+    for (kind, generations) in [("sfc", 100u64), ("pd", 50)] {
+        let mut a = d[kind].clone();
+        let mut b = measured[kind].clone();
+        let mut c = ga[kind].clone();
+        assert_eq!(a["termination"], b["termination"], "{kind}");
+        assert_eq!(c["termination"]["max_generations"], generations, "{kind}");
+        assert_eq!(
+            a["termination"]["max_evaluations"],
+            40 + generations * 38,
+            "{kind}"
+        );
+        for x in [&mut a, &mut b, &mut c] {
+            x.as_object_mut().unwrap().remove("termination");
+        }
+        assert_eq!(a, b, "{kind}");
+        assert_eq!(a, c, "{kind}");
+    }
+    let t = LoadedTuning::default_doc();
+    assert_eq!(t.doc.ga.algorithm, ga::Algorithm::Shade);
+}
+
 #[test]
 fn a_budget_below_the_initial_population_names_its_field() {
     let scenario = sfc_docs::load_scenario(None).unwrap();
-    let text = default_tuning_text().replace(
+    let text = ga_text().replace(
         "\"termination\": { \"max_generations\": 50 }",
         "\"termination\": { \"max_generations\": 50, \"max_evaluations\": 39 }",
     );
@@ -98,7 +144,7 @@ fn run_digests_separate_the_algorithms_and_keep_the_ga_s() {
             .digest()
             .to_string()
     };
-    let ga = digest(default_tuning_text());
+    let ga = digest(ga_text());
     let explicit = digest(&with_ga("\"algorithm\": \"ga\""));
     let shade = digest(&with_ga("\"algorithm\": \"shade\""));
     let cmaes = digest(&with_ga("\"algorithm\": \"cmaes\""));
@@ -106,7 +152,7 @@ fn run_digests_separate_the_algorithms_and_keep_the_ga_s() {
     assert_ne!(ga, explicit);
     assert_ne!(shade, cmaes);
     assert_ne!(ga, shade);
-    let t = LoadedTuning::default_doc();
+    let t = LoadedTuning::parse(ga_text(), "ga.json").unwrap();
     let r = TuneRun::new(&scenario, &t, ControllerKind::Sfc, &Overrides::default()).unwrap();
     assert!(r
         .strategy()
