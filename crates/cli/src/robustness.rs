@@ -40,7 +40,8 @@ pub struct Args {
     #[arg(long)]
     seed: u64,
     /// The most SIMD the simulations may use (default: all the processor has): serial-chain
-    /// variants run eight (AVX-512) or four (AVX2) at a time in lockstep. The output is
+    /// variants run eight (AVX-512) or four (AVX2) at a time in lockstep, 2-DOF variants
+    /// eight at a time. The output is
     /// byte-identical with every choice; this is for checking that and for comparing speeds.
     #[arg(long, value_enum, value_name = "SET", default_value_t = SimdArg::Auto)]
     simd: SimdArg,

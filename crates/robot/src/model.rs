@@ -303,35 +303,120 @@ impl TwoLinkArm {
     /// [`TwoLinkArm::accel_sc`] in K lanes of any instruction set ([`lanes`]; the scalar
     /// function is its one-lane [`lanes::Portable`] case): sines `s`, cosines `c`,
     /// velocities `qd` (rad/s) and torques `tau` (N m) per joint; returns q'' (rad/s^2) per
-    /// joint.
+    /// joint. This arm in every lane ([`ArmV::splat`]).
     #[inline(always)]
     pub fn accel_v<T: Isa<K>, const K: usize>(
         &self,
         v: T,
-        (s, c): ([T::V; 2], [T::V; 2]),
+        sc: ([T::V; 2], [T::V; 2]),
         qd: [T::V; 2],
         tau: [T::V; 2],
     ) -> [T::V; 2] {
+        ArmV::splat(v, self).accel(v, sc, qd, tau)
+    }
+}
+
+/// The parameter products of K 2-DOF arms, one per lane (plant variants in lockstep,
+/// docs/rig.md §9.6), or of one arm in every lane: the model (1) of [`TwoLinkArm`] with
+/// the products a, b, 2b, d, g a', g b' and the friction coefficients as vectors.
+#[derive(Clone, Copy, Debug)]
+pub struct ArmV<V> {
+    a: V,
+    b: V,
+    b2: V,
+    d: V,
+    ga: V,
+    gb: V,
+    fv: [V; 2],
+    fc: [V; 2],
+}
+
+impl<V: Copy> ArmV<V> {
+    /// `arm` in every lane.
+    #[inline(always)]
+    pub fn splat<T: Isa<K, V = V>, const K: usize>(v: T, arm: &TwoLinkArm) -> Self {
+        ArmV {
+            a: v.splat(arm.a),
+            b: v.splat(arm.b),
+            // `2 b` in scalar arithmetic (exact), as `TwoLinkArm::mass_matrix` forms it.
+            b2: v.splat(2.0 * arm.b),
+            d: v.splat(arm.d),
+            ga: v.splat(arm.ga),
+            gb: v.splat(arm.gb),
+            fv: [v.splat(arm.fv[0]), v.splat(arm.fv[1])],
+            fc: [v.splat(arm.fc[0]), v.splat(arm.fc[1])],
+        }
+    }
+
+    /// `arms[l]` in lane l.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
+    pub fn of<T: Isa<K, V = V>, const K: usize>(v: T, arms: &[&TwoLinkArm; K]) -> Self {
+        let mut x = [[0.0; K]; 10];
+        for l in 0..K {
+            let m = arms[l];
+            let row = [
+                m.a,
+                m.b,
+                2.0 * m.b,
+                m.d,
+                m.ga,
+                m.gb,
+                m.fv[0],
+                m.fv[1],
+                m.fc[0],
+                m.fc[1],
+            ];
+            for i in 0..10 {
+                x[i][l] = row[i];
+            }
+        }
+        ArmV {
+            a: v.load(&x[0]),
+            b: v.load(&x[1]),
+            b2: v.load(&x[2]),
+            d: v.load(&x[3]),
+            ga: v.load(&x[4]),
+            gb: v.load(&x[5]),
+            fv: [v.load(&x[6]), v.load(&x[7])],
+            fc: [v.load(&x[8]), v.load(&x[9])],
+        }
+    }
+
+    /// Forward dynamics (1) in every lane: sines `s`, cosines `c`, velocities `qd` (rad/s)
+    /// and torques `tau` (N m) per joint; returns q'' (rad/s^2) per joint. sin(q1 + q2) by
+    /// the angle sum, the Coulomb term as a signed constant (sgn(0) = 0), and the
+    /// closed-form 2x2 solve with the determinant `M11 M22 - M12^2`.
+    #[inline(always)]
+    pub fn accel<T: Isa<K, V = V>, const K: usize>(
+        &self,
+        v: T,
+        (s, c): ([V; 2], [V; 2]),
+        qd: [V; 2],
+        tau: [V; 2],
+    ) -> [V; 2]
+    where
+        V: Vf64<K>,
+    {
         let (s1, s2, c2) = (s[0], s[1], c[1]);
         let (v1, v2) = (qd[0], qd[1]);
         let s12 = s1.mul(c2).add(c[0].mul(s2));
-        let h = v.splat(self.b).mul(s2);
-        let gb12 = v.splat(self.gb).mul(s12);
+        let h = self.b.mul(s2);
+        let gb12 = self.gb.mul(s12);
         let r1 = tau[0]
             .add(h.mul(v2).mul(v.splat(2.0).mul(v1).add(v2)))
-            .sub(v.splat(self.ga).mul(s1))
+            .sub(self.ga.mul(s1))
             .sub(gb12)
-            .sub(v.splat(self.fv[0]).mul(v1))
+            .sub(self.fv[0].mul(v1))
             .sub(coulomb_v(v, self.fc[0], v1));
         let r2 = tau[1]
             .sub(h.mul(v1).mul(v1))
             .sub(gb12)
-            .sub(v.splat(self.fv[1]).mul(v2))
+            .sub(self.fv[1].mul(v2))
             .sub(coulomb_v(v, self.fc[1], v2));
-        // `2.0 * self.b * c2` is `(2 b) c2`: the scalar product 2 b is exact.
-        let m11 = v.splat(self.a).add(v.splat(2.0 * self.b).mul(c2));
-        let m12 = v.splat(self.d).add(v.splat(self.b).mul(c2));
-        let m22 = v.splat(self.d);
+        let m11 = self.a.add(self.b2.mul(c2));
+        let m12 = self.d.add(self.b.mul(c2));
+        let m22 = self.d;
         let inv_det = v.splat(1.0).div(m11.mul(m22).sub(m12.mul(m12)));
         [
             m22.mul(r1).sub(m12.mul(r2)).mul(inv_det),
@@ -340,11 +425,11 @@ impl TwoLinkArm {
     }
 }
 
-/// [`coulomb_term`] in K lanes.
+/// [`coulomb_term`] in K lanes (`fc` per lane).
 #[inline(always)]
-fn coulomb_v<T: Isa<K>, const K: usize>(v: T, fc: f64, vel: T::V) -> T::V {
+fn coulomb_v<T: Isa<K>, const K: usize>(v: T, fc: T::V, vel: T::V) -> T::V {
     let zero = v.splat(0.0);
-    v.select(vel.eq(zero), zero, v.splat(fc).copysign(vel))
+    v.select(vel.eq(zero), zero, fc.copysign(vel))
 }
 
 /// `fc * sgn(v)` without branches: fc with the sign of v, 0 for v = +-0. (A NaN v gives

@@ -179,10 +179,11 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         cs: &[&C],
     ) -> Vec<Result<Metrics<2>, SimError>> {
         assert!((1..=8).contains(&K), "lane count {K} outside 1..=8");
-        let arm = match self.plan.plant().as_two_link() {
-            Some(arm) if self.is_lockstep() && K > 1 => arm,
+        let arms = match self.plan.plant().as_two_link() {
+            Some(arm) if self.is_lockstep() && K > 1 => [arm; 8],
             _ => return cs.iter().map(|c| self.plan.metrics(*c)).collect(),
         };
+        let arm = &arms;
         let mut out = Vec::with_capacity(cs.len());
         let mut chunks = cs.chunks_exact(K);
         for chunk in &mut chunks {
@@ -208,11 +209,12 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
         out
     }
 
-    /// The SIMD loop for a chunk of 4 or 8 laws that have a SIMD form, or `None` (other
-    /// lengths, laws, architectures, or [`Simd::Portable`]).
-    fn simd_chunk<C: LockstepLaw<2> + ?Sized>(
+    /// The SIMD loop for a chunk of 4 or 8 laws that have a SIMD form, lane l = law
+    /// `chunk[l]` on the arm `arm[l]`, or `None` (other lengths, laws, architectures, or
+    /// [`Simd::Portable`]).
+    pub(crate) fn simd_chunk<C: LockstepLaw<2> + ?Sized>(
         &self,
-        arm: &TwoLinkArm,
+        arm: &[&TwoLinkArm; 8],
         chunk: &[&C],
     ) -> Option<Vec<Result<Metrics<2>, SimError>>> {
         #[cfg(target_arch = "x86_64")]
@@ -229,9 +231,10 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
     #[cfg(target_arch = "x86_64")]
     fn simd_chunk_x86<C: LockstepLaw<2> + ?Sized>(
         &self,
-        arm: &TwoLinkArm,
+        arm: &[&TwoLinkArm; 8],
         chunk: &[&C],
     ) -> Option<Vec<Result<Metrics<2>, SimError>>> {
+        let arm4 = |g: usize| -> [&TwoLinkArm; 4] { std::array::from_fn(|l| arm[4 * g + l]) };
         let four = |g: usize| -> Option<LawV<'_, 4, 2>> {
             let cs: [&C; 4] = std::array::from_fn(|l| chunk[4 * g + l]);
             LawV::of(cs)
@@ -244,25 +247,28 @@ impl<'a, P: RobotModel<2>> BatchPlan<'a, P> {
                 let v = lanes::Avx512::new()?;
                 let cs: [&C; 8] = std::array::from_fn(|l| chunk[l]);
                 let laws = [LawV::of(cs)?];
+                let arms = [*arm];
                 match rig {
-                    Some(rp) => unsafe { self.lockstep_rig_avx512(v, arm, rp, &laws) }.concat(),
-                    None => unsafe { self.lockstep_avx512(v, arm, &laws) }.concat(),
+                    Some(rp) => unsafe { self.lockstep_rig_avx512(v, &arms, rp, &laws) }.concat(),
+                    None => unsafe { self.lockstep_avx512(v, &arms, &laws) }.concat(),
                 }
             }
             (Simd::Avx2 | Simd::Avx512, 4) => {
                 let v = lanes::Avx2::new()?;
                 let laws = [four(0)?];
+                let arms = [arm4(0)];
                 match rig {
-                    Some(rp) => unsafe { self.lockstep_rig_avx2(v, arm, rp, &laws) }.concat(),
-                    None => unsafe { self.lockstep_avx2(v, arm, &laws) }.concat(),
+                    Some(rp) => unsafe { self.lockstep_rig_avx2(v, &arms, rp, &laws) }.concat(),
+                    None => unsafe { self.lockstep_avx2(v, &arms, &laws) }.concat(),
                 }
             }
             (Simd::Avx2, 8) => {
                 let v = lanes::Avx2::new()?;
                 let laws = [four(0)?, four(1)?];
+                let arms = [arm4(0), arm4(1)];
                 match rig {
-                    Some(rp) => unsafe { self.lockstep_rig_avx2(v, arm, rp, &laws) }.concat(),
-                    None => unsafe { self.lockstep_avx2(v, arm, &laws) }.concat(),
+                    Some(rp) => unsafe { self.lockstep_rig_avx2(v, &arms, rp, &laws) }.concat(),
+                    None => unsafe { self.lockstep_avx2(v, &arms, &laws) }.concat(),
                 }
             }
             _ => return None,

@@ -511,7 +511,8 @@ fn score_of<P: RobotModel<N>, const N: usize>(
 /// [`score_on`] of `doc` on each of `plans` (the plant variants of one scenario,
 /// docs/rig.md §9.6), index-aligned and bit for bit the same, with at most the instruction
 /// set `simd`: serial-chain variants run in lockstep, eight (AVX-512) or four (AVX2) at a
-/// time ([`sim::batch::metrics_over_plans`]), the others one at a time.
+/// time, 2-DOF variants eight at a time ([`sim::batch::metrics_over_plans`]), the others
+/// one at a time.
 pub fn score_variants(
     plans: &[&sfc_docs::AnyPlan],
     cost: &CostSpec,

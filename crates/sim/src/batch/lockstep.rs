@@ -25,7 +25,7 @@ use crate::sim::SimError;
 use lanes::{Avx2, Avx512};
 use lanes::{Isa, Mask, Vf64};
 use robot::fastmath::{sin_cos2_near_v, sin_cos2_v};
-use robot::model::{RobotModel, TwoLinkArm};
+use robot::model::{ArmV, RobotModel, TwoLinkArm};
 
 /// `[q1, q2, q1', q2']` of the K lanes.
 type Yv<V> = [V; 4];
@@ -49,10 +49,10 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     pub(super) unsafe fn lockstep_avx2<const G: usize>(
         &self,
         v: Avx2,
-        arm: &TwoLinkArm,
+        arms: &[[&TwoLinkArm; 4]; G],
         laws: &[LawV<'_, 4, 2>; G],
     ) -> Out<4, G> {
-        self.lockstep_v(v, arm, laws)
+        self.lockstep_v(v, &arms_v(v, arms), laws)
     }
 
     /// [`BatchPlan::lockstep_v`] compiled with AVX-512: `G` groups of eight lanes.
@@ -64,28 +64,29 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     pub(super) unsafe fn lockstep_avx512<const G: usize>(
         &self,
         v: Avx512,
-        arm: &TwoLinkArm,
+        arms: &[[&TwoLinkArm; 8]; G],
         laws: &[LawV<'_, 8, 2>; G],
     ) -> Out<8, G> {
-        self.lockstep_v(v, arm, laws)
+        self.lockstep_v(v, &arms_v(v, arms), laws)
     }
 
-    /// The metrics of `G` groups of K lanes (lane l of group g = law l of `laws[g]`),
-    /// equal to [`crate::SimPlan::metrics`] per law. The groups are independent chains of
+    /// The metrics of `G` groups of K lanes (lane l of group g = law l of `laws[g]` on the
+    /// arm of lane l of `arms[g]`), equal to [`crate::SimPlan::metrics`] per law (of the
+    /// plan whose plant is that arm). The groups are independent chains of
     /// dependent operations, interleaved stage by stage. Narrow SFC laws (the paper's maps)
     /// run a copy of the loop compiled for them ([`Narrow`]).
     #[inline(always)]
     pub(super) fn lockstep_v<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
         &self,
         v: T,
-        arm: &TwoLinkArm,
+        arms: &[ArmV<T::V>; G],
         laws: &[F; G],
     ) -> Out<K, G> {
         if laws.iter().all(F::is_narrow) {
             let narrow: [Narrow<'_, F>; G] = std::array::from_fn(|g| Narrow(&laws[g]));
-            return self.lockstep_loop(v, arm, &narrow);
+            return self.lockstep_loop(v, arms, &narrow);
         }
-        self.lockstep_loop(v, arm, laws)
+        self.lockstep_loop(v, arms, laws)
     }
 
     /// [`BatchPlan::lockstep_v`] with the laws as they are.
@@ -93,7 +94,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     fn lockstep_loop<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
         &self,
         v: T,
-        arm: &TwoLinkArm,
+        arms: &[ArmV<T::V>; G],
         laws: &[F; G],
     ) -> Out<K, G> {
         let (h, n, w, lim, y0) = self.loop_params();
@@ -117,7 +118,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
                 lim,
                 r: &self.refs[k * 5..k * 5 + 6],
             };
-            y = step_groups(v, arm, &w, &y, &tau, &src);
+            y = step_groups(v, arms, &w, &y, &tau, &src);
             for g in 0..G {
                 mask_diverged_v(v, &mut y[g], y0, &mut err[g], &mut live, (k + 1) as f64 * h);
             }
@@ -127,6 +128,20 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
         }
         finish_groups(&mut err, &acc)
     }
+}
+
+/// The lanes' arms of every group, as vectors.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
+fn arms_v<T: Isa<K>, const K: usize, const G: usize>(
+    v: T,
+    arms: &[[&TwoLinkArm; K]; G],
+) -> [ArmV<T::V>; G] {
+    let mut out = [ArmV::splat(v, arms[0][0]); G];
+    for g in 0..G {
+        out[g] = ArmV::of(v, &arms[g]);
+    }
+    out
 }
 
 /// Every group at the initial state `y0` (`[q1, q2, q1', q2']`) before step 0, and no lane
@@ -186,7 +201,7 @@ impl<T: Isa<K>, const K: usize, const G: usize> StageTorques<T, K> for RigTorque
 #[inline(always)]
 fn step_groups<T: Isa<K>, S: StageTorques<T, K>, const K: usize, const G: usize>(
     v: T,
-    arm: &TwoLinkArm,
+    arms: &[ArmV<T::V>; G],
     w: &Dp5Weights,
     y: &[Yv<T::V>; G],
     tau0: &[[T::V; 2]; G],
@@ -197,10 +212,10 @@ fn step_groups<T: Isa<K>, S: StageTorques<T, K>, const K: usize, const G: usize>
     let mut k1 = [[z; 4]; G];
     for g in 0..G {
         sc0[g] = sin_cos2_v(v, [y[g][0], y[g][1]]);
-        k1[g] = slope(v, arm, &y[g], &sc0[g], tau0[g]);
+        k1[g] = slope(v, &arms[g], &y[g], &sc0[g], tau0[g]);
     }
     let mut slopes = StagesV {
-        arm,
+        arms,
         src,
         y0: y,
         sc0: &sc0,
@@ -243,7 +258,7 @@ impl<T: Isa<K>, const K: usize, const G: usize> Axpy for Groups<T, K, G> {
 /// The stages 2..=6 of one step of every group with the torques of `src` (angles near those
 /// of the step's start `y0`, sines and cosines by rotation from `sc0`).
 struct StagesV<'s, T: Isa<K>, S, const K: usize, const G: usize> {
-    arm: &'s TwoLinkArm,
+    arms: &'s [ArmV<T::V>; G],
     src: &'s S,
     y0: &'s [Yv<T::V>; G],
     sc0: &'s [Scv<T::V>; G],
@@ -262,7 +277,7 @@ impl<T: Isa<K>, S: StageTorques<T, K>, const K: usize, const G: usize> Slopes<Gr
             let y0 = &self.y0[g];
             let sc = sin_cos2_near_v(v, [yg[0], yg[1]], [y0[0], y0[1]], self.sc0[g]);
             let tau = self.src.torques(v, g, i, yg);
-            out[g] = slope(v, self.arm, yg, &sc, tau);
+            out[g] = slope(v, &self.arms[g], yg, &sc, tau);
         }
         Groups { v, y: out }
     }
@@ -273,12 +288,12 @@ impl<T: Isa<K>, S: StageTorques<T, K>, const K: usize, const G: usize> Slopes<Gr
 #[inline(always)]
 fn slope<T: Isa<K>, const K: usize>(
     v: T,
-    arm: &TwoLinkArm,
+    arm: &ArmV<T::V>,
     y: &Yv<T::V>,
     sc: &Scv<T::V>,
     tau: [T::V; 2],
 ) -> Yv<T::V> {
-    let a = arm.accel_v(v, *sc, [y[2], y[3]], tau);
+    let a = arm.accel(v, *sc, [y[2], y[3]], tau);
     [y[2], y[3], a[0], a[1]]
 }
 
@@ -384,11 +399,11 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     pub(super) unsafe fn lockstep_rig_avx2<const G: usize>(
         &self,
         v: Avx2,
-        arm: &TwoLinkArm,
+        arms: &[[&TwoLinkArm; 4]; G],
         rp: &RigPlan<2>,
         laws: &[LawV<'_, 4, 2>; G],
     ) -> Out<4, G> {
-        self.lockstep_rig_v(v, arm, rp, laws)
+        self.lockstep_rig_v(v, &arms_v(v, arms), rp, laws)
     }
 
     /// [`BatchPlan::lockstep_rig_v`] compiled with AVX-512: `G` groups of eight lanes.
@@ -400,11 +415,11 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     pub(super) unsafe fn lockstep_rig_avx512<const G: usize>(
         &self,
         v: Avx512,
-        arm: &TwoLinkArm,
+        arms: &[[&TwoLinkArm; 8]; G],
         rp: &RigPlan<2>,
         laws: &[LawV<'_, 8, 2>; G],
     ) -> Out<8, G> {
-        self.lockstep_rig_v(v, arm, rp, laws)
+        self.lockstep_rig_v(v, &arms_v(v, arms), rp, laws)
     }
 
     /// The metrics of `G` groups of K lanes with the plan's rig `rp`, equal to
@@ -415,7 +430,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
     pub(super) fn lockstep_rig_v<T: Isa<K>, F: LaneFeedback<K>, const K: usize, const G: usize>(
         &self,
         v: T,
-        arm: &TwoLinkArm,
+        arms: &[ArmV<T::V>; G],
         rp: &RigPlan<2>,
         laws: &[F; G],
     ) -> Out<K, G> {
@@ -477,7 +492,7 @@ impl<P: RobotModel<2>> BatchPlan<'_, P> {
             if k == n {
                 break;
             }
-            y = step_groups(v, arm, &w, &y, &tau0, &RigTorques(&taus));
+            y = step_groups(v, arms, &w, &y, &tau0, &RigTorques(&taus));
             for (g, rg) in rig.iter_mut().enumerate() {
                 rg.advance();
                 mask_diverged_v(v, &mut y[g], y0, &mut err[g], &mut live, (k + 1) as f64 * h);

@@ -222,13 +222,15 @@ fn chain_chunk<C: LockstepLaw<N> + ?Sized, const N: usize>(
 }
 
 /// `law`'s metrics on each of `plans` at index i, bitwise equal to `plans[i].metrics(law)`,
-/// with at most the instruction set `max`. Plans that differ only in their serial-chain
-/// plant's masses, centres of mass, inertias and friction (plant variants, docs/rig.md §9.6:
-/// the same kinematics, step, references, limits and initial state) run in lockstep, one
-/// plan per lane, in chunks of eight (AVX-512) or four (AVX2) led by their first plan; a
-/// plan that does not fit its chunk's first (with a rig: a rig that is not the same bit for
-/// bit, such as another noise seed), and every plan without a chain lockstep (the 2-DOF arm,
-/// a rig friction law, another integrator), is simulated on its own.
+/// with at most the instruction set `max`. Plans that differ only in their plant's
+/// parameters (plant variants, docs/rig.md §9.6: masses, centres of mass, inertias and
+/// friction; the same kinematics, step, references, limits and initial state) run in
+/// lockstep, one plan per lane, led by the first plan of their chunk: serial chains in
+/// chunks of eight (AVX-512) or four (AVX2), the 2-DOF arm in chunks of eight (one AVX-512
+/// group or two AVX2 groups). A chunk with a plan that does not fit its first (with a rig:
+/// a rig that is not the same bit for bit, such as another noise seed), and every plan
+/// without a lockstep loop (a rig friction law, another integrator), is simulated one plan
+/// at a time.
 pub fn metrics_over_plans<
     P: RobotModel<N> + 'static,
     C: LockstepLaw<N> + ?Sized,
@@ -239,6 +241,10 @@ pub fn metrics_over_plans<
     max: Simd,
 ) -> Vec<Result<Metrics<N>, SimError>> {
     #[cfg(target_arch = "x86_64")]
+    if let Some(out) = two_link_variants(plans, law, max) {
+        return out;
+    }
+    #[cfg(target_arch = "x86_64")]
     if let Some(k) = chain_width(max.min(Simd::detected())) {
         let mut out = Vec::with_capacity(plans.len());
         for chunk in plans.chunks(k) {
@@ -248,6 +254,120 @@ pub fn metrics_over_plans<
     }
     let _ = max;
     plans.iter().map(|p| p.metrics(law)).collect()
+}
+
+#[cfg(target_arch = "x86_64")]
+/// [`metrics_over_plans`] when `plans` are 2-DOF plans and `law` has a lane form (else
+/// `None`): chunks of [`LANES`] arm variants in the 2-DOF lockstep ([`arm_chunk`]).
+fn two_link_variants<P: RobotModel<N> + 'static, C: LockstepLaw<N> + ?Sized, const N: usize>(
+    plans: &[&SimPlan<P, N>],
+    law: &C,
+    max: Simd,
+) -> Option<Vec<Result<Metrics<N>, SimError>>> {
+    let plans: Vec<&SimPlan<TwoLinkArm, 2>> = plans
+        .iter()
+        .map(|p| (*p as &dyn Any).downcast_ref::<SimPlan<TwoLinkArm, 2>>())
+        .collect::<Option<_>>()?;
+    /// `law` as the 2-DOF law `L`, if it is one.
+    fn typed<L: 'static, T: 'static>(law: Option<&T>) -> Option<&L> {
+        (law? as &dyn Any).downcast_ref::<L>()
+    }
+    let form = law.lane_form()?;
+    let out = match form {
+        LaneForm::Pd(_) => arm_variants(&plans, typed::<PdFf<2>, _>(form.pd())?, max),
+        LaneForm::Sfc(_) => arm_variants(&plans, typed::<SfcFf<2>, _>(form.sfc())?, max),
+    };
+    Some(
+        out.into_iter()
+            .map(|r| r.map(|m| Metrics { joints: m.joints }))
+            .collect(),
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+/// `law` on each 2-DOF plan of `plans`, chunk by chunk of [`LANES`].
+fn arm_variants<C: LockstepLaw<2> + ?Sized>(
+    plans: &[&SimPlan<TwoLinkArm, 2>],
+    law: &C,
+    max: Simd,
+) -> Vec<Result<Metrics<2>, SimError>> {
+    let mut out = Vec::with_capacity(plans.len());
+    for chunk in plans.chunks(LANES) {
+        match arm_chunk(chunk, law, max) {
+            Some(r) => out.extend(r),
+            None => out.extend(chunk.iter().map(|p| p.metrics(law))),
+        }
+    }
+    out
+}
+
+#[cfg(target_arch = "x86_64")]
+/// The 2-DOF lockstep of `law` on a chunk of plans ([`arm_lanes`]), or `None`.
+fn arm_chunk<C: LockstepLaw<2> + ?Sized>(
+    chunk: &[&SimPlan<TwoLinkArm, 2>],
+    law: &C,
+    max: Simd,
+) -> Option<Vec<Result<Metrics<2>, SimError>>> {
+    let (lead, arms) = arm_lanes(chunk, max)?;
+    let r = lead.simd_chunk(&arms, &[law; 8])?;
+    Some(r.into_iter().take(chunk.len()).collect())
+}
+
+#[cfg(target_arch = "x86_64")]
+/// The lockstep plan of a chunk of 2 to [`LANES`] 2-DOF plans (led by the first, with at
+/// most the instruction set `max`) and the arm of every lane (padding lanes repeat the
+/// last plan's), if every plan's loop is its first's but for the arm ([`same_arm_loop`]).
+fn arm_lanes<'a>(
+    chunk: &[&'a SimPlan<TwoLinkArm, 2>],
+    max: Simd,
+) -> Option<(BatchPlan<'a, TwoLinkArm>, [&'a TwoLinkArm; 8])> {
+    if !(2..=LANES).contains(&chunk.len()) {
+        return None;
+    }
+    let lead = BatchPlan::new(chunk[0]).with_simd(max);
+    if !lead.is_lockstep() {
+        return None;
+    }
+    let mut arms = [chunk[0].plant(); 8];
+    for (l, p) in chunk.iter().enumerate().skip(1) {
+        if !same_arm_loop(&lead, &BatchPlan::new(p)) {
+            return None;
+        }
+        arms[l] = p.plant();
+    }
+    for l in chunk.len()..8 {
+        arms[l] = arms[chunk.len() - 1];
+    }
+    Some((lead, arms))
+}
+
+#[cfg(target_arch = "x86_64")]
+/// Whether the 2-DOF lockstep loops of `a` and `b` differ at most in their arms: bit for
+/// bit the same step, step count, DP5 weights, steady-state start, limits, initial state,
+/// hold, references and rig (both in lockstep).
+fn same_arm_loop(a: &BatchPlan<'_, TwoLinkArm>, b: &BatchPlan<'_, TwoLinkArm>) -> bool {
+    let bits = |x: &[f64], y: &[f64]| {
+        x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+    };
+    let (ha, na, wa, la, ya) = a.loop_params();
+    let (hb, nb, wb, lb, yb) = b.loop_params();
+    let refs = std::ptr::eq(a.refs, b.refs)
+        || (a.refs.len() == b.refs.len()
+            && a.refs.iter().zip(b.refs).all(|(r, s)| {
+                bits(r.q.as_slice(), s.q.as_slice())
+                    && bits(r.v.as_slice(), s.v.as_slice())
+                    && bits(r.ff.as_slice(), s.ff.as_slice())
+            }));
+    b.is_lockstep()
+        && ha.to_bits() == hb.to_bits()
+        && na == nb
+        && wa == wb
+        && bits(&la, &lb)
+        && bits(&ya, &yb)
+        && a.k_ss == b.k_ss
+        && a.plan.hold() == b.plan.hold()
+        && same_rig(a.rig, b.rig)
+        && refs
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -300,6 +420,17 @@ pub fn plans_in_lockstep<P: RobotModel<N> + 'static, const N: usize>(
         let Some(k) = chain_width(max.min(Simd::detected())) else {
             return 0;
         };
+        let two_link: Option<Vec<&SimPlan<TwoLinkArm, 2>>> = plans
+            .iter()
+            .map(|p| (*p as &dyn Any).downcast_ref::<SimPlan<TwoLinkArm, 2>>())
+            .collect();
+        if let Some(two_link) = two_link {
+            return two_link
+                .chunks(LANES)
+                .filter(|c| arm_lanes(c, max).is_some())
+                .map(|c| c.len())
+                .sum();
+        }
         plans
             .chunks(k)
             .filter(|c| variant_lanes(c).is_some())
