@@ -14,6 +14,12 @@ import pytest
 
 from conftest import FIXTURES, cli
 
+# Ray 2.61 starts clusters with token authentication unless told otherwise, and refuses to
+# start without a token (`ray get-auth-token --generate`). This test's cluster is two local
+# processes on 127.0.0.1 that live for the test, so it runs without authentication (the
+# `ray start` processes and this driver inherit the setting), unless the caller chose a mode.
+os.environ.setdefault("RAY_AUTH_MODE", "disabled")
+
 try:
     import ray
 except ImportError:
