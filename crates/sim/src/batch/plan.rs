@@ -11,6 +11,8 @@ use super::{BatchPlan, Simd, LANES};
 use crate::metrics::Metrics;
 #[cfg(target_arch = "x86_64")]
 use crate::sim::rig_loop::RigPlan;
+#[cfg(target_arch = "x86_64")]
+use crate::sim::Reference;
 use crate::sim::{ControllerMode, IntegratorKind, SimError, SimPlan};
 use crate::{Controller, PdFf, SfcFf};
 use robot::{RobotModel, TwoLinkArm};
@@ -346,24 +348,15 @@ fn arm_lanes<'a>(
 /// bit the same step, step count, DP5 weights, steady-state start, limits, initial state,
 /// hold, references and rig (both in lockstep).
 fn same_arm_loop(a: &BatchPlan<'_, TwoLinkArm>, b: &BatchPlan<'_, TwoLinkArm>) -> bool {
-    let bits = |x: &[f64], y: &[f64]| {
-        x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
-    };
     let (ha, na, wa, la, ya) = a.loop_params();
     let (hb, nb, wb, lb, yb) = b.loop_params();
-    let refs = std::ptr::eq(a.refs, b.refs)
-        || (a.refs.len() == b.refs.len()
-            && a.refs.iter().zip(b.refs).all(|(r, s)| {
-                bits(r.q.as_slice(), s.q.as_slice())
-                    && bits(r.v.as_slice(), s.v.as_slice())
-                    && bits(r.ff.as_slice(), s.ff.as_slice())
-            }));
+    let refs = same_refs(a.refs, b.refs);
     b.is_lockstep()
         && ha.to_bits() == hb.to_bits()
         && na == nb
         && wa == wb
-        && bits(&la, &lb)
-        && bits(&ya, &yb)
+        && same_bits(&la, &lb)
+        && same_bits(&ya, &yb)
         && a.k_ss == b.k_ss
         && a.plan.hold() == b.plan.hold()
         && same_rig(a.rig, b.rig)
@@ -449,27 +442,37 @@ pub fn plans_in_lockstep<P: RobotModel<N> + 'static, const N: usize>(
 /// (bit for bit the same step, weights, references, limits and initial state, and
 /// [`robot::SerialChain::same_kinematics`]).
 fn same_loop<const N: usize>(a: &ChainLoop<'_, N>, b: &ChainLoop<'_, N>) -> bool {
-    let bits = |x: &[f64], y: &[f64]| {
-        x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
-    };
-    let refs = std::ptr::eq(a.refs, b.refs)
-        || (a.refs.len() == b.refs.len()
-            && a.refs.iter().zip(b.refs).all(|(r, s)| {
-                bits(r.q.as_slice(), s.q.as_slice())
-                    && bits(r.v.as_slice(), s.v.as_slice())
-                    && bits(r.ff.as_slice(), s.ff.as_slice())
-            }));
+    let refs = same_refs(a.refs, b.refs);
     a.n_steps == b.n_steps
         && a.hold == b.hold
         && same_rig(a.rig, b.rig)
         && a.h.to_bits() == b.h.to_bits()
         && a.w == b.w
         && a.k_ss == b.k_ss
-        && bits(&a.lim, &b.lim)
-        && bits(&a.q0, &b.q0)
-        && bits(&a.qd0, &b.qd0)
+        && same_bits(&a.lim, &b.lim)
+        && same_bits(&a.q0, &b.q0)
+        && same_bits(&a.qd0, &b.qd0)
         && refs
         && a.chain.same_kinematics(b.chain)
+}
+
+#[cfg(target_arch = "x86_64")]
+/// Whether `x` and `y` hold the same numbers bit for bit.
+fn same_bits(x: &[f64], y: &[f64]) -> bool {
+    x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+}
+
+#[cfg(target_arch = "x86_64")]
+/// Whether two reference tables (desired states and feedforward per stage) are the same
+/// table or equal bit for bit.
+fn same_refs<const N: usize>(a: &[Reference<N>], b: &[Reference<N>]) -> bool {
+    std::ptr::eq(a, b)
+        || (a.len() == b.len()
+            && a.iter().zip(b).all(|(r, s)| {
+                same_bits(r.q.as_slice(), s.q.as_slice())
+                    && same_bits(r.v.as_slice(), s.v.as_slice())
+                    && same_bits(r.ff.as_slice(), s.ff.as_slice())
+            }))
 }
 
 #[cfg(target_arch = "x86_64")]
