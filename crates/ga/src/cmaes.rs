@@ -41,6 +41,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::{BoundHandling, Bounds};
+use crate::check::{invalid, too_many_genes, within};
 use crate::step::{finite_or_max, GaState, Pending};
 use crate::strategy::{Algorithm, Strategy, StrategyState};
 use crate::GaError;
@@ -118,13 +119,9 @@ impl CmaesSettings {
 
     /// Checks the settings; errors name the field (`cmaes.sigma0`).
     pub fn validate(&self) -> Result<(), GaError> {
-        let bad = |field: &str, message: String| GaError::InvalidSettings {
-            field: field.into(),
-            message,
-        };
         if let Some(p) = self.population {
             if !(4..=crate::MAX_POPULATION).contains(&p) {
-                return Err(bad(
+                return Err(invalid(
                     "cmaes.population",
                     format!(
                         "must be in 4..={} (ga::MAX_POPULATION), got {p}",
@@ -134,7 +131,7 @@ impl CmaesSettings {
             }
         }
         if !(self.sigma0.is_finite() && self.sigma0 > 0.0 && self.sigma0 <= 1.0) {
-            return Err(bad(
+            return Err(invalid(
                 "cmaes.sigma0",
                 format!(
                     "must be in (0, 1] (the box is normalised to [0, 1]), got {}",
@@ -142,19 +139,14 @@ impl CmaesSettings {
                 ),
             ));
         }
-        if !(self.population_factor.is_finite() && (1.0..=10.0).contains(&self.population_factor)) {
-            return Err(bad(
-                "cmaes.population_factor",
-                format!("must be in [1, 10], got {}", self.population_factor),
-            ));
-        }
+        within("cmaes.population_factor", self.population_factor, "[1, 10]")?;
         for (field, v) in [("cmaes.tol_fun", self.tol_fun), ("cmaes.tol_x", self.tol_x)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(field, format!("must be finite and >= 0, got {v}")));
+                return Err(invalid(field, format!("must be finite and >= 0, got {v}")));
             }
         }
         if !(self.max_condition.is_finite() && self.max_condition > 1.0) {
-            return Err(bad(
+            return Err(invalid(
                 "cmaes.max_condition",
                 format!("must be finite and > 1, got {}", self.max_condition),
             ));
@@ -285,13 +277,7 @@ impl CmaesStep {
         let lambda0 = settings.initial_population(n).max(4);
         let cap = crate::MAX_POPULATION.min(crate::MAX_POPULATION_GENES / n.max(1));
         if lambda0 > cap {
-            return Err(GaError::InvalidSettings {
-                field: "cmaes.population".into(),
-                message: format!(
-                    "population x genome dimension must be at most {} (ga::MAX_POPULATION_GENES), got {lambda0} x {n}",
-                    crate::MAX_POPULATION_GENES
-                ),
-            });
+            return Err(too_many_genes("cmaes.population", lambda0, n));
         }
         let max_lambda = match settings.max_restarts {
             Some(r) => {

@@ -36,6 +36,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::Bounds;
+use crate::check::{at_most, count_within, genes_within, invalid, within};
 use crate::cmaes::{CmaesSettings, CmaesStep};
 use crate::step::{finite_or_max, GaState, Pending};
 use crate::strategy::{Algorithm, Strategy, StrategyState};
@@ -155,18 +156,12 @@ impl BudgetPopulation {
     }
 
     fn validate(&self) -> Result<(), GaError> {
-        if !(self.coefficient.is_finite() && self.coefficient > 0.0 && self.coefficient <= 1e6) {
-            return Err(invalid(
-                "shade.population_budget.coefficient",
-                format!("must be in (0, 1e6], got {}", self.coefficient),
-            ));
-        }
-        if !(self.exponent.is_finite() && (0.0..=1.0).contains(&self.exponent)) {
-            return Err(invalid(
-                "shade.population_budget.exponent",
-                format!("must be in [0, 1], got {}", self.exponent),
-            ));
-        }
+        within(
+            "shade.population_budget.coefficient",
+            self.coefficient,
+            "(0, 1e6]",
+        )?;
+        within("shade.population_budget.exponent", self.exponent, "[0, 1]")?;
         Ok(())
     }
 }
@@ -269,24 +264,9 @@ impl PolishSettings {
     }
 
     fn validate(&self) -> Result<(), GaError> {
-        if !(self.at.is_finite() && self.at > 0.0 && self.at < 1.0) {
-            return Err(invalid(
-                "shade.polish.at",
-                format!("must be in (0, 1), got {}", self.at),
-            ));
-        }
-        if !(4..=1_000).contains(&self.population) {
-            return Err(invalid(
-                "shade.polish.population",
-                format!("must be in 4..=1000, got {}", self.population),
-            ));
-        }
-        if !(self.sigma0.is_finite() && self.sigma0 > 0.0 && self.sigma0 <= 1.0) {
-            return Err(invalid(
-                "shade.polish.sigma0",
-                format!("must be in (0, 1], got {}", self.sigma0),
-            ));
-        }
+        within("shade.polish.at", self.at, "(0, 1)")?;
+        count_within("shade.polish.population", self.population, 4, 1_000)?;
+        within("shade.polish.sigma0", self.sigma0, "(0, 1]")?;
         Ok(())
     }
 }
@@ -363,13 +343,6 @@ fn point_one() -> f64 {
     0.1
 }
 
-fn invalid(field: &str, message: String) -> GaError {
-    GaError::InvalidSettings {
-        field: field.into(),
-        message,
-    }
-}
-
 fn check_population(field: &str, np: usize, dim: usize) -> Result<(), GaError> {
     if np < 4 {
         return Err(invalid(
@@ -377,25 +350,13 @@ fn check_population(field: &str, np: usize, dim: usize) -> Result<(), GaError> {
             format!("differential evolution needs at least 4 members, got {np}"),
         ));
     }
-    if np > crate::MAX_POPULATION {
-        return Err(invalid(
-            field,
-            format!(
-                "must be at most {} (ga::MAX_POPULATION), got {np}",
-                crate::MAX_POPULATION
-            ),
-        ));
-    }
-    if np.saturating_mul(dim) > crate::MAX_POPULATION_GENES {
-        return Err(invalid(
-            field,
-            format!(
-                "population x genome dimension must be at most {} (ga::MAX_POPULATION_GENES), got {np} x {dim}",
-                crate::MAX_POPULATION_GENES
-            ),
-        ));
-    }
-    Ok(())
+    at_most(
+        field,
+        np as u64,
+        crate::MAX_POPULATION as u64,
+        "MAX_POPULATION",
+    )?;
+    genes_within(field, np, dim)
 }
 
 impl DeSettings {
@@ -403,18 +364,8 @@ impl DeSettings {
     /// field (`de.f`).
     pub fn validate(&self, population: usize) -> Result<(), GaError> {
         check_population("de.population", self.population.unwrap_or(population), 0)?;
-        if !(self.f.is_finite() && self.f > 0.0 && self.f <= 2.0) {
-            return Err(invalid(
-                "de.f",
-                format!("must be in (0, 2], got {}", self.f),
-            ));
-        }
-        if !(self.cr.is_finite() && (0.0..=1.0).contains(&self.cr)) {
-            return Err(invalid(
-                "de.cr",
-                format!("must be in [0, 1], got {}", self.cr),
-            ));
-        }
+        within("de.f", self.f, "(0, 2]")?;
+        within("de.cr", self.cr, "[0, 1]")?;
         Ok(())
     }
 }
@@ -455,19 +406,14 @@ impl ShadeSettings {
     /// field (`shade.p_max`).
     pub fn validate(&self, population: usize) -> Result<(), GaError> {
         if let Some(r) = self.population_per_gene {
-            if !(r.is_finite() && r > 0.0 && r <= 1_000.0) {
-                return Err(invalid(
-                    "shade.population_per_gene",
-                    format!("must be in (0, 1000], got {r}"),
-                ));
-            }
+            within("shade.population_per_gene", r, "(0, 1000]")?;
         }
         if let Some(rule) = &self.population_budget {
             rule.validate()?;
             if self.population_per_gene.is_some() {
                 return Err(invalid(
                     "shade.population_budget",
-                    "and shade.population_per_gene both set the population: keep one".into(),
+                    "and shade.population_per_gene both set the population: keep one",
                 ));
             }
         }
@@ -485,36 +431,11 @@ impl ShadeSettings {
         if let Some(np) = np {
             check_population("shade.population", np, 0)?;
         }
-        if !(self.p_max.is_finite() && self.p_max > 0.0 && self.p_max <= 1.0) {
-            return Err(invalid(
-                "shade.p_max",
-                format!("must be in (0, 1], got {}", self.p_max),
-            ));
-        }
-        if !(self.archive_rate.is_finite() && (0.0..=100.0).contains(&self.archive_rate)) {
-            return Err(invalid(
-                "shade.archive_rate",
-                format!("must be in [0, 100], got {}", self.archive_rate),
-            ));
-        }
-        if !(1..=1_000).contains(&self.memory_size) {
-            return Err(invalid(
-                "shade.memory_size",
-                format!("must be in 1..=1000, got {}", self.memory_size),
-            ));
-        }
-        if !(self.initial_f.is_finite() && self.initial_f > 0.0 && self.initial_f <= 1.0) {
-            return Err(invalid(
-                "shade.initial_f",
-                format!("must be in (0, 1], got {}", self.initial_f),
-            ));
-        }
-        if !(self.initial_cr.is_finite() && (0.0..=1.0).contains(&self.initial_cr)) {
-            return Err(invalid(
-                "shade.initial_cr",
-                format!("must be in [0, 1], got {}", self.initial_cr),
-            ));
-        }
+        within("shade.p_max", self.p_max, "(0, 1]")?;
+        within("shade.archive_rate", self.archive_rate, "[0, 100]")?;
+        count_within("shade.memory_size", self.memory_size, 1, 1_000)?;
+        within("shade.initial_f", self.initial_f, "(0, 1]")?;
+        within("shade.initial_cr", self.initial_cr, "[0, 1]")?;
         if let Some(m) = self.min_population {
             if m < 4 || np.is_some_and(|np| m > np) {
                 return Err(invalid(
@@ -526,7 +447,7 @@ impl ShadeSettings {
         {
             return Err(invalid(
                 "shade.schedule_evaluations",
-                "is the budget of the population reduction, the polish and jSO's rules: set shade.min_population, shade.polish or shade.jso too, or remove it".into(),
+                "is the budget of the population reduction, the polish and jSO's rules: set shade.min_population, shade.polish or shade.jso too, or remove it",
             ));
         }
         if let Some(j) = &self.jso {
@@ -895,7 +816,7 @@ impl Strategy for DeStep {
         if needs && self.own_budget.is_none() && max_evaluations.is_none() {
             return Err(invalid(
                 "shade.schedule_evaluations",
-                "the population reduction, the polish and jSO's rules need a budget: set termination.max_evaluations or shade.schedule_evaluations".into(),
+                "the population reduction, the polish and jSO's rules need a budget: set termination.max_evaluations or shade.schedule_evaluations",
             ));
         }
         self.budget = max_evaluations;
@@ -904,8 +825,7 @@ impl Strategy for DeStep {
             let Some(b) = self.own_budget.or(max_evaluations) else {
                 return Err(invalid(
                     "shade.population_budget",
-                    "needs a budget: set termination.max_evaluations or shade.schedule_evaluations"
-                        .into(),
+                    "needs a budget: set termination.max_evaluations or shade.schedule_evaluations",
                 ));
             };
             let dim = self.bounds.dim();

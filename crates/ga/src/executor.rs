@@ -10,6 +10,7 @@
 //! threads. A checkpoint holds the state (population, costs, RNG, history), never the
 //! problem.
 
+use crate::check::at_most;
 use std::time::Duration;
 
 use rayon::prelude::*;
@@ -89,22 +90,19 @@ impl Termination {
             message,
         };
         let g = self.max_generations;
-        if g > crate::MAX_GENERATIONS {
-            return Err(bad(format!(
-                "must be at most {} (ga::MAX_GENERATIONS), got {g}",
-                crate::MAX_GENERATIONS
-            )));
-        }
+        at_most(
+            "max_generations",
+            g,
+            crate::MAX_GENERATIONS,
+            "MAX_GENERATIONS",
+        )?;
         if let Some(m) = self.max_evaluations {
-            if m > crate::MAX_EVALUATIONS {
-                return Err(GaError::InvalidSettings {
-                    field: "max_evaluations".into(),
-                    message: format!(
-                        "must be at most {} (ga::MAX_EVALUATIONS), got {m}",
-                        crate::MAX_EVALUATIONS
-                    ),
-                });
-            }
+            at_most(
+                "max_evaluations",
+                m,
+                crate::MAX_EVALUATIONS,
+                "MAX_EVALUATIONS",
+            )?;
         } else if g.saturating_mul(population as u64) > crate::MAX_EVALUATIONS {
             return Err(bad(format!(
                 "generations x population must be at most {} (ga::MAX_EVALUATIONS), got {g} x {population}",

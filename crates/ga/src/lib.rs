@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod bounds;
+mod check;
 pub mod checkpoint;
 pub mod cmaes;
 pub mod de;

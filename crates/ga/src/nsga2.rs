@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::{BoundHandling, Bounds};
+use crate::check::{at_most, invalid, within};
 use crate::operators::{CrossoverConfig, MutationConfig, Variation, VariationSettings};
 use crate::pareto::{crowding_distance, non_dominated_sort};
 use crate::step::{finite_or_max, Pending};
@@ -110,13 +111,9 @@ impl Nsga2Step {
         settings: Nsga2Settings,
         objectives: usize,
     ) -> Result<Nsga2Step, GaError> {
-        let bad = |field: &str, message: String| GaError::InvalidSettings {
-            field: field.into(),
-            message,
-        };
         let n = settings.population;
         if n < 4 || n % 2 == 1 || n > crate::MAX_POPULATION {
-            return Err(bad(
+            return Err(invalid(
                 "population",
                 format!(
                     "must be even and in 4..={} (ga::MAX_POPULATION), got {n}",
@@ -125,7 +122,7 @@ impl Nsga2Step {
             ));
         }
         if n.saturating_mul(bounds.dim()) > crate::MAX_POPULATION_GENES {
-            return Err(bad(
+            return Err(invalid(
                 "population",
                 format!(
                     "population x genome dimension must be at most {} (ga::MAX_POPULATION_GENES)",
@@ -134,14 +131,9 @@ impl Nsga2Step {
             ));
         }
         let p = settings.crossover_probability;
-        if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
-            return Err(bad(
-                "crossover_probability",
-                format!("must be in [0, 1], got {p}"),
-            ));
-        }
+        within("crossover_probability", p, "[0, 1]")?;
         if objectives == 0 {
-            return Err(bad("objectives", "needs at least one objective".into()));
+            return Err(invalid("objectives", "needs at least one objective"));
         }
         Ok(Nsga2Step {
             variation: settings.variation()?,
@@ -339,15 +331,12 @@ pub fn run_nsga2<P: MultiProblem + ?Sized>(
     resume: Option<Nsga2State>,
     mut checkpoint: impl FnMut(&Nsga2State),
 ) -> Result<Nsga2State, GaError> {
-    if generations > crate::MAX_GENERATIONS {
-        return Err(GaError::InvalidSettings {
-            field: "generations".into(),
-            message: format!(
-                "must be at most {} (ga::MAX_GENERATIONS), got {generations}",
-                crate::MAX_GENERATIONS
-            ),
-        });
-    }
+    at_most(
+        "generations",
+        generations,
+        crate::MAX_GENERATIONS,
+        "MAX_GENERATIONS",
+    )?;
     let m = problem.objectives();
     let mut step = Nsga2Step::new(bounds, settings, m)?;
     let eval = |genomes: &[Vec<f64>]| -> Vec<Vec<f64>> {

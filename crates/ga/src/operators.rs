@@ -7,6 +7,7 @@
 //! [`crate::Executor::with_selection`] (or `with_crossover` / `with_mutation`); its
 //! [`Selection::name`] enters the checkpoint digest, so make it describe every parameter.
 
+use crate::check::{at_most, invalid};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -420,10 +421,7 @@ fn check(ok: bool, field: &str, msg: &str) -> Result<(), GaError> {
     if ok {
         Ok(())
     } else {
-        Err(GaError::InvalidSettings {
-            field: field.to_string(),
-            message: msg.to_string(),
-        })
+        Err(invalid(field, msg))
     }
 }
 
@@ -444,13 +442,11 @@ impl SelectionConfig {
         match *self {
             SelectionConfig::Tournament { size } => {
                 check(size >= 1, "selection.size", "must be at least 1")?;
-                check(
-                    size <= crate::MAX_TOURNAMENT_SIZE,
+                at_most(
                     "selection.size",
-                    &format!(
-                        "must be at most {} (ga::MAX_TOURNAMENT_SIZE), got {size}",
-                        crate::MAX_TOURNAMENT_SIZE
-                    ),
+                    size as u64,
+                    crate::MAX_TOURNAMENT_SIZE as u64,
+                    "MAX_TOURNAMENT_SIZE",
                 )?;
                 Ok(Box::new(Tournament { size }))
             }

@@ -19,6 +19,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::bounds::{BoundHandling, Bounds};
+use crate::check::{at_most, genes_within, invalid};
 use crate::cmaes::CmaesSettings;
 use crate::de::{DeSettings, ShadeSettings};
 use crate::operators::{
@@ -97,30 +98,22 @@ impl GaSettings {
     /// Checks the plain numeric settings, and the sections of the other strategies that are
     /// present; errors name the field (`de.f`, `cmaes.sigma0`, ...).
     pub fn validate(&self) -> Result<(), GaError> {
-        let bad = |field: &str, message: &str| GaError::InvalidSettings {
-            field: field.into(),
-            message: message.into(),
-        };
         if self.population < 2 {
-            return Err(bad("population", "must be at least 2"));
+            return Err(invalid("population", "must be at least 2"));
         }
-        if self.population > crate::MAX_POPULATION {
-            return Err(bad(
-                "population",
-                &format!(
-                    "must be at most {} (ga::MAX_POPULATION), got {}",
-                    crate::MAX_POPULATION,
-                    self.population
-                ),
-            ));
-        }
+        at_most(
+            "population",
+            self.population as u64,
+            crate::MAX_POPULATION as u64,
+            "MAX_POPULATION",
+        )?;
         if self.elitism >= self.population {
-            return Err(bad("elitism", "must be smaller than the population"));
+            return Err(invalid("elitism", "must be smaller than the population"));
         }
         if !(self.crossover_probability.is_finite()
             && (0.0..=1.0).contains(&self.crossover_probability))
         {
-            return Err(bad("crossover_probability", "must be in [0, 1]"));
+            return Err(invalid("crossover_probability", "must be in [0, 1]"));
         }
         if let Some(d) = &self.de {
             d.validate(self.population)?;
@@ -329,16 +322,7 @@ impl GaStep {
         settings.validate()?;
         let n = settings.population;
         let dim = bounds.dim();
-        if n.saturating_mul(dim) > crate::MAX_POPULATION_GENES {
-            return Err(GaError::InvalidSettings {
-                field: "population".into(),
-                message: format!(
-                    "population x genome dimension must be at most {} (ga::MAX_POPULATION_GENES), \
-                     got {n} x {dim}",
-                    crate::MAX_POPULATION_GENES
-                ),
-            });
-        }
+        genes_within("population", n, dim)?;
         Ok(GaStep {
             selection: settings.selection.build()?,
             variation: settings.variation()?,
