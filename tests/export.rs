@@ -1301,12 +1301,7 @@ fn dynamics_cli(scenario: &Path, s: &[f64], n: usize) -> Vec<f64> {
         "-",
     ]);
     let v: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
-    v["inverse_dynamics_nm"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
+    support::f64s(&v["inverse_dynamics_nm"])
 }
 
 /// The chain scenarios of the C feedforward tests, each with its tuned controllers: the PUMA

@@ -642,12 +642,7 @@ fn puma_robustness_of_unperturbed_variants_is_the_cost_of_simulate() {
     let r = puma_robustness(&t, "9", "auto");
     let sc = fixture("puma560/scenario.json");
     let w = read_json(&fixture("puma560/tuning.json"))["cost"].clone();
-    let lims: Vec<f64> = read_json(&sc)["torque_limits_nm"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|l| l.as_f64().unwrap())
-        .collect();
+    let lims = support::f64s(&read_json(&sc)["torque_limits_nm"]);
     assert_eq!(lims.len(), 6);
     for (c, name) in ["sfc-ff.json", "pd-ff.json"].iter().enumerate() {
         let o = simulate_on(&sc, &fixture(&format!("puma560/{name}")), &["--json", "-"]);

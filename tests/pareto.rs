@@ -543,12 +543,7 @@ fn robust_objective_is_the_aggregate_over_the_robustness_variants() {
         );
         assert_eq!(r.code, 0, "{}", r.stderr);
         let doc: serde_json::Value = serde_json::from_str(&r.stdout).unwrap();
-        let mut costs: Vec<f64> = doc["controllers"][0]["costs"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|c| c.as_f64().unwrap())
-            .collect();
+        let mut costs = support::f64s(&doc["controllers"][0]["costs"]);
         assert_eq!(costs.len(), 16);
         costs.sort_by(|a, b| b.total_cmp(a));
         let cvar = costs[..8].iter().sum::<f64>() / 8.0;
@@ -655,12 +650,7 @@ fn local_gain_objectives_are_the_sums_of_the_members_gains() {
     let (_, rows) = csv_rows(&out.join("front-sfc.csv"));
     for (file, values, _) in &rows {
         let g = &read_json(&out.join(file))["provenance"]["gains"]["kp_nm_rad"];
-        let kp: f64 = g
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|v| v.as_f64().unwrap())
-            .sum();
+        let kp: f64 = support::f64s(g).iter().sum();
         assert_eq!(values[1], kp, "{file}");
     }
 }

@@ -237,3 +237,13 @@ pub fn browser_probe(browser: &str, html: &str, script: &str, dir: &Path) -> ser
     )
     .unwrap()
 }
+
+/// The numbers of the JSON array `v` (panics on anything else).
+#[allow(dead_code)]
+pub fn f64s(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}

@@ -203,19 +203,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
         return pareto::run(&args, &scenario, &tuning, runs, spec, t0);
     }
     let resume = setup::resume(&args, &runs)?;
-    let ck_path = args
-        .checkpoint
-        .clone()
-        .or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
-    let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
-
-    let (pool, threads) = crate::common::worker_pool(args.threads)?;
-    // Held until the end of the run: a second tune on the same outputs exits 2.
-    let _locks = claim::claim_outputs(
-        &args,
-        ck_path.as_deref(),
-        resume.as_ref().map(|(p, _)| p.as_path()),
-    )?;
+    // The locks are held until the end of the run: a second tune on the same outputs exits 2.
+    let claim::Claimed {
+        ck_path,
+        ck_every,
+        pool,
+        threads,
+        locks: _locks,
+    } = claim::claim_run(&args, &tuning, resume.as_ref().map(|(p, _)| p.as_path()))?;
     if !args.force {
         for r in &runs {
             claim::check_other_run(&args.out, &files::outputs(&args.out, r), r.digest())?;

@@ -15,10 +15,6 @@ use std::fmt::Write as _;
 /// Format tag of [`CheckDoc`].
 pub const CHECK_FORMAT: &str = "sfc-tune/check@1";
 
-fn check_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "const": CHECK_FORMAT })
-}
-
 /// One violated rule of a joint.
 #[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -54,7 +50,7 @@ pub struct JointCheck {
 #[serde(deny_unknown_fields)]
 pub struct CheckDoc {
     /// Format tag, [`CHECK_FORMAT`].
-    #[schemars(schema_with = "check_format")]
+    #[schemars(extend("const" = CHECK_FORMAT))]
     pub format: &'static str,
     /// The definition's path as given.
     pub file: String,

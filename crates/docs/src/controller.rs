@@ -1,7 +1,7 @@
 //! The controller definition document `sfc-tune/controller@1`: an SFC+ff (one SFC per joint,
 //! docs/sfc.md §4 and (16)) or a PD+ff (gains per joint, (11)), with optional provenance.
 
-use crate::parse::{check_format, parse_typed, parse_value, positive, read_file};
+use crate::parse::{parse_object, parse_typed, positive, read_file};
 use crate::DocError;
 use robot::Vector;
 use serde::{Deserialize, Serialize};
@@ -166,15 +166,7 @@ impl ControllerDoc {
         text: &str,
         source: &str,
     ) -> Result<(ControllerDoc, Vec<DocError>), DocError> {
-        let value = parse_value(text, source)?;
-        if !value.is_object() {
-            return Err(DocError::new(
-                source,
-                "",
-                "a controller definition must be a JSON object",
-            ));
-        }
-        check_format(&value, CONTROLLER_FORMAT, source)?;
+        let value = parse_object(text, source, "a controller definition", CONTROLLER_FORMAT)?;
         let kind = match value.get("kind") {
             Some(serde_json::Value::String(k)) => k.clone(),
             Some(other) => {

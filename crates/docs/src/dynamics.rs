@@ -8,17 +8,13 @@ use std::fmt::Write as _;
 /// Format tag of [`DynamicsDoc`].
 pub const DYNAMICS_FORMAT: &str = "sfc-tune/dynamics@1";
 
-fn dynamics_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "const": DYNAMICS_FORMAT })
-}
-
 /// `sfc-tune/dynamics@1`: M(q), C(q,q')q', g(q), Fv q' and the inverse-dynamics torque of one
 /// of a scenario's models at one state. Vectors have one entry per joint, joint 1 first.
 #[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct DynamicsDoc {
     /// Format tag, [`DYNAMICS_FORMAT`].
-    #[schemars(schema_with = "dynamics_format")]
+    #[schemars(extend("const" = DYNAMICS_FORMAT))]
     pub format: &'static str,
     /// Scenario name or source.
     pub scenario: String,
@@ -59,36 +55,24 @@ impl DynamicsDoc {
             "{}: {}, {} joints",
             self.scenario, self.model, self.joints
         );
-        let _ = writeln!(s, "q [rad]                        {}", row(&self.q_rad));
-        let _ = writeln!(s, "q' [rad/s]                     {}", row(&self.qd_rad_s));
-        let _ = writeln!(
-            s,
-            "q'' [rad/s^2]                  {}",
-            row(&self.qdd_rad_s2)
-        );
+        // One row: the label padded to 31 columns, then the values.
+        let line = |s: &mut String, label: &str, v: &[f64]| {
+            let _ = writeln!(s, "{label:<31}{}", row(v));
+        };
+        line(&mut s, "q [rad]", &self.q_rad);
+        line(&mut s, "q' [rad/s]", &self.qd_rad_s);
+        line(&mut s, "q'' [rad/s^2]", &self.qdd_rad_s2);
         let _ = writeln!(s, "M(q) [kg m^2]");
         for m in &self.mass_matrix {
-            let _ = writeln!(s, "                               {}", row(m));
+            line(&mut s, "", m);
         }
-        let _ = writeln!(
-            s,
-            "C(q,q')q' [N m]                {}",
-            row(&self.coriolis_times_qd_nm)
-        );
-        let _ = writeln!(
-            s,
-            "g(q) [N m]                     {}",
-            row(&self.gravity_nm)
-        );
-        let _ = writeln!(
-            s,
-            "Fv q' [N m]                    {}",
-            row(&self.viscous_friction_nm)
-        );
-        let _ = writeln!(
-            s,
-            "tau = M q'' + C q' + g + Fv q' {}",
-            row(&self.inverse_dynamics_nm)
+        line(&mut s, "C(q,q')q' [N m]", &self.coriolis_times_qd_nm);
+        line(&mut s, "g(q) [N m]", &self.gravity_nm);
+        line(&mut s, "Fv q' [N m]", &self.viscous_friction_nm);
+        line(
+            &mut s,
+            "tau = M q'' + C q' + g + Fv q'",
+            &self.inverse_dynamics_nm,
         );
         s
     }

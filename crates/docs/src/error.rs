@@ -27,6 +27,15 @@ impl DocError {
     }
 }
 
+/// The error builder of a section's `validate`: `e("field", message)` is the error of
+/// `{section}.field` of the document `source`.
+pub(crate) fn in_section<'a>(
+    source: &'a str,
+    section: &'a str,
+) -> impl Fn(&str, String) -> DocError + 'a {
+    move |field, message| DocError::new(source, format!("{section}.{field}"), message)
+}
+
 impl fmt::Display for DocError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if self.field.is_empty() {

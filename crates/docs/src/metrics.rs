@@ -11,21 +11,13 @@ pub const METRICS_FORMAT: &str = "sfc-tune/metrics@1";
 /// Format tag of [`ComparisonDoc`].
 pub const COMPARISON_FORMAT: &str = "sfc-tune/comparison@1";
 
-fn metrics_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "const": METRICS_FORMAT })
-}
-
-fn comparison_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "const": COMPARISON_FORMAT })
-}
-
 /// `sfc-tune/metrics@1`: the docs/simulation.md §7 metrics of one controller on one scenario, written by
 /// `simulate --json` in field order.
 #[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MetricsDoc {
     /// Format tag, [`METRICS_FORMAT`].
-    #[schemars(schema_with = "metrics_format")]
+    #[schemars(extend("const" = METRICS_FORMAT))]
     pub format: &'static str,
     /// Controller name (the definition's `name`, else its kind).
     pub controller: String,
@@ -78,7 +70,7 @@ pub struct ComparisonEntry {
 #[serde(deny_unknown_fields)]
 pub struct ComparisonDoc {
     /// Format tag, [`COMPARISON_FORMAT`].
-    #[schemars(schema_with = "comparison_format")]
+    #[schemars(extend("const" = COMPARISON_FORMAT))]
     pub format: &'static str,
     /// Scenario name or source.
     pub scenario: String,

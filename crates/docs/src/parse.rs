@@ -25,6 +25,26 @@ pub(crate) fn parse_value(text: &str, source: &str) -> Result<serde_json::Value,
     sfc_json::parse(text).map_err(|e| DocError::new(source, e.field, e.message))
 }
 
+/// [`parse_value`] of a document that must be a JSON object (`what` names it in the error,
+/// `"a scenario"`) declaring the format `format`.
+pub(crate) fn parse_object(
+    text: &str,
+    source: &str,
+    what: &str,
+    format: &str,
+) -> Result<serde_json::Value, DocError> {
+    let value = parse_value(text, source)?;
+    if !value.is_object() {
+        return Err(DocError::new(
+            source,
+            "",
+            format!("{what} must be a JSON object"),
+        ));
+    }
+    check_format(&value, format, source)?;
+    Ok(value)
+}
+
 /// Deserializes `text` into `T`, reporting the dotted path of the failing field.
 pub(crate) fn parse_typed<T: DeserializeOwned>(text: &str, source: &str) -> Result<T, DocError> {
     let mut de = serde_json::Deserializer::from_str(text);

@@ -9,17 +9,13 @@ use serde::{Deserialize, Serialize};
 /// Format tag of problem documents.
 pub const PROBLEM_FORMAT: &str = "sfc-tune/problem@1";
 
-fn problem_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "const": PROBLEM_FORMAT })
-}
-
 /// The problem document: which tuning run's fitness to evaluate. Paths are relative to the
 /// document's folder; an absent scenario or tuning document is the embedded default.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemDoc {
     /// Always `sfc-tune/problem@1`.
-    #[schemars(schema_with = "problem_format")]
+    #[schemars(extend("const" = PROBLEM_FORMAT))]
     pub format: String,
     /// Scenario file (sfc-tune/scenario@1); default: the embedded paper scenario.
     #[serde(default, skip_serializing_if = "Option::is_none")]

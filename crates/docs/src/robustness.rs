@@ -8,10 +8,6 @@ use serde::Serialize;
 /// Format tag of [`RobustnessDoc`].
 pub const ROBUSTNESS_FORMAT: &str = "sfc-tune/robustness@1";
 
-fn robustness_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "const": ROBUSTNESS_FORMAT })
-}
-
 /// Summary statistics of one quantity over the variants.
 #[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -32,15 +28,10 @@ impl Distribution {
         let mut v = values.to_vec();
         v.sort_by(f64::total_cmp);
         let n = v.len();
-        let median = if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        };
         let rank = ((0.9 * n as f64).ceil() as usize).clamp(1, n);
         Distribution {
             mean: v.iter().sum::<f64>() / n as f64,
-            median,
+            median: ga::step::median_of_sorted(&v),
             p90: v[rank - 1],
             worst: v[n - 1],
         }
@@ -83,7 +74,7 @@ pub struct ControllerRobustness {
 #[serde(deny_unknown_fields)]
 pub struct RobustnessDoc {
     /// Format tag, [`ROBUSTNESS_FORMAT`].
-    #[schemars(schema_with = "robustness_format")]
+    #[schemars(extend("const" = ROBUSTNESS_FORMAT))]
     pub format: &'static str,
     /// Scenario name or source.
     pub scenario: String,

@@ -3,8 +3,7 @@
 //! the initial state and the simulation protocol (docs/simulation.md §7).
 
 use crate::parse::{
-    canonical_digest, check_format, finite, non_negative, parse_typed, parse_value, positive,
-    read_file,
+    canonical_digest, finite, non_negative, parse_object, parse_typed, positive, read_file,
 };
 use crate::DocError;
 use robot::quintic::{Quintic, QuinticJoint};
@@ -123,6 +122,21 @@ pub struct UrdfDoc {
 
 fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -9.81]
+}
+
+impl PlantDoc {
+    /// The plant's Coulomb level(s) of joint `j`, N m: the `two_link_arm`'s entry of
+    /// `params.coulomb_friction_nm`, then the `serial_chain`'s link (whichever exist).
+    pub(crate) fn coulomb_nm_mut(&mut self, j: usize) -> impl Iterator<Item = &mut f64> {
+        let arm = self
+            .params
+            .as_mut()
+            .and_then(|p| p.coulomb_friction_nm.as_mut())
+            .and_then(|fc| fc.get_mut(j));
+        let link = self.chain.as_mut().and_then(|c| c.links.get_mut(j));
+        arm.into_iter()
+            .chain(link.map(|l| &mut l.coulomb_friction_nm))
+    }
 }
 
 /// A nominal model (no switches).
@@ -846,15 +860,7 @@ impl LoadedScenario {
         source: &str,
         nominal: Option<&LoadedScenario>,
     ) -> Result<LoadedScenario, DocError> {
-        let value = parse_value(text, source)?;
-        if !value.is_object() {
-            return Err(DocError::new(
-                source,
-                "",
-                "a scenario must be a JSON object",
-            ));
-        }
-        check_format(&value, SCENARIO_FORMAT, source)?;
+        let value = parse_object(text, source, "a scenario", SCENARIO_FORMAT)?;
         let mut doc: ScenarioDoc = parse_typed(text, source)?;
         let mut value = value;
         resolve_urdf(
@@ -1084,19 +1090,7 @@ fn without_replaced_coulomb(mut doc: ScenarioDoc) -> ScenarioDoc {
         if r.friction.is_none() {
             continue;
         }
-        if let Some(fc) = doc
-            .plant
-            .params
-            .as_mut()
-            .and_then(|p| p.coulomb_friction_nm.as_mut())
-        {
-            if let Some(x) = fc.get_mut(j) {
-                *x = 0.0;
-            }
-        }
-        if let Some(l) = doc.plant.chain.as_mut().and_then(|c| c.links.get_mut(j)) {
-            l.coulomb_friction_nm = 0.0;
-        }
+        doc.plant.coulomb_nm_mut(j).for_each(|x| *x = 0.0);
     }
     doc
 }

@@ -6,14 +6,6 @@ use crate::scenario::ScenarioDoc;
 use schemars::{json_schema, JsonSchema, Schema, SchemaGenerator};
 use serde::Deserialize;
 
-fn format_schema(tag: &str) -> Schema {
-    json_schema!({ "type": "string", "const": tag })
-}
-
-fn controller_format(_: &mut SchemaGenerator) -> Schema {
-    format_schema(crate::CONTROLLER_FORMAT)
-}
-
 fn family(_: &mut SchemaGenerator) -> Schema {
     json_schema!({ "type": "string", "enum": ["trapezoidal", "triangular"], "default": "trapezoidal" })
 }
@@ -68,7 +60,7 @@ enum Controller {
     /// SFC + feedforward (16).
     SfcFf {
         /// Format tag.
-        #[schemars(schema_with = "controller_format")]
+        #[schemars(extend("const" = crate::CONTROLLER_FORMAT))]
         format: String,
         /// Short name.
         #[serde(default)]
@@ -86,7 +78,7 @@ enum Controller {
     /// PD + feedforward (11).
     PdFf {
         /// Format tag.
-        #[schemars(schema_with = "controller_format")]
+        #[schemars(extend("const" = crate::CONTROLLER_FORMAT))]
         format: String,
         /// Short name.
         #[serde(default)]
@@ -105,35 +97,35 @@ enum Controller {
 
 /// The JSON Schema of controller definitions.
 pub fn controller_schema() -> serde_json::Value {
-    let mut s = schemars::schema_for!(Controller);
-    s.insert(
-        "title".into(),
-        "sfc-tune controller definition (sfc-tune/controller@1)".into(),
-    );
-    s.to_value()
+    titled::<Controller>("sfc-tune controller definition (sfc-tune/controller@1)")
 }
 
 /// The JSON Schema of scenarios.
 pub fn scenario_schema() -> serde_json::Value {
-    let mut s = schemars::schema_for!(ScenarioDoc);
-    s.insert(
-        "title".into(),
-        "sfc-tune scenario (sfc-tune/scenario@1)".into(),
-    );
-    if let Some(props) = s.get_mut("properties").and_then(|p| p.as_object_mut()) {
-        props.insert(
-            "format".into(),
-            serde_json::json!({ "type": "string", "const": crate::SCENARIO_FORMAT }),
-        );
-    }
-    s.to_value()
+    titled_document::<ScenarioDoc>(
+        "sfc-tune scenario (sfc-tune/scenario@1)",
+        crate::SCENARIO_FORMAT,
+    )
 }
 
 /// A schema generated from `T` with its `title`.
-fn titled<T: JsonSchema>(title: &str) -> serde_json::Value {
+pub(crate) fn titled<T: JsonSchema>(title: &str) -> serde_json::Value {
     let mut s = schemars::schema_for!(T);
     s.insert("title".into(), title.into());
     s.to_value()
+}
+
+/// [`titled`] for a document type whose `format` property is replaced by the constant
+/// `format` (no description: the loader's documents keep their schema's bytes).
+pub(crate) fn titled_document<T: JsonSchema>(title: &str, format: &str) -> serde_json::Value {
+    let mut s = titled::<T>(title);
+    if let Some(props) = s.get_mut("properties").and_then(|p| p.as_object_mut()) {
+        props.insert(
+            "format".into(),
+            serde_json::json!({ "type": "string", "const": format }),
+        );
+    }
+    s
 }
 
 /// The JSON Schema of `simulate --json` output.

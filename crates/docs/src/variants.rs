@@ -203,19 +203,7 @@ fn perturb_joint(doc: &mut ScenarioDoc, p: &Perturbation, j: usize, rng: &mut Ch
             let x = draw(p, 1.0, rng);
             let relative = p.relative.is_some();
             let apply = |v: &mut f64| *v = if relative { *v * x } else { x };
-            if let Some(fc) = doc
-                .plant
-                .params
-                .as_mut()
-                .and_then(|a| a.coulomb_friction_nm.as_mut())
-            {
-                if let Some(x) = fc.get_mut(j) {
-                    apply(x);
-                }
-            }
-            if let Some(l) = doc.plant.chain.as_mut().and_then(|c| c.links.get_mut(j)) {
-                apply(&mut l.coulomb_friction_nm);
-            }
+            doc.plant.coulomb_nm_mut(j).for_each(apply);
             if let Some(fr) = doc
                 .rig
                 .as_mut()

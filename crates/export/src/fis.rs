@@ -34,18 +34,22 @@ pub fn fis_of_spec(spec: &SfcSpec, joint: usize) -> String {
         Inference::Product => "prod",
         Inference::Minimum => "min",
     };
-    let _ = writeln!(w, "[System]");
-    let _ = writeln!(w, "Name='sfc_joint{joint}'");
-    let _ = writeln!(w, "Type='sugeno'");
-    let _ = writeln!(w, "Version=2.0");
-    let _ = writeln!(w, "NumInputs=2");
-    let _ = writeln!(w, "NumOutputs=1");
-    let _ = writeln!(w, "NumRules={rules}");
-    let _ = writeln!(w, "AndMethod='{and}'");
-    let _ = writeln!(w, "OrMethod='probor'");
-    let _ = writeln!(w, "ImpMethod='prod'");
-    let _ = writeln!(w, "AggMethod='sum'");
-    let _ = writeln!(w, "DefuzzMethod='wtaver'");
+    let _ = write!(
+        w,
+        "[System]
+Name='sfc_joint{joint}'
+Type='sugeno'
+Version=2.0
+NumInputs=2
+NumOutputs=1
+NumRules={rules}
+AndMethod='{and}'
+OrMethod='probor'
+ImpMethod='prod'
+AggMethod='sum'
+DefuzzMethod='wtaver'
+"
+    );
     for (i, (input, name)) in [(Input::X1, "e"), (Input::X2, "de")]
         .into_iter()
         .enumerate()

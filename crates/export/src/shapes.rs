@@ -4,6 +4,9 @@
 
 use sfc::{Family, Input, SfcSpec};
 
+/// The sets' linguistic labels, as [`sfc::set_labels`] gives them.
+pub use sfc::set_labels;
+
 /// One membership function, vertices in the input's unit (deg or deg/s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Shape {
@@ -67,25 +70,6 @@ pub fn input_sets(spec: &SfcSpec, input: Input) -> Vec<Shape> {
     let mut all: Vec<Shape> = positive[1..].iter().rev().map(mirror).collect();
     all.extend_from_slice(&positive);
     all
-}
-
-/// Linguistic labels of 2m+1 sets ordered l = -m..m: `N Z P` (m = 1), `NB NS Z PS PB`
-/// (m = 2, the paper's), `NB NM NS Z PS PM PB` (m = 3), else `N4 .. N1 Z P1 .. P4`.
-pub fn set_labels(m: usize) -> Vec<String> {
-    let positive: Vec<String> = match m {
-        1 => vec!["P".into()],
-        2 => vec!["PS".into(), "PB".into()],
-        3 => vec!["PS".into(), "PM".into(), "PB".into()],
-        _ => (1..=m).map(|k| format!("P{k}")).collect(),
-    };
-    let mut out: Vec<String> = positive
-        .iter()
-        .rev()
-        .map(|s| s.replacen('P', "N", 1))
-        .collect();
-    out.push("Z".into());
-    out.extend(positive);
-    out
 }
 
 #[cfg(test)]

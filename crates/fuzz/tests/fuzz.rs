@@ -69,16 +69,24 @@ fn over_limit(size: usize) {
     }
 }
 
+/// Counts `grow` more live bytes for a request of `size` bytes, unless that passes [`LIMIT`]:
+/// then the count is left as it was, the request is reported, and the answer is false.
+fn reserve(grow: usize, size: usize) -> bool {
+    let live = LIVE.fetch_add(grow, Ordering::Relaxed) + grow;
+    if live > LIMIT {
+        LIVE.fetch_sub(grow, Ordering::Relaxed);
+        over_limit(size);
+        return false;
+    }
+    PEAK.fetch_max(live, Ordering::Relaxed);
+    true
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let size = layout.size();
-        let live = LIVE.fetch_add(size, Ordering::Relaxed) + size;
-        if live > LIMIT {
-            LIVE.fetch_sub(size, Ordering::Relaxed);
-            over_limit(size);
+        if !reserve(layout.size(), layout.size()) {
             return std::ptr::null_mut();
         }
-        PEAK.fetch_max(live, Ordering::Relaxed);
         unsafe { System.alloc(layout) }
     }
 
@@ -90,14 +98,9 @@ unsafe impl GlobalAlloc for Counting {
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         let old = layout.size();
         if new_size > old {
-            let grow = new_size - old;
-            let live = LIVE.fetch_add(grow, Ordering::Relaxed) + grow;
-            if live > LIMIT {
-                LIVE.fetch_sub(grow, Ordering::Relaxed);
-                over_limit(new_size);
+            if !reserve(new_size - old, new_size) {
                 return std::ptr::null_mut();
             }
-            PEAK.fetch_max(live, Ordering::Relaxed);
         } else {
             LIVE.fetch_sub(old - new_size, Ordering::Relaxed);
         }

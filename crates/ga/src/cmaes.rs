@@ -441,12 +441,7 @@ fn next_lambda(lambda: usize, factor: f64, cap: usize) -> usize {
 fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
+    crate::step::median_of_sorted(&s)
 }
 
 /// Eigendecomposition of the symmetrised `cov` (n x n): (B as columns row-major, sqrt of

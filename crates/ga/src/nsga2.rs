@@ -112,15 +112,7 @@ impl Nsga2Step {
         objectives: usize,
     ) -> Result<Nsga2Step, GaError> {
         let n = settings.population;
-        if n < 4 || n % 2 == 1 || n > crate::MAX_POPULATION {
-            return Err(invalid(
-                "population",
-                format!(
-                    "must be even and in 4..={} (ga::MAX_POPULATION), got {n}",
-                    crate::MAX_POPULATION
-                ),
-            ));
-        }
+        check_population(n).map_err(|m| invalid("population", m))?;
         if n.saturating_mul(bounds.dim()) > crate::MAX_POPULATION_GENES {
             return Err(invalid(
                 "population",
@@ -318,6 +310,19 @@ pub trait MultiProblem: Sync {
     fn objectives(&self) -> usize;
     /// The m objective values of `genome` into `out`; must be a pure function of the genome.
     fn evaluate(&self, genome: &[f64], out: &mut [f64]);
+}
+
+/// `Ok` if `n` can be NSGA-II's population N: even and in 4..=[`crate::MAX_POPULATION`];
+/// otherwise the rule with the value, `must be even and in 4..=100000 (ga::MAX_POPULATION),
+/// got 5` (the tuning document's `objectives.population` is checked with it too).
+pub fn check_population(n: usize) -> Result<(), String> {
+    if n < 4 || n % 2 == 1 || n > crate::MAX_POPULATION {
+        return Err(format!(
+            "must be even and in 4..={} (ga::MAX_POPULATION), got {n}",
+            crate::MAX_POPULATION
+        ));
+    }
+    Ok(())
 }
 
 /// Runs NSGA-II for `generations` generations on `problem` (continuing `resume` if given),

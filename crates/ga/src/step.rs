@@ -619,6 +619,17 @@ pub(crate) fn argmin(costs: &[f64]) -> usize {
     b
 }
 
+/// The median of `sorted` (ascending, not empty): the middle value, or the mean of the two
+/// middle values for an even count.
+pub fn median_of_sorted(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
+}
+
 pub(crate) fn stats(
     generation: u64,
     costs: &[f64],
@@ -627,17 +638,11 @@ pub(crate) fn stats(
 ) -> GenerationStats {
     sorted.copy_from_slice(costs);
     sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
-    let median = if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    };
     GenerationStats {
         generation,
         best: sorted[0],
-        mean: costs.iter().sum::<f64>() / n as f64,
-        median,
+        mean: costs.iter().sum::<f64>() / sorted.len() as f64,
+        median: median_of_sorted(sorted),
         evaluations,
     }
 }

@@ -385,17 +385,21 @@ mod tests {
         }
     }
 
-    /// `add_where` and the `u64` lanes' round trip of `t` against the scalar reference, on
-    /// random `f64` lanes mixed with edge cases (NaN as in the SFC's breakpoint padding,
-    /// equal values as at a breakpoint, -0 against +0, infinities), under every comparison.
-    fn check_u64<const K: usize, T: Isa<K>>(t: T) {
-        let mut s = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = move || {
+    /// Knuth's MMIX linear congruential generator from `s`.
+    fn lcg(mut s: u64) -> impl FnMut() -> u64 {
+        move || {
             s = s
                 .wrapping_mul(6_364_136_223_846_793_005)
                 .wrapping_add(1_442_695_040_888_963_407);
             s
-        };
+        }
+    }
+
+    /// `add_where` and the `u64` lanes' round trip of `t` against the scalar reference, on
+    /// random `f64` lanes mixed with edge cases (NaN as in the SFC's breakpoint padding,
+    /// equal values as at a breakpoint, -0 against +0, infinities), under every comparison.
+    fn check_u64<const K: usize, T: Isa<K>>(t: T) {
+        let mut next = lcg(0x9e37_79b9_7f4a_7c15);
         let edge = [
             f64::NAN,
             0.0,
@@ -468,13 +472,7 @@ mod tests {
     /// lengths (NaN, -0 and infinities among the values, compared bit for bit), random
     /// indexes in bounds; an index at or beyond a table's end panics.
     fn check_rows<const K: usize, T: Isa<K>>(t: T) {
-        let mut s = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            s = s
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            s
-        };
+        let mut next = lcg(0x2545_f491_4f6c_dd1d);
         let special = [f64::NAN, -0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY];
         let tables: Vec<Vec<[f64; 4]>> = (0..K)
             .map(|l| {
@@ -482,7 +480,7 @@ mod tests {
                     .map(|_| {
                         [0; 4].map(|_| {
                             let r = next();
-                            if r % 5 == 0 {
+                            if r.is_multiple_of(5) {
                                 special[(r >> 8) as usize % special.len()]
                             } else {
                                 f64::from_bits(r >> 1)
@@ -492,30 +490,16 @@ mod tests {
                     .collect()
             })
             .collect();
-        let rt = RowTables::new(std::array::from_fn(|l| tables[l].as_slice()));
-        for _ in 0..500 {
-            let idx: [u64; K] = std::array::from_fn(|l| next() % tables[l].len() as u64);
-            let checked = t.columns_at(&rt, t.load_u64(&idx));
-            // SAFETY: every idx[l] is below the length of table l.
-            let unchecked = unsafe { t.columns_at_unchecked(&rt, t.load_u64(&idx)) };
-            for (j, (c, u)) in checked.iter().zip(&unchecked).enumerate() {
-                let got = c.to_array().map(f64::to_bits);
-                let want: [u64; K] =
-                    std::array::from_fn(|l| tables[l][idx[l] as usize][j].to_bits());
-                assert_eq!(got, want, "column {j} of rows {idx:?}");
-                assert_eq!(u.to_array().map(f64::to_bits), want, "unchecked column {j}");
-            }
-        }
-        for l in 0..K {
-            for bad in [tables[l].len() as u64, 1 << 63, u64::MAX] {
-                let mut idx = [0; K];
-                idx[l] = bad;
-                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    t.columns_at(&rt, t.load_u64(&idx)).map(|c| c.to_array())
-                }));
-                assert!(r.is_err(), "row {bad} of a table of {}", tables[l].len());
-            }
-        }
+        check_reads(
+            t,
+            &mut next,
+            &tables,
+            "",
+            |r: &[f64; 4], j| r[j],
+            |rt, idx| t.columns_at(rt, idx),
+            // SAFETY: check_reads passes indexes below the tables' lengths only.
+            |rt, idx| unsafe { t.columns_at_unchecked(rt, idx) },
+        );
         // The same values as rows of eight.
         let wide: Vec<Vec<Row8>> = (0..K)
             .map(|l| {
@@ -527,28 +511,61 @@ mod tests {
                     .collect()
             })
             .collect();
-        let rw = RowTables::new(std::array::from_fn(|l| wide[l].as_slice()));
+        check_reads(
+            t,
+            &mut next,
+            &wide,
+            "wide ",
+            |r: &Row8, j| r.0[j],
+            |rt, idx| t.columns8_at(rt, idx),
+            // SAFETY: check_reads passes indexes below the tables' lengths only.
+            |rt, idx| unsafe { t.columns8_at_unchecked(rt, idx) },
+        );
+    }
+
+    /// 500 random in-bounds reads of the `K` tables by `checked` and `unchecked` against
+    /// `value(row, j)` read lane by lane (bit for bit), then every index at or beyond a
+    /// table's end panicking in `checked`; `what` prefixes "rows" in the messages.
+    #[allow(clippy::too_many_arguments)]
+    fn check_reads<const K: usize, const C: usize, R, T: Isa<K>>(
+        t: T,
+        next: &mut impl FnMut() -> u64,
+        tables: &[Vec<R>],
+        what: &str,
+        value: impl Fn(&R, usize) -> f64,
+        checked: impl Fn(&RowTables<'_, K, R>, T::U) -> [T::V; C],
+        unchecked: impl Fn(&RowTables<'_, K, R>, T::U) -> [T::V; C],
+    ) {
+        let rt = RowTables::new(std::array::from_fn(|l| tables[l].as_slice()));
         for _ in 0..500 {
-            let idx: [u64; K] = std::array::from_fn(|l| next() % wide[l].len() as u64);
-            let checked = t.columns8_at(&rw, t.load_u64(&idx));
-            // SAFETY: every idx[l] is below the length of table l.
-            let unchecked = unsafe { t.columns8_at_unchecked(&rw, t.load_u64(&idx)) };
-            for (j, (c, u)) in checked.iter().zip(&unchecked).enumerate() {
-                let got = c.to_array().map(f64::to_bits);
+            let idx: [u64; K] = std::array::from_fn(|l| next() % tables[l].len() as u64);
+            let (c, u) = (
+                checked(&rt, t.load_u64(&idx)),
+                unchecked(&rt, t.load_u64(&idx)),
+            );
+            for (j, (c, u)) in c.iter().zip(&u).enumerate() {
                 let want: [u64; K] =
-                    std::array::from_fn(|l| wide[l][idx[l] as usize].0[j].to_bits());
-                assert_eq!(got, want, "column {j} of wide rows {idx:?}");
+                    std::array::from_fn(|l| value(&tables[l][idx[l] as usize], j).to_bits());
+                assert_eq!(
+                    c.to_array().map(f64::to_bits),
+                    want,
+                    "column {j} of {what}rows {idx:?}"
+                );
                 assert_eq!(u.to_array().map(f64::to_bits), want, "unchecked column {j}");
             }
         }
         for l in 0..K {
-            for bad in [wide[l].len() as u64, 1 << 63, u64::MAX] {
+            for bad in [tables[l].len() as u64, 1 << 63, u64::MAX] {
                 let mut idx = [0; K];
                 idx[l] = bad;
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    t.columns8_at(&rw, t.load_u64(&idx)).map(|c| c.to_array())
+                    checked(&rt, t.load_u64(&idx)).map(|c| c.to_array())
                 }));
-                assert!(r.is_err(), "wide row {bad} of a table of {}", wide[l].len());
+                assert!(
+                    r.is_err(),
+                    "{what}row {bad} of a table of {}",
+                    tables[l].len()
+                );
             }
         }
     }
@@ -566,29 +583,27 @@ mod tests {
         check_u64(Portable::<8>);
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[test]
-    fn avx2_lanes_match_scalar_operations() {
-        match Avx2::new() {
+    /// Every check of the token `t`, if this processor has `isa`.
+    fn check_all<const K: usize, T: Isa<K>>(t: Option<T>, isa: &str) {
+        match t {
             Some(t) => {
                 check(t);
                 check_u64(t);
                 check_rows(t);
             }
-            None => eprintln!("no AVX2 here: nothing to compare"),
+            None => eprintln!("no {isa} here: nothing to compare"),
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[test]
+    fn avx2_lanes_match_scalar_operations() {
+        check_all(Avx2::new(), "AVX2");
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
     fn avx512_lanes_match_scalar_operations() {
-        match Avx512::new() {
-            Some(t) => {
-                check(t);
-                check_u64(t);
-                check_rows(t);
-            }
-            None => eprintln!("no AVX-512 here: nothing to compare"),
-        }
+        check_all(Avx512::new(), "AVX-512");
     }
 }

@@ -182,23 +182,6 @@ fn zoom_is_flat(p: &Panel) -> bool {
     })
 }
 
-fn set_names(m: usize) -> Vec<String> {
-    let positive: Vec<String> = match m {
-        1 => vec!["P".into()],
-        2 => vec!["PS".into(), "PB".into()],
-        3 => vec!["PS".into(), "PM".into(), "PB".into()],
-        _ => (1..=m).map(|k| format!("P{k}")).collect(),
-    };
-    let mut v: Vec<String> = positive
-        .iter()
-        .rev()
-        .map(|s| s.replacen('P', "N", 1))
-        .collect();
-    v.push("Z".into());
-    v.extend(positive);
-    v
-}
-
 /// Membership curves of every set of `input` on [-range, range]: exact, since the sets are
 /// piecewise linear between the breakpoints.
 /// The membership functions of one input over [-range, range] (deg or deg/s).
@@ -211,7 +194,7 @@ fn membership_panel(sfc: &Sfc, input: Input, title: String, label: String, range
     xs.sort_by(f64::total_cmp);
     xs.dedup();
     let m = sfc.half_sets(input);
-    let names = set_names(m);
+    let names = sfc::set_labels(m);
     let series = (0..2 * m + 1)
         .map(|k| {
             let l = k as i32 - m as i32;
@@ -330,7 +313,7 @@ fn surface(sfc: &Sfc, jn: usize, r1: f64, r2: f64, what: &str) -> String {
 pub fn sfc_figures(sfc: &Sfc, joint: usize) -> Vec<(String, String)> {
     let spec = sfc.spec();
     let mp = spec.singletons.len();
-    let names = set_names(mp);
+    let names = sfc::set_labels(mp);
     let mut ys: Vec<f64> = spec.singletons.iter().rev().map(|y| -y).collect();
     ys.push(0.0);
     ys.extend(spec.singletons.iter().copied());

@@ -216,49 +216,23 @@ fn bench<const N: usize>(
     let chain = SerialChain::<N>::new(p.clone()).expect("valid chain");
     let [q, qd, qdd, tau] = state::<N>();
     let c = &chain;
+    // `name`, calling `method` of the chain on the given states, every value behind black_box.
+    macro_rules! kernel {
+        ($name:literal, $method:ident($($arg:ident),*)) => {
+            (
+                $name,
+                Box::new(|| {
+                    black_box(black_box(c).$method($(black_box(&$arg)),*));
+                }) as Box<dyn Fn()>,
+            )
+        };
+    }
     let kernels: [Kernel; 5] = [
-        (
-            "rnea",
-            Box::new(|| {
-                black_box(black_box(c).inverse_dynamics(
-                    black_box(&q),
-                    black_box(&qd),
-                    black_box(&qdd),
-                ));
-            }),
-        ),
-        (
-            "crba",
-            Box::new(|| {
-                black_box(black_box(c).mass_matrix(black_box(&q)));
-            }),
-        ),
-        (
-            "coriolis",
-            Box::new(|| {
-                black_box(black_box(c).coriolis_matrix(black_box(&q), black_box(&qd)));
-            }),
-        ),
-        (
-            "aba",
-            Box::new(|| {
-                black_box(black_box(c).forward_dynamics_aba(
-                    black_box(&q),
-                    black_box(&qd),
-                    black_box(&tau),
-                ));
-            }),
-        ),
-        (
-            "fd_crba",
-            Box::new(|| {
-                black_box(black_box(c).forward_dynamics(
-                    black_box(&q),
-                    black_box(&qd),
-                    black_box(&tau),
-                ));
-            }),
-        ),
+        kernel!("rnea", inverse_dynamics(q, qd, qdd)),
+        kernel!("crba", mass_matrix(q)),
+        kernel!("coriolis", coriolis_matrix(q, qd)),
+        kernel!("aba", forward_dynamics_aba(q, qd, tau)),
+        kernel!("fd_crba", forward_dynamics(q, qd, tau)),
     ];
     for (kernel, f) in &kernels {
         if only.is_some_and(|o| o != format!("{name}/{kernel}")) {

@@ -10,7 +10,7 @@ use robot::{
 };
 
 mod common;
-use common::{fixture, puma};
+use common::{fixture, mass_matrix_by_rnea, puma};
 use robot::chain::inertia_entries;
 
 fn paper_dh() -> SerialChain<2> {
@@ -188,15 +188,10 @@ struct CrbaVsRnea;
 impl ChainCheck for CrbaVsRnea {
     fn check<const N: usize>(&self, chain: &SerialChain<N>, seed: u64) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let z = Vector::<N>::zeros();
         for _ in 0..50 {
             let q = rand_vec::<N>(&mut rng, 3.0);
             let m = chain.mass_matrix(&q);
-            let from_rnea = Matrix::<N>::from_fn(|i, j| {
-                let mut e = z;
-                e[j] = 1.0;
-                chain.rnea(&q, &z, &e, false)[i]
-            });
+            let from_rnea = mass_matrix_by_rnea(chain, &q);
             assert_mat_close(&m, &from_rnea, 1e-13, "CRBA vs RNEA");
             assert_mat_close(&m, &m.transpose(), 0.0, "symmetry");
         }

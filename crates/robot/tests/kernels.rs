@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use robot::{ChainParams, DhConvention, JointOrigin, Matrix, RobotModel, SerialChain, Vector};
 
 mod common;
-use common::{fixture, puma};
+use common::{fixture, mass_matrix_by_rnea, puma};
 
 const TOL: f64 = 1e-12;
 
@@ -65,18 +65,13 @@ fn rand_vec<const N: usize>(rng: &mut ChaCha8Rng, r: f64) -> Vector<N> {
 fn check<const N: usize>(what: &str, params: ChainParams, seed: u64) {
     let chain = SerialChain::<N>::new(params).expect(what);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let z = Vector::<N>::zeros();
     for _ in 0..40 {
         let q = rand_vec::<N>(&mut rng, 3.0);
         let qd = rand_vec::<N>(&mut rng, 3.0);
         let tau = rand_vec::<N>(&mut rng, 20.0);
         // M: the columns of RNEA with q' = 0, q'' = e_j and no gravity.
         let m = chain.mass_matrix(&q);
-        let m_rnea = Matrix::<N>::from_fn(|i, j| {
-            let mut e = z;
-            e[j] = 1.0;
-            chain.rnea(&q, &z, &e, false)[i]
-        });
+        let m_rnea = mass_matrix_by_rnea(&chain, &q);
         let scale = m.amax();
         assert!((m - m_rnea).amax() <= TOL * scale, "{what}: CRBA vs RNEA");
         assert_eq!(m, m.transpose(), "{what}: M symmetric");

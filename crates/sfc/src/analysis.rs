@@ -459,21 +459,24 @@ struct Worst {
 }
 
 impl Worst {
-    fn max(region: [f64; 2]) -> Worst {
+    fn new(is_max: bool, region: [f64; 2]) -> Worst {
+        let value = if is_max {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        };
         Worst {
-            value: f64::NEG_INFINITY,
+            value,
             at: [f64::NAN; 2],
-            is_max: true,
+            is_max,
             region,
         }
     }
+    fn max(region: [f64; 2]) -> Worst {
+        Worst::new(true, region)
+    }
     fn min(region: [f64; 2]) -> Worst {
-        Worst {
-            value: f64::INFINITY,
-            at: [f64::NAN; 2],
-            is_max: false,
-            region,
-        }
+        Worst::new(false, region)
     }
     fn inside(&self, a: f64, b: f64) -> bool {
         a.abs() <= self.region[0] && b.abs() <= self.region[1]

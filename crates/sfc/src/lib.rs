@@ -27,4 +27,4 @@ mod test_rng;
 pub use error::SfcError;
 pub use lanes::SfcLanes;
 pub use map::Sfc;
-pub use spec::{check_spec, paper_rule_table, Family, Inference, Input, SfcSpec};
+pub use spec::{check_spec, paper_rule_table, set_labels, Family, Inference, Input, SfcSpec};

@@ -372,3 +372,22 @@ fn check_rules(spec: &SfcSpec, errs: &mut Vec<SfcError>) {
         }
     }
 }
+
+/// Linguistic labels of 2m+1 sets ordered l = -m..m: `N Z P` (m = 1), `NB NS Z PS PB`
+/// (m = 2, the paper's), `NB NM NS Z PS PM PB` (m = 3), else `N4 .. N1 Z P1 .. P4`.
+pub fn set_labels(m: usize) -> Vec<String> {
+    let positive: Vec<String> = match m {
+        1 => vec!["P".into()],
+        2 => vec!["PS".into(), "PB".into()],
+        3 => vec!["PS".into(), "PM".into(), "PB".into()],
+        _ => (1..=m).map(|k| format!("P{k}")).collect(),
+    };
+    let mut out: Vec<String> = positive
+        .iter()
+        .rev()
+        .map(|s| s.replacen('P', "N", 1))
+        .collect();
+    out.push("Z".into());
+    out.extend(positive);
+    out
+}

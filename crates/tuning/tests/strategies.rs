@@ -4,9 +4,11 @@
 //! byte-identical to an uninterrupted run, on any thread count, with the algorithm recorded
 //! in the provenance.
 
+mod support;
 use ga::checkpoint::{CheckpointFile, FileCheckpoint};
 use sfc_docs::default_tuning_text;
 use sfc_tuning::{ControllerKind, LoadedTuning, Overrides, TuneRun};
+use support::parse_err;
 
 /// The GA tuning document (`fixtures/tuning/ga.json`: the embedded default before it became
 /// SHADE, kept byte for byte so that its runs and checkpoints resume).
@@ -17,13 +19,6 @@ fn ga_text() -> &'static str {
 /// The GA document with `extra` added to its `ga` section.
 fn with_ga(extra: &str) -> String {
     ga_text().replace("\"seed\": 1\n", &format!("\"seed\": 1, {extra}\n"))
-}
-
-fn parse_err(text: &str) -> String {
-    match LoadedTuning::parse(text, "t.json") {
-        Ok(_) => panic!("accepted an invalid document"),
-        Err(e) => e.to_string(),
-    }
 }
 
 #[test]
@@ -171,6 +166,24 @@ fn tune(algorithm: &str, threads: usize, interrupt: bool) -> (String, serde_json
     )
 }
 
+/// The controller of a [`tune_with`] `extra` run on two threads, after checking that the
+/// run interrupted by a checkpoint and resumed on one thread writes the same bytes.
+fn resumes_byte_identical(extra: &str) -> serde_json::Value {
+    let (full, v) = tune_with(extra, 2, false);
+    let (resumed, _) = tune_with(extra, 1, true);
+    assert_eq!(full, resumed);
+    v
+}
+
+/// Plain SHADE's provenance settings have none of `keys` (settings it does not use).
+fn assert_plain_shade_lacks(keys: &[&str]) {
+    let (_, plain) = tune("shade", 2, false);
+    let ps = &plain["provenance"]["algorithm"]["settings"];
+    for k in keys {
+        assert!(ps.get(k).is_none(), "{k}");
+    }
+}
+
 /// [`tune`] with `extra` in the `ga` section (the algorithm and its section).
 fn tune_with(extra: &str, threads: usize, interrupt: bool) -> (String, serde_json::Value) {
     let scenario = sfc_docs::load_scenario(None).unwrap();
@@ -244,9 +257,7 @@ fn an_lshade_tune_shrinks_its_population_and_resumes_byte_identical() {
     // SHADE 20 -> 4 over the 480 evaluations (docs/tuning.md §8.12), Latin hypercube start:
     // checkpointed after 6 generations (population already below 20), resumed on one thread.
     let extra = "\"algorithm\": \"shade\", \"shade\": {\"population\": 20, \"min_population\": 4, \"archive_rate\": 2.6, \"initialisation\": \"latin_hypercube\"}";
-    let (full, v) = tune_with(extra, 2, false);
-    let (resumed, _) = tune_with(extra, 1, true);
-    assert_eq!(full, resumed);
+    let v = resumes_byte_identical(extra);
     let p = &v["provenance"];
     assert_eq!(p["algorithm"]["name"], "shade");
     let s = &p["algorithm"]["settings"];
@@ -258,10 +269,7 @@ fn an_lshade_tune_shrinks_its_population_and_resumes_byte_identical() {
     let gens = p["generations"].as_u64().unwrap();
     assert!(gens > 480 / 20, "{gens}");
     assert!(p["evaluations"].as_u64().unwrap() <= 480);
-    // Plain SHADE's provenance has none of the new settings.
-    let (_, plain) = tune("shade", 2, false);
-    let ps = &plain["provenance"]["algorithm"]["settings"];
-    assert!(ps.get("min_population").is_none() && ps.get("initialisation").is_none());
+    assert_plain_shade_lacks(&["min_population", "initialisation"]);
 }
 
 #[test]
@@ -270,9 +278,7 @@ fn a_jso_tune_with_a_budget_population_resumes_byte_identical() {
     // round(0.8892 x 4 x 480^(1/4)) = 17 (docs/tuning.md §8.12), checkpointed after 6
     // generations and resumed on one thread.
     let extra = "\"algorithm\": \"shade\", \"shade\": {\"population_budget\": {\"coefficient\": 0.8892, \"exponent\": 0.25, \"per_gene\": true}, \"min_population\": 4, \"archive_rate\": 1.0, \"jso\": {\"f_cap\": false, \"fixed_slot\": false, \"memory_averaging\": false}}";
-    let (full, v) = tune_with(extra, 2, false);
-    let (resumed, _) = tune_with(extra, 1, true);
-    assert_eq!(full, resumed);
+    let v = resumes_byte_identical(extra);
     let p = &v["provenance"];
     let s = &p["algorithm"]["settings"];
     assert_eq!(s["population"], 17);
@@ -281,10 +287,7 @@ fn a_jso_tune_with_a_budget_population_resumes_byte_identical() {
     assert_eq!(s["jso"]["f_cap"], false);
     assert_eq!(p["termination_reason"], "max_evaluations");
     assert!(p["evaluations"].as_u64().unwrap() <= 480);
-    // Plain SHADE's provenance has none of the new settings.
-    let (_, plain) = tune("shade", 2, false);
-    let ps = &plain["provenance"]["algorithm"]["settings"];
-    assert!(ps.get("jso").is_none() && ps.get("population_budget").is_none());
+    assert_plain_shade_lacks(&["jso", "population_budget"]);
 }
 
 #[test]

@@ -14,13 +14,7 @@ use sfc_tuning::{
     score_doc, ControllerKind, Encoding, LoadedTuning, Overrides, PdEncoding, SfcEncoding,
     TuneError, TuneRun,
 };
-
-fn parse_err(text: &str) -> String {
-    match LoadedTuning::parse(text, "t.json") {
-        Ok(_) => panic!("accepted an invalid document"),
-        Err(e) => e.to_string(),
-    }
-}
+use support::parse_err;
 
 #[test]
 fn the_default_document_is_valid_and_digested_canonically() {

@@ -9,6 +9,40 @@ use anyhow::{bail, Context, Result};
 use super::lock::{self, Lock};
 use super::Args;
 
+/// What a run works with: its checkpoint file (`--checkpoint`, else the `--resume` file) and
+/// interval (`--checkpoint-every`, else the tuning document's), the worker pool and its
+/// thread count, and the locks of [`claim_outputs`] (held while this lives).
+pub(super) struct Claimed {
+    pub(super) ck_path: Option<PathBuf>,
+    pub(super) ck_every: u64,
+    pub(super) pool: rayon::ThreadPool,
+    pub(super) threads: usize,
+    pub(super) locks: Vec<Lock>,
+}
+
+/// [`Claimed`] for the run of `args` on `tuning` resuming the file `resumed`: the checkpoint
+/// settings, then the pool, then the claim (in that order: the first error is reported).
+pub(super) fn claim_run(
+    args: &Args,
+    tuning: &sfc_docs::tuning::LoadedTuning,
+    resumed: Option<&Path>,
+) -> Result<Claimed> {
+    let ck_path = args
+        .checkpoint
+        .clone()
+        .or_else(|| resumed.map(Path::to_path_buf));
+    let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
+    let (pool, threads) = crate::common::worker_pool(args.threads)?;
+    let locks = claim_outputs(args, ck_path.as_deref(), resumed)?;
+    Ok(Claimed {
+        ck_path,
+        ck_every,
+        pool,
+        threads,
+        locks,
+    })
+}
+
 /// Creates `--out` and takes the locks of it and of the checkpoint file `ck` (held while the
 /// returned locks live); refuses a `ck` that exists and is not the `resumed` file, unless
 /// `--force`.

@@ -112,17 +112,13 @@ pub(super) fn run(
         }
         None => None,
     };
-    let ck_path = args
-        .checkpoint
-        .clone()
-        .or_else(|| resume.as_ref().map(|(p, _)| p.clone()));
-    let ck_every = args.checkpoint_every.unwrap_or(tuning.doc.checkpoint_every);
-    let (pool, _) = crate::common::worker_pool(args.threads)?;
-    let _locks = super::claim::claim_outputs(
-        args,
-        ck_path.as_deref(),
-        resume.as_ref().map(|(p, _)| p.as_path()),
-    )?;
+    let super::claim::Claimed {
+        ck_path,
+        ck_every,
+        pool,
+        locks: _locks,
+        ..
+    } = super::claim::claim_run(args, tuning, resume.as_ref().map(|(p, _)| p.as_path()))?;
     if !args.force {
         for r in &pruns {
             let k = r.run().kind();

@@ -157,10 +157,14 @@ impl CostSpec {
     /// Checks weights (finite, >= 0), lengths (equal), rho in (0, 1] and a positive finite
     /// divergence cost; errors name the field (prefixed `cost.`).
     pub fn validate(&self, source: &str) -> Result<(), DocError> {
-        let e = |field: &str, message: String| DocError {
-            source_name: source.to_string(),
-            field: format!("cost.{field}"),
-            message,
+        let e = crate::error::in_section(source, "cost");
+        // `Ok` if `ok`, else the error of `field`: `must be {rule}, got {x}`.
+        let require = |ok: bool, field: &str, rule: &str, x: f64| {
+            if ok {
+                Ok(())
+            } else {
+                Err(e(field, format!("must be {rule}, got {x}")))
+            }
         };
         let n = self.rms_error_weight.len();
         if n == 0 {
@@ -185,23 +189,22 @@ impl CostSpec {
                     format!("has {} weights but rms_error_weight has {n}", w.len()),
                 ));
             }
-            if let Some((k, x)) = w
-                .iter()
-                .enumerate()
-                .find(|(_, x)| !(x.is_finite() && **x >= 0.0))
-            {
-                return Err(e(
+            for (k, &x) in w.iter().enumerate() {
+                require(
+                    x.is_finite() && x >= 0.0,
                     &format!("{name}[{k}]"),
-                    format!("must be finite and >= 0, got {x}"),
-                ));
+                    "finite and >= 0",
+                    x,
+                )?;
             }
         }
-        if !(self.peak_torque_ratio > 0.0 && self.peak_torque_ratio <= 1.0) {
-            return Err(e(
-                "peak_torque_ratio",
-                format!("must be in (0, 1], got {}", self.peak_torque_ratio),
-            ));
-        }
+        let rho = self.peak_torque_ratio;
+        require(
+            rho > 0.0 && rho <= 1.0,
+            "peak_torque_ratio",
+            "in (0, 1]",
+            rho,
+        )?;
         if let Some(g) = &self.gain_cap {
             for (name, caps) in [("kp_nm_rad", &g.kp_nm_rad), ("kv_nm_s_rad", &g.kv_nm_s_rad)] {
                 if caps.len() != n {
@@ -210,30 +213,26 @@ impl CostSpec {
                         format!("has {} caps but rms_error_weight has {n}", caps.len()),
                     ));
                 }
-                if let Some((k, x)) = caps
-                    .iter()
-                    .enumerate()
-                    .find(|(_, x)| !(x.is_finite() && **x > 0.0))
-                {
-                    return Err(e(
-                        &format!("gain_cap.{name}[{k}]"),
-                        format!("must be finite and > 0, got {x}"),
-                    ));
+                for (k, &x) in caps.iter().enumerate() {
+                    let field = format!("gain_cap.{name}[{k}]");
+                    require(x.is_finite() && x > 0.0, &field, "finite and > 0", x)?;
                 }
             }
-            if !(g.weight.is_finite() && g.weight >= 0.0) {
-                return Err(e(
-                    "gain_cap.weight",
-                    format!("must be finite and >= 0, got {}", g.weight),
-                ));
-            }
+            let w = g.weight;
+            require(
+                w.is_finite() && w >= 0.0,
+                "gain_cap.weight",
+                "finite and >= 0",
+                w,
+            )?;
         }
-        if !(self.diverged_cost.is_finite() && self.diverged_cost > 0.0) {
-            return Err(e(
-                "diverged_cost",
-                format!("must be finite and > 0, got {}", self.diverged_cost),
-            ));
-        }
+        let d = self.diverged_cost;
+        require(
+            d.is_finite() && d > 0.0,
+            "diverged_cost",
+            "finite and > 0",
+            d,
+        )?;
         Ok(())
     }
 

@@ -437,16 +437,8 @@ impl TuningDoc {
 
 /// The JSON Schema (draft 2020-12) of tuning documents, generated from [`TuningDoc`].
 pub fn tuning_schema() -> serde_json::Value {
-    let mut s = schemars::schema_for!(TuningDoc);
-    s.insert(
-        "title".into(),
-        "sfc-tune tuning document (sfc-tune/tuning@1)".into(),
-    );
-    if let Some(props) = s.get_mut("properties").and_then(|p| p.as_object_mut()) {
-        props.insert(
-            "format".into(),
-            serde_json::json!({ "type": "string", "const": TUNING_FORMAT }),
-        );
-    }
-    s.to_value()
+    crate::schema::titled_document::<TuningDoc>(
+        "sfc-tune tuning document (sfc-tune/tuning@1)",
+        TUNING_FORMAT,
+    )
 }

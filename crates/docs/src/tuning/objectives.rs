@@ -210,11 +210,7 @@ impl ObjectivesSpec {
     /// when the document has a robust section, `robust`) and the population; errors name the
     /// field (prefixed `objectives.`).
     pub fn validate(&self, source: &str, cost: &CostSpec, robust: bool) -> Result<(), DocError> {
-        let e = |field: &str, message: String| DocError {
-            source_name: source.to_string(),
-            field: format!("objectives.{field}"),
-            message,
-        };
+        let e = crate::error::in_section(source, "objectives");
         if !(2..=4).contains(&self.names.len()) {
             return Err(e(
                 "names",
@@ -255,15 +251,7 @@ impl ObjectivesSpec {
             ));
         }
         if let Some(p) = self.population {
-            if p < 4 || p % 2 == 1 || p > ga::MAX_POPULATION {
-                return Err(e(
-                    "population",
-                    format!(
-                        "must be even and in 4..={} (ga::MAX_POPULATION), got {p}",
-                        ga::MAX_POPULATION
-                    ),
-                ));
-            }
+            ga::nsga2::check_population(p).map_err(|m| e("population", m))?;
         }
         Ok(())
     }
@@ -299,24 +287,17 @@ pub const PARETO_CHECKPOINT_FORMAT: &str = "sfc-tune/pareto-checkpoint@1";
 #[serde(deny_unknown_fields)]
 pub struct ParetoCheckpoint {
     /// Always [`PARETO_CHECKPOINT_FORMAT`].
-    #[schemars(schema_with = "pareto_checkpoint_format")]
+    #[schemars(extend("const" = PARETO_CHECKPOINT_FORMAT))]
     pub format: String,
     /// `"sfc"` / `"pd"` to their run.
     pub runs: std::collections::BTreeMap<String, ParetoRunState>,
 }
 
-fn pareto_checkpoint_format(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
-    schemars::json_schema!({ "type": "string", "const": PARETO_CHECKPOINT_FORMAT })
-}
-
 /// The JSON Schema of multi-objective checkpoint files, generated from [`ParetoCheckpoint`].
 pub fn pareto_checkpoint_schema() -> serde_json::Value {
-    let mut s = schemars::schema_for!(ParetoCheckpoint);
-    s.insert(
-        "title".into(),
-        format!("sfc-tune multi-objective checkpoint ({PARETO_CHECKPOINT_FORMAT})").into(),
-    );
-    s.to_value()
+    crate::schema::titled::<ParetoCheckpoint>(&format!(
+        "sfc-tune multi-objective checkpoint ({PARETO_CHECKPOINT_FORMAT})"
+    ))
 }
 
 /// One checkpointed multi-objective run.

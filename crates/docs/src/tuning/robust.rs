@@ -77,11 +77,7 @@ impl RobustSpec {
     /// Checks counts and the aggregate's parameter (the perturbations are checked against
     /// the scenario's joints when the variants are drawn).
     pub fn validate(&self, source: &str) -> Result<(), DocError> {
-        let e = |field: &str, message: String| DocError {
-            source_name: source.to_string(),
-            field: format!("robust.{field}"),
-            message,
-        };
+        let e = crate::error::in_section(source, "robust");
         if !(1..=MAX_VARIANTS).contains(&self.variants) {
             return Err(e(
                 "variants",

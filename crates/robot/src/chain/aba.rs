@@ -19,36 +19,20 @@ struct Articulated {
     c: Sym3,
 }
 
-/// `R B R^T` for `R = Rz`.
+/// `R B R^T` for the plane rotation `R` of axes `I`, `J` (`Rz`: 0, 1; `Rx`: 1, 2): rows
+/// `I`, `J` turned, then columns `I`, `J`.
 #[inline(always)]
-fn m3_rot_z(b: &M3, r: &Planar) -> M3 {
+fn m3_rot<const I: usize, const J: usize>(b: &M3, r: &Planar) -> M3 {
     let mut t = *b;
     for k in 0..3 {
-        let (x, y) = (t[(0, k)], t[(1, k)]);
-        t[(0, k)] = r.c * x - r.s * y;
-        t[(1, k)] = r.s * x + r.c * y;
+        let (x, y) = (t[(I, k)], t[(J, k)]);
+        t[(I, k)] = r.c * x - r.s * y;
+        t[(J, k)] = r.s * x + r.c * y;
     }
     for k in 0..3 {
-        let (x, y) = (t[(k, 0)], t[(k, 1)]);
-        t[(k, 0)] = r.c * x - r.s * y;
-        t[(k, 1)] = r.s * x + r.c * y;
-    }
-    t
-}
-
-/// `R B R^T` for `R = Rx`.
-#[inline(always)]
-fn m3_rot_x(b: &M3, r: &Planar) -> M3 {
-    let mut t = *b;
-    for k in 0..3 {
-        let (y, z) = (t[(1, k)], t[(2, k)]);
-        t[(1, k)] = r.c * y - r.s * z;
-        t[(2, k)] = r.s * y + r.c * z;
-    }
-    for k in 0..3 {
-        let (y, z) = (t[(k, 1)], t[(k, 2)]);
-        t[(k, 1)] = r.c * y - r.s * z;
-        t[(k, 2)] = r.s * y + r.c * z;
+        let (x, y) = (t[(k, I)], t[(k, J)]);
+        t[(k, I)] = r.c * x - r.s * y;
+        t[(k, J)] = r.s * x + r.c * y;
     }
     t
 }
@@ -76,9 +60,13 @@ impl Articulated {
     /// `a + [p] b^T - b [p] - [p] c [p]`, `b + [p] c`, `c`.
     #[inline(always)]
     fn carried_to_parent<const X: bool>(&self, j: &JointConst, rz: &Planar) -> Articulated {
-        let (a, b, c) = (self.a.rot_z(rz), m3_rot_z(&self.b, rz), self.c.rot_z(rz));
+        let (a, b, c) = (
+            self.a.rot_z(rz),
+            m3_rot::<0, 1>(&self.b, rz),
+            self.c.rot_z(rz),
+        );
         let (a, b, c) = if X {
-            (a.rot_x(&j.rx), m3_rot_x(&b, &j.rx), c.rot_x(&j.rx))
+            (a.rot_x(&j.rx), m3_rot::<1, 2>(&b, &j.rx), c.rot_x(&j.rx))
         } else {
             (a.rot(&j.r), j.r * b * j.r.transpose(), c.rot(&j.r))
         };

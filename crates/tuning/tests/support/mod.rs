@@ -59,3 +59,12 @@ fn lockstep_equals_single<P: RobotModel<N> + 'static, const N: usize>(
         }
     }
 }
+
+/// The error text of a tuning document that must not load.
+#[allow(dead_code)]
+pub fn parse_err(text: &str) -> String {
+    match sfc_tuning::LoadedTuning::parse(text, "t.json") {
+        Ok(_) => panic!("accepted an invalid document"),
+        Err(e) => e.to_string(),
+    }
+}
