@@ -75,6 +75,24 @@ pub trait Isa<const K: usize>: Copy {
     /// Component i of every lane's row: `out[i]` lane l is `rows[l][i]` (a K x 4
     /// transpose of four-value rows).
     fn columns(self, rows: [&[f64; 4]; K]) -> [Self::V; 4];
+    /// Column c of K rows of `C` values as lanes: `out[c]` lane l is `rows[l][c]` (lane
+    /// parameters gathered once, outside the loops; [`Isa::columns`] is the four-value
+    /// transpose of table rows).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
+    fn columns_of<const C: usize>(self, rows: &[[f64; C]; K]) -> [Self::V; C] {
+        let mut t = [[0.0; K]; C];
+        for l in 0..K {
+            for c in 0..C {
+                t[c][l] = rows[l][c];
+            }
+        }
+        let mut out = [self.splat(0.0); C];
+        for c in 0..C {
+            out[c] = self.load(&t[c]);
+        }
+        out
+    }
     /// [`Isa::columns`] of row `idx[l]` of table l in every lane l, the rows' addresses
     /// computed in the registers (one bounds check of all lanes, one shift and one add)
     /// instead of lane by lane.
@@ -521,6 +539,21 @@ mod tests {
             // SAFETY: check_reads passes indexes below the tables' lengths only.
             |rt, idx| unsafe { t.columns8_at_unchecked(rt, idx) },
         );
+        // Rows of ten values (lane parameters) as ten columns, bit for bit.
+        let rows: [[f64; 10]; K] = std::array::from_fn(|_| {
+            [0; 10].map(|_| {
+                let r = next();
+                match r % 4 {
+                    0 => special[(r >> 8) as usize % special.len()],
+                    _ => (r >> 11) as f64 / (1u64 << 53) as f64 * 20.0 - 10.0,
+                }
+            })
+        });
+        let cols = t.columns_of(&rows);
+        for (c, col) in cols.iter().enumerate() {
+            let want: [u64; K] = std::array::from_fn(|l| rows[l][c].to_bits());
+            assert_eq!(col.to_array().map(f64::to_bits), want, "column {c} of ten");
+        }
     }
 
     /// 500 random in-bounds reads of the `K` tables by `checked` and `unchecked` against

@@ -350,36 +350,33 @@ impl<V: Copy> ArmV<V> {
 
     /// `arms[l]` in lane l.
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // index loops: no closures under target_feature
     pub fn of<T: Isa<K, V = V>, const K: usize>(v: T, arms: &[&TwoLinkArm; K]) -> Self {
-        let mut x = [[0.0; K]; 10];
-        for l in 0..K {
+        let rows: [[f64; 10]; K] = std::array::from_fn(|l| {
             let m = arms[l];
-            let row = [
+            let (fv, fc) = (m.fv, m.fc);
+            [
                 m.a,
                 m.b,
                 2.0 * m.b,
                 m.d,
                 m.ga,
                 m.gb,
-                m.fv[0],
-                m.fv[1],
-                m.fc[0],
-                m.fc[1],
-            ];
-            for i in 0..10 {
-                x[i][l] = row[i];
-            }
-        }
+                fv[0],
+                fv[1],
+                fc[0],
+                fc[1],
+            ]
+        });
+        let [a, b, b2, d, ga, gb, fv0, fv1, fc0, fc1] = v.columns_of(&rows);
         ArmV {
-            a: v.load(&x[0]),
-            b: v.load(&x[1]),
-            b2: v.load(&x[2]),
-            d: v.load(&x[3]),
-            ga: v.load(&x[4]),
-            gb: v.load(&x[5]),
-            fv: [v.load(&x[6]), v.load(&x[7])],
-            fc: [v.load(&x[8]), v.load(&x[9])],
+            a,
+            b,
+            b2,
+            d,
+            ga,
+            gb,
+            fv: [fv0, fv1],
+            fc: [fc0, fc1],
         }
     }
 

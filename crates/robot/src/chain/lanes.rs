@@ -317,25 +317,21 @@ fn row_dot<V: Vf64<K>, const K: usize>(t: &M3<V>, r: &M3<V>, a: usize, b: usize)
 /// The [`BodyInertia`] of K chains in lanes, lane l = `bodies[l]`.
 #[inline(always)]
 fn body_lanes<T: Isa<K>, const K: usize>(v: T, bodies: &[&BodyInertia; K]) -> BodyV<T::V> {
-    let mut a = [[0.0; K]; 10];
-    for l in 0..K {
-        let b = bodies[l];
-        let i = &b.i;
-        let row = [b.m, b.h.x, b.h.y, b.h.z, i.xx, i.yy, i.zz, i.xy, i.yz, i.xz];
-        for (c, x) in row.into_iter().enumerate() {
-            a[c][l] = x;
-        }
-    }
+    let rows: [[f64; 10]; K] = std::array::from_fn(|l| {
+        let (b, i) = (bodies[l], &bodies[l].i);
+        [b.m, b.h.x, b.h.y, b.h.z, i.xx, i.yy, i.zz, i.xy, i.yz, i.xz]
+    });
+    let [m, hx, hy, hz, xx, yy, zz, xy, yz, xz] = v.columns_of(&rows);
     BodyV {
-        m: v.load(&a[0]),
-        h: [v.load(&a[1]), v.load(&a[2]), v.load(&a[3])],
+        m,
+        h: [hx, hy, hz],
         i: SymV {
-            xx: v.load(&a[4]),
-            yy: v.load(&a[5]),
-            zz: v.load(&a[6]),
-            xy: v.load(&a[7]),
-            yz: v.load(&a[8]),
-            xz: v.load(&a[9]),
+            xx,
+            yy,
+            zz,
+            xy,
+            yz,
+            xz,
         },
     }
 }

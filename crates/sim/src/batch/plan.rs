@@ -350,7 +350,6 @@ fn arm_lanes<'a>(
 fn same_arm_loop(a: &BatchPlan<'_, TwoLinkArm>, b: &BatchPlan<'_, TwoLinkArm>) -> bool {
     let (ha, na, wa, la, ya) = a.loop_params();
     let (hb, nb, wb, lb, yb) = b.loop_params();
-    let refs = same_refs(a.refs, b.refs);
     b.is_lockstep()
         && ha.to_bits() == hb.to_bits()
         && na == nb
@@ -360,7 +359,7 @@ fn same_arm_loop(a: &BatchPlan<'_, TwoLinkArm>, b: &BatchPlan<'_, TwoLinkArm>) -
         && a.k_ss == b.k_ss
         && a.plan.hold() == b.plan.hold()
         && same_rig(a.rig, b.rig)
-        && refs
+        && same_refs(a.refs, b.refs)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -442,7 +441,6 @@ pub fn plans_in_lockstep<P: RobotModel<N> + 'static, const N: usize>(
 /// (bit for bit the same step, weights, references, limits and initial state, and
 /// [`robot::SerialChain::same_kinematics`]).
 fn same_loop<const N: usize>(a: &ChainLoop<'_, N>, b: &ChainLoop<'_, N>) -> bool {
-    let refs = same_refs(a.refs, b.refs);
     a.n_steps == b.n_steps
         && a.hold == b.hold
         && same_rig(a.rig, b.rig)
@@ -452,8 +450,8 @@ fn same_loop<const N: usize>(a: &ChainLoop<'_, N>, b: &ChainLoop<'_, N>) -> bool
         && same_bits(&a.lim, &b.lim)
         && same_bits(&a.q0, &b.q0)
         && same_bits(&a.qd0, &b.qd0)
-        && refs
         && a.chain.same_kinematics(b.chain)
+        && same_refs(a.refs, b.refs)
 }
 
 #[cfg(target_arch = "x86_64")]
